@@ -1,0 +1,1 @@
+"""Controller models (pure numpy, no FMI)."""

@@ -1,0 +1,12 @@
+"""Block interface, ports, fixed-step integrators and RNG helpers."""
+
+from .block import Block
+from .errors import (BlockDefinitionError, FtcFmuError, InputValueError, ParameterError,
+                     UnknownNameError)
+from .integrators import RK4, AdaptiveIVP, make_integrator, rk4_step
+from .ports import Experiment, Input, Output, Parameter, State
+from .rng import make_rng
+
+__all__ = ["Block", "Parameter", "Input", "Output", "State", "Experiment", "RK4", "AdaptiveIVP",
+           "make_integrator", "rk4_step", "make_rng", "FtcFmuError", "ParameterError",
+           "InputValueError", "UnknownNameError", "BlockDefinitionError"]

@@ -1,0 +1,146 @@
+"""Building FMUs from the slave scripts in ``fmus/`` with pythonfmu.
+
+Each FMU carries a copy of the ``ftc_fmu`` package in its resources, so on the importing side it
+needs only Python with numpy and scipy.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import importlib.util
+import os
+import sys
+import tempfile
+from pathlib import Path
+from typing import Dict, Iterator, List, Optional, Sequence
+
+import ftc_fmu
+
+from ..core.errors import UnknownNameError
+from .documentation import write_documentation
+from .slave import BlockSlave
+
+PACKAGE_DIR = Path(ftc_fmu.__file__).resolve().parent
+PROJECT_DIR = PACKAGE_DIR.parent
+#: Where the slave scripts live.
+SCRIPTS_DIR = PROJECT_DIR / "fmus"
+
+
+def default_build_dir() -> Path:
+    """The build folder: ``$FTC_FMU_BUILD_DIR`` or ``<project>/build/fmus`` (ignored by git)."""
+    return Path(os.environ.get("FTC_FMU_BUILD_DIR", PROJECT_DIR / "build" / "fmus"))
+
+
+def available_scripts() -> Dict[str, Path]:
+    """Every FMU that can be built, by name (the slave script's stem)."""
+    return {p.stem: p for p in sorted(SCRIPTS_DIR.glob("*.py")) if not p.stem.startswith("_")}
+
+
+def script_for(name: str) -> Path:
+    """The slave script of FMU ``name``; raises :class:`UnknownNameError` with the known names."""
+    scripts = available_scripts()
+    if name not in scripts:
+        import difflib
+
+        close = difflib.get_close_matches(name, list(scripts), n=1)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        raise UnknownNameError(f"unknown FMU {name!r}{hint}; available: {', '.join(scripts)}")
+    return scripts[name]
+
+
+def load_slave_class(name: str) -> type[BlockSlave]:
+    """Import FMU ``name``'s slave script under its own module name and return its slave class."""
+    script = script_for(name)
+    module = sys.modules.get(name)
+    if module is None or Path(getattr(module, "__file__", "")).resolve() != script.resolve():
+        spec = importlib.util.spec_from_file_location(name, script)
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+    classes = [obj for obj in vars(module).values()
+               if isinstance(obj, type) and issubclass(obj, BlockSlave) and obj is not BlockSlave]
+    if len(classes) != 1:
+        raise TypeError(f"{script}: expected exactly one BlockSlave subclass, found {len(classes)}")
+    return classes[0]
+
+
+def describe(name: str) -> str:
+    """One-line description of FMU ``name`` (the first sentence of its block's description)."""
+    text = load_slave_class(name).block_class.description.strip()
+    first = text.split(". ")[0].rstrip(".")
+    return first
+
+
+def _source_mtime(script: Path) -> float:
+    newest = script.stat().st_mtime
+    for path in PACKAGE_DIR.rglob("*.py"):
+        newest = max(newest, path.stat().st_mtime)
+    return newest
+
+
+def fmu_path(name: str, out_dir: Optional[Path] = None) -> Path:
+    """Where FMU ``name`` is (or will be) built."""
+    return Path(out_dir or default_build_dir()) / f"{name}.fmu"
+
+
+def is_up_to_date(name: str, out_dir: Optional[Path] = None) -> bool:
+    """True if the FMU exists and is newer than its script and the ``ftc_fmu`` sources."""
+    path = fmu_path(name, out_dir)
+    return path.exists() and path.stat().st_mtime >= _source_mtime(script_for(name))
+
+
+@contextlib.contextmanager
+def _build_lock(out_dir: Path) -> Iterator[None]:
+    """Serialise builds into one folder across processes (pytest-xdist workers, campaigns)."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    with open(out_dir / ".build.lock", "w") as lock:
+        try:
+            import fcntl
+
+            fcntl.flock(lock, fcntl.LOCK_EX)
+        except ImportError:  # Windows: no cross-process lock, builds are still atomic per file
+            pass
+        yield
+
+
+def build_fmu(name: str, out_dir: Optional[Path] = None) -> Path:
+    """Build FMU ``name`` into ``out_dir`` (default :func:`default_build_dir`) and return its path.
+
+    The file is written under a temporary name and moved into place, so a reader never sees a
+    half-written FMU.
+    """
+    from pythonfmu.builder import FmuBuilder
+
+    script = script_for(name)
+    slave_class = load_slave_class(name)
+    out_dir = Path(out_dir or default_build_dir())
+    out_dir.mkdir(parents=True, exist_ok=True)
+    options = {
+        "canGetAndSetFMUstate": True,
+        "canSerializeFMUstate": True,
+        "canHandleVariableCommunicationStepSize": not slave_class.block_class.requires_fixed_step,
+    }
+    with tempfile.TemporaryDirectory(prefix=f"ftc_fmu_{name}_") as temp:
+        temp_dir = Path(temp)
+        documentation = temp_dir / "documentation"
+        write_documentation(documentation, slave_class.block_class, name)
+        built = FmuBuilder.build_FMU(script, dest=temp_dir / "out", project_files=[PACKAGE_DIR],
+                                     documentation_folder=documentation, **options)
+        target = fmu_path(name, out_dir)
+        os.replace(built, target)
+    return target
+
+
+def ensure_built(names: Optional[Sequence[str]] = None, out_dir: Optional[Path] = None,
+                 force: bool = False) -> List[Path]:
+    """Build the FMUs in ``names`` (default: all) that are missing or out of date; return all paths."""
+    out_dir = Path(out_dir or default_build_dir())
+    names = list(names) if names else list(available_scripts())
+    for name in names:
+        script_for(name)  # fail early on an unknown name
+    paths = []
+    with _build_lock(out_dir):
+        for name in names:
+            if force or not is_up_to_date(name, out_dir):
+                build_fmu(name, out_dir)
+            paths.append(fmu_path(name, out_dir))
+    return paths

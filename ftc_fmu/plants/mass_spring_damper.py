@@ -1,0 +1,85 @@
+"""Mass-spring-damper: the reference plant with a closed-form solution.
+
+    m x'' + c x' + k x = f
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..core import Block, Experiment, Input, Output, Parameter, State, make_integrator
+
+
+class MassSpringDamper(Block):
+    """A mass on a linear spring and viscous damper driven by a force ``f``.
+
+    Integrated with RK4 (``substeps`` per communication step) or an adaptive ``solve_ivp`` method,
+    with the force held over the step.
+    """
+
+    description = ("Mass-spring-damper m x'' + c x' + k x = f, the reference plant with an analytic "
+                   "solution. Outputs position and velocity (state outputs) and acceleration (direct "
+                   "feedthrough of the force).")
+    parameters = (
+        Parameter("m", 1.0, "kg", "mass", min=1e-9, max=1e9),
+        Parameter("c", 0.4, "N.s/m", "viscous damping coefficient", min=0.0, max=1e9),
+        Parameter("k", 4.0, "N/m", "spring stiffness", min=0.0, max=1e12),
+        Parameter("x0", 1.0, "m", "initial position", min=-1e6, max=1e6),
+        Parameter("v0", 0.0, "m/s", "initial velocity", min=-1e6, max=1e6),
+        Parameter("substeps", 10, "", "RK4 sub-steps per communication step", min=1, max=100000, kind=int),
+        Parameter("solver", "rk4", "", "integration method: rk4 or a scipy solve_ivp method",
+                  choices=("rk4", "RK45", "LSODA", "Radau", "BDF")),
+    )
+    inputs = (Input("f", 0.0, "N", "external force on the mass"),)
+    outputs = (
+        Output("x", "m", "position"),
+        Output("v", "m/s", "velocity"),
+        Output("a", "m/s2", "acceleration (reads the current force)", depends_on=("f",)),
+    )
+    states = (State("state", "m, m/s", "position and velocity [x, v]"),)
+    default_experiment = Experiment(0.0, 10.0, 1e-3)
+
+    def initialize(self) -> None:
+        self.state = np.array([self.x0, self.v0], dtype=float)
+        self._integrator = make_integrator(self.solver, self.substeps)
+
+    def _rhs(self, t: float, s: np.ndarray) -> np.ndarray:
+        x, v = s
+        return np.array([v, (self.f - self.c * v - self.k * x) / self.m])
+
+    def update_outputs(self) -> None:
+        x, v = self.state
+        self.x = float(x)
+        self.v = float(v)
+        self.a = (self.f - self.c * v - self.k * x) / self.m
+
+    def advance(self, t: float, h: float) -> None:
+        self.state = self._integrator.integrate(self._rhs, t, self.state, h)
+
+
+def analytic_response(t: np.ndarray, m: float, c: float, k: float, x0: float, v0: float,
+                      force: float = 0.0) -> np.ndarray:
+    """Closed-form position x(t) (m) of an underdamped mass-spring-damper under a constant force.
+
+    Parameters
+    ----------
+    t : ndarray
+        Times (s), measured from the start.
+    m, c, k : float
+        Mass (kg), damping (N s/m), stiffness (N/m); requires ``c**2 < 4 m k``.
+    x0, v0 : float
+        Initial position (m) and velocity (m/s).
+    force : float
+        Constant force (N).
+    """
+    wn = math.sqrt(k / m)
+    zeta = c / (2.0 * math.sqrt(k * m))
+    if zeta >= 1.0:
+        raise ValueError("analytic_response covers the underdamped case (zeta < 1) only")
+    wd = wn * math.sqrt(1.0 - zeta**2)
+    x_eq = force / k
+    a = x0 - x_eq
+    b = (v0 + zeta * wn * a) / wd
+    return x_eq + np.exp(-zeta * wn * t) * (a * np.cos(wd * t) + b * np.sin(wd * t))

@@ -1,0 +1,74 @@
+"""Driving built FMUs through FMPy's low-level API in tests."""
+
+from __future__ import annotations
+
+from contextlib import contextmanager
+from ctypes import c_char_p, c_int, c_void_p
+from pathlib import Path
+from typing import Dict, Iterator, List
+
+import fmpy
+from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+from fmpy.fmi1 import calloc, free
+
+
+class OpenFmu:
+    """An instantiated co-simulation FMU with value references by name and a captured log."""
+
+    def __init__(self, path: Path, instance_name: str = "instance", unzip_dir: str | None = None) -> None:
+        self.description = fmpy.read_model_description(str(path))
+        self.unzip_dir = unzip_dir or fmpy.extract(str(path))
+        self.vr: Dict[str, int] = {v.name: v.valueReference for v in self.description.modelVariables}
+        self.types: Dict[str, str] = {v.name: v.type for v in self.description.modelVariables}
+        self.log: List[str] = []
+        self._callbacks = fmi2CallbackFunctions()
+        self._callbacks.logger = fmi2CallbackLoggerTYPE(self._logger)
+        self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        self.fmu = FMU2Slave(guid=self.description.guid, unzipDirectory=self.unzip_dir,
+                             modelIdentifier=self.description.coSimulation.modelIdentifier,
+                             instanceName=instance_name)
+        self.fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
+
+    def _logger(self, component: c_void_p, instance: c_char_p, status: c_int, category: c_char_p,
+                message: c_char_p) -> None:
+        self.log.append(message.decode("utf-8", "replace"))
+
+    def initialize(self, start_time: float = 0.0, **values: float) -> None:
+        self.fmu.setupExperiment(startTime=start_time)
+        self.fmu.enterInitializationMode()
+        self.set(**values)
+        self.fmu.exitInitializationMode()
+
+    def set(self, **values) -> None:
+        for name, value in values.items():
+            kind = self.types[name]
+            if kind == "Real":
+                self.fmu.setReal([self.vr[name]], [float(value)])
+            elif kind == "Integer":
+                self.fmu.setInteger([self.vr[name]], [int(value)])
+            elif kind == "Boolean":
+                self.fmu.setBoolean([self.vr[name]], [bool(value)])
+            else:
+                self.fmu.setString([self.vr[name]], [str(value)])
+
+    def get(self, *names: str) -> List[float]:
+        return self.fmu.getReal([self.vr[n] for n in names])
+
+    def close(self) -> None:
+        self.fmu.terminate()
+        self.fmu.freeInstance()
+
+
+@contextmanager
+def open_fmu(path: Path, instance_name: str = "instance", unzip_dir: str | None = None) -> Iterator[OpenFmu]:
+    """Instantiate ``path``; the instance is terminated and freed on exit."""
+    handle = OpenFmu(path, instance_name, unzip_dir)
+    try:
+        yield handle
+    finally:
+        try:
+            handle.close()
+        except Exception:
+            pass
