@@ -1,23 +1,31 @@
-"""Shared fixtures: the FMUs are built once (per machine, guarded by a file lock for xdist)."""
+"""Shared fixtures: FMUs are built on first use (per machine, guarded by a file lock for xdist)."""
 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Dict
+from typing import Callable, Dict
 
 import pytest
 
 from ftc_fmu.fmi.build import available_scripts, ensure_built
 
-
-@pytest.fixture(scope="session")
-def built_fmus() -> Dict[str, Path]:
-    """Every FMU in ``fmus/``, built (or reused if up to date), by name."""
-    names = list(available_scripts())
-    return dict(zip(names, ensure_built(names)))
+#: The folder with the specs' reference traces (CI has ../shared beside the checkout).
+REFERENCE_DIR = Path(__file__).resolve().parents[2] / "shared" / "reference"
 
 
 @pytest.fixture(scope="session")
-def fmu(built_fmus):
-    """Look up one built FMU's path by name."""
-    return built_fmus.__getitem__
+def fmu() -> Callable[[str], Path]:
+    """``fmu("name")`` builds FMU ``name`` if it is missing or out of date and returns its path."""
+    cache: Dict[str, Path] = {}
+
+    def get(name: str) -> Path:
+        if name not in cache:
+            cache[name] = ensure_built([name])[0]
+        return cache[name]
+    return get
+
+
+@pytest.fixture(scope="session")
+def built_fmus(fmu) -> Dict[str, Path]:
+    """Every FMU in ``fmus/``, built, by name."""
+    return {name: fmu(name) for name in available_scripts()}
