@@ -1,0 +1,16 @@
+"""ftc-fmu orchestrator: fixed-step co-simulation of FMI 2.0 co-simulation FMUs with FMPy.
+
+Modules, one concept each: ``component`` (one FMU instance, batched ctypes calls), ``system``
+(components, connections, validation), ``scenario`` (TOML files), ``master`` (Gauss-Seidel and
+Jacobi fixed-step algorithms), ``recorder`` (arrays, streamed CSV), ``result``, ``metrics``,
+``plotting``, ``run`` (scenario end to end), ``cli``.
+"""
+
+from .errors import FmuLoadError, ScenarioError, SimulationError
+from .result import Result
+from .run import run_scenario
+from .scenario import load_scenario, parse_scenario
+from .system import System
+
+__all__ = ["System", "Result", "load_scenario", "parse_scenario", "run_scenario", "ScenarioError",
+           "SimulationError", "FmuLoadError"]

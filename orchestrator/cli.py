@@ -1,0 +1,113 @@
+"""``ftc-fmu run`` and ``ftc-fmu demo``: the orchestrator's part of the command line."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+from typing import Any, Dict, Optional
+
+DEMO_SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "demo.toml"
+
+
+def _parse_value(text: str) -> Any:
+    lowered = text.lower()
+    if lowered in ("true", "false"):
+        return lowered == "true"
+    for kind in (int, float):
+        try:
+            return kind(text)
+        except ValueError:
+            pass
+    return text
+
+
+def _overrides(items) -> Dict[str, Any]:
+    from .errors import ScenarioError
+
+    overrides = {}
+    for item in items or []:
+        key, sep, value = item.partition("=")
+        if not sep or "." not in key:
+            raise ScenarioError(f"--set {item!r}: expected component.parameter=value")
+        overrides[key.strip()] = _parse_value(value.strip())
+    return overrides
+
+
+class _Progress:
+    """A tqdm bar that appears only for runs longer than a second."""
+
+    def __init__(self, label: str) -> None:
+        self.label = label
+        self.bar = None
+        self.started = time.perf_counter()
+
+    def __call__(self, done: int, total: int) -> None:
+        if self.bar is None:
+            if time.perf_counter() - self.started < 1.0 and done < total:
+                return
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, desc=self.label, unit="step", file=sys.stderr, leave=False)
+        self.bar.n = done
+        self.bar.refresh()
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def run_command(scenario: Path, out: Optional[Path], stop: Optional[float], step: Optional[float],
+                sets, timeout: Optional[float], plots: bool = True) -> int:
+    """Run one scenario from the command line; returns the exit code."""
+    from .errors import SimulationError
+    from .run import run_scenario
+
+    progress = _Progress(scenario.stem)
+    try:
+        result = run_scenario(scenario, out=out, stop=stop, step=step, overrides=_overrides(sets),
+                              timeout=timeout, progress=progress, plots=plots)
+    except SimulationError as error:
+        progress.close()
+        print(f"ftc-fmu run: the run stopped early: {error}", file=sys.stderr)
+        if error.result is not None:
+            print(f"ftc-fmu run: {len(error.result.time)} recorded points up to t = {error.time:.9g} s were "
+                  f"written", file=sys.stderr)
+        return 1
+    progress.close()
+    info = result.info
+    print(f"{scenario}: {info['steps']} steps of {info['step']:g} s ({info['algorithm']}) in "
+          f"{info['wall_time']:.2f} s -> {info.get('output_folder')}")
+    for name, value in result.metrics.items():
+        print(f"  {name} = {value}")
+    return 0
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    return run_command(args.scenario, args.out, args.stop, args.step, args.set, args.timeout, not args.no_plots)
+
+
+def _cmd_demo(args: argparse.Namespace) -> int:
+    from ftc_fmu.fmi.build import ensure_built
+
+    print("building the FMUs that are missing or out of date ...")
+    ensure_built()
+    return run_command(DEMO_SCENARIO, args.out or Path("results/demo"), None, None, [], None)
+
+
+def add_subcommands(sub) -> None:
+    """Add ``run`` and ``demo`` to the ``ftc-fmu`` parser."""
+    p = sub.add_parser("run", help="run a scenario file: CSV, PNG figures and summary.json")
+    p.add_argument("scenario", type=Path, help="scenario TOML file")
+    p.add_argument("--out", type=Path, default=None, help="output folder (default: the scenario's output.folder)")
+    p.add_argument("--stop", type=float, default=None, help="override the stop time (s)")
+    p.add_argument("--step", type=float, default=None, help="override the base communication step (s)")
+    p.add_argument("--set", action="append", metavar="COMP.PARAM=VALUE", help="override a parameter (repeatable)")
+    p.add_argument("--timeout", type=float, default=None, help="wall-clock limit (s); stops cleanly between steps")
+    p.add_argument("--no-plots", action="store_true", help="write no PNG figures")
+    p.set_defaults(handler=_cmd_run)
+
+    p = sub.add_parser("demo", help="build missing FMUs and run the default closed loop")
+    p.add_argument("--out", type=Path, default=None, help="output folder (default: results/demo)")
+    p.set_defaults(handler=_cmd_demo)

@@ -1,0 +1,261 @@
+"""One FMI 2.0 co-simulation FMU instance, loaded with FMPy, with batched typed access.
+
+``Component`` resolves value references once and calls the FMU's C functions directly through
+ctypes with preallocated arrays, so the master's hot loop does no per-step lookups or
+allocations. Log messages of the FMU are captured and attached to errors.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import math
+import threading
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Dict, List, Optional, Sequence, Tuple
+
+from .errors import FmuLoadError, ScenarioError
+
+#: FMI 2.0 status codes
+OK, WARNING, DISCARD, ERROR, FATAL = range(5)
+STATUS_NAMES = ("ok", "warning", "discard", "error", "fatal")
+
+_EXTRACTED: Dict[Tuple[str, float], str] = {}
+_EXTRACT_LOCK = threading.Lock()
+
+
+@dataclass(frozen=True)
+class Variable:
+    """What the orchestrator needs to know of one model variable."""
+
+    name: str
+    value_reference: int
+    type: str  # Real, Integer, Boolean, String, Enumeration
+    causality: str
+    variability: str
+    unit: str
+    start: Any
+    min: Optional[float]
+    max: Optional[float]
+    description: str
+    #: for outputs: names of the inputs it depends on directly (None: depends on every input)
+    dependencies: Optional[Tuple[str, ...]] = None
+
+
+def _extract(path: Path) -> str:
+    """Extract ``path`` once per process (keyed by path and modification time)."""
+    import fmpy
+
+    key = (str(path.resolve()), path.stat().st_mtime)
+    with _EXTRACT_LOCK:
+        if key not in _EXTRACTED:
+            _EXTRACTED[key] = fmpy.extract(str(path))
+        return _EXTRACTED[key]
+
+
+class FmuDescription:
+    """The model description of an FMU file, checked for FMI 2.0 co-simulation on this platform."""
+
+    def __init__(self, path: Path, source: Optional[str] = None, entry: Optional[str] = None) -> None:
+        import fmpy
+        from fmpy import platform as this_platform
+
+        self.path = Path(path)
+        where = dict(source=source, entry=entry)
+        if not self.path.is_file():
+            raise FmuLoadError(f"FMU file {self.path} does not exist", **where)
+        if not zipfile.is_zipfile(self.path):
+            raise FmuLoadError(f"{self.path} is not an FMU: it is not a zip archive", **where)
+        try:
+            with zipfile.ZipFile(self.path) as archive:
+                names = archive.namelist()
+        except zipfile.BadZipFile as exc:
+            raise FmuLoadError(f"{self.path} is a corrupt zip archive: {exc}", **where) from None
+        if "modelDescription.xml" not in names:
+            raise FmuLoadError(f"{self.path} is not an FMU: it has no modelDescription.xml", **where)
+        try:
+            md = fmpy.read_model_description(str(self.path))
+        except Exception as exc:
+            raise FmuLoadError(f"{self.path}: modelDescription.xml cannot be read: {exc}", **where) from None
+        if not str(md.fmiVersion).startswith("2."):
+            raise FmuLoadError(f"{self.path} is an FMI {md.fmiVersion} FMU; only FMI 2.0 co-simulation FMUs "
+                               f"can be orchestrated", **where)
+        if md.coSimulation is None:
+            raise FmuLoadError(f"{self.path} is a Model Exchange-only FMU; a co-simulation FMU is needed", **where)
+        self.model_description = md
+        self.model_identifier = md.coSimulation.modelIdentifier
+        platforms = fmpy.supported_platforms(str(self.path))
+        if this_platform not in platforms:
+            raise FmuLoadError(f"{self.path} has binaries for {', '.join(platforms) or 'no platform'} only; "
+                               f"this machine needs {this_platform}", **where)
+        self.can_get_set_state = bool(md.coSimulation.canGetAndSetFMUstate)
+        self.variables: Dict[str, Variable] = {}
+        inputs = [v.name for v in md.modelVariables if v.causality == "input"]
+        deps: Dict[str, Optional[Tuple[str, ...]]] = {}
+        for unknown in md.outputs:
+            if unknown.dependencies is None:
+                deps[unknown.variable.name] = None
+            else:
+                deps[unknown.variable.name] = tuple(d.name for d in unknown.dependencies if d.causality == "input")
+        for v in md.modelVariables:
+            dependencies = None
+            if v.causality == "output":
+                dependencies = deps.get(v.name)
+                if dependencies is None:  # no dependencies attribute: depends on every input
+                    dependencies = tuple(inputs)
+            self.variables[v.name] = Variable(
+                name=v.name, value_reference=v.valueReference, type=v.type, causality=v.causality,
+                variability=v.variability, unit=(v.unit or (v.declaredType.unit if v.declaredType else None) or ""),
+                start=v.start, min=_number(v.min), max=_number(v.max), description=v.description or "",
+                dependencies=dependencies)
+        experiment = md.defaultExperiment
+        self.default_step = _number(experiment.stepSize) if experiment else None
+        self.default_stop = _number(experiment.stopTime) if experiment else None
+
+    def names(self, causality: str) -> List[str]:
+        """Variable names with ``causality`` (input, output, parameter, ...), in file order."""
+        return [v.name for v in self.variables.values() if v.causality == causality]
+
+
+def _number(value: Any) -> Optional[float]:
+    if value is None:
+        return None
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        return None
+
+
+class Component:
+    """An instantiated FMU: FMPy's ``FMU2Slave`` plus raw batched calls and a captured log.
+
+    Parameters
+    ----------
+    name : str
+        The component's name in the system.
+    description : FmuDescription
+        The FMU's checked model description.
+    """
+
+    def __init__(self, name: str, description: FmuDescription) -> None:
+        from fmpy.fmi1 import calloc, free
+        from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                               fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+
+        self.name = name
+        self.description = description
+        self.variables = description.variables
+        self.log: List[Tuple[int, str]] = []
+        self._callbacks = fmi2CallbackFunctions()
+        self._callbacks.logger = fmi2CallbackLoggerTYPE(self._on_log)
+        self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        self.fmu = FMU2Slave(guid=description.model_description.guid,
+                             unzipDirectory=_extract(description.path),
+                             modelIdentifier=description.model_identifier, instanceName=name)
+        self.fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
+        self.handle = self.fmu.component
+        dll = self.fmu.dll
+        self.raw_get_real = getattr(dll, "fmi2GetReal")
+        self.raw_set_real = getattr(dll, "fmi2SetReal")
+        self.raw_get_integer = getattr(dll, "fmi2GetInteger")
+        self.raw_set_integer = getattr(dll, "fmi2SetInteger")
+        self.raw_get_boolean = getattr(dll, "fmi2GetBoolean")
+        self.raw_set_boolean = getattr(dll, "fmi2SetBoolean")
+        self.raw_do_step = getattr(dll, "fmi2DoStep")
+        self.terminated = False
+
+    # ------------------------------------------------------------------ log
+    def _on_log(self, component, instance, status, category, message) -> None:
+        text = message.decode("utf-8", "replace") if message else ""
+        self.log.append((int(status), text))
+
+    def errors_since(self, mark: int) -> List[str]:
+        """Log messages of status error or fatal logged after position ``mark`` of the log."""
+        return [text for status, text in self.log[mark:] if status >= ERROR]
+
+    def last_messages(self, count: int = 3) -> str:
+        """The last ``count`` log messages (any status), joined."""
+        return " | ".join(text for _, text in self.log[-count:])
+
+    # ------------------------------------------------------------------ typed scalar access (setup only)
+    def set_value(self, name: str, value: Any) -> None:
+        """Set variable ``name`` (any type) through FMPy; used at setup, not in the hot loop."""
+        variable = self.variables[name]
+        vr = [variable.value_reference]
+        if variable.type == "Real":
+            self.fmu.setReal(vr, [float(value)])
+        elif variable.type in ("Integer", "Enumeration"):
+            self.fmu.setInteger(vr, [int(value)])
+        elif variable.type == "Boolean":
+            self.fmu.setBoolean(vr, [bool(value)])
+        else:
+            self.fmu.setString(vr, [str(value)])
+
+    def get_value(self, name: str) -> Any:
+        """Read variable ``name`` (any type) through FMPy."""
+        variable = self.variables[name]
+        vr = [variable.value_reference]
+        if variable.type == "Real":
+            return self.fmu.getReal(vr)[0]
+        if variable.type in ("Integer", "Enumeration"):
+            return self.fmu.getInteger(vr)[0]
+        if variable.type == "Boolean":
+            return bool(self.fmu.getBoolean(vr)[0])
+        value = self.fmu.getString(vr)[0]
+        return value.decode("utf-8") if isinstance(value, bytes) else value
+
+    # ------------------------------------------------------------------ lifecycle
+    def initialize(self, start_time: float, stop_time: float, values: Dict[str, Any],
+                   source: Optional[str] = None) -> None:
+        """setupExperiment, enterInitializationMode, set ``values``, exitInitializationMode.
+
+        Raises :class:`ScenarioError` if the FMU refuses a value (status or logged error).
+        """
+        from fmpy.fmi1 import FMICallException
+
+        mark = len(self.log)
+        try:
+            self.fmu.setupExperiment(startTime=start_time, stopTime=stop_time)
+            self.fmu.enterInitializationMode()
+            for name, value in values.items():
+                try:
+                    self.set_value(name, value)
+                except FMICallException:
+                    raise ScenarioError(f"{self.name}.{name} = {value!r} was refused by the FMU: "
+                                        f"{self.last_messages(1)}", source, f"components.{self.name}") from None
+                errors = self.errors_since(mark)
+                if errors:
+                    raise ScenarioError(f"{self.name}.{name} = {value!r} was refused by the FMU: {errors[-1]}",
+                                        source, f"components.{self.name}")
+            self.fmu.exitInitializationMode()
+        except FMICallException as exc:
+            raise ScenarioError(f"{self.name} failed to initialize ({exc}): {self.last_messages()}", source,
+                                f"components.{self.name}") from None
+        errors = self.errors_since(mark)
+        if errors:
+            raise ScenarioError(f"{self.name} failed to initialize: {errors[-1]}", source, f"components.{self.name}")
+
+    def reset(self) -> None:
+        """fmi2Reset: back to the instantiated state, ready for :meth:`initialize` again."""
+        self.fmu.reset()
+        self.log.clear()
+
+    def close(self) -> None:
+        """Terminate and free the instance (errors while closing are ignored)."""
+        if self.terminated:
+            return
+        self.terminated = True
+        try:
+            self.fmu.terminate()
+        except Exception:
+            pass
+        try:
+            self.fmu.freeInstance()
+        except Exception:
+            pass
+
+
+def is_finite(value: float) -> bool:
+    return math.isfinite(value)

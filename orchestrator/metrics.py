@@ -1,0 +1,114 @@
+"""Metrics of recorded signals: RMS and peak errors, settling time, constraint violations.
+
+Every function takes numpy arrays (time in s, signals in their own units) and an optional
+``after`` time (s) from which the metric is computed.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Dict, Optional, Union
+
+import numpy as np
+
+from .errors import ScenarioError
+
+Bound = Union[float, np.ndarray, None]
+
+
+def _window(time: np.ndarray, after: Optional[float], before: Optional[float] = None) -> np.ndarray:
+    mask = np.ones_like(time, dtype=bool)
+    if after is not None:
+        mask &= time >= after - 1e-12
+    if before is not None:
+        mask &= time <= before + 1e-12
+    return mask
+
+
+def rms(time: np.ndarray, signal: np.ndarray, after: Optional[float] = None, before: Optional[float] = None) -> float:
+    """Root mean square of ``signal`` over the recorded points in ``[after, before]``."""
+    mask = _window(time, after, before)
+    return float(np.sqrt(np.mean(np.square(signal[mask]))))
+
+
+def max_abs(time: np.ndarray, signal: np.ndarray, after: Optional[float] = None, before: Optional[float] = None) -> float:
+    """Peak ``|signal|`` over ``[after, before]`` (e.g. peak control effort)."""
+    mask = _window(time, after, before)
+    return float(np.max(np.abs(signal[mask])))
+
+
+def rms_error(time, signal, reference, after=None, before=None) -> float:
+    """RMS of ``signal - reference``."""
+    return rms(time, np.asarray(signal) - np.asarray(reference), after, before)
+
+
+def max_error(time, signal, reference, after=None, before=None) -> float:
+    """Peak ``|signal - reference|``."""
+    return max_abs(time, np.asarray(signal) - np.asarray(reference), after, before)
+
+
+def settling_time(time: np.ndarray, signal: np.ndarray, band: float, target: float = 0.0) -> float:
+    """First time after which ``|signal - target| <= band`` holds until the end (s); ``inf`` if never."""
+    outside = np.flatnonzero(np.abs(np.asarray(signal) - target) > band)
+    if outside.size == 0:
+        return float(time[0])
+    if outside[-1] == len(time) - 1:
+        return float("inf")
+    return float(time[outside[-1] + 1])
+
+
+def violations(time: np.ndarray, signal: np.ndarray, lower: Bound = None, upper: Bound = None) -> Dict[str, Any]:
+    """Constraint check ``lower <= signal <= upper`` (bounds: numbers or arrays like the signal).
+
+    Returns the number of violating points, the first violation time (s, or None) and the worst
+    excess beyond a bound.
+    """
+    signal = np.asarray(signal)
+    excess = np.zeros_like(signal)
+    if upper is not None:
+        excess = np.maximum(excess, signal - upper)
+    if lower is not None:
+        excess = np.maximum(excess, np.asarray(lower) - signal)
+    bad = np.flatnonzero(excess > 0)
+    return {"count": int(bad.size), "first_time": float(time[bad[0]]) if bad.size else None,
+            "worst_excess": float(excess.max()) if bad.size else 0.0}
+
+
+KINDS = ("rms", "max_abs", "rms_error", "max_error", "settling_time", "violations")
+
+
+def evaluate(definition: Dict[str, Any], result, name: str = "", source: str = "") -> Any:
+    """Compute the metric ``definition`` (a scenario's ``[metrics]`` entry) on ``result``."""
+    entry = f"metrics.{name}"
+    kind = definition.get("kind")
+    if kind not in KINDS:
+        raise ScenarioError(f"kind = {kind!r} is not allowed: expected one of {', '.join(KINDS)}", source, entry)
+
+    def signal(key: str, required: bool = True):
+        value = definition.get(key)
+        if value is None:
+            if required:
+                raise ScenarioError(f"the metric needs {key} = 'component.variable'", source, entry)
+            return None
+        if isinstance(value, (int, float)):
+            return float(value)
+        if value not in result.signals:
+            raise ScenarioError(f"{key} = {value!r} is not a recorded signal", source, entry)
+        return result[value]
+
+    time = result.time
+    after, before = definition.get("after"), definition.get("before")
+    if kind == "rms":
+        return rms(time, signal("signal"), after, before)
+    if kind == "max_abs":
+        return max_abs(time, signal("signal"), after, before)
+    if kind in ("rms_error", "max_error"):
+        function = rms_error if kind == "rms_error" else max_error
+        return function(time, signal("signal"), signal("reference"), after, before)
+    if kind == "settling_time":
+        if "band" not in definition:
+            raise ScenarioError("a settling_time metric needs band = <number>", source, entry)
+        return settling_time(time, signal("signal"), float(definition["band"]), float(definition.get("target", 0.0)))
+    mask = _window(time, after, before)
+    lower, upper = signal("lower", False), signal("upper", False)
+    pick = lambda b: b[mask] if isinstance(b, np.ndarray) else b
+    return violations(time[mask], signal("signal")[mask], pick(lower), pick(upper))

@@ -1,0 +1,55 @@
+"""PNG figures of results with matplotlib (Agg backend, no screen needed)."""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from pathlib import Path
+from typing import Any, Dict, List, Sequence
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _label(result, signals: Sequence[str]) -> str:
+    units = sorted({result.units.get(s, "") for s in signals} - {""})
+    return f"[{', '.join(units)}]" if units else ""
+
+
+def plot_panels(result, path: Path, panels: List[Dict[str, Any]], title: str = "") -> Path:
+    """One axis per panel; a panel is ``{"signals": [...], "ylabel": "..."}``; shared time axis."""
+    plt = _pyplot()
+    figure, axes = plt.subplots(len(panels), 1, sharex=True, squeeze=False,
+                                figsize=(9, 2.2 + 2.0 * len(panels)))
+    for axis, panel in zip(axes[:, 0], panels):
+        signals = panel.get("signals", [])
+        for signal in signals:
+            axis.plot(result.time, result[signal], label=signal, linewidth=1.0)
+        axis.set_ylabel(panel.get("ylabel") or _label(result, signals))
+        if panel.get("title"):
+            axis.set_title(panel["title"], fontsize=9)
+        axis.grid(True, alpha=0.3)
+        axis.legend(fontsize=7, loc="best")
+    axes[-1, 0].set_xlabel("time [s]")
+    if title:
+        figure.suptitle(title)
+    figure.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    figure.savefig(path, dpi=110)
+    plt.close(figure)
+    return path
+
+
+def plot_groups(result, path: Path, signals: Sequence[str], title: str = "") -> Path:
+    """One panel per component, with all of that component's signals."""
+    groups: "OrderedDict[str, List[str]]" = OrderedDict()
+    for signal in signals:
+        groups.setdefault(signal.split(".", 1)[0], []).append(signal)
+    panels = [{"signals": members, "title": component, "ylabel": _label(result, members)}
+              for component, members in groups.items()]
+    return plot_panels(result, path, panels, title)

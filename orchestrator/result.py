@@ -1,0 +1,105 @@
+"""The result of a co-simulation: time, recorded signals with units, run information."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any, Dict, List, Optional
+
+import numpy as np
+
+from .recorder import csv_header
+
+
+class Result:
+    """Recorded signals of one run.
+
+    ``result["plant.x"]`` is a numpy array aligned with ``result.time``; ``result.info`` holds
+    the algorithm, step, number of steps, wall time, status ("completed", "fmu_error",
+    "non_finite", "timeout", "algebraic_loop") and the stop message.
+    """
+
+    def __init__(self, time: np.ndarray, signals: Dict[str, np.ndarray], units: Optional[Dict[str, str]] = None,
+                 info: Optional[Dict[str, Any]] = None) -> None:
+        self.time = np.asarray(time)
+        self._signals = dict(signals)
+        self.units = dict(units or {})
+        self.info = dict(info or {})
+        self.metrics: Dict[str, Any] = {}
+
+    @property
+    def signals(self) -> List[str]:
+        """Names of the recorded signals."""
+        return list(self._signals)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        if name == "time":
+            return self.time
+        try:
+            return self._signals[name]
+        except KeyError:
+            import difflib
+
+            close = difflib.get_close_matches(name, self._signals, n=1)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            raise KeyError(f"{name!r} was not recorded{hint}") from None
+
+    def __contains__(self, name: str) -> bool:
+        return name == "time" or name in self._signals
+
+    def __len__(self) -> int:
+        return len(self.time)
+
+    @property
+    def completed(self) -> bool:
+        return self.info.get("status", "completed") == "completed"
+
+    def to_csv(self, path: Path, signals: Optional[List[str]] = None) -> Path:
+        """Write ``time`` and the signals (default: all) as CSV: time first, quoted names."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        names = signals or self.signals
+        data = np.column_stack([self.time] + [self[n] for n in names]) if len(self.time) else np.empty((0, 1 + len(names)))
+        with open(path, "w", newline="") as stream:
+            stream.write(csv_header(names) + "\n")
+            np.savetxt(stream, data, delimiter=",", fmt="%.17g")
+        return path
+
+    @classmethod
+    def from_csv(cls, path: Path) -> "Result":
+        """Read a CSV written by :meth:`to_csv` (or streamed by a run)."""
+        path = Path(path)
+        with open(path) as stream:
+            header = [h.strip().strip('"') for h in stream.readline().strip().split(",")]
+        data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+        if data.size == 0:
+            data = np.empty((0, len(header)))
+        return cls(data[:, 0], {name: data[:, i] for i, name in enumerate(header) if i > 0})
+
+    def summary(self) -> Dict[str, Any]:
+        """Run information and metrics, JSON-serialisable."""
+        return {**self.info, "metrics": self.metrics, "recorded_points": len(self.time),
+                "signals": self.signals}
+
+    def write_summary(self, path: Path) -> Path:
+        """Write :meth:`summary` as JSON."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(self.summary(), indent=2, default=_jsonable))
+        return path
+
+    def plot(self, path: Path, signals: Optional[List[str]] = None, title: str = "") -> Path:
+        """PNG with one panel per component (signal group), units in the axis labels."""
+        from .plotting import plot_groups
+
+        return plot_groups(self, Path(path), signals or self.signals, title)
+
+
+def _jsonable(value: Any) -> Any:
+    if isinstance(value, (np.floating, np.integer)):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, Path):
+        return str(value)
+    return str(value)

@@ -1,0 +1,313 @@
+"""A co-simulation system: components (FMUs), connections, experiment, recording, outputs.
+
+Build one in Python::
+
+    from orchestrator import System
+    system = System(stop=10.0, step=1e-3)
+    system.add("plant", "mass_spring_damper", parameters={"k": 4.0})
+    system.add("ctrl", "pid_controller", parameters={"kp": 20.0})
+    system.add("ref", "signal_source", parameters={"shape": "step", "t_start": 1.0})
+    system.connect("ref.y", "ctrl.r")
+    system.connect("plant.x", "ctrl.y")
+    system.connect("ctrl.u", "plant.f")
+    result = system.run()
+
+or from a TOML scenario file (:mod:`orchestrator.scenario`). :meth:`System.validate` checks
+everything before anything runs and raises :class:`ScenarioError` naming the file and entry.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
+
+from .component import FmuDescription
+from .errors import ScenarioError
+
+ALGORITHMS = ("gauss-seidel", "jacobi")
+LOOP_SOLVERS = ("error", "fixed-point")
+_THROUGH = re.compile(r"^([A-Za-z_][\w]*)(?:\[(\d+)\])?$")
+
+
+def _hint(name: str, candidates: Sequence[str]) -> str:
+    close = difflib.get_close_matches(name, list(candidates), n=1)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+@dataclass
+class ComponentSpec:
+    """One component of a system: an FMU with parameter and input start values."""
+
+    name: str
+    fmu: str
+    parameters: Dict[str, Any] = field(default_factory=dict)
+    start: Dict[str, Any] = field(default_factory=dict)
+    rate: int = 1
+    entry: str = ""
+
+
+@dataclass
+class ConnectionSpec:
+    """output -> input, as ``("comp", "var")`` pairs."""
+
+    source: Tuple[str, str]
+    target: Tuple[str, str]
+    entry: str = ""
+
+
+@dataclass
+class FigureSpec:
+    """A figure of the figure set: ``name``.png with one axis per panel (list of signals)."""
+
+    name: str
+    title: str = ""
+    panels: List[Dict[str, Any]] = field(default_factory=list)
+
+
+class System:
+    """Components, connections and the experiment of one co-simulation.
+
+    Parameters
+    ----------
+    start, stop, step : float
+        Experiment start and stop time and base communication step (s).
+    algorithm : str
+        ``"gauss-seidel"`` (default) or ``"jacobi"``.
+    loop_solver : str
+        ``"error"`` (default: an algebraic loop is reported) or ``"fixed-point"`` (iterate the
+        loop's set/get at each communication point until it converges).
+    source : str
+        Where the description came from, used in error messages (a file path or ``"<python>"``).
+    base_dir : Path, optional
+        Folder against which relative FMU paths are resolved (the scenario file's folder).
+    """
+
+    def __init__(self, start: float = 0.0, stop: float = 1.0, step: float = 1e-3,
+                 algorithm: str = "gauss-seidel", loop_solver: str = "error", source: str = "<python>",
+                 base_dir: Optional[Path] = None) -> None:
+        self.start = start
+        self.stop = stop
+        self.step = step
+        self.algorithm = algorithm
+        self.loop_solver = loop_solver
+        self.loop_tolerance = 1e-10
+        self.loop_max_iterations = 50
+        self.source = source
+        self.base_dir = Path(base_dir) if base_dir else Path.cwd()
+        self.components: Dict[str, ComponentSpec] = {}
+        self.connections: List[ConnectionSpec] = []
+        self.record: Optional[List[str]] = None
+        self.decimation = 1
+        self.output_folder: Optional[Path] = None
+        self.figures: List[FigureSpec] = []
+        self.metrics: Dict[str, Dict[str, Any]] = {}
+        self.allow_nonfinite = False
+        self._descriptions: Dict[str, FmuDescription] = {}
+
+    # ------------------------------------------------------------------ building
+    def add(self, name: str, fmu: Union[str, Path], parameters: Optional[Dict[str, Any]] = None,
+            start: Optional[Dict[str, Any]] = None, rate: int = 1, entry: str = "") -> ComponentSpec:
+        """Add a component from an FMU path or the name of one of our FMUs (``ftc-fmu list``)."""
+        entry = entry or f"components.{name}"
+        if not isinstance(name, str) or not re.match(r"^[A-Za-z_][\w]*$", name):
+            raise ScenarioError(f"component name {name!r} is not allowed: use letters, digits and _",
+                                self.source, entry)
+        if name in self.components:
+            raise ScenarioError(f"component {name!r} is defined twice", self.source, entry)
+        spec = ComponentSpec(name, str(fmu), dict(parameters or {}), dict(start or {}), rate, entry)
+        self.components[name] = spec
+        return spec
+
+    def connect(self, source: str, target: str, through: Optional[str] = None, entry: str = "") -> None:
+        """Connect output ``source`` ("comp.var") to input ``target``.
+
+        ``through="fault"`` (or ``"fault[2]"``) places a fault component on the line:
+        ``source -> fault.u_1`` and ``fault.y_1 -> target`` (channel 2: ``u_2``/``y_2``).
+        """
+        entry = entry or f"connections[{len(self.connections)}]"
+        src = self._split(source, f"{entry}.from")
+        dst = self._split(target, f"{entry}.to")
+        if through is None:
+            self.connections.append(ConnectionSpec(src, dst, entry))
+            return
+        match = _THROUGH.match(str(through))
+        if not match:
+            raise ScenarioError(f"through = {through!r} is not allowed: expected a component name, "
+                                f"optionally with a channel, e.g. 'fault' or 'fault[2]'", self.source,
+                                f"{entry}.through")
+        fault, channel = match.group(1), int(match.group(2) or 1)
+        self.connections.append(ConnectionSpec(src, (fault, f"u_{channel}"), f"{entry}.through"))
+        self.connections.append(ConnectionSpec((fault, f"y_{channel}"), dst, f"{entry}.through"))
+
+    def _split(self, signal: str, entry: str) -> Tuple[str, str]:
+        if not isinstance(signal, str) or "." not in signal:
+            raise ScenarioError(f"{signal!r} is not a signal: expected 'component.variable'", self.source, entry)
+        component, variable = signal.split(".", 1)
+        return component, variable
+
+    # ------------------------------------------------------------------ validation
+    def fmu_path(self, spec: ComponentSpec) -> Path:
+        """The FMU file of a component: a path (relative to ``base_dir``) or one of our FMU names."""
+        text = spec.fmu
+        if text.endswith(".fmu") or "/" in text or "\\" in text:
+            path = Path(text)
+            return path if path.is_absolute() else (self.base_dir / path)
+        from ftc_fmu.fmi.build import available_scripts, ensure_built
+
+        names = available_scripts()
+        if text not in names:
+            raise ScenarioError(f"fmu = {text!r} is neither a path to an .fmu file nor one of our FMUs"
+                                f"{_hint(text, names)}; our FMUs: {', '.join(names)}", self.source,
+                                f"{spec.entry}.fmu")
+        return ensure_built([text])[0]
+
+    def description(self, name: str) -> FmuDescription:
+        """The (cached) model description of component ``name``."""
+        if name not in self._descriptions:
+            spec = self.components[name]
+            self._descriptions[name] = FmuDescription(self.fmu_path(spec), self.source, f"{spec.entry}.fmu")
+        return self._descriptions[name]
+
+    def validate(self) -> None:
+        """Check the experiment, every component, value and connection; raise :class:`ScenarioError`."""
+        src = self.source
+        for key in ("start", "stop", "step"):
+            value = getattr(self, key)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise ScenarioError(f"{key} = {value!r} is not allowed: expected a finite number (s)",
+                                    src, f"experiment.{key}")
+        if not self.stop > self.start:
+            raise ScenarioError(f"stop = {self.stop} must be greater than start = {self.start}", src, "experiment.stop")
+        if not self.step > 0:
+            raise ScenarioError(f"step = {self.step} is not allowed: expected a positive number (s)", src,
+                                "experiment.step")
+        n_steps = round((self.stop - self.start) / self.step)
+        if n_steps < 1 or abs(n_steps * self.step - (self.stop - self.start)) > 1e-9 * max(1.0, abs(self.stop)):
+            raise ScenarioError(f"step = {self.step} s does not divide the horizon {self.stop - self.start} s "
+                                f"into a whole number of steps", src, "experiment.step")
+        if self.algorithm not in ALGORITHMS:
+            raise ScenarioError(f"algorithm = {self.algorithm!r} is not allowed: expected one of "
+                                f"{', '.join(ALGORITHMS)}", src, "experiment.algorithm")
+        if self.loop_solver not in LOOP_SOLVERS:
+            raise ScenarioError(f"loop_solver = {self.loop_solver!r} is not allowed: expected one of "
+                                f"{', '.join(LOOP_SOLVERS)}", src, "experiment.loop_solver")
+        if isinstance(self.decimation, bool) or not isinstance(self.decimation, int) or self.decimation < 1:
+            raise ScenarioError(f"decimation = {self.decimation!r} is not allowed: expected an integer >= 1",
+                                src, "output.decimation")
+        if not self.components:
+            raise ScenarioError("the system has no components", src, "components")
+        for name, spec in self.components.items():
+            if isinstance(spec.rate, bool) or not isinstance(spec.rate, int) or spec.rate < 1:
+                raise ScenarioError(f"rate = {spec.rate!r} is not allowed: expected an integer >= 1 "
+                                    f"(base steps per step of this component)", src, f"{spec.entry}.rate")
+            if n_steps % spec.rate:
+                raise ScenarioError(f"rate = {spec.rate} does not divide the {n_steps} base steps of the "
+                                    f"horizon", src, f"{spec.entry}.rate")
+            description = self.description(name)
+            for key, value in spec.parameters.items():
+                self._check_value(name, key, value, ("parameter",), f"{spec.entry}.parameters.{key}")
+            for key, value in spec.start.items():
+                self._check_value(name, key, value, ("input",), f"{spec.entry}.start.{key}")
+        connected: Dict[Tuple[str, str], str] = {}
+        for connection in self.connections:
+            src_var = self._check_signal(connection.source, "output", connection.entry + ".from")
+            dst_var = self._check_signal(connection.target, "input", connection.entry + ".to")
+            if connection.target in connected:
+                raise ScenarioError(f"input {'.'.join(connection.target)} is connected twice (also by "
+                                    f"{connected[connection.target]}); an input takes one source", src,
+                                    connection.entry)
+            connected[connection.target] = connection.entry
+            if _kind(src_var.type) != _kind(dst_var.type):
+                raise ScenarioError(f"type mismatch: {'.'.join(connection.source)} is {src_var.type} but "
+                                    f"{'.'.join(connection.target)} is {dst_var.type}", src, connection.entry)
+            if src_var.type == "String":
+                raise ScenarioError("String connections are not supported", src, connection.entry)
+        for name, spec in self.components.items():
+            for input_name in self.description(name).names("input"):
+                variable = self.description(name).variables[input_name]
+                if (name, input_name) not in connected and input_name not in spec.start and variable.start is None:
+                    raise ScenarioError(f"input {name}.{input_name} is not connected and has no start value; "
+                                        f"connect it or give start = {{ {input_name} = ... }}", src, spec.entry)
+        for signal in self.record or []:
+            component, _, variable = signal.partition(".")
+            self._check_signal((component, variable), None, "output.record")
+        for figure in self.figures:
+            for panel in figure.panels:
+                for signal in panel.get("signals", []):
+                    component, _, variable = str(signal).partition(".")
+                    self._check_signal((component, variable), None, f"figures.{figure.name}")
+
+    def _check_signal(self, signal: Tuple[str, str], causality: Optional[str], entry: str):
+        component, variable = signal
+        if component not in self.components:
+            raise ScenarioError(f"unknown component {component!r}{_hint(component, self.components)}; "
+                                f"components: {', '.join(self.components)}", self.source, entry)
+        variables = self.description(component).variables
+        if variable not in variables:
+            pool = [v for v, d in variables.items() if causality is None or d.causality == causality]
+            raise ScenarioError(f"component {component!r} has no variable {variable!r}{_hint(variable, pool)}; "
+                                f"its {causality or 'variable'}s: {', '.join(pool)}", self.source, entry)
+        found = variables[variable]
+        if causality and found.causality != causality:
+            raise ScenarioError(f"{component}.{variable} is an {found.causality}, not an {causality}: connections "
+                                f"go from an output to an input", self.source, entry)
+        return found
+
+    def _check_value(self, component: str, name: str, value: Any, causalities: Sequence[str], entry: str) -> None:
+        variables = self.description(component).variables
+        pool = [v for v, d in variables.items() if d.causality in causalities]
+        if name not in variables or variables[name].causality not in causalities:
+            raise ScenarioError(f"component {component!r} has no {causalities[0]} {name!r}{_hint(name, pool)}; "
+                                f"its {causalities[0]}s: {', '.join(pool) or 'none'}", self.source, entry)
+        variable = variables[name]
+        kind = variable.type
+        unit = f" {variable.unit}" if variable.unit else ""
+        if kind == "Real":
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise ScenarioError(f"{component}.{name} = {value!r} is not allowed: expected a finite number{unit}",
+                                    self.source, entry)
+        elif kind in ("Integer", "Enumeration"):
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or float(value) != int(value):
+                raise ScenarioError(f"{component}.{name} = {value!r} is not allowed: expected an integer",
+                                    self.source, entry)
+        elif kind == "Boolean":
+            if not isinstance(value, bool):
+                raise ScenarioError(f"{component}.{name} = {value!r} is not allowed: expected true or false",
+                                    self.source, entry)
+        elif not isinstance(value, str):
+            raise ScenarioError(f"{component}.{name} = {value!r} is not allowed: expected a string",
+                                self.source, entry)
+        if kind in ("Real", "Integer"):
+            low, high = variable.min, variable.max
+            if (low is not None and value < low) or (high is not None and value > high):
+                raise ScenarioError(f"{component}.{name} = {value!r}{unit} is out of range: allowed "
+                                    f"[{'-inf' if low is None else f'{low:g}'}, {'inf' if high is None else f'{high:g}'}]"
+                                    f"{unit}", self.source, entry)
+
+    # ------------------------------------------------------------------ running
+    def run(self, progress: Any = None, timeout: Optional[float] = None, stream_csv: Optional[Path] = None):
+        """Validate, instantiate, simulate and return a :class:`~orchestrator.result.Result`.
+
+        Raises
+        ------
+        ScenarioError
+            Before anything runs, if the system is invalid.
+        SimulationError
+            If an FMU fails or the run times out; ``error.result`` holds what was recorded.
+        """
+        from .master import Master
+
+        self.validate()
+        master = Master(self)
+        try:
+            return master.run(progress=progress, timeout=timeout, stream_csv=stream_csv)
+        finally:
+            master.close()
+
+
+def _kind(fmi_type: str) -> str:
+    return {"Integer": "int", "Enumeration": "int", "Boolean": "int"}.get(fmi_type, fmi_type)
