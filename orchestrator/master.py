@@ -69,6 +69,7 @@ class Master:
         self.system = system
         self.components: Dict[str, Component] = {}
         self.loop_iterations: List[int] = []
+        self._runs = 0
         try:
             for name in system.components:
                 self.components[name] = Component(name, system.description(name))
@@ -197,7 +198,16 @@ class Master:
 
     # ------------------------------------------------------------------ run
     def initialize(self) -> None:
+        """Initialize every component with the system's current parameters and start values.
+
+        On a second run of the same master the components are first reset (``fmi2Reset``), so
+        one instance per FMU serves many runs (campaigns) without unzipping or instantiating again.
+        """
         system = self.system
+        if self._runs:
+            for component in self.components.values():
+                component.reset()
+        self._runs += 1
         for name, component in self.components.items():
             spec = system.components[name]
             values = dict(spec.parameters)
@@ -211,6 +221,7 @@ class Master:
 
         system = self.system
         wall_start = _time.perf_counter()
+        self.loop_iterations = []
         self.initialize()
         h = float(system.step)
         t0 = float(system.start)
@@ -227,9 +238,12 @@ class Master:
                 raise ScenarioError(f"cannot record {', '.join(missing)}", system.source, "output.record")
             columns = [names.index(s) for s in record]
         else:
-            columns = list(range(len(names)))
-        recorder = Recorder([names[i] for i in columns], n_steps // system.decimation + 1, stream_csv)
+            order = {f"{c}.{v}": (ci, vi) for ci, (c, comp) in enumerate(self.components.items())
+                     for vi, v in enumerate(comp.variables)}
+            columns = sorted(range(len(names)), key=lambda i: order[names[i]])
         n_real = len(self.real_names)
+        columns = [i for i in columns if i < n_real] + [i for i in columns if i >= n_real]
+        recorder = Recorder([names[i] for i in columns], n_steps // system.decimation + 1, stream_csv)
         real_values, int_values = self.real_values, self.int_values
         real_columns = np.array([i for i in columns if i < n_real], dtype=np.intp)
         int_columns = np.array([i - n_real for i in columns if i >= n_real], dtype=np.intp)

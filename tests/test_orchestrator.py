@@ -236,3 +236,24 @@ def test_demo_runs_end_to_end(tmp_path):
     result = Result.from_csv(tmp_path / "results.csv")
     assert abs(result["plant.x"][-1] - 1.0) < 0.02
     assert (tmp_path / "tracking.png").is_file()
+
+
+def test_one_master_serves_many_runs_with_reset():
+    from orchestrator.master import Master
+
+    system = closed_loop_system(stop=1.0, step_time=0.0)
+    system.validate()
+    master = Master(system)
+    try:
+        first = master.run()
+        system.components["ctrl"].parameters["kp"] = 5.0
+        second = master.run()
+        system.components["ctrl"].parameters["kp"] = PID_GAINS["kp"]
+        third = master.run()
+    finally:
+        master.close()
+    assert np.array_equal(first["plant.x"], third["plant.x"])
+    assert not np.array_equal(first["plant.x"], second["plant.x"])
+    fresh = closed_loop_system(stop=1.0, step_time=0.0)
+    fresh.components["ctrl"].parameters["kp"] = 5.0
+    assert np.array_equal(second["plant.x"], fresh.run()["plant.x"])
