@@ -111,3 +111,18 @@ def add_subcommands(sub) -> None:
     p = sub.add_parser("demo", help="build missing FMUs and run the default closed loop")
     p.add_argument("--out", type=Path, default=None, help="output folder (default: results/demo)")
     p.set_defaults(handler=_cmd_demo)
+
+    import importlib
+
+    for module in _FEATURE_COMMANDS:  # each feature module adds its own subcommands
+        try:
+            feature = importlib.import_module(f"orchestrator.{module}")
+        except ModuleNotFoundError as exc:
+            if exc.name != f"orchestrator.{module}":
+                raise
+            continue
+        feature.add_subcommands(sub)
+
+
+#: Modules of the orchestrator that contribute subcommands through ``add_subcommands(sub)``.
+_FEATURE_COMMANDS = ("interop_cli", "campaign_cli")
