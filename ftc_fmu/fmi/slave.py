@@ -35,7 +35,7 @@ from __future__ import annotations
 
 import pickle
 import sys
-from typing import Any, ClassVar, Dict, Optional
+from typing import Any, ClassVar, Dict, List, Optional
 
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
 from pythonfmu.default_experiment import DefaultExperiment
@@ -91,6 +91,12 @@ class BlockSlave(Fmi2Slave):
         self._outputs_stale = True
         self._needs_reset = False
         self._register_block_variables()
+        self._getters: Dict[type, Dict[int, Any]] = {kind: {} for kind in _VARIABLE_CLASS.values()}
+        self._setters: Dict[type, Dict[int, Any]] = {kind: {} for kind in _VARIABLE_CLASS.values()}
+        for vr, variable in self.vars.items():
+            self._getters[type(variable)][vr] = variable.getter
+            if variable.setter is not None:
+                self._setters[type(variable)][vr] = variable.setter
 
     # ------------------------------------------------------------------ variables
     def _register_block_variables(self) -> None:
@@ -140,25 +146,29 @@ class BlockSlave(Fmi2Slave):
         return lambda: getattr(block, name)
 
     def _parameter_setter(self, name: str):
+        action = f"setting parameter {name!r}"
+
         def set_parameter(value: Any) -> None:
-            if self._guarded(f"setting parameter {name!r}", self.block.set_parameter, name, value):
+            if self._guarded(action, self.block.set_parameter, name, value):
                 self._needs_reset = self._needs_reset or not self._initialized
                 self._outputs_stale = True
         return set_parameter
 
     def _input_setter(self, name: str):
         block = self.block
+        action = f"setting input {name!r}"
 
         def set_input(value: Any) -> None:
-            if self._guarded(f"setting input {name!r}", block.set_input, name, value):
+            if self._guarded(action, block.set_input, name, value):
                 self._outputs_stale = True
         return set_input
 
     def _output_getter(self, name: str):
         block = self.block
+        action = f"evaluating outputs for {name!r}"
 
         def get_output() -> Any:
-            if self._outputs_stale and not self._guarded(f"evaluating outputs for {name!r}", self._evaluate_outputs):
+            if self._outputs_stale and not self._guarded(action, self._evaluate_outputs):
                 return float("nan") if isinstance(getattr(block, name), float) else getattr(block, name)
             return getattr(block, name)
         return get_output
@@ -184,6 +194,56 @@ class BlockSlave(Fmi2Slave):
             self.log(message, Fmi2Status.error)
             self._failure = message
             return False
+
+    # ------------------------------------------------------------------ typed access (the hot path)
+    # pythonfmu's own get_/set_ methods check every variable's type and raise on a bad value
+    # reference (which would become fmi2Fatal). These use per-type tables built once, and refuse
+    # a bad value reference with a logged error instead.
+    def _get(self, kind: type, vrs: List[int], convert, missing: Any) -> List[Any]:
+        getters = self._getters[kind]
+        try:
+            return [convert(getters[vr]()) for vr in vrs]
+        except KeyError as exc:
+            self._refuse(f"reading value reference {exc.args[0]}: it is not a {kind.__name__} variable")
+            return [convert(getters[vr]()) if vr in getters else missing for vr in vrs]
+
+    def _set(self, kind: type, vrs: List[int], values: List[Any]) -> None:
+        setters = self._setters[kind]
+        for vr, value in zip(vrs, values):
+            setter = setters.get(vr)
+            if setter is None:
+                self._refuse(f"setting value reference {vr}: it is not a settable {kind.__name__} variable")
+            else:
+                setter(value)
+
+    def _refuse(self, what: str) -> None:
+        message = f"{self.block.name} (instance {self.instance_name!r}) refused {what}"
+        self.log(message, Fmi2Status.error)
+        self._failure = message
+
+    def get_real(self, vrs: List[int]) -> List[float]:
+        return self._get(Real, vrs, float, float("nan"))
+
+    def get_integer(self, vrs: List[int]) -> List[int]:
+        return self._get(Integer, vrs, int, 0)
+
+    def get_boolean(self, vrs: List[int]) -> List[bool]:
+        return self._get(Boolean, vrs, bool, False)
+
+    def get_string(self, vrs: List[int]) -> List[str]:
+        return self._get(String, vrs, str, "")
+
+    def set_real(self, vrs: List[int], values: List[float]) -> None:
+        self._set(Real, vrs, values)
+
+    def set_integer(self, vrs: List[int], values: List[int]) -> None:
+        self._set(Integer, vrs, values)
+
+    def set_boolean(self, vrs: List[int], values: List[bool]) -> None:
+        self._set(Boolean, vrs, values)
+
+    def set_string(self, vrs: List[int], values: List[str]) -> None:
+        self._set(String, vrs, values)
 
     # ------------------------------------------------------------------ FMI calls
     _initialized = False
