@@ -7,8 +7,10 @@ allocations. Log messages of the FMU are captured and attached to errors.
 
 from __future__ import annotations
 
+import atexit
 import ctypes
 import math
+import shutil
 import threading
 import zipfile
 from dataclasses import dataclass
@@ -44,14 +46,27 @@ class Variable:
 
 
 def _extract(path: Path) -> str:
-    """Extract ``path`` once per process (keyed by path and modification time)."""
+    """Extract ``path`` once per process (keyed by path and modification time).
+
+    The folders are removed when the process exits, so repeated runs leave no temporary folders.
+    """
     import fmpy
 
     key = (str(path.resolve()), path.stat().st_mtime)
     with _EXTRACT_LOCK:
         if key not in _EXTRACTED:
+            if not _EXTRACTED:
+                atexit.register(remove_extracted)
             _EXTRACTED[key] = fmpy.extract(str(path))
         return _EXTRACTED[key]
+
+
+def remove_extracted() -> None:
+    """Delete every folder this process extracted FMUs into."""
+    with _EXTRACT_LOCK:
+        for folder in _EXTRACTED.values():
+            shutil.rmtree(folder, ignore_errors=True)
+        _EXTRACTED.clear()
 
 
 class FmuDescription:
@@ -165,6 +180,8 @@ class Component:
         self.raw_set_boolean = getattr(dll, "fmi2SetBoolean")
         self.raw_do_step = getattr(dll, "fmi2DoStep")
         self.terminated = False
+        #: set when the FMU returned fmi2Fatal: it may not be called again, not even to free it
+        self.fatal = False
 
     # ------------------------------------------------------------------ log
     def _on_log(self, component, instance, status, category, message) -> None:
@@ -244,7 +261,7 @@ class Component:
 
     def close(self) -> None:
         """Terminate and free the instance (errors while closing are ignored)."""
-        if self.terminated:
+        if self.terminated or self.fatal:
             return
         self.terminated = True
         try:

@@ -286,6 +286,7 @@ class Master:
                     raise error
         except _StepFailure as failure:
             component = failure.component
+            component.fatal = failure.status >= 4
             stop_reason = "fmu_error"
             failed_component = component.name
             message = (f"{component.name} failed {failure.what} at t = {t:.9g} s with status "

@@ -71,9 +71,10 @@ class Result:
         path = Path(path)
         with open(path) as stream:
             header = [h.strip().strip('"') for h in stream.readline().strip().split(",")]
-        data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-        if data.size == 0:
-            data = np.empty((0, len(header)))
+            rows = [line for line in stream.read().splitlines() if line.strip()]
+        if rows and len(rows[-1].split(",")) != len(header):
+            rows = rows[:-1]  # a line cut short by a killed writer
+        data = np.loadtxt(rows, delimiter=",", ndmin=2) if rows else np.empty((0, len(header)))
         return cls(data[:, 0], {name: data[:, i] for i, name in enumerate(header) if i > 0})
 
     def summary(self) -> Dict[str, Any]:

@@ -60,6 +60,13 @@ def _pin_module_globals(module_name: str) -> None:
         _MODULE_GLOBALS_PINS.append(module.__dict__)
 
 
+def _drop_repeated_path(resources: Optional[str]) -> None:
+    """pythonfmu inserts the resources folder into ``sys.path`` on every instantiation; keep one."""
+    if resources and sys.path.count(resources) > 1:
+        first = sys.path.index(resources)
+        sys.path[first + 1:] = [p for p in sys.path[first + 1:] if p != resources]
+
+
 class BlockSlave(Fmi2Slave):
     """FMI 2.0 co-simulation slave wrapping one block instance.
 
@@ -79,6 +86,7 @@ class BlockSlave(Fmi2Slave):
 
     def __init__(self, **kwargs: Any) -> None:
         _pin_module_globals(type(self).__module__)
+        _drop_repeated_path(kwargs.get("resources"))
         super().__init__(**kwargs)
         block_class = self.block_class
         self.modelName = self.fmu_name or type(self).__name__
