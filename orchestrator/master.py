@@ -82,11 +82,16 @@ class Master:
     def _build_buffers(self) -> None:
         system = self.system
         self.links: Dict[Tuple[str, str], Tuple[str, str]] = {c.target: c.source for c in system.connections}
+        # Read only what is needed: outputs that feed an input, and the recorded ones.
+        needed = set(self.links.values())
+        if system.record is not None:
+            needed.update(tuple(signal.split(".", 1)) for signal in system.record)
         ports = {}
         for name, component in self.components.items():
             variables = component.variables
             outputs = {v.name: tuple(v.dependencies or ()) for v in variables.values()
-                       if v.causality == "output" and v.type != "String"}
+                       if v.causality == "output" and v.type != "String"
+                       and (system.record is None or (name, v.name) in needed)}
             ports[name] = Ports(tuple(v.name for v in variables.values() if v.causality == "input"), outputs)
         self.ports = ports
         self.loop_mode = False

@@ -56,7 +56,25 @@ class MassSpringDamper(Block):
         self.a = (self.f - self.c * v - self.k * x) / self.m
 
     def advance(self, t: float, h: float) -> None:
-        self.state = self._integrator.integrate(self._rhs, t, self.state, h)
+        if self.solver != "rk4":
+            self.state = self._integrator.integrate(self._rhs, t, self.state, h)
+            return
+        # Classical RK4 on plain floats: with two states, numpy calls (~1 us each) would cost
+        # more than the arithmetic.
+        m, c, k, f = self.m, self.c, self.k, self.f
+        x, v = float(self.state[0]), float(self.state[1])
+        dt = h / self.substeps
+        for _ in range(self.substeps):
+            a1 = (f - c * v - k * x) / m
+            x2, v2 = x + 0.5 * dt * v, v + 0.5 * dt * a1
+            a2 = (f - c * v2 - k * x2) / m
+            x3, v3 = x + 0.5 * dt * v2, v + 0.5 * dt * a2
+            a3 = (f - c * v3 - k * x3) / m
+            x4, v4 = x + dt * v3, v + dt * a3
+            a4 = (f - c * v4 - k * x4) / m
+            x += dt / 6.0 * (v + 2.0 * v2 + 2.0 * v3 + v4)
+            v += dt / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+        self.state = np.array([x, v])
 
 
 def analytic_response(t: np.ndarray, m: float, c: float, k: float, x0: float, v0: float,

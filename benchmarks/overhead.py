@@ -1,0 +1,164 @@
+"""Framework overhead per communication step, against the in-process floor and other masters.
+
+One loop -- reference -> PID controller -> actuator fault (LOE 0.8) -> mass-spring-damper, 10 s
+at 1 ms -- run by:
+
+  (a) the same blocks called directly in Python, no FMI (ftc_fmu.core.BlockDiagram): the floor
+  (b) our orchestrator (Gauss-Seidel, batched ctypes calls)
+  (c) a hand-written FMPy loop with one setReal/getReal per variable (what users write today)
+  (d) libcosim through libcosimpy (if installed)
+  (e) a container FMU of the same loop run by FMPy simulate_fmu (if the container export exists)
+
+Prints the median over repeats of microseconds per macro step and the ratio to (a), all measured
+in this one invocation.  Usage: python benchmarks/overhead.py [--repeats N] [--stop T]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+from pathlib import Path
+from typing import Callable, Dict, Optional
+
+from ftc_fmu.controllers.pid import PID
+from ftc_fmu.core import BlockDiagram
+from ftc_fmu.faults import ActuatorFault1
+from ftc_fmu.fmi.build import ensure_built
+from ftc_fmu.plants.mass_spring_damper import MassSpringDamper
+from ftc_fmu.sources.signal import SignalSource
+from orchestrator import System
+
+STEP = 1e-3
+PARAMETERS = {
+    "ref": ("signal_source", {"shape": "step", "amplitude": 1.0, "t_start": 1.0}),
+    "ctrl": ("pid_controller", {"kp": 20.0, "ki": 10.0, "kd": 2.0, "tf": 0.01}),
+    "fault": ("actuator_fault_1", {"effect_1": "loe", "activation_1": "window", "t_on_1": 2.0, "rho_offset_1": 0.8}),
+    "plant": ("mass_spring_damper", {"x0": 0.0}),
+}
+LINKS = [("ref.y", "ctrl.r"), ("plant.x", "ctrl.y"), ("ctrl.u", "fault.u_1"), ("fault.y_1", "plant.f")]
+
+
+def floor(stop: float) -> None:
+    diagram = BlockDiagram()
+    diagram.add("ref", SignalSource(**PARAMETERS["ref"][1]))
+    diagram.add("ctrl", PID(**PARAMETERS["ctrl"][1]))
+    diagram.add("fault", ActuatorFault1(**PARAMETERS["fault"][1]))
+    diagram.add("plant", MassSpringDamper(**PARAMETERS["plant"][1]))
+    for source, target in LINKS:
+        diagram.connect(source, target)
+    diagram.run(0.0, stop, STEP)
+
+
+def orchestrator(stop: float, record_all: bool = False) -> None:
+    system = System(stop=stop, step=STEP)
+    if not record_all:  # record what the hand-written loop reads
+        system.record = [source for source, _ in LINKS]
+    for name, (fmu, parameters) in PARAMETERS.items():
+        system.add(name, fmu, parameters=parameters)
+    for source, target in LINKS:
+        system.connect(source, target)
+    system.run()
+
+
+def fmpy_loop(stop: float) -> None:
+    import fmpy
+    from fmpy.fmi2 import FMU2Slave
+
+    paths = dict(zip(PARAMETERS, ensure_built([f for f, _ in PARAMETERS.values()])))
+    fmus, vr = {}, {}
+    for name, path in paths.items():
+        description = fmpy.read_model_description(str(path))
+        vr[name] = {v.name: v.valueReference for v in description.modelVariables}
+        fmu = FMU2Slave(guid=description.guid, unzipDirectory=fmpy.extract(str(path)),
+                        modelIdentifier=description.coSimulation.modelIdentifier, instanceName=name)
+        fmu.instantiate()
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
+        for key, value in PARAMETERS[name][1].items():
+            if isinstance(value, str):
+                fmu.setString([vr[name][key]], [value])
+            else:
+                fmu.setReal([vr[name][key]], [float(value)])
+        fmu.exitInitializationMode()
+        fmus[name] = fmu
+    n = int(round(stop / STEP))
+    for k in range(n):
+        t = k * STEP
+        r = fmus["ref"].getReal([vr["ref"]["y"]])[0]
+        x = fmus["plant"].getReal([vr["plant"]["x"]])[0]
+        fmus["ctrl"].setReal([vr["ctrl"]["r"]], [r])
+        fmus["ctrl"].setReal([vr["ctrl"]["y"]], [x])
+        u = fmus["ctrl"].getReal([vr["ctrl"]["u"]])[0]
+        fmus["fault"].setReal([vr["fault"]["u_1"]], [u])
+        uf = fmus["fault"].getReal([vr["fault"]["y_1"]])[0]
+        fmus["plant"].setReal([vr["plant"]["f"]], [uf])
+        for fmu in fmus.values():
+            fmu.doStep(currentCommunicationPoint=t, communicationStepSize=STEP)
+    for fmu in fmus.values():
+        fmu.terminate()
+        fmu.freeInstance()
+
+
+def libcosim_runner() -> Optional[Callable[[float], None]]:
+    try:
+        from orchestrator import libcosim  # written with the interop work
+    except ImportError:
+        return None
+    run = getattr(libcosim, "benchmark_run", None)
+    if run is None:
+        return None
+    return lambda stop: run(PARAMETERS, LINKS, stop, STEP)
+
+
+def container_runner() -> Optional[Callable[[float], None]]:
+    try:
+        from orchestrator import container
+    except ImportError:
+        return None
+    run = getattr(container, "benchmark_run", None)
+    if run is None:
+        return None
+    return lambda stop: run(PARAMETERS, LINKS, stop, STEP)
+
+
+def measure(function: Callable[[float], None], stop: float, repeats: int) -> float:
+    function(min(stop, 0.5))  # warm up: build, extract, import
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        function(stop)
+        times.append(time.perf_counter() - start)
+    return statistics.median(times) / (stop / STEP) * 1e6
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--stop", type=float, default=10.0)
+    args = parser.parse_args()
+    ensure_built([f for f, _ in PARAMETERS.values()])
+    runners: Dict[str, Optional[Callable[[float], None]]] = {
+        "(a) blocks in Python, no FMI (floor)": floor,
+        "(b) ftc-fmu orchestrator": orchestrator,
+        "(b') orchestrator recording every output": lambda stop: orchestrator(stop, record_all=True),
+        "(c) hand-written FMPy loop": fmpy_loop,
+        "(d) libcosim (libcosimpy)": libcosim_runner(),
+        "(e) container FMU + simulate_fmu": container_runner(),
+    }
+    results = {}
+    for label, runner in runners.items():
+        results[label] = None if runner is None else measure(runner, args.stop, args.repeats)
+    base = results["(a) blocks in Python, no FMI (floor)"]
+    print(f"loop: ref -> PID -> actuator fault -> mass-spring-damper, {args.stop:g} s at {STEP:g} s, "
+          f"median of {args.repeats}")
+    print(f"{'runner':40s} {'us/step':>10s} {'ratio to (a)':>13s}")
+    for label, value in results.items():
+        if value is None:
+            print(f"{label:40s} {'n/a':>10s} {'(not available here)':>13s}")
+        else:
+            print(f"{label:40s} {value:10.1f} {value / base:13.2f}")
+
+
+if __name__ == "__main__":
+    main()
