@@ -32,7 +32,10 @@ def _cmd_info(args: argparse.Namespace) -> int:
     experiment = block_class.default_experiment
     print(f"default experiment: {experiment.start_time:g} .. {experiment.stop_time:g} s, "
           f"step {experiment.step_size:g} s")
-    rows = [("parameter", p.name, p.type_name, p.unit, f"{p.default!r}", p.range_text(), p.description)
+    def shorten(text: str, width: int = 48) -> str:
+        return text if len(text) <= width else text[:width - 3] + "..."
+
+    rows = [("parameter", p.name, p.type_name, p.unit, f"{p.default!r}", shorten(p.range_text()), p.description)
             for p in block_class.parameters]
     rows += [("input", i.name, i.type_name, i.unit, f"{i.start!r}", "", i.description) for i in block_class.inputs]
     rows += [("output", o.name, o.type_name, o.unit, "",
