@@ -216,7 +216,7 @@ def test_cli_run_writes_csv_figures_and_summary(tmp_path):
     assert completed.returncode == 0, completed.stderr
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["steps"] == 2000 and summary["status"] == "completed"
-    assert set(summary["metrics"]) == {"rms_error_after_step", "settling_time_2cm", "peak_force"}
+    assert set(summary["metrics"]) == {"rms_error_after_step", "settling_time_2cm", "peak_force", "rms_error_after_fault"}
     assert (tmp_path / "tracking.png").stat().st_size > 10000
     assert len(Result.from_csv(tmp_path / "results.csv").time) == 2001
 
