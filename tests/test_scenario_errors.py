@@ -231,3 +231,9 @@ def test_duplicate_component_names_are_refused():
 def test_missing_scenario_file(tmp_path):
     with pytest.raises(ScenarioError, match="does not exist"):
         load_scenario(tmp_path / "missing.toml")
+
+
+def test_a_type_mismatch_is_refused(tmp_path):
+    text = GOOD.replace('[components.plant]', '[components.fault]\nfmu = "actuator_fault_1"\n\n[components.plant]')
+    text = text.replace('[[connections]]\nfrom = "ctrl.u"\nto = "plant.f"', '[[connections]]\nfrom = "fault.mode_1"\nto = "plant.f"')
+    check(tmp_path, text, "connections[2]", "type mismatch: fault.mode_1 is Integer but plant.f is Real")
