@@ -105,9 +105,16 @@ def evaluate(definition: Dict[str, Any], result, name: str = "", source: str = "
         function = rms_error if kind == "rms_error" else max_error
         return function(time, signal("signal"), signal("reference"), after, before)
     if kind == "settling_time":
-        if "band" not in definition:
-            raise ScenarioError("a settling_time metric needs band = <number>", source, entry)
-        return settling_time(time, signal("signal"), float(definition["band"]), float(definition.get("target", 0.0)))
+        values, target = signal("signal"), float(definition.get("target", 0.0))
+        if "band" in definition:
+            band = float(definition["band"])
+        elif "band_fraction" in definition:  # a band relative to the run's own peak deviation
+            band = max(float(definition["band_fraction"]) * float(np.max(np.abs(values - target))),
+                       float(definition.get("band_floor", 0.0)))
+        else:
+            raise ScenarioError("a settling_time metric needs band = <number> or band_fraction = <number> "
+                                "(of the peak |signal - target|, optionally with band_floor)", source, entry)
+        return settling_time(time, values, band, target)
     mask = _window(time, after, before)
     lower, upper = signal("lower", False), signal("upper", False)
     pick = lambda b: b[mask] if isinstance(b, np.ndarray) else b

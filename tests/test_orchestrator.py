@@ -257,3 +257,22 @@ def test_one_master_serves_many_runs_with_reset():
     fresh = closed_loop_system(stop=1.0, step_time=0.0)
     fresh.components["ctrl"].parameters["kp"] = 5.0
     assert np.array_equal(second["plant.x"], fresh.run()["plant.x"])
+
+
+def test_metrics_against_their_definitions():
+    from orchestrator.metrics import evaluate, max_abs, rms, settling_time, violations
+
+    time = np.linspace(0.0, 1.0, 11)
+    signal = np.array([0.0, 1.0, -2.0, 0.5, 0.1, 0.05, 0.01, 0.0, 0.0, 0.0, 0.0])
+    assert rms(time, signal) == pytest.approx(np.sqrt(np.mean(signal ** 2)))
+    assert max_abs(time, signal, after=0.25) == 0.5
+    assert settling_time(time, signal, band=0.2) == pytest.approx(0.4)
+    assert settling_time(time, signal, band=0.001) == pytest.approx(0.7)
+    check = violations(time, signal, lower=-1.0, upper=0.75)
+    assert check == {"count": 2, "first_time": pytest.approx(0.1), "worst_excess": pytest.approx(1.0)}
+    result = Result(time, {"s.e": signal})
+    assert evaluate({"kind": "settling_time", "signal": "s.e", "band_fraction": 0.1}, result) == pytest.approx(0.4)
+    with pytest.raises(ScenarioError, match="needs band"):
+        evaluate({"kind": "settling_time", "signal": "s.e"}, result, "settle", "x.toml")
+    with pytest.raises(ScenarioError, match="kind = 'median' is not allowed"):
+        evaluate({"kind": "median", "signal": "s.e"}, result, "m", "x.toml")
