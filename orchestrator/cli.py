@@ -49,7 +49,8 @@ class _Progress:
                 return
             from tqdm import tqdm
 
-            self.bar = tqdm(total=total, desc=self.label, unit="step", file=sys.stderr, leave=False)
+            self.bar = tqdm(total=total, desc=self.label, unit="step", file=sys.stderr, leave=False,
+                            disable=None)  # None: no bar when stderr is not a terminal
         self.bar.n = done
         self.bar.refresh()
 

@@ -372,49 +372,13 @@ def test_u6_stuck_and_float_stay_bounded_with_the_safeguards(name, lost, escape)
     check_escape_time(name, escape)
 
 
-class TransportDelay(Block):
-    """TEST-ONLY stand-in for the actuator/network delay of spec §6.3 mode 5 (the fault library has
-    no delay effect yet): from ``t_on`` on, ``y(t_k) = u(t_{k - n})`` with ``n = round(delay / h)``
-    whole communication steps (a ring buffer of the inputs at the last ``n`` points); before
-    ``t_on``, ``y = u``."""
-
-    parameters = (Parameter("delay", 0.01, "s", "transport delay", min=0.0, max=10.0),
-                  Parameter("t_on", 5.0, "s", "onset", min=0.0, max=1e30),
-                  Parameter("step_size", 1e-3, "s", "communication step", min=1e-9, max=1.0))
-    inputs = (Input("u", 0.0, "N.m", "command"),)
-    outputs = (Output("y", "N.m", "delayed command", depends_on=("u",)),)
-    states = (State("history", "N.m", "inputs at the last n points, oldest first"),)
-
-    def initialize(self) -> None:
-        self.n_delay = int(round(self.delay / self.step_size))
-        self.history = []
-
-    def update_outputs(self) -> None:
-        active = self.time >= self.t_on and self.n_delay > 0 and len(self.history) == self.n_delay
-        self.y = self.history[0] if active else self.u
-
-    def advance(self, t: float, h: float) -> None:
-        self.history.append(self.u)
-        if len(self.history) > self.n_delay:
-            self.history.pop(0)
-
-
 def run_with_delay(delay: float, stop: float = 30.0) -> Dict[str, np.ndarray]:
-    """Case 1 (paper fault) with the safeguards and a transport delay on ctrl.u -> act.u_1."""
-    data = read_scenario("case1")
-    diagram = diagram_from_scenario(data, {"ctrl": SAFEGUARDS}, extra={"delay": TransportDelay(delay=delay)},
-                                    rewire={"act.u_1": "delay.y", "delay.u": "ctrl.u"})
+    """The §4.2 delay scenario: case 1 (paper fault) with the safeguards and the fault library's
+    transport delay (from 5 s) on ctrl.u -> delay -> act."""
+    data = read_scenario(f"delay_{round(delay * 1000)}ms")
+    assert data["components"]["delay"]["parameters"]["delay_1"] == delay
+    diagram = diagram_from_scenario(data)
     return diagram.run(0.0, stop, 1e-3, record=["plant.q", "ref.y_d", "ctrl.u", "ctrl.theta_hat"])
-
-
-def test_transport_delay_stand_in_delays_by_whole_steps():
-    block = TransportDelay(delay=0.003, t_on=0.0)
-    outputs = []
-    for k in range(8):
-        block.set_input("u", float(k))
-        outputs.append(block.output_values()["y"])
-        block.step(k * 1e-3, 1e-3)
-    assert outputs == [0.0, 1.0, 2.0, 0.0, 1.0, 2.0, 3.0, 4.0]
 
 
 @pytest.mark.parametrize("delay", [0.005, 0.010])

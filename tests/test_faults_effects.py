@@ -301,3 +301,17 @@ def test_effect_names_and_block_factory():
         with pytest.raises(ValueError, match="channel count"):
             actuator_fault_block(bad)
     assert loss_of_accuracy_square(13.0, 8.0, 0.5, 0.3, 1) == -0.5  # switching instant: the new half period
+
+
+def test_transport_delay_holds_the_input_of_n_steps_before():
+    from ftc_fmu.faults import ActuatorFault1
+
+    block = ActuatorFault1(effect_1="delay", delay_1=0.003, activation_1="window", t_on_1=0.004)
+    outputs = []
+    for k in range(8):
+        block.set_input("u_1", float(k))
+        outputs.append(block.output_values()["y_1"])
+        block.step(k * 1e-3, 1e-3)
+    # no delay before the onset at 4 ms; from then on y_k = u_(k-3)
+    assert outputs == [0.0, 1.0, 2.0, 3.0, 1.0, 2.0, 3.0, 4.0]
+    assert block.output_values()["active_1"]

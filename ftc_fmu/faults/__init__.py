@@ -55,9 +55,12 @@ Actuator effects (``effect_<i>``; stages applied in this order while active, els
 * ``saturation``: ``v = min(max(v, sat_min_<i>), sat_max_<i>)``.
 * ``stuck_hold``: ``y`` = the input at the onset (the communication point the fault became active).
 * ``stuck_value``: ``y = stuck_value_<i>``.
+* ``delay``: transport delay, ``y_k = u_{k-n}`` with ``n = round(delay_<i> / h)`` whole communication
+  steps (ring buffer of the inputs at the last n points, filled from the start of the run); until
+  n inputs were seen, ``y = u`` (chain two fault components to delay a faulty command).
 * ``none`` (default): ``y = u``; such a channel draws nothing and is never active.
 Combine stages with ``+`` (``"loe+bias"``, alias ``"loe_bias"``: the arm's ``rho(t) u + b(t)``;
-``"dead_zone+loe"``: ``kappa D(u)``; ``"loe+bias+saturation"``); stuck_* stand alone.
+``"dead_zone+loe"``: ``kappa D(u)``; ``"loe+bias+saturation"``); stuck_* and delay stand alone.
 Loss of traction ``(1 - eta_T) u``: ``loe`` with ``rho_offset = 1 - eta_T``.
 
 Sensor kinds (``effect_<i>``; stack with ``+``; while active ``y = kappa u + b + n``, ``f = (kappa - 1) u + b``)

@@ -31,7 +31,7 @@ def actuator_channel_parameters(i: int) -> Tuple[Parameter, ...]:
     return (
         Parameter(f"effect_{i}", "none", "",
                   f"channel {i}: fault effect, stages joined by '+' in the order dead_zone, loe|gain|markov_loe, "
-                  f"bias, noise, saturation; or stuck_hold, stuck_value, none", choices=ACTUATOR_EFFECTS),
+                  f"bias, noise, saturation; or stuck_hold, stuck_value, delay, none", choices=ACTUATOR_EFFECTS),
         *activation_parameters(i),
         Parameter(f"markov_scaling_{i}", "1 0.6", "",
                   f"channel {i}: effectiveness per Markov mode for markov_loe, e.g. '1 0.6' (each in [0, 1])"),
@@ -41,6 +41,8 @@ def actuator_channel_parameters(i: int) -> Tuple[Parameter, ...]:
                             offset_range=(-1e6, 1e6), amplitude_range=(-1e6, 1e6)),
         *profile_parameters("bias", i, "additive bias b(t) of bias", "", offset=0.0),
         Parameter(f"stuck_value_{i}", 0.0, "", f"channel {i}: output of stuck_value", min=-1e12, max=1e12),
+        Parameter(f"delay_{i}", 0.005, "s", f"channel {i}: transport delay of delay, rounded to whole communication "
+                  f"steps", min=0.0, max=60.0),
         Parameter(f"sat_min_{i}", -1.0, "", f"channel {i}: lower limit of saturation", min=-1e12, max=1e12),
         Parameter(f"sat_max_{i}", 1.0, "", f"channel {i}: upper limit of saturation", min=-1e12, max=1e12),
         Parameter(f"b_l_{i}", -0.1, "", f"channel {i}: dead zone left breakpoint b_l (<= 0, < b_r)", min=-1e12, max=0.0),
@@ -113,6 +115,9 @@ class ActuatorFault(FaultBlock):
             ch.rho_name, ch.bias_name = f"rho_{i}", f"bias_{i}"
             ch.stuck = ("hold" if "stuck_hold" in stages else "value" if "stuck_value" in stages else None)
             ch.stuck_value = self.channel_parameter("stuck_value", i)
+            ch.delay = self.channel_parameter("delay", i) if "delay" in stages else None
+            ch.n_delay = 0  # set from the first step size
+            ch.history = []  # inputs at the last n_delay communication points, oldest first
             ch.dead_zone = (tuple(self.channel_parameter(p, i) for p in ("h_l0", "h_l_sin", "h_r0", "h_r_cos", "b_l", "b_r"))
                             if "dead_zone" in stages else None)
             ch.multiplier = next((s for s in _MULTIPLICATIVE if s in stages), None)
@@ -147,6 +152,9 @@ class ActuatorFault(FaultBlock):
         """``(y, rho, b)`` of channel ``ch`` for input ``u`` at time ``t``."""
         if not active:
             return u, 1.0, 0.0
+        if ch.delay is not None:
+            full = ch.n_delay > 0 and len(ch.history) == ch.n_delay
+            return (ch.history[0] if full else u), 1.0, 0.0
         if ch.stuck is not None:
             if ch.stuck == "value":
                 return ch.stuck_value, 1.0, 0.0
@@ -188,6 +196,12 @@ class ActuatorFault(FaultBlock):
     def advance(self, t: float, h: float) -> None:
         rng = self.rng
         for ch in self.channels:
+            if ch.delay is not None:
+                if not ch.history:
+                    ch.n_delay = int(round(ch.delay / h))
+                ch.history.append(getattr(self, ch.u_name))
+                if len(ch.history) > ch.n_delay:
+                    del ch.history[0]
             if ch.stuck == "hold":
                 if self.is_active(ch, t):
                     if not ch.latched:
@@ -227,7 +241,7 @@ def actuator_fault_block(n: int) -> type:
         "__doc__": ActuatorFault.__doc__,
         "n_channels": n,
         "description": (f"Actuator fault injection on {n} channel{'s' if n > 1 else ''}: loss of effectiveness, gain, "
-                        f"bias, stuck, saturation, dead zone, noise and Markov-switching LOE, each with its own "
+                        f"bias, stuck, saturation, dead zone, noise, transport delay and Markov-switching LOE, each with its own "
                         f"activation (always, time window, Markov chain or probability per hour) and ground-truth "
                         f"labels. y_i reads u_i directly."),
         "parameters": tuple(parameters),

@@ -11,7 +11,8 @@ stored in this canonical order):
 4. ``noise``: ``v = v + noise_mean + noise_std z_k`` (``z_k ~ N(0, 1)``, one per step)
 5. ``saturation``: ``v = min(max(v, sat_min), sat_max)``
 
-``stuck_hold`` (``y`` = the input at onset) and ``stuck_value`` (``y = stuck_value``) stand alone;
+``stuck_hold`` (``y`` = the input at onset), ``stuck_value`` (``y = stuck_value``) and ``delay``
+(``y_k = u_{k-n}``, a transport delay of ``n = round(delay / h)`` communication steps) stand alone;
 ``none`` is ``y = u``; ``loe_bias`` is the same as ``loe+bias``.
 
 Sensor effects (``y = kappa(t) u + b(t) + n``, ``f = (kappa - 1) u + b``) stack the kinds
@@ -73,7 +74,7 @@ def equivalent_sensor_fault(x: float, kappa: float, b: float) -> float:
 
 ACTUATOR_STAGES: Tuple[Tuple[str, ...], ...] = (("dead_zone",), ("loe", "gain", "markov_loe"), ("bias",),
                                                  ("noise",), ("saturation",))
-ACTUATOR_SOLO = ("stuck_hold", "stuck_value")
+ACTUATOR_SOLO = ("stuck_hold", "stuck_value", "delay")
 ACTUATOR_ALIASES = {"loe_bias": "loe+bias"}
 
 SENSOR_STAGES: Tuple[Tuple[str, ...], ...] = (("bias",), ("drift",), ("loss_of_accuracy",),
