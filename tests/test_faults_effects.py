@@ -315,3 +315,45 @@ def test_transport_delay_holds_the_input_of_n_steps_before():
     # no delay before the onset at 4 ms; from then on y_k = u_(k-3)
     assert outputs == [0.0, 1.0, 2.0, 3.0, 1.0, 2.0, 3.0, 4.0]
     assert block.output_values()["active_1"]
+
+
+from hypothesis import given, settings, strategies as st  # noqa: E402
+
+
+@settings(max_examples=200, deadline=None)
+@given(rows=st.one_of(
+    st.lists(st.lists(st.floats(-5, 5, allow_nan=False), min_size=2, max_size=2), min_size=2, max_size=2),
+    st.tuples(st.floats(-1, 5), st.floats(-1, 5)).map(lambda q: [[-q[0], q[0]], [q[1], -q[1]]])))
+def test_generator_matrices_are_accepted_exactly_when_they_are_valid(rows):
+    """A 2x2 generator is valid iff off-diagonal rates are >= 0 and each row sums to zero."""
+    from ftc_fmu.core import ParameterError
+    from ftc_fmu.faults import ActuatorFault1
+
+    text = "; ".join(" ".join(repr(v) for v in row) for row in rows)
+    valid = all(rows[i][1 - i] >= 0 for i in range(2)) and all(abs(sum(row)) <= 1e-9 for row in rows)
+    block = ActuatorFault1()
+    if valid:
+        block.set_parameter("markov_q_1", text)
+    else:
+        with pytest.raises(ParameterError, match="markov_q_1"):
+            block.set_parameter("markov_q_1", text)
+
+
+@settings(max_examples=200, deadline=None)
+@given(b_l=st.floats(-10, 10, allow_nan=False), b_r=st.floats(-10, 10, allow_nan=False))
+def test_dead_zone_breakpoints_are_checked(b_l, b_r):
+    """b_l <= 0 and b_r >= 0 are checked at set time, b_l < b_r at reset."""
+    from ftc_fmu.core import ParameterError
+    from ftc_fmu.faults import ActuatorFault1
+
+    block = ActuatorFault1(effect_1="dead_zone")
+    if b_l > 0 or b_r < 0:
+        with pytest.raises(ParameterError):
+            block.set_parameters(b_l_1=b_l, b_r_1=b_r)
+        return
+    block.set_parameters(b_l_1=b_l, b_r_1=b_r)
+    if b_l < b_r:
+        block.reset()
+    else:
+        with pytest.raises(ParameterError, match="b_l_1 .* must be below b_r_1"):
+            block.reset()
