@@ -42,6 +42,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cycles", type=int, default=1000)
     args = parser.parse_args()
+    tempfile.tempdir = tempfile.mkdtemp(prefix="hygiene_")  # count only this process's folders
     for _ in range(20):
         cycle()
     gc.collect()

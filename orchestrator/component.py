@@ -269,10 +269,9 @@ class Component:
         except Exception:
             pass
         try:
-            self.fmu.freeInstance()
+            # fmi2FreeInstance without FMPy's freeLibrary: the shared library stays loaded for the
+            # next instance of the same FMU (a dlclose/dlopen per run costs time and leaks memory
+            # in pythonfmu's native layer).
+            self.fmu.fmi2FreeInstance(self.fmu.component)
         except Exception:
             pass
-
-
-def is_finite(value: float) -> bool:
-    return math.isfinite(value)

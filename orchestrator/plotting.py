@@ -22,20 +22,30 @@ def _label(result, signals: Sequence[str]) -> str:
 
 
 def plot_panels(result, path: Path, panels: List[Dict[str, Any]], title: str = "") -> Path:
-    """One axis per panel; a panel is ``{"signals": [...], "ylabel": "..."}``; shared time axis."""
+    """One axis per panel; a panel is ``{"signals": [...], "ylabel": "..."}`` against time, or with
+    ``"x": "comp.var"`` the signals against that signal (e.g. a vehicle track in the plane)."""
     plt = _pyplot()
-    figure, axes = plt.subplots(len(panels), 1, sharex=True, squeeze=False,
-                                figsize=(9, 2.2 + 2.0 * len(panels)))
+    xy = any("x" in panel for panel in panels)
+    figure, axes = plt.subplots(len(panels), 1, sharex=not xy, squeeze=False,
+                                figsize=(9, 2.2 + (3.2 if xy else 2.0) * len(panels)))
     for axis, panel in zip(axes[:, 0], panels):
         signals = panel.get("signals", [])
+        abscissa = result[panel["x"]] if "x" in panel else result.time
         for signal in signals:
-            axis.plot(result.time, result[signal], label=signal, linewidth=1.0)
+            axis.plot(abscissa, result[signal], label=signal, linewidth=1.0)
+        if "x" in panel:
+            axis.set_xlabel(panel.get("xlabel") or f"{panel['x']} {_label(result, [panel['x']])}")
+            if panel.get("equal_aspect", True):
+                axis.set_aspect("equal", adjustable="datalim")
+        elif xy:
+            axis.set_xlabel("time [s]")
         axis.set_ylabel(panel.get("ylabel") or _label(result, signals))
         if panel.get("title"):
             axis.set_title(panel["title"], fontsize=9)
         axis.grid(True, alpha=0.3)
         axis.legend(fontsize=7, loc="best")
-    axes[-1, 0].set_xlabel("time [s]")
+    if not xy:
+        axes[-1, 0].set_xlabel("time [s]")
     if title:
         figure.suptitle(title)
     figure.tight_layout()

@@ -237,7 +237,7 @@ class System:
             self._check_signal((component, variable), None, "output.record")
         for figure in self.figures:
             for panel in figure.panels:
-                for signal in panel.get("signals", []):
+                for signal in [*panel.get("signals", []), *([panel["x"]] if "x" in panel else [])]:
                     component, _, variable = str(signal).partition(".")
                     self._check_signal((component, variable), None, f"figures.{figure.name}")
 

@@ -81,7 +81,7 @@ def test_a_killed_run_leaves_a_readable_csv_of_every_chunk_written(tmp_path):
 
 
 def _temp_folders():
-    return {p for p in Path(tempfile.gettempdir()).iterdir() if p.name.startswith("tmp")}
+    return set(Path(tempfile.gettempdir()).iterdir())
 
 
 def _rss_bytes():
@@ -89,7 +89,8 @@ def _rss_bytes():
         return int(stream.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
 
 
-def test_many_load_run_free_cycles_do_not_grow_memory_or_leave_folders():
+def test_many_load_run_free_cycles_do_not_grow_memory_or_leave_folders(tmp_path, monkeypatch):
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))  # count only this test's folders
     def cycle():
         system = System(stop=0.05, step=0.01)
         system.add("ref", "signal_source", parameters={"shape": "sine"})
