@@ -1,0 +1,111 @@
+"""``ftc-fmu export-ssp``, ``export-container``, ``run-ssp`` and ``ftc-fmu run FILE.ssp``.
+
+``orchestrator.cli`` calls :func:`add_subcommands` after it has added ``run``; this module adds
+its subcommands and lets ``run`` take an ``.ssp`` file as well as a TOML scenario (the ``run``
+handler is wrapped: a TOML file goes to the original handler unchanged).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Callable
+
+
+def _cmd_export_ssp(args: argparse.Namespace) -> int:
+    from .ssp import export_ssp
+
+    path = export_ssp(args.scenario, args.out, parameter_files=args.ssv)
+    print(f"{args.scenario} -> {path} (SSP 1.0, validated against the SSP 1.0 schema)")
+    return 0
+
+
+def _cmd_export_container(args: argparse.Namespace) -> int:
+    from .container import export_container
+
+    path = export_container(args.scenario, args.out, algorithm=args.algorithm)
+    if args.validate:
+        from ftc_fmu.fmi.validation import validate
+
+        verdict = validate(path)
+        print(verdict.line())
+        if not verdict.ok:
+            return 1
+    print(f"{args.scenario} -> {path} (one FMI 2.0 co-simulation FMU, FMPy container)")
+    return 0
+
+
+def run_ssp_command(path: Path, out, stop, step, sets, timeout, plots: bool = True) -> int:
+    """``ftc-fmu run FILE.ssp``: import the SSP and run it like a scenario; returns the exit code."""
+    from .cli import _overrides, _Progress
+    from .errors import SimulationError
+    from .run import run_scenario
+    from .ssp import import_ssp
+
+    system = import_ssp(path, stop=stop, step=step)
+    progress = _Progress(path.stem)
+    try:
+        result = run_scenario(system, out=out, overrides=_overrides(sets), timeout=timeout, progress=progress,
+                              plots=plots)
+    except SimulationError as error:
+        progress.close()
+        print(f"ftc-fmu run: the run stopped early: {error}", file=sys.stderr)
+        return 1
+    progress.close()
+    info = result.info
+    print(f"{path}: {info['steps']} steps of {info['step']:g} s ({info['algorithm']}) in "
+          f"{info['wall_time']:.2f} s -> {info.get('output_folder')}")
+    for name, value in result.metrics.items():
+        print(f"  {name} = {value}")
+    return 0
+
+
+def _cmd_run_ssp(args: argparse.Namespace) -> int:
+    return run_ssp_command(args.ssp, args.out, args.stop, args.step, args.set, args.timeout, not args.no_plots)
+
+
+def _wrap_run(original: Callable[[argparse.Namespace], int]) -> Callable[[argparse.Namespace], int]:
+    def run(args: argparse.Namespace) -> int:
+        if Path(args.scenario).suffix.lower() == ".ssp":
+            return run_ssp_command(Path(args.scenario), args.out, args.stop, args.step, args.set, args.timeout,
+                                   not args.no_plots)
+        return original(args)
+    return run
+
+
+def add_subcommands(sub) -> None:
+    """Add ``export-ssp``, ``export-container`` and ``run-ssp``; let ``run`` accept ``.ssp`` files."""
+    p = sub.add_parser("export-ssp", help="write a scenario as an SSP 1.0 archive (.ssp) with its FMUs")
+    p.add_argument("scenario", type=Path, help="scenario TOML file")
+    p.add_argument("out", type=Path, help="the .ssp file to write")
+    p.add_argument("--ssv", action="store_true", help="parameter values in resources/*.ssv files (default: inline)")
+    p.set_defaults(handler=_cmd_export_ssp)
+
+    p = sub.add_parser("export-container", help="pack a whole scenario into ONE co-simulation FMU (FMPy container)")
+    p.add_argument("scenario", type=Path, help="scenario TOML file")
+    p.add_argument("out", type=Path, help="the .fmu file to write")
+    p.add_argument("--algorithm", choices=("gauss-seidel", "jacobi"), default=None,
+                   help="coupling inside the container (default: the scenario's algorithm)")
+    p.add_argument("--no-validate", dest="validate", action="store_false",
+                   help="skip FMPy's validator and the default-experiment simulation")
+    p.set_defaults(handler=_cmd_export_container)
+
+    p = sub.add_parser("run-ssp", help="run an SSP 1.0 archive (ours or another tool's): CSV, figures, summary")
+    p.add_argument("ssp", type=Path, help="the .ssp file")
+    p.add_argument("--out", type=Path, default=None, help="output folder (default: results/<ssp name>)")
+    p.add_argument("--stop", type=float, default=None, help="override the stop time (s)")
+    p.add_argument("--step", type=float, default=None, help="override the base communication step (s)")
+    p.add_argument("--set", action="append", metavar="COMP.PARAM=VALUE", help="override a parameter (repeatable)")
+    p.add_argument("--timeout", type=float, default=None, help="wall-clock limit (s)")
+    p.add_argument("--no-plots", action="store_true", help="write no PNG figures")
+    p.set_defaults(handler=_cmd_run_ssp)
+
+    run = sub.choices.get("run")
+    if run is not None:
+        original = run.get_default("handler")
+        if original is not None:
+            run.set_defaults(handler=_wrap_run(original))
+            for action in run._actions:  # say so in `ftc-fmu run --help`
+                if action.dest == "scenario":
+                    action.help = "scenario TOML file, or an SSP 1.0 archive (.ssp)"
