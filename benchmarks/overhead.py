@@ -9,8 +9,9 @@ at 1 ms -- run by:
   (d) libcosim through libcosimpy (if installed)
   (e) a container FMU of the same loop run by FMPy simulate_fmu (if the container export exists)
 
-Prints the median over repeats of microseconds per macro step and the ratio to (a), all measured
-in this one invocation.  Usage: python benchmarks/overhead.py [--repeats N] [--stop T]
+Prints the median over repeats of microseconds per macro step (from the difference between a
+run of the full horizon and one of a tenth of it, so setup costs cancel) and the ratio to (a),
+all measured in this one invocation.  Usage: python benchmarks/overhead.py [--repeats N] [--stop T]
 """
 
 from __future__ import annotations
@@ -100,36 +101,49 @@ def fmpy_loop(stop: float) -> None:
         fmu.freeInstance()
 
 
+def _system(stop: float) -> System:
+    system = System(stop=stop, step=STEP)
+    for name, (fmu, parameters) in PARAMETERS.items():
+        system.add(name, fmu, parameters=parameters)
+    for source, target in LINKS:
+        system.connect(source, target)
+    system.record = [source for source, _ in LINKS]
+    return system
+
+
 def libcosim_runner() -> Optional[Callable[[float], None]]:
-    try:
-        from orchestrator import libcosim  # written with the interop work
-    except ImportError:
+    from orchestrator.libcosim import libcosim_missing, run_libcosim
+
+    if libcosim_missing():
         return None
-    run = getattr(libcosim, "benchmark_run", None)
-    if run is None:
-        return None
-    return lambda stop: run(PARAMETERS, LINKS, stop, STEP)
+    return lambda stop: run_libcosim(_system(stop))
 
 
 def container_runner() -> Optional[Callable[[float], None]]:
-    try:
-        from orchestrator import container
-    except ImportError:
-        return None
-    run = getattr(container, "benchmark_run", None)
-    if run is None:
-        return None
-    return lambda stop: run(PARAMETERS, LINKS, stop, STEP)
+    import tempfile
+
+    import fmpy
+    from orchestrator.container import export_container
+
+    folder = Path(tempfile.mkdtemp(prefix="overhead_container_"))
+    container = export_container(_system(1.0), folder / "loop.fmu", algorithm="gauss-seidel")
+    unzipped = fmpy.extract(str(container))
+    return lambda stop: fmpy.simulate_fmu(unzipped, stop_time=stop, step_size=STEP, output_interval=STEP)
 
 
 def measure(function: Callable[[float], None], stop: float, repeats: int) -> float:
-    function(min(stop, 0.5))  # warm up: build, extract, import
-    times = []
+    """Median cost per step (us), from the difference of a long and a short run (setup cancels)."""
+    short = stop / 10.0
+    function(short)  # warm up: build, extract, import
+    costs = []
     for _ in range(repeats):
         start = time.perf_counter()
+        function(short)
+        middle = time.perf_counter()
         function(stop)
-        times.append(time.perf_counter() - start)
-    return statistics.median(times) / (stop / STEP) * 1e6
+        end = time.perf_counter()
+        costs.append(((end - middle) - (middle - start)) / ((stop - short) / STEP) * 1e6)
+    return statistics.median(costs)
 
 
 def main() -> None:
