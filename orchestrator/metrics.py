@@ -36,6 +36,16 @@ def max_abs(time: np.ndarray, signal: np.ndarray, after: Optional[float] = None,
     return float(np.max(np.abs(signal[mask])))
 
 
+def mean(time: np.ndarray, signal: np.ndarray, after: Optional[float] = None, before: Optional[float] = None) -> float:
+    """Mean of ``signal`` over the recorded points in ``[after, before]``."""
+    return float(np.mean(signal[_window(time, after, before)]))
+
+
+def mean_abs(time: np.ndarray, signal: np.ndarray, after: Optional[float] = None, before: Optional[float] = None) -> float:
+    """Mean of ``|signal|`` over ``[after, before]``."""
+    return float(np.mean(np.abs(signal[_window(time, after, before)])))
+
+
 def rms_error(time, signal, reference, after=None, before=None) -> float:
     """RMS of ``signal - reference``."""
     return rms(time, np.asarray(signal) - np.asarray(reference), after, before)
@@ -73,7 +83,8 @@ def violations(time: np.ndarray, signal: np.ndarray, lower: Bound = None, upper:
             "worst_excess": float(excess.max()) if bad.size else 0.0}
 
 
-KINDS = ("rms", "max_abs", "rms_error", "max_error", "settling_time", "violations")
+KINDS = ("rms", "max_abs", "mean", "mean_abs", "rms_error", "max_error", "mean_abs_error", "settling_time",
+         "violations")
 
 
 def evaluate(definition: Dict[str, Any], result, name: str = "", source: str = "") -> Any:
@@ -101,6 +112,12 @@ def evaluate(definition: Dict[str, Any], result, name: str = "", source: str = "
         return rms(time, signal("signal"), after, before)
     if kind == "max_abs":
         return max_abs(time, signal("signal"), after, before)
+    if kind == "mean":
+        return mean(time, signal("signal"), after, before)
+    if kind == "mean_abs":
+        return mean_abs(time, signal("signal"), after, before)
+    if kind == "mean_abs_error":
+        return mean_abs(time, np.asarray(signal("signal")) - np.asarray(signal("reference")), after, before)
     if kind in ("rms_error", "max_error"):
         function = rms_error if kind == "rms_error" else max_error
         return function(time, signal("signal"), signal("reference"), after, before)

@@ -40,6 +40,15 @@ def plot_panels(result, path: Path, panels: List[Dict[str, Any]], title: str = "
         elif xy:
             axis.set_xlabel("time [s]")
         axis.set_ylabel(panel.get("ylabel") or _label(result, signals))
+        if panel.get("xlim"):  # a zoom, e.g. on the first second: y range of the visible data
+            low, high = panel["xlim"]
+            axis.set_xlim(low, high)
+            visible = (abscissa >= low) & (abscissa <= high)
+            values = [result[s][visible] for s in signals if visible.any()]
+            if values:
+                bottom, top = min(float(v.min()) for v in values), max(float(v.max()) for v in values)
+                margin = 0.05 * (top - bottom) or 1e-12
+                axis.set_ylim(bottom - margin, top + margin)
         if panel.get("title"):
             axis.set_title(panel["title"], fontsize=9)
         axis.grid(True, alpha=0.3)

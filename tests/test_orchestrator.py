@@ -271,6 +271,8 @@ def test_metrics_against_their_definitions():
     check = violations(time, signal, lower=-1.0, upper=0.75)
     assert check == {"count": 2, "first_time": pytest.approx(0.1), "worst_excess": pytest.approx(1.0)}
     result = Result(time, {"s.e": signal})
+    assert evaluate({"kind": "mean", "signal": "s.e", "after": 0.3}, result) == pytest.approx(np.mean(signal[3:]))
+    assert evaluate({"kind": "mean_abs", "signal": "s.e"}, result) == pytest.approx(np.mean(np.abs(signal)))
     assert evaluate({"kind": "settling_time", "signal": "s.e", "band_fraction": 0.1}, result) == pytest.approx(0.4)
     with pytest.raises(ScenarioError, match="needs band"):
         evaluate({"kind": "settling_time", "signal": "s.e"}, result, "settle", "x.toml")
