@@ -26,7 +26,8 @@ def plot_panels(result, path: Path, panels: List[Dict[str, Any]], title: str = "
     ``"x": "comp.var"`` the signals against that signal (e.g. a vehicle track in the plane)."""
     plt = _pyplot()
     xy = any("x" in panel for panel in panels)
-    figure, axes = plt.subplots(len(panels), 1, sharex=not xy, squeeze=False,
+    shared = not xy and not any(panel.get("xlim") for panel in panels)
+    figure, axes = plt.subplots(len(panels), 1, sharex=shared, squeeze=False,
                                 figsize=(9, 2.2 + (3.2 if xy else 2.0) * len(panels)))
     for axis, panel in zip(axes[:, 0], panels):
         signals = panel.get("signals", [])
@@ -37,7 +38,7 @@ def plot_panels(result, path: Path, panels: List[Dict[str, Any]], title: str = "
             axis.set_xlabel(panel.get("xlabel") or f"{panel['x']} {_label(result, [panel['x']])}")
             if panel.get("equal_aspect", True):
                 axis.set_aspect("equal", adjustable="datalim")
-        elif xy:
+        elif not shared:
             axis.set_xlabel("time [s]")
         axis.set_ylabel(panel.get("ylabel") or _label(result, signals))
         if panel.get("xlim"):  # a zoom, e.g. on the first second: y range of the visible data
@@ -53,7 +54,7 @@ def plot_panels(result, path: Path, panels: List[Dict[str, Any]], title: str = "
             axis.set_title(panel["title"], fontsize=9)
         axis.grid(True, alpha=0.3)
         axis.legend(fontsize=7, loc="best")
-    if not xy:
+    if shared:
         axes[-1, 0].set_xlabel("time [s]")
     if title:
         figure.suptitle(title)
