@@ -66,7 +66,7 @@ from typing import Any, Dict, Iterable, List, Optional, Tuple
 import numpy as np
 
 from .errors import ScenarioError
-from .metrics import KINDS
+from .metrics import check_definition
 from .run import apply_overrides
 from .scenario import parse_scenario
 from .system import System
@@ -82,15 +82,6 @@ _OUTPUT = {"folder", "timeseries", "decimation"}
 _DESIGN = {"fixed", "scenarios", "grid", "lhs", "seeds"}
 _SEEDS = {"count", "first", "values", "parameters"}
 _LHS = {"samples", "seed", "ranges"}
-_METRIC_KEYS = {
-    "rms": {"signal"}, "max_abs": {"signal"}, "rms_error": {"signal", "reference"},
-    "max_error": {"signal", "reference"}, "settling_time": {"signal", "band"}, "violations": {"signal"},
-}
-_METRIC_OPTIONAL = {
-    "rms": {"after", "before"}, "max_abs": {"after", "before"}, "rms_error": {"after", "before"},
-    "max_error": {"after", "before"}, "settling_time": {"target"},
-    "violations": {"lower", "upper", "after", "before"},
-}
 #: Columns of a ``violations`` metric ``NAME``: ``NAME.count``, ``NAME.first_time``, ``NAME.worst_excess``.
 VIOLATION_FIELDS = ("count", "first_time", "worst_excess")
 #: The scenario name of runs when the design has no ``[design.scenarios]``.
@@ -370,35 +361,8 @@ def _check_metrics(metrics: Any, checker: _Checker, source: str) -> Tuple[Dict[s
         raise ScenarioError("metrics must be a table of name = { kind = ..., ... }", source, "metrics")
     signals: List[str] = []
     for name, definition in metrics.items():
-        entry = f"metrics.{name}"
-        if not isinstance(definition, dict):
-            raise ScenarioError("expected a table { kind = ..., signal = ... }", source, entry)
-        kind = definition.get("kind")
-        if kind not in KINDS:
-            raise ScenarioError(f"kind = {kind!r} is not allowed: expected one of {', '.join(KINDS)}", source,
-                                f"{entry}.kind")
-        required, optional = _METRIC_KEYS[kind], _METRIC_OPTIONAL[kind]
-        _check_keys(definition, required | optional | {"kind"}, source, entry)
-        for key in sorted(required):
-            if key not in definition:
-                what = "<number>" if key == "band" else "'component.output'"
-                raise ScenarioError(f"a {kind} metric needs {key} = {what}", source, f"{entry}.{key}")
-        for key in ("signal", "reference"):
-            if key in definition:
-                signals.append(checker.output(definition[key], f"{entry}.{key}"))
-        for key in ("lower", "upper"):
-            if key in definition and not _is_number(definition[key]):
-                signals.append(checker.output(definition[key], f"{entry}.{key}"))
-        for key in ("after", "before", "band", "target"):
-            if key in definition and not _is_number(definition[key]):
-                raise ScenarioError(f"{key} = {definition[key]!r} is not allowed: expected a finite number", source,
-                                    f"{entry}.{key}")
-        if kind == "settling_time" and not definition["band"] > 0:
-            raise ScenarioError(f"band = {definition['band']!r} is not allowed: expected a number > 0", source,
-                                f"{entry}.band")
-        if kind == "violations" and "lower" not in definition and "upper" not in definition:
-            raise ScenarioError("a violations metric needs lower and/or upper (a number or 'component.output')",
-                                source, entry)
+        for entry, signal in check_definition(name, definition, source):
+            signals.append(checker.output(signal, entry))
     if not metrics:
         raise ScenarioError("a campaign needs metrics: give [metrics] in the campaign or the base scenario",
                             source, "metrics")

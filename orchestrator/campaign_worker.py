@@ -59,6 +59,7 @@ class _Entry:
             system.components[name].fmu = path  # resolved once by the campaign: no builds in workers
         apply_overrides(system, context.fixed)
         system.record = list(context.record) if context.record is not None else None
+        system.metrics = {}  # the campaign computes its own metrics (context.metrics) on each result
         system.validate()
         self.system = system
         self.baseline = {name: (dict(spec.parameters), dict(spec.start)) for name, spec in system.components.items()}

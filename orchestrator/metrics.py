@@ -6,7 +6,7 @@ Every function takes numpy arrays (time in s, signals in their own units) and an
 
 from __future__ import annotations
 
-from typing import Any, Dict, Optional, Union
+from typing import Any, Dict, List, Optional, Tuple, Union
 
 import numpy as np
 
@@ -85,6 +85,68 @@ def violations(time: np.ndarray, signal: np.ndarray, lower: Bound = None, upper:
 
 KINDS = ("rms", "max_abs", "mean", "mean_abs", "rms_error", "max_error", "mean_abs_error", "settling_time",
          "violations")
+_WINDOW = {"after", "before"}
+#: Keys each kind needs, and the ones it may have.
+REQUIRED_KEYS = {kind: {"signal"} for kind in KINDS}
+REQUIRED_KEYS.update({kind: {"signal", "reference"} for kind in ("rms_error", "max_error", "mean_abs_error")})
+OPTIONAL_KEYS = {kind: set(_WINDOW) for kind in KINDS}
+OPTIONAL_KEYS["settling_time"] = {"band", "band_fraction", "band_floor", "target"}
+OPTIONAL_KEYS["violations"] = {"lower", "upper"} | _WINDOW
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and bool(np.isfinite(value))
+
+
+def check_definition(name: str, definition: Any, source: str = "") -> List[Tuple[str, str]]:
+    """Check one ``[metrics]`` entry before anything runs; return ``(entry, signal)`` it reads.
+
+    Raises :class:`ScenarioError` naming ``metrics.<name>`` and what is allowed.
+    """
+    import difflib
+
+    entry = f"metrics.{name}"
+    if not isinstance(definition, dict):
+        raise ScenarioError("expected a table { kind = ..., signal = ... }", source, entry)
+    kind = definition.get("kind")
+    if kind not in KINDS:
+        raise ScenarioError(f"kind = {kind!r} is not allowed: expected one of {', '.join(KINDS)}", source,
+                            f"{entry}.kind")
+    allowed = REQUIRED_KEYS[kind] | OPTIONAL_KEYS[kind] | {"kind"}
+    for key in definition:
+        if key not in allowed:
+            close = difflib.get_close_matches(key, list(allowed), n=1)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            raise ScenarioError(f"unknown key {key!r}{hint}; a {kind} metric takes {', '.join(sorted(allowed))}",
+                                source, f"{entry}.{key}")
+    for key in sorted(REQUIRED_KEYS[kind]):
+        if key not in definition:
+            raise ScenarioError(f"a {kind} metric needs {key} = 'component.output'", source, f"{entry}.{key}")
+    for key in ("after", "before", "band", "band_fraction", "band_floor", "target"):
+        if key in definition and not _is_number(definition[key]):
+            raise ScenarioError(f"{key} = {definition[key]!r} is not allowed: expected a finite number", source,
+                                f"{entry}.{key}")
+    if kind == "settling_time":
+        if "band" not in definition and "band_fraction" not in definition:
+            raise ScenarioError("a settling_time metric needs band = <number> or band_fraction = <number> (of the "
+                                "peak |signal - target|, optionally with band_floor)", source, f"{entry}.band")
+        for key in ("band", "band_fraction"):
+            if key in definition and not definition[key] > 0:
+                raise ScenarioError(f"{key} = {definition[key]!r} is not allowed: expected a number > 0", source,
+                                    f"{entry}.{key}")
+    if kind == "violations" and "lower" not in definition and "upper" not in definition:
+        raise ScenarioError("a violations metric needs lower and/or upper (a number or 'component.output')",
+                            source, entry)
+    reads = []
+    for key in ("signal", "reference", "lower", "upper"):
+        value = definition.get(key)
+        if value is None or (key in ("lower", "upper") and _is_number(value)):
+            continue
+        if not isinstance(value, str) or "." not in value:
+            raise ScenarioError(f"{key} = {value!r} is not allowed: expected 'component.output'", source,
+                                f"{entry}.{key}")
+        reads.append((f"{entry}.{key}", value))
+    return reads
 
 
 def evaluate(definition: Dict[str, Any], result, name: str = "", source: str = "") -> Any:

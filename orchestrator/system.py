@@ -235,6 +235,14 @@ class System:
         for signal in self.record or []:
             component, _, variable = signal.partition(".")
             self._check_signal((component, variable), None, "output.record")
+        from .metrics import check_definition
+
+        for name, definition in self.metrics.items():
+            for entry, signal in check_definition(name, definition, src):
+                component, _, variable = signal.partition(".")
+                self._check_signal((component, variable), "output", entry)
+                if self.record is not None and signal not in self.record:
+                    raise ScenarioError(f"the metric reads {signal}, which is not in output.record", src, entry)
         for figure in self.figures:
             for panel in figure.panels:
                 for signal in [*panel.get("signals", []), *([panel["x"]] if "x" in panel else [])]:

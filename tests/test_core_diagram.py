@@ -22,11 +22,21 @@ def closed_loop(step_time=1.0):
     return diagram
 
 
-def test_schedule_reads_state_outputs_before_the_controller_and_feedthrough_after():
+def test_schedule_reads_each_output_once_and_only_after_the_inputs_it_reads():
     actions = [(a.kind, a.component, tuple(a.variables)) for a in closed_loop().schedule()]
-    assert actions.index(("get", "plant", ("x", "v"))) < actions.index(("set", "ctrl", ("r", "y")))
-    assert actions.index(("get", "ctrl", ("u", "e"))) < actions.index(("set", "plant", ("f",)))
-    assert actions[-1] == ("get", "plant", ("a",))
+    assert actions == [("get", "ref", ("y",)), ("get", "plant", ("x",)), ("set", "ctrl", ("r", "y")),
+                       ("get", "ctrl", ("u", "e")), ("set", "plant", ("f",)), ("get", "plant", ("a", "v"))]
+
+
+def test_unneeded_state_outputs_are_read_with_their_component_after_its_inputs():
+    """A controller's state outputs join its feedthrough read, so it is evaluated once per step."""
+    diagram = closed_loop()
+    diagram.add("observer", PID())
+    diagram.connect("plant.v", "observer.y")
+    actions = [(a.kind, a.component, tuple(a.variables)) for a in diagram.schedule()]
+    gets = [a for a in actions if a[0] == "get"]
+    assert sum(1 for a in gets if a[1] == "ctrl") == 1 and sum(1 for a in gets if a[1] == "observer") == 1
+    assert actions.index(("set", "observer", ("y",))) < actions.index(("get", "observer", ("u", "e")))
 
 
 def test_diagram_equals_a_hand_written_loop():

@@ -237,3 +237,10 @@ def test_a_type_mismatch_is_refused(tmp_path):
     text = GOOD.replace('[components.plant]', '[components.fault]\nfmu = "actuator_fault_1"\n\n[components.plant]')
     text = text.replace('[[connections]]\nfrom = "ctrl.u"\nto = "plant.f"', '[[connections]]\nfrom = "fault.mode_1"\nto = "plant.f"')
     check(tmp_path, text, "connections[2]", "type mismatch: fault.mode_1 is Integer but plant.f is Real")
+
+
+def test_a_bad_metric_is_refused_before_anything_runs(tmp_path):
+    check(tmp_path, GOOD + '\n[metrics]\ne = { kind = "rms", signal = "ctrl.ee" }\n', "metrics.e.signal",
+          "has no variable 'ee' (did you mean 'e'?)")
+    check(tmp_path, GOOD + '\n[metrics]\ns = { kind = "settling_time", signal = "ctrl.e", bnd = 0.1 }\n', "metrics.s.bnd",
+          "unknown key 'bnd' (did you mean 'band'?)")

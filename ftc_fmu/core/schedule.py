@@ -86,27 +86,43 @@ def gauss_seidel_schedule(components: Mapping[str, Ports],
         state[node] = 2
         ordered.append(node)
 
-    # State outputs first (they need nothing), then feedthrough outputs in dependency order.
-    for node in needs:
-        if not needs[node]:
-            visit(node, [])
-    for node in needs:
+    # Feedthrough outputs in dependency order; a state output is read just before its first
+    # consumer needs it. State outputs nobody needs are read last, with their component's other
+    # outputs: a block evaluates all its outputs at once, so reading them before its inputs are
+    # set would evaluate it twice (the values are the same, state outputs ignore the inputs).
+    feedthrough = [node for node in needs if components[node[0]].outputs[node[1]]]
+    for node in feedthrough:
         visit(node, [])
 
     actions: List[Action] = []
     set_inputs: Dict[str, set] = {name: set() for name in components}
+
+    def get(component: str, output: str) -> None:
+        if actions and actions[-1].kind == "get" and actions[-1].component == component:
+            actions[-1].variables.append(output)
+        else:
+            actions.append(Action("get", component, [output]))
+
     for component, output in ordered:
         reads = [i for i in components[component].outputs[output]
                  if (component, i) in links and i not in set_inputs[component]]
         if reads:
             actions.append(Action("set", component, reads))
             set_inputs[component].update(reads)
-        if actions and actions[-1].kind == "get" and actions[-1].component == component:
-            actions[-1].variables.append(output)
-        else:
-            actions.append(Action("get", component, [output]))
+        get(component, output)
+    read = set(ordered)
     for name, ports in components.items():
         rest = [i for i in ports.inputs if (name, i) in links and i not in set_inputs[name]]
+        for source in (links[(name, i)] for i in rest):  # inputs read by no output: their sources first
+            if source not in read:
+                get(*source)
+                read.add(source)
         if rest:
             actions.append(Action("set", name, rest))
+    for component, output in (node for node in needs if node not in read):
+        last_get = next((a for a in reversed(actions) if a.kind == "get" and a.component == component), None)
+        if last_get is not None:
+            last_get.variables.append(output)
+        else:
+            actions.append(Action("get", component, [output]))
     return actions
