@@ -70,6 +70,27 @@ def assert_paper_criteria(metrics: dict, road: int, passive: dict) -> None:
         assert metrics[f"max_defl_{side}"] < 0.1 and metrics[f"max_tyre_load_ratio_{side}"] < 1.0
 
 
+#: Spec settling figures (s) of the S1 cases, as printed: (accelerations, z_c/phi); 7.2 and, for LOE 0.5, 7.3 C
+#: (which gives no z_c/phi figure); the dead rear actuator has none.
+SPEC_SETTLING = {"s1_active_faulty": ("0.932", "1.001"), "s1_active_faultfree": ("0.945", "0.946"),
+                 "s1_passive": ("2.653", "2.863"), "s1_loe_0_5": ("1.29", None)}
+
+
+def assert_spec_settling(stem: str, metrics: dict, mono_figures: dict) -> None:
+    """Spec 7.2 / 8.8 settling: the files' settling metrics use band_fraction = 0.05 of the run's own peak
+    with the spec's floors (0.05 for the accelerations, 1e-3 for z_c/phi), so the later of each pair is
+    the spec's figure from the same samples as the monolithic diagram's (exactly), and matches the
+    spec's printed value to half a unit of its last digit (one 1 ms sample is 0.001 s)."""
+    pairs = (("settle_acc", "settling_ddz_c", "settling_ddphi"), ("settle_pos", "settling_z_c", "settling_phi"))
+    for index, (figure, first, second) in enumerate(pairs):
+        settle = max(metrics[first], metrics[second])
+        assert settle == pytest.approx(mono_figures[figure], abs=1e-12), (stem, figure, settle)
+        printed = SPEC_SETTLING.get(stem, (None, None))[index]
+        if printed is not None:
+            decimals = len(printed.split(".")[1])
+            assert abs(settle - float(printed)) <= 0.5 * 10.0 ** -decimals + 1e-12, (stem, figure, settle, printed)
+
+
 @pytest.mark.parametrize("stem", sorted(SCENARIOS))
 def test_scenario_runs_writes_its_figure_set_and_equals_the_diagram(stem, tmp_path):
     """``run_scenario`` of each case: PNG figure set and summary.json written, traces equal to the
@@ -97,11 +118,8 @@ def test_scenario_runs_writes_its_figure_set_and_equals_the_diagram(stem, tmp_pa
     else:  # 7.3 C negative case: heave bound and road holding lost, front saturated
         assert metrics["z_c_bound"]["count"] > 0 and metrics["tyre_load_f"]["count"] > 0
         assert metrics["max_u_f"] == 5000.0 and metrics["saturated_steps"] > 0
-    if road == 1 and case != "dead_rear":
-        # the scenario's settling bands are 5 % of the spec's printed peaks (4 digits), so the later of the
-        # two settling metrics is the spec 7.2 figure, up to a sample or two (band rounding of <= 0.03 %)
-        assert max(metrics["settling_ddz_c"], metrics["settling_ddphi"]) == pytest.approx(
-            figures(mono)["settle_acc"], abs=2e-3)
+    if road == 1:
+        assert_spec_settling(stem, metrics, figures(mono))
 
 
 @pytest.mark.skipif(not faults_available(), reason="the fault library is not there yet")
@@ -114,8 +132,9 @@ def test_faulty_scenarios_meet_the_paper_criteria_on_seeds_1_to_4(stem, seed, tm
     metrics = json.loads((tmp_path / stem / "summary.json").read_text())["metrics"]
     assert_equals_diagram(result, road, case, seed)
     assert_paper_criteria(metrics, road, figures(run_case(road, "passive")))
-    if road == 1:  # A3 with the spec's band (5 % of this run's own peaks), from the recorded traces
-        assert figures(as_figure_input(result))["settle_acc"] <= 1.3
+    if road == 1:  # A3 with the spec's band (5 % of this run's own peaks): the file's band_fraction metrics
+        settle = max(metrics["settling_ddz_c"], metrics["settling_ddphi"])
+        assert settle == figures(as_figure_input(result))["settle_acc"] and settle <= 1.3
 
 
 def as_figure_input(result) -> dict:

@@ -351,11 +351,14 @@ def write_comparison_csv(rows: Sequence[Dict[str, Any]], path: Path) -> None:
 FMUS = {"path": "agv_path_reference", "steering": "agv_path_controller", "speed": "agv_velocity_controller",
         "steer_fault": "actuator_fault_1", "traction_fault": "actuator_fault_1", "vehicle": "agv_vehicle"}
 
-#: Figure set of every scenario: (name, title, panels as (signals, ylabel)).
-FIGURES: Tuple[Tuple[str, str, Tuple[Tuple[Tuple[str, ...], str], ...]], ...] = (
+#: Figure set of every scenario: (name, title, panels). A panel is (signals, ylabel) against time, or
+#: (signals, ylabel, options) with further panel keys of the scenario format; ``x`` plots the signals
+#: against that signal instead of time (a plane plot: Y against X).
+FIGURES: Tuple[Tuple[str, str, Tuple[Tuple[Any, ...], ...]], ...] = (
     ("track", "Path and vehicle track", (
-        (("vehicle.x", "path.x_ref"), "X [m]"),
-        (("vehicle.y", "path.y_ref"), "Y [m]"),
+        (("vehicle.y",), "Y [m]", {"x": "vehicle.x", "xlabel": "X [m]", "title": "vehicle CG track (Y against X)"}),
+        (("path.y_ref",), "y_ref [m]", {"x": "path.x_ref", "xlabel": "x_ref [m]",
+                                         "title": "path reference: foot point of the CG's projection (y_ref against x_ref)"}),
         (("path.e_d",), "e_d [m]"),
         (("path.e_psi",), "e_psi [rad]"))),
     ("preview_error", "Preview error e_p in its funnel", (
@@ -378,13 +381,38 @@ FIGURES: Tuple[Tuple[str, str, Tuple[Tuple[Tuple[str, ...], str], ...]], ...] = 
         (("speed.d_vm_hat", "speed.lambda_v3_hat"), "d_vm_hat, lambda_v3_hat"))),
 )
 
+#: Equal X and Y scales in the plane panels: the S-curve's bends (about 400 m by 200 m) keep their true
+#: shape; the DLC's lateral motion (about 4 m over 330 m of road) would be a flat line at equal scales.
+PLANE_EQUAL_ASPECT = {"scurve": True, "dlc": False}
+
+
+def figure_panels(maneuver: str) -> List[Tuple[str, str, List[Dict[str, Any]]]]:
+    """The figures of a maneuver's scenarios: (name, title, panels as scenario-format tables)."""
+    figures = []
+    for name, title, panels in FIGURES:
+        tables = []
+        for signals, ylabel, *options in panels:
+            table: Dict[str, Any] = {"signals": list(signals)}
+            extra = dict(options[0]) if options else {}
+            if "x" in extra:
+                table["x"] = extra.pop("x")
+                table["xlabel"] = extra.pop("xlabel")
+                table["equal_aspect"] = PLANE_EQUAL_ASPECT[maneuver]
+            table["ylabel"] = ylabel
+            table.update(extra)
+            tables.append(table)
+        figures.append((name, title, tables))
+    return figures
+
 
 def scenario_record() -> List[str]:
     """Signals a scenario records: everything its figures, its metrics and the comparison need."""
     signals: List[str] = list(RECORD)
     for _, _, panels in FIGURES:
-        for group, _ in panels:
+        for group, _, *options in panels:
             signals.extend(group)
+            if options and "x" in options[0]:
+                signals.append(options[0]["x"])
     signals.extend(("steering.ppc_violation", "speed.ppc_violation_v"))
     return list(dict.fromkeys(signals))
 
@@ -459,10 +487,11 @@ def scenario_toml(maneuver: str, ic: str, controller: str) -> str:
         if through is not None:
             lines.append(f"through = {_toml_value(through)}")
         lines.append("")
-    for figure, title, panels in FIGURES:
+    for figure, title, panels in figure_panels(maneuver):
         lines += ["[[figures]]", f"name = {_toml_value(figure)}", f"title = {_toml_value(f'{title} ({name})')}"]
-        for signals, ylabel in panels:
-            lines += ["[[figures.panels]]", f"signals = {_toml_value(list(signals))}", f"ylabel = {_toml_value(ylabel)}"]
+        for panel in panels:
+            lines.append("[[figures.panels]]")
+            lines += [f"{key} = {_toml_value(value)}" for key, value in panel.items()]
         lines.append("")
     lines.append("[metrics]")
     lines += [f"{key} = {_toml_value(value)}" for key, value in scenario_metrics(maneuver).items()]

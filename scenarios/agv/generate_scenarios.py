@@ -4,7 +4,7 @@ Usage (from the repository root)::
 
     python scenarios/agv/generate_scenarios.py
 
-The case data live in ``ftc_fmu/controllers/agv_comparison.py``; ``tests/test_agv_scenarios.py``
+The case data live in ``ftc_fmu/controllers/agv_comparison.py``; ``tests/test_agv_fmus.py``
 checks that the files here are up to date with it.
 """
 
