@@ -23,7 +23,8 @@ def _label(result, signals: Sequence[str]) -> str:
 
 def plot_panels(result, path: Path, panels: List[Dict[str, Any]], title: str = "") -> Path:
     """One axis per panel; a panel is ``{"signals": [...], "ylabel": "..."}`` against time, or with
-    ``"x": "comp.var"`` the signals against that signal (e.g. a vehicle track in the plane)."""
+    ``"x": "comp.var"`` the signals against that signal (e.g. a vehicle track in the plane), or
+    ``"x": [...]`` one abscissa per signal (a track and its path on the same axes)."""
     plt = _pyplot()
     xy = any("x" in panel for panel in panels)
     shared = not xy and not any(panel.get("xlim") for panel in panels)
@@ -31,11 +32,14 @@ def plot_panels(result, path: Path, panels: List[Dict[str, Any]], title: str = "
                                 figsize=(9, 2.2 + (3.2 if xy else 2.0) * len(panels)))
     for axis, panel in zip(axes[:, 0], panels):
         signals = panel.get("signals", [])
-        abscissa = result[panel["x"]] if "x" in panel else result.time
-        for signal in signals:
-            axis.plot(abscissa, result[signal], label=signal, linewidth=1.0)
-        if "x" in panel:
-            axis.set_xlabel(panel.get("xlabel") or f"{panel['x']} {_label(result, [panel['x']])}")
+        xs = panel.get("x")
+        if isinstance(xs, str):
+            xs = [xs] * len(signals)
+        abscissa = result[xs[0]] if xs else result.time
+        for i, signal in enumerate(signals):
+            axis.plot(result[xs[i]] if xs else result.time, result[signal], label=signal, linewidth=1.0)
+        if xs:
+            axis.set_xlabel(panel.get("xlabel") or f"{', '.join(dict.fromkeys(xs))} {_label(result, xs)}")
             if panel.get("equal_aspect", True):
                 axis.set_aspect("equal", adjustable="datalim")
         elif not shared:

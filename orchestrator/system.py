@@ -245,7 +245,12 @@ class System:
                     raise ScenarioError(f"the metric reads {signal}, which is not in output.record", src, entry)
         for figure in self.figures:
             for panel in figure.panels:
-                for signal in [*panel.get("signals", []), *([panel["x"]] if "x" in panel else [])]:
+                xs = panel.get("x", [])
+                xs = [xs] if isinstance(xs, str) else list(xs)
+                if xs and len(xs) not in (1, len(panel.get("signals", []))):
+                    raise ScenarioError(f"x has {len(xs)} entries for {len(panel.get('signals', []))} signals: give "
+                                        f"one x, or one per signal", self.source, f"figures.{figure.name}")
+                for signal in [*panel.get("signals", []), *xs]:
                     component, _, variable = str(signal).partition(".")
                     self._check_signal((component, variable), None, f"figures.{figure.name}")
 

@@ -167,19 +167,19 @@ def test_scenario_file_is_current_and_consistent_with_the_blocks(case):
     signals = list(data["output"]["record"])
     for figure in data["figures"]:
         for panel in figure["panels"]:
-            signals += panel["signals"] + ([panel["x"]] if "x" in panel else [])
+            signals += panel["signals"] + list(panel.get("x", []))
     for metric in data["metrics"].values():
         signals += [metric[k] for k in ("signal", "lower", "upper") if isinstance(metric.get(k), str)]
     for signal in signals:
         component, variable = signal.split(".")
         assert variable in outputs[component], signal
     assert {f["name"] for f in data["figures"]} == {"track", "preview_error", "speed", "commands", "estimates"}
-    # the track is a plane plot: the vehicle's Y against its X, and the path reference's foot point
-    # (y_ref against x_ref) on a panel of its own (a panel has one abscissa); true scales on the S-curve
+    # the track is a plane plot: the path reference's foot point (y_ref against x_ref) and the
+    # vehicle's Y against its X on the same axes; true scales on the S-curve
     track = next(f for f in data["figures"] if f["name"] == "track")
     plane = [(p["x"], p["signals"], p["equal_aspect"]) for p in track["panels"] if "x" in p]
-    assert plane == [("vehicle.x", ["vehicle.y"], case[0] == "scurve"), ("path.x_ref", ["path.y_ref"], case[0] == "scurve")]
-    assert all(signal in data["output"]["record"] for x, signals, _ in plane for signal in [x] + signals)
+    assert plane == [(["path.x_ref", "vehicle.x"], ["path.y_ref", "vehicle.y"], case[0] == "scurve")]
+    assert all(signal in data["output"]["record"] for xs, signals, _ in plane for signal in xs + signals)
 
 
 # ---------------------------------------------------------------------------------------------- orchestrator

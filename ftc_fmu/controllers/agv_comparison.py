@@ -356,9 +356,8 @@ FMUS = {"path": "agv_path_reference", "steering": "agv_path_controller", "speed"
 #: against that signal instead of time (a plane plot: Y against X).
 FIGURES: Tuple[Tuple[str, str, Tuple[Tuple[Any, ...], ...]], ...] = (
     ("track", "Path and vehicle track", (
-        (("vehicle.y",), "Y [m]", {"x": "vehicle.x", "xlabel": "X [m]", "title": "vehicle CG track (Y against X)"}),
-        (("path.y_ref",), "y_ref [m]", {"x": "path.x_ref", "xlabel": "x_ref [m]",
-                                         "title": "path reference: foot point of the CG's projection (y_ref against x_ref)"}),
+        (("path.y_ref", "vehicle.y"), "Y [m]", {"x": ["path.x_ref", "vehicle.x"], "xlabel": "X [m]",
+                                                 "title": "path (foot point of the CG's projection) and vehicle CG track"}),
         (("path.e_d",), "e_d [m]"),
         (("path.e_psi",), "e_psi [rad]"))),
     ("preview_error", "Preview error e_p in its funnel", (
@@ -412,7 +411,8 @@ def scenario_record() -> List[str]:
         for group, _, *options in panels:
             signals.extend(group)
             if options and "x" in options[0]:
-                signals.append(options[0]["x"])
+                x = options[0]["x"]
+                signals.extend([x] if isinstance(x, str) else x)
     signals.extend(("steering.ppc_violation", "speed.ppc_violation_v"))
     return list(dict.fromkeys(signals))
 
