@@ -146,11 +146,40 @@ def measure(function: Callable[[float], None], stop: float, repeats: int) -> flo
     return statistics.median(costs)
 
 
+def profile(stop: float) -> None:
+    """cProfile of the orchestrator's run loop (setup excluded), sorted by own time."""
+    import cProfile
+    import pstats
+
+    from orchestrator.master import Master
+
+    system = _system(stop)
+    system.validate()
+    master = Master(system)
+    try:
+        master.run()  # warm up
+        profiler = cProfile.Profile()
+        profiler.enable()
+        master.run()
+        profiler.disable()
+    finally:
+        master.close()
+    steps = stop / STEP
+    stats = pstats.Stats(profiler)
+    print(f"(b) under cProfile, {steps:.0f} steps (profiling inflates the times; compare the shares):")
+    stats.sort_stats("tottime").print_stats(15)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--stop", type=float, default=10.0)
+    parser.add_argument("--profile", action="store_true",
+                        help="instead: profile (b) with cProfile and print where the time goes")
     args = parser.parse_args()
+    if args.profile:
+        profile(args.stop)
+        return
     ensure_built([f for f, _ in PARAMETERS.values()])
     runners: Dict[str, Optional[Callable[[float], None]]] = {
         "(a) blocks in Python, no FMI (floor)": floor,

@@ -190,12 +190,12 @@ class Master:
 
     @staticmethod
     def _setter(component, function, handle, vrs, count, buffer, staged, values, sources, rate, what):
-        take = np.take
+        take = values.take  # the ndarray method: numpy.take adds a Python-level wrapper call
 
         def set_inputs(k: int) -> None:
             if rate != 1 and k % rate:
                 return
-            take(values, sources, out=staged)
+            take(sources, out=staged)
             status = function(handle, vrs, count, buffer)
             if status > 1:
                 raise _StepFailure(component, what, status)

@@ -165,10 +165,15 @@ class BlockSlave(Fmi2Slave):
     def _input_setter(self, name: str):
         block = self.block
         action = f"setting input {name!r}"
+        check = block._input_by_name[name].check
 
         def set_input(value: Any) -> None:
-            if self._guarded(action, block.set_input, name, value):
-                self._outputs_stale = True
+            try:  # the hot path: inlined rather than through _guarded
+                setattr(block, name, check(value, block.name))
+            except Exception:
+                self._guarded(action, block.set_input, name, value)  # logs and records the failure
+                return
+            self._outputs_stale = True
         return set_input
 
     def _output_getter(self, name: str):
