@@ -146,6 +146,54 @@ def measure(function: Callable[[float], None], stop: float, repeats: int) -> flo
     return statistics.median(costs)
 
 
+def native_chain(stop: float, count: int = 4):
+    """Runners for a chain of ``count`` native C FMUs (the test suite's first-order lag):
+    the framework's own cost, without pythonfmu's per-call cost on the FMU side."""
+    import sys
+    import tempfile
+
+    import fmpy
+    from fmpy.fmi2 import FMU2Slave
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+    from tests.native_fmu import build_native_lag
+
+    lag = build_native_lag(Path(tempfile.mkdtemp(prefix="overhead_native_")))
+
+    def orchestrated(stop: float) -> None:
+        system = System(stop=stop, step=STEP)
+        for i in range(count):
+            system.add(f"lag{i}", str(lag), start={"u": 1.0} if i == 0 else None)
+            if i:
+                system.connect(f"lag{i - 1}.y", f"lag{i}.u")
+        system.record = [f"lag{i}.y" for i in range(count)]
+        system.run()
+
+    def hand_written(stop: float) -> None:
+        description = fmpy.read_model_description(str(lag))
+        unzipped = fmpy.extract(str(lag))
+        fmus = []
+        for i in range(count):
+            fmu = FMU2Slave(guid=description.guid, unzipDirectory=unzipped, modelIdentifier="native_lag",
+                            instanceName=f"lag{i}")
+            fmu.instantiate()
+            fmu.setupExperiment(startTime=0.0)
+            fmu.enterInitializationMode()
+            fmu.exitInitializationMode()
+            fmus.append(fmu)
+        fmus[0].setReal([0], [1.0])
+        for k in range(int(round(stop / STEP))):
+            for i in range(1, count):
+                fmus[i].setReal([0], fmus[i - 1].getReal([1]))
+            for fmu in fmus:
+                fmu.doStep(currentCommunicationPoint=k * STEP, communicationStepSize=STEP)
+        for fmu in fmus:
+            fmu.terminate()
+            fmu.freeInstance()
+
+    return orchestrated, hand_written
+
+
 def profile(stop: float) -> None:
     """cProfile of the orchestrator's run loop (setup excluded), sorted by own time."""
     import cProfile
@@ -192,6 +240,9 @@ def main() -> None:
     results = {}
     for label, runner in runners.items():
         results[label] = None if runner is None else measure(runner, args.stop, args.repeats)
+    orchestrated, hand_written = native_chain(args.stop)
+    native = {"(b) orchestrator": measure(orchestrated, args.stop, args.repeats),
+              "(c) hand-written FMPy loop": measure(hand_written, args.stop, args.repeats)}
     base = results["(a) blocks in Python, no FMI (floor)"]
     print(f"loop: ref -> PID -> actuator fault -> mass-spring-damper, {args.stop:g} s at {STEP:g} s, "
           f"median of {args.repeats}")
@@ -201,6 +252,10 @@ def main() -> None:
             print(f"{label:40s} {'n/a':>10s} {'(not available here)':>13s}")
         else:
             print(f"{label:40s} {value:10.1f} {value / base:13.2f}")
+    print("\nthe same comparison on a chain of 4 native C FMUs (no Python inside the FMUs):")
+    for label, value in native.items():
+        print(f"{label:40s} {value:10.1f} us/step")
+    print(f"hand-written FMPy loop / orchestrator: {native['(c) hand-written FMPy loop'] / native['(b) orchestrator']:.2f}")
 
 
 if __name__ == "__main__":

@@ -40,7 +40,14 @@ from .component import DISCARD, STATUS_NAMES, Component
 from .errors import ScenarioError, SimulationError
 from .recorder import Recorder
 
-_fmi2True = 1
+
+
+_UNTYPED = ctypes.CFUNCTYPE(ctypes.c_int)
+
+
+def _untyped(function):
+    """The same C function without ``argtypes``: called with ctypes objects, no conversion per call."""
+    return ctypes.cast(function, _UNTYPED)
 
 
 def _type_groups(variables, names: List[str]) -> List[List[str]]:
@@ -134,72 +141,99 @@ class Master:
         self.real_names = [f"{c}.{v}" for (c, v) in real_slots]
         self.int_names = [f"{c}.{v}" for (c, v) in int_slots]
 
-    def _compile(self, rates: Dict[str, int]) -> List[Callable[[int], None]]:
-        """Turn the actions into closures over preallocated arrays (the hot loop calls them)."""
-        operations: List[Callable[[int], None]] = []
+    def _compile(self, rates: Dict[str, int]) -> Callable[[int], None]:
+        """Turn the actions into one generated function ``exchange(k)`` of straight-line calls.
+
+        Every FMI call's arguments (function pointer, instance, value-reference array, count,
+        buffer pointer) are bound once as ctypes objects in default arguments, i.e. fast locals,
+        and the functions are called through a prototype without ``argtypes`` (argument
+        conversion would cost as much as the call); the per-step work is the ctypes calls, one
+        ``ndarray.take`` per set, and a status test per call.
+        """
+        lines: List[str] = []
+        bindings: Dict[str, Any] = {"_fail": self._fail}
+        self._failures: List[Tuple[Component, str]] = []
         for action in self.actions:
             component = self.components[action.component]
             variables = component.variables
             rate = rates[action.component]
             for group in _type_groups(variables, action.variables):
+                i = len(self._failures)
                 kind = variables[group[0]].type
                 is_real = kind == "Real"
-                vrs = _vr_array([variables[n].value_reference for n in group])
-                what = f"{'reading' if action.kind == 'get' else 'setting'} {', '.join(group)}"
+                self._failures.append((component, f"{'reading' if action.kind == 'get' else 'setting'} "
+                                                  f"{', '.join(group)}"))
+                bindings[f"vr{i}"] = _vr_array([variables[n].value_reference for n in group])
+                bindings[f"h{i}"] = ctypes.c_void_p(component.handle)
+                bindings[f"n{i}"] = ctypes.c_size_t(len(group))
+                slots = self.real_slots if is_real else self.int_slots
                 if action.kind == "get":
-                    slots = self.real_slots if is_real else self.int_slots
                     first = slots[(action.component, group[0])]
                     if is_real:
-                        target = ctypes.cast(ctypes.addressof(self.real_buffer) + 8 * first,
-                                             ctypes.POINTER(ctypes.c_double))
-                        function = component.raw_get_real
+                        bindings[f"p{i}"] = ctypes.cast(ctypes.addressof(self.real_buffer) + 8 * first,
+                                                        ctypes.POINTER(ctypes.c_double))
+                        bindings[f"f{i}"] = component.raw_get_real
                     else:
-                        target = ctypes.cast(ctypes.addressof(self.int_buffer) + 4 * first,
-                                             ctypes.POINTER(ctypes.c_int))
-                        function = component.raw_get_boolean if kind == "Boolean" else component.raw_get_integer
-                    operations.append(self._getter(component, function, component.handle, vrs, len(group),
-                                                   target, rate, what))
+                        bindings[f"p{i}"] = ctypes.cast(ctypes.addressof(self.int_buffer) + 4 * first,
+                                                        ctypes.POINTER(ctypes.c_int))
+                        bindings[f"f{i}"] = (component.raw_get_boolean if kind == "Boolean"
+                                             else component.raw_get_integer)
+                    call = [f"s = f{i}(h{i}, vr{i}, n{i}, p{i})"]
                 else:
-                    slots = self.real_slots if is_real else self.int_slots
                     values = self.real_values if is_real else self.int_values
-                    sources = np.array([slots[self.links[(action.component, n)]] for n in group], dtype=np.intp)
                     buffer = ((ctypes.c_double if is_real else ctypes.c_int) * len(group))()
-                    staged = np.ctypeslib.as_array(buffer)
+                    bindings[f"p{i}"] = buffer
+                    bindings[f"take{i}"] = values.take  # the ndarray method, not numpy.take's wrapper
+                    bindings[f"src{i}"] = np.array([slots[self.links[(action.component, n)]] for n in group],
+                                                   dtype=np.intp)
+                    bindings[f"dst{i}"] = np.ctypeslib.as_array(buffer)
                     if is_real:
-                        function = component.raw_set_real
+                        bindings[f"f{i}"] = component.raw_set_real
                     else:
-                        function = component.raw_set_boolean if kind == "Boolean" else component.raw_set_integer
-                    operations.append(self._setter(component, function, component.handle, vrs, len(group), buffer,
-                                                   staged, values, sources, rate, what))
-        return operations
+                        bindings[f"f{i}"] = (component.raw_set_boolean if kind == "Boolean"
+                                             else component.raw_set_integer)
+                    call = [f"take{i}(src{i}, out=dst{i})", f"s = f{i}(h{i}, vr{i}, n{i}, p{i})"]
+                bindings[f"f{i}"] = _untyped(bindings[f"f{i}"])
+                call.append(f"if s > 1: _fail({i}, s)")
+                indent = "    "
+                if rate != 1:
+                    lines.append(f"    if k % {rate} == 0:")
+                    indent = "        "
+                lines.extend(indent + line for line in call)
+        return self._generate("exchange", ["k"], lines, bindings)
+
+    def _compile_steps(self, rates: Dict[str, int], h: float) -> Callable[[int, float], None]:
+        """The generated ``advance(k, t)``: ``doStep(t, rate h)`` of every component due at ``k``."""
+        lines: List[str] = ["    ct = c_double(t)"]
+        bindings: Dict[str, Any] = {"_fail": self._fail, "c_double": ctypes.c_double, "true": ctypes.c_int(1)}
+        for name, component in self.components.items():
+            i = len(self._failures)
+            rate = rates[name]
+            self._failures.append((component, "doStep"))
+            bindings[f"f{i}"] = _untyped(component.raw_do_step)
+            bindings[f"h{i}"] = ctypes.c_void_p(component.handle)
+            bindings[f"dt{i}"] = ctypes.c_double(h * rate)
+            call = [f"s = f{i}(h{i}, ct, dt{i}, true)", f"if s > 1: _fail({i}, s, t, {h * rate!r})"]
+            if rate != 1:
+                lines.append(f"    if k % {rate} == 0:")
+                lines.extend("        " + line for line in call)
+            else:
+                lines.extend("    " + line for line in call)
+        return self._generate("advance", ["k", "t"], lines, bindings)
 
     @staticmethod
-    def _getter(component, function, handle, vrs, count, target, rate, what):
-        if rate == 1:
-            def get(k: int) -> None:
-                status = function(handle, vrs, count, target)
-                if status > 1:
-                    raise _StepFailure(component, what, status)
-        else:
-            def get(k: int) -> None:
-                if k % rate == 0:
-                    status = function(handle, vrs, count, target)
-                    if status > 1:
-                        raise _StepFailure(component, what, status)
-        return get
+    def _generate(name: str, arguments: List[str], lines: List[str], bindings: Dict[str, Any]):
+        defaults = ", ".join(f"{key}={key}" for key in bindings)
+        source = f"def {name}({', '.join(arguments)}, {defaults}):\n" + ("\n".join(lines) or "    pass") + "\n"
+        namespace: Dict[str, Any] = {}
+        exec(compile(source, f"<orchestrator {name}>", "exec"), dict(bindings), namespace)
+        return namespace[name]
 
-    @staticmethod
-    def _setter(component, function, handle, vrs, count, buffer, staged, values, sources, rate, what):
-        take = values.take  # the ndarray method: numpy.take adds a Python-level wrapper call
-
-        def set_inputs(k: int) -> None:
-            if rate != 1 and k % rate:
-                return
-            take(sources, out=staged)
-            status = function(handle, vrs, count, buffer)
-            if status > 1:
-                raise _StepFailure(component, what, status)
-        return set_inputs
+    def _fail(self, index: int, status: int, t: Optional[float] = None, step: Optional[float] = None) -> None:
+        component, what = self._failures[index]
+        if what == "doStep":
+            what = f"doStep({t:.9g}, {step:.9g})"
+        raise _StepFailure(component, what, status)
 
     # ------------------------------------------------------------------ run
     def initialize(self) -> None:
@@ -232,9 +266,8 @@ class Master:
         t0 = float(system.start)
         n_steps = int(round((system.stop - system.start) / h))
         rates = {name: spec.rate for name, spec in system.components.items()}
-        operations = self._compile(rates)
-        steppers = [(c, c.raw_do_step, c.handle, h * rates[name], rates[name])
-                    for name, c in self.components.items()]
+        exchange = self._compile(rates)
+        advance = self._compile_steps(rates, h)
         record = system.record
         names = self.real_names + self.int_names
         if record:
@@ -248,11 +281,13 @@ class Master:
             columns = sorted(range(len(names)), key=lambda i: order[names[i]])
         n_real = len(self.real_names)
         columns = [i for i in columns if i < n_real] + [i for i in columns if i >= n_real]
-        recorder = Recorder([names[i] for i in columns], n_steps // system.decimation + 1, stream_csv)
         real_values, int_values = self.real_values, self.int_values
-        real_columns = np.array([i for i in columns if i < n_real], dtype=np.intp)
-        int_columns = np.array([i - n_real for i in columns if i >= n_real], dtype=np.intp)
+        recorder = Recorder([names[i] for i in columns], n_steps // system.decimation + 1,
+                            (real_values, int_values), columns, stream_csv)
+        append = recorder.append
         check_finite = not system.allow_nonfinite
+        zeros = np.zeros_like(real_values)  # x . 0 is 0 for finite x and NaN otherwise: one call per step
+        dot = real_values.dot
         decimation = system.decimation
         loop_mode = self.loop_mode
         stop_reason, message, failed_component, t = "completed", "", None, t0
@@ -261,11 +296,10 @@ class Master:
             for k in range(n_steps + 1):
                 t = t0 + k * h
                 if loop_mode:
-                    self._iterate_loop(operations, k)
+                    self._iterate_loop(exchange, k)
                 else:
-                    for operation in operations:
-                        operation(k)
-                if check_finite and not np.isfinite(real_values).all():
+                    exchange(k)
+                if check_finite and dot(zeros) != 0.0:
                     bad = self.real_names[int(np.flatnonzero(~np.isfinite(real_values))[0])]
                     component = self.components[bad.split(".", 1)[0]]
                     error = SimulationError(f"{bad} is not finite ({real_values[self.real_names.index(bad)]}) at "
@@ -274,14 +308,10 @@ class Master:
                     error.reason = "non_finite"
                     raise error
                 if k % decimation == 0:
-                    recorder.append(t, real_values.take(real_columns), int_values.take(int_columns))
+                    append(t)
                 if k == n_steps:
                     break
-                for component, do_step, handle, step, rate in steppers:
-                    if rate == 1 or k % rate == 0:
-                        status = do_step(handle, t, step, _fmi2True)
-                        if status > 1:
-                            raise _StepFailure(component, f"doStep({t:.9g}, {step:.9g})", status)
+                advance(k, t)
                 if progress is not None and k % 256 == 0:
                     progress(k, n_steps)
                 if deadline is not None and k % 64 == 0 and _time.perf_counter() > deadline:
@@ -322,12 +352,11 @@ class Master:
             raise SimulationError(message, failed_component, t, result)
         return result
 
-    def _iterate_loop(self, operations, k: int) -> None:
+    def _iterate_loop(self, exchange, k: int) -> None:
         system = self.system
         previous = np.full_like(self.real_values, np.nan)
         for iteration in range(1, system.loop_max_iterations + 1):
-            for operation in operations:
-                operation(k)
+            exchange(k)
             change = np.abs(self.real_values - previous)
             if np.all(change <= system.loop_tolerance * (1.0 + np.abs(self.real_values))):
                 self.loop_iterations.append(iteration)

@@ -105,6 +105,15 @@ class BlockSlave(Fmi2Slave):
             self._getters[type(variable)][vr] = variable.getter
             if variable.setter is not None:
                 self._setters[type(variable)][vr] = variable.setter
+        # Instance attributes shadow pythonfmu's get_/set_ methods (which the native layer calls).
+        self.get_real = self._typed_getter(Real, float("nan"))
+        self.get_integer = self._typed_getter(Integer, 0)
+        self.get_boolean = self._typed_getter(Boolean, False)
+        self.get_string = self._typed_getter(String, "")
+        self.set_real = self._typed_setter(Real)
+        self.set_integer = self._typed_setter(Integer)
+        self.set_boolean = self._typed_setter(Boolean)
+        self.set_string = self._typed_setter(String)
 
     # ------------------------------------------------------------------ variables
     def _register_block_variables(self) -> None:
@@ -181,8 +190,13 @@ class BlockSlave(Fmi2Slave):
         action = f"evaluating outputs for {name!r}"
 
         def get_output() -> Any:
-            if self._outputs_stale and not self._guarded(action, self._evaluate_outputs):
-                return float("nan") if isinstance(getattr(block, name), float) else getattr(block, name)
+            if self._outputs_stale:
+                try:
+                    self._evaluate_outputs()
+                except Exception as exc:
+                    self._report(action, exc)
+                    value = getattr(block, name)
+                    return float("nan") if isinstance(value, float) else value
             return getattr(block, name)
         return get_output
 
@@ -202,61 +216,50 @@ class BlockSlave(Fmi2Slave):
             function(*args)
             return True
         except Exception as exc:
-            message = (f"{self.block.name} (instance {self.instance_name!r}) failed {action} at "
-                       f"t = {self.block.time:.9g} s: {type(exc).__name__}: {exc}")
-            self.log(message, Fmi2Status.error)
-            self._failure = message
+            self._report(action, exc)
             return False
+
+    def _report(self, action: str, exc: Exception) -> None:
+        message = (f"{self.block.name} (instance {self.instance_name!r}) failed {action} at "
+                   f"t = {self.block.time:.9g} s: {type(exc).__name__}: {exc}")
+        self.log(message, Fmi2Status.error)
+        self._failure = message
 
     # ------------------------------------------------------------------ typed access (the hot path)
     # pythonfmu's own get_/set_ methods check every variable's type and raise on a bad value
     # reference (which would become fmi2Fatal). These use per-type tables built once, and refuse
     # a bad value reference with a logged error instead.
-    def _get(self, kind: type, vrs: List[int], convert, missing: Any) -> List[Any]:
+    def _typed_getter(self, kind: type, missing: Any):
+        """``get_<type>(vrs)`` over the table of ``kind``; Integer/Boolean/String values converted."""
         getters = self._getters[kind]
-        try:
-            return [convert(getters[vr]()) for vr in vrs]
-        except KeyError as exc:
-            self._refuse(f"reading value reference {exc.args[0]}: it is not a {kind.__name__} variable")
-            return [convert(getters[vr]()) if vr in getters else missing for vr in vrs]
+        convert = {Integer: int, Boolean: bool, String: str}.get(kind)
 
-    def _set(self, kind: type, vrs: List[int], values: List[Any]) -> None:
+        def get(vrs: List[int]) -> List[Any]:
+            try:
+                values = [getters[vr]() for vr in vrs]
+            except KeyError as exc:
+                self._refuse(f"reading value reference {exc.args[0]}: it is not a {kind.__name__} variable")
+                values = [getters[vr]() if vr in getters else missing for vr in vrs]
+            return [convert(v) for v in values] if convert else values
+        return get
+
+    def _typed_setter(self, kind: type):
+        """``set_<type>(vrs, values)`` over the table of ``kind``."""
         setters = self._setters[kind]
-        for vr, value in zip(vrs, values):
-            setter = setters.get(vr)
-            if setter is None:
-                self._refuse(f"setting value reference {vr}: it is not a settable {kind.__name__} variable")
-            else:
-                setter(value)
+
+        def set_values(vrs: List[int], values: List[Any]) -> None:
+            for vr, value in zip(vrs, values):
+                setter = setters.get(vr)
+                if setter is None:
+                    self._refuse(f"setting value reference {vr}: it is not a settable {kind.__name__} variable")
+                else:
+                    setter(value)
+        return set_values
 
     def _refuse(self, what: str) -> None:
         message = f"{self.block.name} (instance {self.instance_name!r}) refused {what}"
         self.log(message, Fmi2Status.error)
         self._failure = message
-
-    def get_real(self, vrs: List[int]) -> List[float]:
-        return self._get(Real, vrs, float, float("nan"))
-
-    def get_integer(self, vrs: List[int]) -> List[int]:
-        return self._get(Integer, vrs, int, 0)
-
-    def get_boolean(self, vrs: List[int]) -> List[bool]:
-        return self._get(Boolean, vrs, bool, False)
-
-    def get_string(self, vrs: List[int]) -> List[str]:
-        return self._get(String, vrs, str, "")
-
-    def set_real(self, vrs: List[int], values: List[float]) -> None:
-        self._set(Real, vrs, values)
-
-    def set_integer(self, vrs: List[int], values: List[int]) -> None:
-        self._set(Integer, vrs, values)
-
-    def set_boolean(self, vrs: List[int], values: List[bool]) -> None:
-        self._set(Boolean, vrs, values)
-
-    def set_string(self, vrs: List[int], values: List[str]) -> None:
-        self._set(String, vrs, values)
 
     # ------------------------------------------------------------------ FMI calls
     _initialized = False
