@@ -1,9 +1,6 @@
 """FMU: baseline backstepping sliding-mode controller (BSMC) for the quadrotor attitude."""
 
-from ftc_fmu.fmi import BlockSlave
+from ftc_fmu.fmi import slave_class
 from ftc_fmu.controllers.mimo_quadrotor_control import MimoQuadrotorBsmc
 
-
-class MimoQuadrotorBsmcSlave(BlockSlave):
-    block_class = MimoQuadrotorBsmc
-    fmu_name = "mimo_quadrotor_bsmc"
+MimoQuadrotorBsmcSlave = slave_class(MimoQuadrotorBsmc, "mimo_quadrotor_bsmc")

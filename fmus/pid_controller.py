@@ -1,9 +1,6 @@
 """FMU: PID controller with filtered derivative and saturation."""
 
-from ftc_fmu.fmi import BlockSlave
+from ftc_fmu.fmi import slave_class
 from ftc_fmu.controllers.pid import PID
 
-
-class PidControllerSlave(BlockSlave):
-    block_class = PID
-    fmu_name = "pid_controller"
+PidControllerSlave = slave_class(PID, "pid_controller")

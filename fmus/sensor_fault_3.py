@@ -1,9 +1,6 @@
 """FMU: sensor fault injection on 3 channels (bias, drift, loss of accuracy, loss of effectiveness, noise, freeze)."""
 
-from ftc_fmu.fmi import BlockSlave
+from ftc_fmu.fmi import slave_class
 from ftc_fmu.faults.sensor import SensorFault3
 
-
-class SensorFault3Slave(BlockSlave):
-    block_class = SensorFault3
-    fmu_name = "sensor_fault_3"
+SensorFault3Slave = slave_class(SensorFault3, "sensor_fault_3")

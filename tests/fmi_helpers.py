@@ -29,7 +29,10 @@ class OpenFmu:
         self.fmu = FMU2Slave(guid=self.description.guid, unzipDirectory=self.unzip_dir,
                              modelIdentifier=self.description.coSimulation.modelIdentifier,
                              instanceName=instance_name)
-        self.fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
+        try:
+            self.fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
+        except Exception as exc:
+            raise RuntimeError(f"{path}: {exc}; FMU log: {' | '.join(self.log) or '(empty)'}") from None
 
     def _logger(self, component: c_void_p, instance: c_char_p, status: c_int, category: c_char_p,
                 message: c_char_p) -> None:

@@ -1,6 +1,7 @@
 """The authoring layer: every FMU validates, declares its variables correctly and runs in FMPy."""
 
 import subprocess
+from pathlib import Path
 import sys
 import zipfile
 import xml.etree.ElementTree as ET
@@ -252,3 +253,24 @@ def test_exception_inside_a_block_becomes_a_logged_fmi_error(fmu, monkeypatch):
             handle.fmu.doStep(0.1, 0.1)
     message = [line for line in handle.log if "ZeroDivisionError" in line]
     assert message and "PID (instance 'ctrl')" in message[0] and "t = 0.1 s" in message[0]
+
+
+def test_instances_after_the_slave_class_was_made_elsewhere_in_the_process(fmu):
+    """Regression: the slave class already exists (made by load_slave_class) when pythonfmu first
+    imports the script; the script's globals must still be pinned before each instantiation."""
+    code = (
+        "import sys; sys.path.insert(0, {root!r})\n"
+        "import ftc_fmu\n"
+        "from ftc_fmu.fmi.build import load_slave_class\n"
+        "from tests.fmi_helpers import open_fmu\n"
+        "load_slave_class('signal_source')\n"
+        "for i in range(5):\n"
+        "    with open_fmu({path!r}, f'i{{i}}') as handle:\n"
+        "        handle.initialize(shape='ramp', slope=float(i))\n"
+        "        handle.fmu.doStep(0.0, 1.0)\n"
+        "        assert handle.get('y') == [float(i)]\n"
+        "    load_slave_class('signal_source')\n"
+        "print('ok')\n"
+    ).format(root=str(Path(__file__).resolve().parents[1]), path=str(fmu("signal_source")))
+    completed = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert completed.returncode == 0 and completed.stdout.strip() == "ok", completed.stdout + completed.stderr

@@ -1,5 +1,5 @@
 """The pythonfmu authoring layer: any Block becomes a correctly declared FMI 2.0 CS FMU."""
 
-from .slave import BlockSlave
+from .slave import BlockSlave, slave_class
 
-__all__ = ["BlockSlave"]
+__all__ = ["BlockSlave", "slave_class"]

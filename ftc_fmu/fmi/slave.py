@@ -2,12 +2,10 @@
 
 An FMU slave script in ``fmus/`` is a few lines::
 
-    from ftc_fmu.fmi import BlockSlave
+    from ftc_fmu.fmi import slave_class
     from ftc_fmu.plants.mass_spring_damper import MassSpringDamper
 
-    class MassSpringDamperSlave(BlockSlave):
-        block_class = MassSpringDamper
-        fmu_name = "mass_spring_damper"
+    MassSpringDamperSlave = slave_class(MassSpringDamper, "mass_spring_damper")
 
 What this layer guarantees for every block:
 
@@ -58,6 +56,33 @@ def _pin_module_globals(module_name: str) -> None:
     module = sys.modules.get(module_name)
     if module is not None:
         _MODULE_GLOBALS_PINS.append(module.__dict__)
+
+
+_SLAVE_CLASSES: Dict[tuple, type] = {}
+
+
+def slave_class(block_class: type, fmu_name: str) -> type:
+    """The slave class of FMU ``fmu_name`` wrapping ``block_class``, for a script in ``fmus/``::
+
+        MassSpringDamperSlave = slave_class(MassSpringDamper, "mass_spring_damper")
+
+    The class is named after the FMU (``mass_spring_damper`` -> ``MassSpringDamperSlave``), so
+    class names are unique across FMUs, and belongs to the calling script's module. It is made
+    once per process: pythonfmu's loader re-executes the script on every fmi2Instantiate and
+    leaks a reference to each class it finds there, so a class statement in the script would
+    leave one class object behind per instance.
+    """
+    script_globals = sys._getframe(1).f_globals
+    # Every execution of the script (its import, and each re-execution by pythonfmu's loader just
+    # before it releases one reference to these globals) adds one pin: the count never falls.
+    _MODULE_GLOBALS_PINS.append(script_globals)
+    module = script_globals.get("__name__", "__main__")
+    key = (module, fmu_name, block_class)
+    if key not in _SLAVE_CLASSES:
+        name = "".join(part.capitalize() for part in fmu_name.split("_")) + "Slave"
+        _SLAVE_CLASSES[key] = type(name, (BlockSlave,), {"block_class": block_class, "fmu_name": fmu_name,
+                                                          "__module__": module, "__qualname__": name})
+    return _SLAVE_CLASSES[key]
 
 
 def _drop_repeated_path(resources: Optional[str]) -> None:
