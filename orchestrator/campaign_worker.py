@@ -10,6 +10,7 @@ in that process builds a fresh one. Runs never raise: a failure is returned as a
 
 from __future__ import annotations
 
+import atexit
 import os
 import socket
 import threading
@@ -126,6 +127,13 @@ def _release(context: WorkerContext, entry: _Entry, keep: bool) -> None:
                 entries.remove(entry)
     if not keep:
         entry.close()
+
+
+def _close_cached_masters_at_exit() -> None:
+    clear_cache()
+
+
+atexit.register(_close_cached_masters_at_exit)  # free FMU libraries before the interpreter finalizes
 
 
 def clear_cache() -> None:

@@ -59,13 +59,15 @@ class _Progress:
             self.bar.close()
 
 
-def run_command(scenario: Path, out: Optional[Path], stop: Optional[float], step: Optional[float],
-                sets, timeout: Optional[float], plots: bool = True) -> int:
-    """Run one scenario from the command line; returns the exit code."""
+def run_command(scenario, out: Optional[Path], stop: Optional[float], step: Optional[float],
+                sets, timeout: Optional[float], plots: bool = True, label: Optional[Path] = None) -> int:
+    """Run one scenario (a TOML path or a System, e.g. an imported SSP) from the command line;
+    returns the exit code. ``label`` names it in the messages (default: the scenario path)."""
     from .errors import SimulationError
     from .run import run_scenario
 
-    progress = _Progress(scenario.stem)
+    label = Path(label or scenario)
+    progress = _Progress(label.stem)
     try:
         result = run_scenario(scenario, out=out, stop=stop, step=step, overrides=_overrides(sets),
                               timeout=timeout, progress=progress, plots=plots)
@@ -78,7 +80,7 @@ def run_command(scenario: Path, out: Optional[Path], stop: Optional[float], step
         return 1
     progress.close()
     info = result.info
-    print(f"{scenario}: {info['steps']} steps of {info['step']:g} s ({info['algorithm']}) in "
+    print(f"{label}: {info['steps']} steps of {info['step']:g} s ({info['algorithm']}) in "
           f"{info['wall_time']:.2f} s -> {info.get('output_folder')}")
     for name, value in result.metrics.items():
         print(f"  {name} = {value}")

@@ -269,9 +269,9 @@ class Component:
         except Exception:
             pass
         try:
-            # fmi2FreeInstance without FMPy's freeLibrary: the shared library stays loaded for the
-            # next instance of the same FMU (a dlclose/dlopen per run costs time and leaks memory
-            # in pythonfmu's native layer).
-            self.fmu.fmi2FreeInstance(self.fmu.component)
+            # FMPy's freeInstance also unloads the library. Keep it so: a pythonfmu library still
+            # loaded when the interpreter exits runs its native teardown during Python's own
+            # finalization, which intermittently corrupts the heap ("corrupted double-linked list").
+            self.fmu.freeInstance()
         except Exception:
             pass

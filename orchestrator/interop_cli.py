@@ -38,27 +38,10 @@ def _cmd_export_container(args: argparse.Namespace) -> int:
 
 def run_ssp_command(path: Path, out, stop, step, sets, timeout, plots: bool = True) -> int:
     """``ftc-fmu run FILE.ssp``: import the SSP and run it like a scenario; returns the exit code."""
-    from .cli import _overrides, _Progress
-    from .errors import SimulationError
-    from .run import run_scenario
+    from .cli import run_command
     from .ssp import import_ssp
 
-    system = import_ssp(path, stop=stop, step=step)
-    progress = _Progress(path.stem)
-    try:
-        result = run_scenario(system, out=out, overrides=_overrides(sets), timeout=timeout, progress=progress,
-                              plots=plots)
-    except SimulationError as error:
-        progress.close()
-        print(f"ftc-fmu run: the run stopped early: {error}", file=sys.stderr)
-        return 1
-    progress.close()
-    info = result.info
-    print(f"{path}: {info['steps']} steps of {info['step']:g} s ({info['algorithm']}) in "
-          f"{info['wall_time']:.2f} s -> {info.get('output_folder')}")
-    for name, value in result.metrics.items():
-        print(f"  {name} = {value}")
-    return 0
+    return run_command(import_ssp(path, stop=stop, step=step), out, None, None, sets, timeout, plots, label=path)
 
 
 def _cmd_run_ssp(args: argparse.Namespace) -> int:
