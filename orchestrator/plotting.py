@@ -45,6 +45,8 @@ def plot_panels(result, path: Path, panels: List[Dict[str, Any]], title: str = "
         elif not shared:
             axis.set_xlabel("time [s]")
         axis.set_ylabel(panel.get("ylabel") or _label(result, signals))
+        for marker in panel.get("vlines", []):  # e.g. a designed settling time
+            axis.axvline(float(marker), color="0.4", linestyle="--", linewidth=0.8)
         if panel.get("xlim"):  # a zoom, e.g. on the first second: y range of the visible data
             low, high = panel["xlim"]
             axis.set_xlim(low, high)

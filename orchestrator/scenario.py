@@ -57,7 +57,7 @@ _OUTPUT = {"folder", "record", "decimation"}
 _COMPONENT = {"fmu", "parameters", "start", "rate"}
 _CONNECTION = {"from", "to", "through"}
 _FIGURE = {"name", "title", "panels"}
-_PANEL = {"signals", "ylabel", "title", "x", "xlabel", "equal_aspect", "xlim"}
+_PANEL = {"signals", "ylabel", "title", "x", "xlabel", "equal_aspect", "xlim", "vlines"}
 
 
 def _check_keys(table: Dict[str, Any], allowed: Iterable[str], source: str, entry: str) -> None:

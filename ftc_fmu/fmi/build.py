@@ -65,9 +65,11 @@ def load_slave_class(name: str) -> type[BlockSlave]:
 
 def describe(name: str) -> str:
     """One-line description of FMU ``name`` (the first sentence of its block's description)."""
-    text = load_slave_class(name).block_class.description.strip()
-    first = text.split(". ")[0].rstrip(".")
-    return first
+    import re
+
+    text = " ".join(load_slave_class(name).block_class.description.split())
+    # the first sentence: a period followed by a capitalised word (not "eq. (3)" or "et al. 2015")
+    return re.split(r"(?<=[a-z0-9)\]])\.\s+(?=[A-Z])", text, maxsplit=1)[0].rstrip(".")
 
 
 def _source_mtime(script: Path) -> float:
