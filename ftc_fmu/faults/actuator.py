@@ -18,7 +18,7 @@ from typing import FrozenSet, List, Tuple
 
 from ..core import Experiment, Input, Output, Parameter, State, make_rng
 from .activation import onset_time
-from .channels import MAX_CHANNELS, FaultBlock, FaultChannel, activation_parameters
+from .channels import FaultBlock, FaultChannel, activation_parameters, channel_block_class
 from .effects import ACTUATOR_ALIASES, ACTUATOR_EFFECTS, ACTUATOR_SOLO, ACTUATOR_STAGES, dead_zone, saturate
 from .markov import parse_generator, parse_scaling
 from .profiles import profile_from, profile_parameters
@@ -215,40 +215,31 @@ class ActuatorFault(FaultBlock):
                 ch.z = float(rng.standard_normal())
 
 
+def _actuator_channel_ports(i: int):
+    """Inputs and outputs of actuator channel ``i``."""
+    inputs = (Input(f"u_{i}", 0.0, "", f"channel {i}: healthy command (from the controller)"),)
+    outputs = (
+        Output(f"y_{i}", "", f"channel {i}: faulty command (to the plant)", depends_on=(f"u_{i}",)),
+        Output(f"active_{i}", "", f"channel {i}: ground truth, true while the fault acts", kind=bool),
+        Output(f"mode_{i}", "", f"channel {i}: Markov mode (1 = healthy) if the channel runs a chain, "
+                                f"else 1 while active and 0 otherwise", kind=int),
+        Output(f"rho_{i}", "", f"channel {i}: multiplicative factor applied (rho, 1 + c or mode scaling)"),
+        Output(f"bias_{i}", "", f"channel {i}: additive bias applied"),
+    )
+    return inputs, outputs
+
+
 @functools.lru_cache(maxsize=None)
 def actuator_fault_block(n: int) -> type:
     """The actuator fault block class with ``n`` channels (1 <= n <= MAX_CHANNELS); one class per n."""
-    if not isinstance(n, int) or not 1 <= n <= MAX_CHANNELS:
-        raise ValueError(f"channel count {n!r} is not an integer in [1, {MAX_CHANNELS}]")
-    parameters: List[Parameter] = []
-    inputs, outputs = [], []
-    for i in range(1, n + 1):
-        parameters.extend(actuator_channel_parameters(i))
-        inputs.append(Input(f"u_{i}", 0.0, "", f"channel {i}: healthy command (from the controller)"))
-        outputs.extend((
-            Output(f"y_{i}", "", f"channel {i}: faulty command (to the plant)", depends_on=(f"u_{i}",)),
-            Output(f"active_{i}", "", f"channel {i}: ground truth, true while the fault acts", kind=bool),
-            Output(f"mode_{i}", "", f"channel {i}: Markov mode (1 = healthy) if the channel runs a chain, "
-                                    f"else 1 while active and 0 otherwise", kind=int),
-            Output(f"rho_{i}", "", f"channel {i}: multiplicative factor applied (rho, 1 + c or mode scaling)"),
-            Output(f"bias_{i}", "", f"channel {i}: additive bias applied"),
-        ))
-    parameters.append(Parameter("seed", 0, "", "seed of the block's random generator (channels drawn in channel order)",
-                                min=0, max=2**31 - 1, kind=int))
-    namespace = {
-        "__module__": __name__,
-        "__qualname__": f"ActuatorFault{n}",
-        "__doc__": ActuatorFault.__doc__,
-        "n_channels": n,
-        "description": (f"Actuator fault injection on {n} channel{'s' if n > 1 else ''}: loss of effectiveness, gain, "
-                        f"bias, stuck, saturation, dead zone, noise, transport delay and Markov-switching LOE, each with its own "
-                        f"activation (always, time window, Markov chain or probability per hour) and ground-truth "
-                        f"labels. y_i reads u_i directly."),
-        "parameters": tuple(parameters),
-        "inputs": tuple(inputs),
-        "outputs": tuple(outputs),
-    }
-    return type(f"ActuatorFault{n}", (ActuatorFault,), namespace)
+    seed = Parameter("seed", 0, "", "seed of the block's random generator (channels drawn in channel order)",
+                     min=0, max=2**31 - 1, kind=int)
+    description = (f"Actuator fault injection on {n} channel{'s' if n > 1 else ''}: loss of effectiveness, gain, "
+                   f"bias, stuck, saturation, dead zone, noise, transport delay and Markov-switching LOE, each with "
+                   f"its own activation (always, time window, Markov chain or probability per hour) and "
+                   f"ground-truth labels. y_i reads u_i directly.")
+    return channel_block_class(ActuatorFault, n, __name__, actuator_channel_parameters, _actuator_channel_ports,
+                               seed, description)
 
 
 ActuatorFault1 = actuator_fault_block(1)

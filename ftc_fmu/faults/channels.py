@@ -187,3 +187,40 @@ class FaultBlock(Block):
         ch.chain.advance(uniform, h)
         if was_healthy and ch.chain.mode != 1:
             ch.t_fault = t + h
+
+
+def channel_block_class(base: type, n: int, module: str, channel_parameters, channel_ports, seed: Parameter,
+                        description: str) -> type:
+    """The ``n``-channel subclass ``<base name><n>`` of a fault block class.
+
+    Parameters
+    ----------
+    base : type
+        :class:`ActuatorFault`-like base class (its ``__doc__`` is reused).
+    n : int
+        Channel count, 1 to :data:`MAX_CHANNELS`.
+    module : str
+        Module the class belongs to (the caller's ``__name__``).
+    channel_parameters : callable
+        ``i -> tuple of Parameter`` of channel ``i``.
+    channel_ports : callable
+        ``i -> (inputs, outputs)`` of channel ``i``.
+    seed : Parameter
+        The block's seed parameter (documents the draw order).
+    description : str
+        The block's one-paragraph description.
+    """
+    if not isinstance(n, int) or not 1 <= n <= MAX_CHANNELS:
+        raise ValueError(f"channel count {n!r} is not an integer in [1, {MAX_CHANNELS}]")
+    parameters, inputs, outputs = [], [], []
+    for i in range(1, n + 1):
+        parameters.extend(channel_parameters(i))
+        channel_inputs, channel_outputs = channel_ports(i)
+        inputs.extend(channel_inputs)
+        outputs.extend(channel_outputs)
+    parameters.append(seed)
+    name = f"{base.__name__}{n}"
+    namespace = {"__module__": module, "__qualname__": name, "__doc__": base.__doc__, "n_channels": n,
+                 "description": description, "parameters": tuple(parameters), "inputs": tuple(inputs),
+                 "outputs": tuple(outputs)}
+    return type(name, (base,), namespace)

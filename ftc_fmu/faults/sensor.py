@@ -26,7 +26,7 @@ import numpy as np
 
 from ..core import Experiment, Input, Output, Parameter, State, make_rng
 from .activation import onset_time
-from .channels import MAX_CHANNELS, FaultBlock, FaultChannel, activation_parameters
+from .channels import FaultBlock, FaultChannel, activation_parameters, channel_block_class
 from .effects import SENSOR_EFFECTS, SENSOR_SOLO, SENSOR_STAGES, loss_of_accuracy_square
 from .profiles import profile_from, profile_parameters
 
@@ -199,44 +199,34 @@ class SensorFault(FaultBlock):
                 ch.loa_uniform = float(rng.random())
 
 
+def _sensor_channel_ports(i: int):
+    """Inputs and outputs of sensor channel ``i``."""
+    inputs = (Input(f"u_{i}", 0.0, "", f"channel {i}: true value (from the plant)"),)
+    outputs = (
+        Output(f"y_{i}", "", f"channel {i}: measured value (to the controller)", depends_on=(f"u_{i}",)),
+        Output(f"f_{i}", "", f"channel {i}: equivalent sensor fault (kappa - 1) u + b, noise excluded "
+                             f"(y = u + f + noise)", depends_on=(f"u_{i}",)),
+        Output(f"active_{i}", "", f"channel {i}: ground truth, true while the fault acts", kind=bool),
+        Output(f"mode_{i}", "", f"channel {i}: Markov mode (1 = healthy) if the channel runs a chain, "
+                                f"else 1 while active and 0 otherwise", kind=int),
+        Output(f"kappa_{i}", "", f"channel {i}: effectiveness applied"),
+        Output(f"bias_{i}", "", f"channel {i}: total additive fault b applied (bias + drift + loss of accuracy)"),
+        Output(f"noise_{i}", "", f"channel {i}: noise added (measurement noise + noise fault)"),
+    )
+    return inputs, outputs
+
+
 @functools.lru_cache(maxsize=None)
 def sensor_fault_block(n: int) -> type:
     """The sensor fault block class with ``n`` channels (1 <= n <= MAX_CHANNELS); one class per n."""
-    if not isinstance(n, int) or not 1 <= n <= MAX_CHANNELS:
-        raise ValueError(f"channel count {n!r} is not an integer in [1, {MAX_CHANNELS}]")
-    parameters: List[Parameter] = []
-    inputs, outputs = [], []
-    for i in range(1, n + 1):
-        parameters.extend(sensor_channel_parameters(i))
-        inputs.append(Input(f"u_{i}", 0.0, "", f"channel {i}: true value (from the plant)"))
-        outputs.extend((
-            Output(f"y_{i}", "", f"channel {i}: measured value (to the controller)", depends_on=(f"u_{i}",)),
-            Output(f"f_{i}", "", f"channel {i}: equivalent sensor fault (kappa - 1) u + b, noise excluded "
-                                 f"(y = u + f + noise)", depends_on=(f"u_{i}",)),
-            Output(f"active_{i}", "", f"channel {i}: ground truth, true while the fault acts", kind=bool),
-            Output(f"mode_{i}", "", f"channel {i}: Markov mode (1 = healthy) if the channel runs a chain, "
-                                    f"else 1 while active and 0 otherwise", kind=int),
-            Output(f"kappa_{i}", "", f"channel {i}: effectiveness applied"),
-            Output(f"bias_{i}", "", f"channel {i}: total additive fault b applied (bias + drift + loss of accuracy)"),
-            Output(f"noise_{i}", "", f"channel {i}: noise added (measurement noise + noise fault)"),
-        ))
-    parameters.append(Parameter("seed", 0, "", "seed: channel i's measurement noise from default_rng(seed + i - 1), "
-                                "its fault's draws from default_rng([seed, i])",
-                                min=0, max=2**31 - 1, kind=int))
-    namespace = {
-        "__module__": __name__,
-        "__qualname__": f"SensorFault{n}",
-        "__doc__": SensorFault.__doc__,
-        "n_channels": n,
-        "description": (f"Sensor fault injection on {n} channel{'s' if n > 1 else ''}: bias, drift, loss of accuracy, "
-                        f"loss of effectiveness, noise (stackable) and freeze, each with its own activation (always, "
-                        f"time window, Markov chain or probability per hour), seeded measurement noise and "
-                        f"ground-truth labels. y_i reads u_i directly."),
-        "parameters": tuple(parameters),
-        "inputs": tuple(inputs),
-        "outputs": tuple(outputs),
-    }
-    return type(f"SensorFault{n}", (SensorFault,), namespace)
+    seed = Parameter("seed", 0, "", "seed: channel i's measurement noise from default_rng(seed + i - 1), "
+                     "its fault's draws from default_rng([seed, i])", min=0, max=2**31 - 1, kind=int)
+    description = (f"Sensor fault injection on {n} channel{'s' if n > 1 else ''}: bias, drift, loss of accuracy, "
+                   f"loss of effectiveness, noise (stackable) and freeze, each with its own activation (always, "
+                   f"time window, Markov chain or probability per hour), seeded measurement noise and "
+                   f"ground-truth labels. y_i reads u_i directly.")
+    return channel_block_class(SensorFault, n, __name__, sensor_channel_parameters, _sensor_channel_ports,
+                               seed, description)
 
 
 SensorFault1 = sensor_fault_block(1)
