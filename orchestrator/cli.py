@@ -99,16 +99,21 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     return run_command(DEMO_SCENARIO, args.out or Path("results/demo"), None, None, [], None)
 
 
-def add_subcommands(sub) -> None:
-    """Add ``run`` and ``demo`` to the ``ftc-fmu`` parser."""
-    p = sub.add_parser("run", help="run a scenario file: CSV, PNG figures and summary.json")
-    p.add_argument("scenario", type=Path, help="scenario TOML file")
-    p.add_argument("--out", type=Path, default=None, help="output folder (default: the scenario's output.folder)")
+def add_run_options(p, out_default: str = "the scenario's output.folder") -> None:
+    """The options every command that runs a system takes (``run``, ``run-ssp``)."""
+    p.add_argument("--out", type=Path, default=None, help=f"output folder (default: {out_default})")
     p.add_argument("--stop", type=float, default=None, help="override the stop time (s)")
     p.add_argument("--step", type=float, default=None, help="override the base communication step (s)")
     p.add_argument("--set", action="append", metavar="COMP.PARAM=VALUE", help="override a parameter (repeatable)")
     p.add_argument("--timeout", type=float, default=None, help="wall-clock limit (s); stops cleanly between steps")
     p.add_argument("--no-plots", action="store_true", help="write no PNG figures")
+
+
+def add_subcommands(sub) -> None:
+    """Add ``run`` and ``demo`` to the ``ftc-fmu`` parser."""
+    p = sub.add_parser("run", help="run a scenario file: CSV, PNG figures and summary.json")
+    p.add_argument("scenario", type=Path, help="scenario TOML file")
+    add_run_options(p)
     p.set_defaults(handler=_cmd_run)
 
     p = sub.add_parser("demo", help="build missing FMUs and run the default closed loop")

@@ -57,6 +57,9 @@ def _wrap_run(original: Callable[[argparse.Namespace], int]) -> Callable[[argpar
     return run
 
 
+from .cli import add_run_options  # noqa: E402  (cli imports this module lazily, no cycle at import)
+
+
 def add_subcommands(sub) -> None:
     """Add ``export-ssp``, ``export-container`` and ``run-ssp``; let ``run`` accept ``.ssp`` files."""
     p = sub.add_parser("export-ssp", help="write a scenario as an SSP 1.0 archive (.ssp) with its FMUs")
@@ -76,12 +79,7 @@ def add_subcommands(sub) -> None:
 
     p = sub.add_parser("run-ssp", help="run an SSP 1.0 archive (ours or another tool's): CSV, figures, summary")
     p.add_argument("ssp", type=Path, help="the .ssp file")
-    p.add_argument("--out", type=Path, default=None, help="output folder (default: results/<ssp name>)")
-    p.add_argument("--stop", type=float, default=None, help="override the stop time (s)")
-    p.add_argument("--step", type=float, default=None, help="override the base communication step (s)")
-    p.add_argument("--set", action="append", metavar="COMP.PARAM=VALUE", help="override a parameter (repeatable)")
-    p.add_argument("--timeout", type=float, default=None, help="wall-clock limit (s)")
-    p.add_argument("--no-plots", action="store_true", help="write no PNG figures")
+    add_run_options(p, out_default="results/<ssp name>")
     p.set_defaults(handler=_cmd_run_ssp)
 
     run = sub.choices.get("run")
