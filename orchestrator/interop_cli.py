@@ -12,6 +12,8 @@ import sys
 from pathlib import Path
 from typing import Callable
 
+from .cli import add_run_options
+
 
 def _cmd_export_ssp(args: argparse.Namespace) -> int:
     from .ssp import export_ssp
@@ -55,9 +57,6 @@ def _wrap_run(original: Callable[[argparse.Namespace], int]) -> Callable[[argpar
                                    not args.no_plots)
         return original(args)
     return run
-
-
-from .cli import add_run_options  # noqa: E402  (cli imports this module lazily, no cycle at import)
 
 
 def add_subcommands(sub) -> None:
