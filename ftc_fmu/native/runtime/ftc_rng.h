@@ -73,7 +73,7 @@ FTC_RNG_API void ftc_rng_seed(ftc_rng *rng, uint64_t seed);
 
 /* rng = numpy.random.default_rng([entropy[0], ..., entropy[n - 1]]), i.e. a
  * PCG64 seeded by SeedSequence(list of the n integers). n == 0 is
- * default_rng([]). As in numpy, each integer becomes one 32-bit word if it is
+ * default_rng([]) (entropy may then be NULL). As in numpy, each integer becomes one 32-bit word if it is
  * below 2**32 (0 included) and two words (low, high) otherwise, so
  * [x] == x for every x, but [a, b] is not a * 2**32 + b. */
 FTC_RNG_API void ftc_rng_seed_sequence(ftc_rng *rng, const uint64_t *entropy,
