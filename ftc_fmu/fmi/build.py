@@ -104,6 +104,15 @@ def _build_lock(out_dir: Path) -> Iterator[None]:
         yield
 
 
+def build_options(slave_class: type[BlockSlave]) -> Dict[str, bool]:
+    """The CoSimulation capability flags of an FMU (the same for every backend)."""
+    return {
+        "canGetAndSetFMUstate": True,
+        "canSerializeFMUstate": True,
+        "canHandleVariableCommunicationStepSize": not slave_class.block_class.requires_fixed_step,
+    }
+
+
 def build_fmu(name: str, out_dir: Optional[Path] = None) -> Path:
     """Build FMU ``name`` into ``out_dir`` (default :func:`default_build_dir`) and return its path.
 
@@ -116,11 +125,7 @@ def build_fmu(name: str, out_dir: Optional[Path] = None) -> Path:
     slave_class = load_slave_class(name)
     out_dir = Path(out_dir or default_build_dir())
     out_dir.mkdir(parents=True, exist_ok=True)
-    options = {
-        "canGetAndSetFMUstate": True,
-        "canSerializeFMUstate": True,
-        "canHandleVariableCommunicationStepSize": not slave_class.block_class.requires_fixed_step,
-    }
+    options = build_options(slave_class)
     with tempfile.TemporaryDirectory(prefix=f"ftc_fmu_{name}_") as temp:
         temp_dir = Path(temp)
         documentation = temp_dir / "documentation"

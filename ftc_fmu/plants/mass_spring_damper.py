@@ -9,10 +9,11 @@ import math
 
 import numpy as np
 
-from ..core import Block, Experiment, Input, Output, Parameter, State, make_integrator
+from ..core import Experiment, Input, Output, Parameter, State, make_integrator
+from ..core.kernels import FLOAT_OPS, KernelBlock
 
 
-class MassSpringDamper(Block):
+class MassSpringDamper(KernelBlock):
     """A mass on a linear spring and viscous damper driven by a force ``f``.
 
     Integrated with RK4 (``substeps`` per communication step) or an adaptive ``solve_ivp`` method,
@@ -38,33 +39,32 @@ class MassSpringDamper(Block):
         Output("v", "m/s", "velocity"),
         Output("a", "m/s2", "acceleration (reads the current force)", depends_on=("f",)),
     )
-    states = (State("state", "m, m/s", "position and velocity [x, v]"),)
+    states = (State("position", "m", "position x"), State("velocity", "m/s", "velocity v"))
+    kernel_states = ("position", "velocity")
+    native_options = {"solver": (("rk4",), "scipy's solve_ivp runs in the Python FMU only")}
     default_experiment = Experiment(0.0, 10.0, 1e-3)
 
-    def initialize(self) -> None:
-        self.state = np.array([self.x0, self.v0], dtype=float)
-        self._integrator = make_integrator(self.solver, self.substeps)
+    @property
+    def state(self) -> np.ndarray:
+        """``[x, v]`` (m, m/s)."""
+        return np.array([self.position, self.velocity])
 
-    def _rhs(self, t: float, s: np.ndarray) -> np.ndarray:
-        x, v = s
-        return np.array([v, (self.f - self.c * v - self.k * x) / self.m])
+    def kernel_init(self, ops) -> None:
+        self.position = self.x0
+        self.velocity = self.v0
 
-    def update_outputs(self) -> None:
-        x, v = self.state
-        self.x = float(x)
-        self.v = float(v)
+    def kernel_outputs(self, ops) -> None:
+        x, v = self.position, self.velocity
+        self.x = x
+        self.v = v
         self.a = (self.f - self.c * v - self.k * x) / self.m
 
-    def advance(self, t: float, h: float) -> None:
-        if self.solver != "rk4":
-            self.state = self._integrator.integrate(self._rhs, t, self.state, h)
-            return
-        # Classical RK4 on plain floats: with two states, numpy calls (~1 us each) would cost
-        # more than the arithmetic.
+    def kernel_advance(self, ops, t: float, h: float) -> None:
+        """Classical RK4, ``substeps`` sub-steps, the force held over the step."""
         m, c, k, f = self.m, self.c, self.k, self.f
-        x, v = float(self.state[0]), float(self.state[1])
         dt = h / self.substeps
-        for _ in range(self.substeps):
+
+        def substep(j, x, v):
             a1 = (f - c * v - k * x) / m
             x2, v2 = x + 0.5 * dt * v, v + 0.5 * dt * a1
             a2 = (f - c * v2 - k * x2) / m
@@ -72,9 +72,24 @@ class MassSpringDamper(Block):
             a3 = (f - c * v3 - k * x3) / m
             x4, v4 = x + dt * v3, v + dt * a3
             a4 = (f - c * v4 - k * x4) / m
-            x += dt / 6.0 * (v + 2.0 * v2 + 2.0 * v3 + v4)
-            v += dt / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
-        self.state = np.array([x, v])
+            return (x + dt / 6.0 * (v + 2.0 * v2 + 2.0 * v3 + v4),
+                    v + dt / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4))
+
+        self.position, self.velocity = ops.fold(self.substeps, substep, (self.position, self.velocity))
+
+    def initialize(self) -> None:
+        super().initialize()
+        self._integrator = None if self.solver == "rk4" else make_integrator(self.solver, self.substeps)
+
+    def _rhs(self, t: float, s: np.ndarray) -> np.ndarray:
+        x, v = s
+        return np.array([v, (self.f - self.c * v - self.k * x) / self.m])
+
+    def advance(self, t: float, h: float) -> None:
+        if self._integrator is None:
+            self.kernel_advance(FLOAT_OPS, t, h)
+            return
+        self.position, self.velocity = (float(v) for v in self._integrator.integrate(self._rhs, t, self.state, h))
 
 
 def analytic_response(t: np.ndarray, m: float, c: float, k: float, x0: float, v0: float,

@@ -1,0 +1,228 @@
+"""The C model of a kernel block: ``model.h`` and ``model.c`` for the generic FMI runtime.
+
+From the block's declarations (the same ones its modelDescription.xml comes from) this writes the
+variable table (value reference = index, type, causality, range and the texts the Python FMU uses
+in its refusals), the default values, and the four kernels traced to C.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Dict, List, Sequence, Tuple
+from xml.etree.ElementTree import Element
+
+from ..core import Block
+from ..core.kernels import KernelBlock
+from ..core.ports import Input, Output, Parameter
+from .emit_c import c_double, c_string, write_kernel, write_tables
+from .trace import Slot, TraceError, TraceNamespace, trace_kernel
+
+_TYPE_CODES = {"Real": "FTC_REAL", "Integer": "FTC_INTEGER", "Boolean": "FTC_BOOLEAN", "String": "FTC_STRING"}
+_CAUSALITY_CODES = {"parameter": "FTC_PARAMETER", "input": "FTC_INPUT", "output": "FTC_OUTPUT"}
+
+
+class NativeModelError(TraceError):
+    """A block cannot become a native FMU (no kernels, or a kernel that cannot be traced)."""
+
+
+@dataclass(frozen=True)
+class Variable:
+    """One FMI variable of the model description, with the declaration it came from."""
+
+    value_reference: int
+    name: str
+    type_name: str
+    causality: str
+    declaration: object
+
+
+def variables_from_model_description(root: Element, block_class: type[Block]) -> List[Variable]:
+    """The variables of ``root`` (a modelDescription) in value-reference order, checked to be 0..N-1."""
+    declarations: Dict[str, object] = {p.name: p for p in (*block_class.parameters, *block_class.inputs,
+                                                            *block_class.outputs)}
+    variables = []
+    for scalar in root.find("ModelVariables"):
+        name = scalar.get("name")
+        variables.append(Variable(int(scalar.get("valueReference")), name, scalar[0].tag, scalar.get("causality"),
+                                  declarations[name]))
+    variables.sort(key=lambda v: v.value_reference)
+    if [v.value_reference for v in variables] != list(range(len(variables))):
+        raise NativeModelError("the native runtime needs value references 0..N-1")
+    return variables
+
+
+def _unit_text(unit: str) -> str:
+    return f" {unit}" if unit not in ("", "1") else ""
+
+
+def _spellings(block_class: type[Block], parameter: Parameter) -> List[Tuple[str, int]]:
+    """Every spelling ``set_parameter`` accepts for a string parameter, with its choice index."""
+    choices = list(parameter.choices or ())
+    table = [(choice, k) for k, choice in enumerate(choices)]
+    aliases = getattr(block_class, "string_aliases", None)
+    if aliases is not None:
+        for spelling, canonical in aliases(parameter.name).items():
+            if canonical in choices and spelling not in choices:
+                table.append((spelling, choices.index(canonical)))
+    return table
+
+
+def _variable_entry(block_class: type[Block], variable: Variable) -> str:
+    declaration = variable.declaration
+    has_min = has_max = 0
+    minimum = maximum = 0.0
+    unit_text = allowed_text = ""
+    n_choices = n_spellings = 0
+    choices_name = spellings_name = codes_name = "NULL"
+    allow_nonfinite = 0
+    lines = []
+    if isinstance(declaration, Parameter):
+        unit_text = _unit_text(declaration.unit)
+        allowed_text = declaration.range_text()
+        if declaration.kind in (int, float) and declaration.min is not None:
+            has_min, minimum = 1, float(declaration.min)
+        if declaration.kind in (int, float) and declaration.max is not None:
+            has_max, maximum = 1, float(declaration.max)
+        if declaration.choices is not None:
+            choices = [str(c) for c in declaration.choices]
+            n_choices = len(choices)
+            choices_name = f"ftc_choices_{variable.value_reference}"
+            lines.append(f"static const char *const {choices_name}[] = {{{', '.join(c_string(c) for c in choices)}}};")
+            if declaration.kind is str:
+                table = _spellings(block_class, declaration)
+                n_spellings = len(table)
+                spellings_name = f"ftc_spellings_{variable.value_reference}"
+                codes_name = f"ftc_codes_{variable.value_reference}"
+                lines.append(f"static const char *const {spellings_name}[] = "
+                             f"{{{', '.join(c_string(s) for s, _ in table)}}};")
+                lines.append(f"static const int {codes_name}[] = {{{', '.join(str(c) for _, c in table)}}};")
+        elif declaration.kind is str:
+            raise NativeModelError(f"{block_class.__name__}: string parameter {declaration.name!r} has no choices; "
+                                   f"the native runtime stores strings as choice indices")
+    elif isinstance(declaration, Input):
+        allow_nonfinite = int(declaration.allow_nonfinite)
+        if declaration.kind is str:
+            raise NativeModelError(f"{block_class.__name__}: string input {declaration.name!r} is not supported")
+    entry = (f"    {{{c_string(variable.name)}, {_TYPE_CODES[variable.type_name]}, "
+             f"{_CAUSALITY_CODES[variable.causality]}, {has_min}, {has_max}, {c_double(minimum)}, {c_double(maximum)}, "
+             f"{c_string(unit_text)}, {c_string(allowed_text)}, {n_choices}, {choices_name}, {n_spellings}, "
+             f"{spellings_name}, {codes_name}, {allow_nonfinite}}},")
+    return "\n".join(lines), entry
+
+
+def _default(variable: Variable) -> float:
+    declaration = variable.declaration
+    if isinstance(declaration, Parameter):
+        value = declaration.default
+        if declaration.kind is str:
+            return float(list(declaration.choices).index(value))
+        return float(value)
+    if isinstance(declaration, Input):
+        return float(declaration.start)
+    return 0.0
+
+
+def _slots(block_class: type[KernelBlock], variables: Sequence[Variable]) -> Dict[str, Slot]:
+    slots: Dict[str, Slot] = {}
+    for variable in variables:
+        declaration = variable.declaration
+        choices = tuple(declaration.choices) if getattr(declaration, "kind", None) is str else None
+        integer = getattr(declaration, "kind", None) is int
+        slots[variable.name] = Slot(variable.name, "v", variable.value_reference, choices, integer)
+    for k, name in enumerate(block_class.kernel_states):
+        if name in slots:
+            raise NativeModelError(f"{block_class.__name__}: kernel state {name!r} has the name of a variable")
+        slots[name] = Slot(name, "s", k)
+    slots["time"] = Slot("time", "time", 0)
+    return slots
+
+
+def _native_option_checks(block_class: type[KernelBlock], slots: Dict[str, Slot], fmu_name: str) -> str:
+    """C refusing, at initialization, the parameter values only the Python FMU can run."""
+    lines = []
+    for name, (allowed, reason) in block_class.native_options.items():
+        slot = slots[name]
+        codes = [float(slot.choices.index(a)) if slot.choices else float(a) for a in allowed]
+        condition = " || ".join(f"inst->values[{slot.index}] == {c_double(c)}" for c in codes)
+        shown = (f"ftc_variables[{slot.index}].choices[(int)inst->values[{slot.index}]]" if slot.choices
+                 else c_string("this value"))
+        allowed_text = ", ".join(repr(a) for a in allowed)
+        tail = (f" is not available in the native FMU ({reason}); allowed here: {allowed_text}. Use the Python "
+                f"FMU of {fmu_name} (ftc-fmu build --backend python {fmu_name}) for this option")
+        lines += [f"    if (!({condition})) {{",
+                  "        ftc_message_begin(inst);",
+                  f"        ftc_message_text(inst, {c_string(name + ' = ')});",
+                  f"        ftc_message_text(inst, {shown});",
+                  f"        ftc_message_text(inst, {c_string(tail)});",
+                  "        return 1;",
+                  "    }"]
+    return "\n".join(lines)
+
+
+def generate_model(block_class: type[Block], fmu_name: str, model_description: Element) -> Dict[str, str]:
+    """``{"model.h": ..., "model.c": ...}`` for ``block_class``, whose modelDescription is given.
+
+    Raises
+    ------
+    NativeModelError
+        If the block has no kernels or one of its kernels cannot be traced.
+    """
+    if not (isinstance(block_class, type) and issubclass(block_class, KernelBlock)):
+        raise NativeModelError(f"{block_class.__name__} (FMU {fmu_name}) writes its math as plain Python, not as "
+                               f"kernels (ftc_fmu.core.kernels.KernelBlock): it can be built as a Python FMU only")
+    variables = variables_from_model_description(model_description, block_class)
+    slots = _slots(block_class, variables)
+    rngs = {name: k for k, name in enumerate(block_class.kernel_rngs)}
+    outputs = [o.name for o in block_class.outputs]
+    states = list(block_class.kernel_states)
+    kernels = (
+        ("ftc_model_check", block_class.kernel_check, (), ()),
+        ("ftc_model_init", block_class.kernel_init, (), (*states, *block_class.kernel_rngs)),
+        ("ftc_model_outputs", block_class.kernel_outputs, (), outputs),
+        ("ftc_model_advance", block_class.kernel_advance, ("t", "h"), states),
+    )
+    tables: List[Tuple[float, ...]] = []
+    functions = []
+    for c_name, function, arguments, writable in kernels:
+        def namespace(tracer, writable=writable):
+            return TraceNamespace(block_class, slots, rngs, writable, tracer)
+        try:
+            root, _ = trace_kernel(function, namespace, *arguments)
+        except TraceError as exc:
+            raise NativeModelError(f"{block_class.__name__}.{function.__name__} (FMU {fmu_name}): {exc}") from None
+        text = write_kernel(c_name, root, arguments, tables)
+        if c_name == "ftc_model_check" and block_class.native_options:
+            extra = _native_option_checks(block_class, slots, fmu_name)
+            text = text.replace("    return 0;\n}\n", extra + "\n    return 0;\n}\n")
+        functions.append(text)
+    table_entries = []
+    declarations = []
+    for variable in variables:
+        declaration, entry = _variable_entry(block_class, variable)
+        if declaration:
+            declarations.append(declaration)
+        table_entries.append(entry)
+    experiment = block_class.default_experiment
+    guid = model_description.get("guid")
+    header = "\n".join([
+        f"/* {fmu_name}: generated by ftc-fmu from {block_class.__module__}.{block_class.__qualname__}; do not edit. */",
+        "#ifndef FTC_MODEL_H", "#define FTC_MODEL_H",
+        f"#define MODEL_IDENTIFIER {fmu_name}",
+        f"#define FTC_GUID {c_string(guid)}",
+        f"#define FTC_BLOCK_NAME {c_string(block_class.name)}",
+        f"#define FTC_N_VALUES {len(variables)}",
+        f"#define FTC_N_STATES {len(states)}",
+        f"#define FTC_N_RNGS {len(block_class.kernel_rngs)}",
+        f"#define FTC_DEFAULT_START_TIME {c_double(experiment.start_time)}",
+        "#endif", ""])
+    defaults = ", ".join(c_double(_default(v)) for v in variables)
+    source = "\n".join([
+        f"/* {fmu_name}: generated by ftc-fmu from {block_class.__module__}.{block_class.__qualname__}; do not edit.",
+        " * Each statement is one operation of the block's kernels, in the order Python performs them. */",
+        '#include "ftc_runtime.h"', "",
+        *declarations, "",
+        "const ftc_variable ftc_variables[FTC_N_VALUES] = {", *table_entries, "};", "",
+        f"const double ftc_defaults[FTC_N_VALUES] = {{{defaults}}};", "",
+        write_tables(tables),
+        *functions])
+    return {"model.h": header, "model.c": source}

@@ -1,0 +1,111 @@
+/*
+ * ftc-fmu native runtime: what the generic FMI code and a model's generated kernels share.
+ *
+ * A model is described by the generated "model.h" (sizes, identifier, GUID) and "model.c"
+ * (the variable table, default values and the four kernels traced from the Python block).
+ * Everything an FMU instance holds between calls lives in one ftc_state struct, so that
+ * fmi2GetFMUstate/fmi2SetFMUstate are copies and serialization is the struct's bytes.
+ *
+ * Numbers: every value (Real, Integer, Boolean, the index of a String choice) is a double.
+ */
+#ifndef FTC_RUNTIME_H
+#define FTC_RUNTIME_H
+
+#include <math.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include "model.h"
+#include "ftc_rng.h"
+#include "fmi2Functions.h"
+
+#ifndef FTC_MESSAGE_SIZE
+#define FTC_MESSAGE_SIZE 2048
+#endif
+
+typedef enum { FTC_REAL = 0, FTC_INTEGER = 1, FTC_BOOLEAN = 2, FTC_STRING = 3 } ftc_type;
+typedef enum { FTC_PARAMETER = 0, FTC_INPUT = 1, FTC_OUTPUT = 2 } ftc_causality;
+
+/* One FMI variable; its value reference is its index in ftc_variables and in ftc_state.values. */
+typedef struct {
+    const char *name;
+    ftc_type type;
+    ftc_causality causality;
+    int has_min, has_max;
+    double min, max;              /* inclusive range of numeric parameters                  */
+    const char *unit_text;        /* " kg" for messages ("" when dimensionless)            */
+    const char *allowed_text;     /* "a finite float in [1e-09, 1e+09]", as Python writes it */
+    int n_choices;                /* String (and enumerated Integer) parameters            */
+    const char *const *choices;   /* canonical spellings, by code                          */
+    int n_spellings;              /* every accepted spelling and its code                  */
+    const char *const *spellings;
+    const int *spelling_codes;
+    int allow_nonfinite;          /* Real inputs: accept NaN/Inf                           */
+} ftc_variable;
+
+typedef struct {
+    double time;                  /* s: outputs refer to it                                */
+    double start_time;            /* s: from fmi2SetupExperiment                           */
+    int initialized;
+    int needs_reset;              /* parameters changed before initialization              */
+    int outputs_stale;
+    int has_failure;              /* an error since the last successful doStep            */
+    double values[FTC_N_VALUES];
+    double states[FTC_N_STATES > 0 ? FTC_N_STATES : 1];
+    ftc_rng rngs[FTC_N_RNGS > 0 ? FTC_N_RNGS : 1];
+    char failure[FTC_MESSAGE_SIZE];
+} ftc_state;
+
+typedef struct ftc_instance {
+    ftc_state state;
+    double *values;               /* == state.values (the kernels' names)                  */
+    double *states;
+    ftc_rng *rngs;
+    const fmi2CallbackFunctions *functions;
+    char *instance_name;
+    int logging_on;
+    char message[FTC_MESSAGE_SIZE];   /* a kernel's failure message being written          */
+    size_t message_length;
+    const char *failed_error;         /* the error class name of the kernel's failure      */
+} ftc_instance;
+
+/* ---- the model (generated) ---------------------------------------------------------- */
+extern const ftc_variable ftc_variables[FTC_N_VALUES];
+extern const double ftc_defaults[FTC_N_VALUES];
+int ftc_model_check(ftc_instance *inst);
+int ftc_model_init(ftc_instance *inst);
+int ftc_model_outputs(ftc_instance *inst);
+int ftc_model_advance(ftc_instance *inst, double t, double h);
+
+/* ---- messages (ftc_format.c) ---------------------------------------------------------- */
+/* Python's repr() of a float (shortest round-trip digits); of an int when integer != 0. */
+void ftc_python_repr(double value, int integer, char *out, size_t size);
+void ftc_message_begin(ftc_instance *inst);
+void ftc_message_text(ftc_instance *inst, const char *text);
+void ftc_message_number(ftc_instance *inst, double value, const char *printf_format);
+void ftc_message_repr(ftc_instance *inst, double value, int integer);
+/* Ends a kernel's failure: remembers the error class name, returns 1. */
+int ftc_kernel_failure(ftc_instance *inst, const char *error);
+
+/* ---- Python semantics the kernels use ------------------------------------------------- */
+/* Python's float % (the sign of the divisor; CPython's float_rem). */
+static inline double ftc_pymod(double a, double b)
+{
+    double m = fmod(a, b);
+    if (m != 0.0) {
+        if ((b < 0.0) != (m < 0.0)) m += b;
+    } else {
+        m = copysign(0.0, b);
+    }
+    return m;
+}
+/* Python's min(a, b) and max(a, b): the first argument unless the second compares beyond it. */
+static inline double ftc_min(double a, double b) { return (b < a) ? b : a; }
+static inline double ftc_max(double a, double b) { return (b > a) ? b : a; }
+static inline double ftc_sign(double x) { return x > 0.0 ? 1.0 : (x < 0.0 ? -1.0 : 0.0); }
+static inline double ftc_isfinite(double x) { return isfinite(x) ? 1.0 : 0.0; }
+
+/* numpy.random.default_rng(seed) / default_rng([s0, s1, ...]) from kernel values. */
+void ftc_seed_rng(ftc_rng *rng, const double *seeds, int n);
+
+#endif
