@@ -52,7 +52,7 @@ def _cmd_info(args: argparse.Namespace) -> int:
 def _cmd_build(args: argparse.Namespace) -> int:
     from .fmi.build import ensure_built
 
-    for path in ensure_built(args.names or None, args.out, force=args.force):
+    for path in ensure_built(args.names or None, args.out, force=args.force, backend=args.backend):
         print(path)
     return 0
 
@@ -62,15 +62,27 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     from .fmi.validation import validate
 
     if args.fmus:
-        paths = [Path(p) if p.endswith(".fmu") else ensure_built([p])[0] for p in args.fmus]
+        paths = [Path(p) for p in args.fmus if p.endswith(".fmu")]
+        names = [p for p in args.fmus if not p.endswith(".fmu")]
+        if names:
+            paths += ensure_built(names, backend=args.backend)
     else:
-        paths = ensure_built()
+        paths = ensure_built(backend=args.backend)
     failures = 0
     for path in paths:
         verdict = validate(path, simulate=not args.no_simulate)
         print(verdict.line())
         failures += not verdict.ok
     return 1 if failures else 0
+
+
+def _add_backend_option(parser: argparse.ArgumentParser) -> None:
+    from .fmi.build import BACKEND_CHOICES
+
+    parser.add_argument("--backend", choices=BACKEND_CHOICES, default="python",
+                        help="python: pythonfmu FMUs (need Python in the importing tool); native: the blocks' "
+                             "kernels compiled to C (need nothing; building needs a C compiler); both; auto: "
+                             "native where the block has kernels (default: %(default)s)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -89,11 +101,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("names", nargs="*", help="FMU names (default: all)")
     p.add_argument("--out", type=Path, default=None, help="output folder (default: build/fmus)")
     p.add_argument("--force", action="store_true", help="rebuild even if up to date")
+    _add_backend_option(p)
     p.set_defaults(handler=_cmd_build)
 
     p = sub.add_parser("validate", help="validate FMUs with FMPy and simulate their default experiment")
     p.add_argument("fmus", nargs="*", help=".fmu files or FMU names (default: build and validate all)")
     p.add_argument("--no-simulate", action="store_true", help="only run FMPy's validator")
+    _add_backend_option(p)
     p.set_defaults(handler=_cmd_validate)
 
     try:

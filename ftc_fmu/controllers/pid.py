@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
-from ..core import Block, Experiment, Input, Output, Parameter, State
+from ..core import Experiment, Input, Output, Parameter, State
+from ..core.kernels import KernelBlock
 
 
-class PID(Block):
+class PID(KernelBlock):
     """``u = kp e + ki I + kd D`` with ``e = r - y``, clipped to ``[u_min, u_max]``.
 
     The integral ``I`` and the derivative filter state ``xd`` advance in :meth:`step` by explicit
@@ -31,27 +32,27 @@ class PID(Block):
               State("xd", "", "derivative filter state"))
     default_experiment = Experiment(0.0, 10.0, 1e-3)
 
-    def check_parameters(self) -> None:
-        if not self.u_min < self.u_max:
-            raise self.parameter_error(f"u_min = {self.u_min:g} must be below u_max = {self.u_max:g}")
+    kernel_states = ("integral", "xd")
 
-    def initialize(self) -> None:
+    def kernel_check(self, ops) -> None:
+        ops.require(self.u_min < self.u_max, "u_min = {:g} must be below u_max = {:g}", self.u_min, self.u_max)
+
+    def kernel_init(self, ops) -> None:
         self.integral = 0.0
         self.xd = 0.0
 
     def _unclipped(self, e: float) -> float:
         return self.kp * e + self.ki * self.integral + self.kd * (e - self.xd) / self.tf
 
-    def update_outputs(self) -> None:
+    def kernel_outputs(self, ops) -> None:
         e = self.r - self.y
         self.e = e
-        self.u = min(max(self._unclipped(e), self.u_min), self.u_max)
+        self.u = ops.min(ops.max(self._unclipped(e), self.u_min), self.u_max)
 
-    def advance(self, t: float, h: float) -> None:
+    def kernel_advance(self, ops, t: float, h: float) -> None:
         e = self.r - self.y
         u = self._unclipped(e)
-        saturated_high = u > self.u_max and self.ki * e > 0.0
-        saturated_low = u < self.u_min and self.ki * e < 0.0
-        if not (saturated_high or saturated_low):
-            self.integral += h * e
+        saturated_high = ops.logical_and(u > self.u_max, self.ki * e > 0.0)
+        saturated_low = ops.logical_and(u < self.u_min, self.ki * e < 0.0)
+        self.integral = ops.where(ops.logical_or(saturated_high, saturated_low), self.integral, self.integral + h * e)
         self.xd += h * (e - self.xd) / self.tf

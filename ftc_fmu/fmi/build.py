@@ -79,15 +79,51 @@ def _source_mtime(script: Path) -> float:
     return newest
 
 
-def fmu_path(name: str, out_dir: Optional[Path] = None) -> Path:
-    """Where FMU ``name`` is (or will be) built."""
-    return Path(out_dir or default_build_dir()) / f"{name}.fmu"
+#: The backends an FMU can be built with: ``python`` (pythonfmu: the block's Python code runs in the
+#: importing tool's Python) and ``native`` (the block's kernels compiled to C: nothing needed to run).
+BACKENDS = ("python", "native")
+#: What ``--backend`` accepts: a backend, ``both``, or ``auto`` (native where the block has kernels).
+BACKEND_CHOICES = ("python", "native", "both", "auto")
 
 
-def is_up_to_date(name: str, out_dir: Optional[Path] = None) -> bool:
+def fmu_path(name: str, out_dir: Optional[Path] = None, backend: str = "python") -> Path:
+    """Where FMU ``name`` is (or will be) built: ``<out>/<name>.fmu``, native ones in ``<out>/native/``."""
+    base = Path(out_dir or default_build_dir())
+    return base / f"{name}.fmu" if backend == "python" else base / "native" / f"{name}.fmu"
+
+
+def has_kernels(name: str) -> bool:
+    """True if FMU ``name``'s block writes its math as kernels (so it can be built native)."""
+    from ..core.kernels import KernelBlock
+
+    return issubclass(load_slave_class(name).block_class, KernelBlock)
+
+
+def backends_for(name: str, backend: str) -> List[str]:
+    """The concrete backends ``backend`` (one of :data:`BACKEND_CHOICES`) means for FMU ``name``."""
+    if backend not in BACKEND_CHOICES:
+        raise UnknownNameError(f"backend {backend!r} is not allowed: expected one of {', '.join(BACKEND_CHOICES)}")
+    if backend == "both":
+        return ["python", "native"]
+    if backend == "auto":
+        return ["native" if has_kernels(name) else "python"]
+    return [backend]
+
+
+def _native_sources_mtime() -> float:
+    runtime = PACKAGE_DIR / "native" / "runtime"
+    return max(p.stat().st_mtime for p in runtime.rglob("*") if p.is_file())
+
+
+def is_up_to_date(name: str, out_dir: Optional[Path] = None, backend: str = "python") -> bool:
     """True if the FMU exists and is newer than its script and the ``ftc_fmu`` sources."""
-    path = fmu_path(name, out_dir)
-    return path.exists() and path.stat().st_mtime >= _source_mtime(script_for(name))
+    path = fmu_path(name, out_dir, backend)
+    if not path.exists():
+        return False
+    newest = _source_mtime(script_for(name))
+    if backend == "native":
+        newest = max(newest, _native_sources_mtime())
+    return path.stat().st_mtime >= newest
 
 
 @contextlib.contextmanager
@@ -138,16 +174,26 @@ def build_fmu(name: str, out_dir: Optional[Path] = None) -> Path:
 
 
 def ensure_built(names: Optional[Sequence[str]] = None, out_dir: Optional[Path] = None,
-                 force: bool = False) -> List[Path]:
-    """Build the FMUs in ``names`` (default: all) that are missing or out of date; return all paths."""
+                 force: bool = False, backend: str = "python") -> List[Path]:
+    """Build the FMUs in ``names`` (default: all) that are missing or out of date; return all paths.
+
+    ``backend`` is one of :data:`BACKEND_CHOICES`; with ``both`` each name gives two paths (Python,
+    then native). Building a native FMU of a block without kernels raises ``NativeBuildError``.
+    """
     out_dir = Path(out_dir or default_build_dir())
     names = list(names) if names else list(available_scripts())
     for name in names:
         script_for(name)  # fail early on an unknown name
+    plan = [(name, b) for name in names for b in backends_for(name, backend)]
     paths = []
     with _build_lock(out_dir):
-        for name in names:
-            if force or not is_up_to_date(name, out_dir):
-                build_fmu(name, out_dir)
-            paths.append(fmu_path(name, out_dir))
+        for name, concrete in plan:
+            if force or not is_up_to_date(name, out_dir, concrete):
+                if concrete == "native":
+                    from ..native.build import build_native_fmu
+
+                    build_native_fmu(name, fmu_path(name, out_dir, "native").parent)
+                else:
+                    build_fmu(name, out_dir)
+            paths.append(fmu_path(name, out_dir, concrete))
     return paths
