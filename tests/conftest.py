@@ -29,3 +29,15 @@ def fmu() -> Callable[[str], Path]:
 def built_fmus(fmu) -> Dict[str, Path]:
     """Every FMU in ``fmus/``, built, by name."""
     return {name: fmu(name) for name in available_scripts()}
+
+
+@pytest.fixture(scope="session")
+def native_fmu() -> Callable[[str], Path]:
+    """``native_fmu("name")`` builds the native FMU ``name`` if needed and returns its path."""
+    cache: Dict[str, Path] = {}
+
+    def get(name: str) -> Path:
+        if name not in cache:
+            cache[name] = ensure_built([name], backend="native")[0]
+        return cache[name]
+    return get

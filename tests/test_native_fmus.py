@@ -1,0 +1,156 @@
+"""Native FMUs: the blocks' kernels compiled to C, checked against the Python FMUs of the same blocks.
+
+Every FMU whose block is a :class:`~ftc_fmu.core.kernels.KernelBlock` is built both ways and must
+agree: no libpython in the binary, 0 problems from FMPy's validator, the same modelDescription
+(but ``needsExecutionTool`` and the source list), the same outputs bit for bit over its default
+experiment, and the same refusals with the same messages.
+"""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import zipfile
+from pathlib import Path
+from typing import Dict, List, Tuple
+from xml.etree import ElementTree
+
+import fmpy
+import numpy as np
+import pytest
+from fmpy.validation import validate_fmu
+
+from ftc_fmu.fmi.build import available_scripts, has_kernels, load_slave_class
+from tests.fmi_helpers import open_fmu
+
+KERNEL_FMUS = [name for name in available_scripts() if has_kernels(name)]
+#: Most steps a default experiment is run for here (the scenario corpus runs the full horizons).
+MAX_STEPS = 3000
+ALLOWED_LIBRARIES = {"libc.so.6", "libm.so.6"}
+
+
+def _needed_libraries(binary: Path) -> List[str]:
+    text = subprocess.run(["readelf", "-d", str(binary)], capture_output=True, text=True, check=True).stdout
+    return [line.split("[", 1)[1].split("]", 1)[0] for line in text.splitlines() if "(NEEDED)" in line]
+
+
+@pytest.mark.parametrize("name", KERNEL_FMUS)
+def test_native_binary_needs_only_the_c_library(native_fmu, name, tmp_path):
+    with zipfile.ZipFile(native_fmu(name)) as archive:
+        archive.extract(f"binaries/linux64/{name}.so", tmp_path)
+        members = archive.namelist()
+    binary = tmp_path / "binaries" / "linux64" / f"{name}.so"
+    assert set(_needed_libraries(binary)) <= ALLOWED_LIBRARIES
+    undefined = subprocess.run(["nm", "-D", "--undefined-only", str(binary)], capture_output=True, text=True,
+                               check=True).stdout
+    assert "Py" not in undefined
+    assert f"sources/model.c" in members and "sources/fmi2_cosim.c" in members
+
+
+@pytest.mark.parametrize("name", KERNEL_FMUS)
+def test_native_fmu_validates_with_zero_problems(native_fmu, name):
+    assert validate_fmu(str(native_fmu(name))) == []
+
+
+def _comparable(path: Path) -> ElementTree.Element:
+    """The modelDescription without what may differ between backends."""
+    with zipfile.ZipFile(path) as archive:
+        root = ElementTree.fromstring(archive.read("modelDescription.xml"))
+    for key in ("guid", "generationTool", "generationDateAndTime"):
+        root.attrib.pop(key, None)
+    cosimulation = root.find("CoSimulation")
+    cosimulation.attrib.pop("needsExecutionTool")
+    for files in cosimulation.findall("SourceFiles"):
+        cosimulation.remove(files)
+    return root
+
+
+def _canonical(element: ElementTree.Element) -> str:
+    return ElementTree.canonicalize(ElementTree.tostring(element), strip_text=True)
+
+
+@pytest.mark.parametrize("name", KERNEL_FMUS)
+def test_native_model_description_equals_the_python_one(fmu, native_fmu, name):
+    native, python = native_fmu(name), fmu(name)
+    assert _canonical(_comparable(native)) == _canonical(_comparable(python))
+    with zipfile.ZipFile(native) as archive:
+        root = ElementTree.fromstring(archive.read("modelDescription.xml"))
+    cosimulation = root.find("CoSimulation")
+    assert cosimulation.get("needsExecutionTool") == "false"
+    listed = [f.get("name") for f in cosimulation.find("SourceFiles")]
+    assert "model.c" in listed and "fmi2_cosim.c" in listed
+
+
+def _default_run(path: Path) -> Tuple[np.ndarray, Dict[str, np.ndarray]]:
+    description = fmpy.read_model_description(str(path))
+    experiment = description.defaultExperiment
+    start, step = float(experiment.startTime), float(experiment.stepSize)
+    stop = min(float(experiment.stopTime), start + MAX_STEPS * step)
+    outputs = [v.name for v in description.modelVariables if v.causality == "output"]
+    result = fmpy.simulate_fmu(str(path), start_time=start, stop_time=stop, output_interval=step,
+                               output=outputs)
+    return result["time"], {name: result[name] for name in outputs}
+
+
+@pytest.mark.parametrize("name", KERNEL_FMUS)
+def test_native_outputs_equal_the_python_outputs_bit_for_bit(fmu, native_fmu, name):
+    time_native, native = _default_run(native_fmu(name))
+    time_python, python = _default_run(fmu(name))
+    assert np.array_equal(time_native, time_python)
+    for output, values in python.items():
+        assert values.tobytes() == native[output].tobytes(), f"{name}.{output} differs"
+
+
+def _refused_values(parameter) -> List:
+    """Values each outside what ``parameter`` accepts (its range, its choices, finiteness)."""
+    if parameter.kind is str:
+        return ["no such choice", ""] if parameter.choices else []
+    if parameter.kind is bool:
+        return []
+    values: List = []
+    if parameter.min is not None:
+        values.append(parameter.min - max(1.0, abs(parameter.min)) if parameter.kind is float else int(parameter.min) - 1)
+    if parameter.max is not None:
+        values.append(parameter.max + max(1.0, abs(parameter.max)) if parameter.kind is float else int(parameter.max) + 1)
+    if parameter.kind is float:
+        values += [math.nan, math.inf]
+    if parameter.kind is int and parameter.choices:
+        values.append(max(parameter.choices) + 1)
+    return [v for v in values if not (isinstance(v, float) and math.isfinite(v) and abs(v) > 1.7e308)]
+
+
+def _refusal_log(path: Path, name: str, value) -> Tuple[List[str], List[str]]:
+    """(log after setting ``name = value``, log of the next doStep)."""
+    with open_fmu(path, instance_name="probe") as handle:
+        handle.fmu.setupExperiment(startTime=0.0)
+        handle.fmu.enterInitializationMode()
+        try:
+            handle.set(**{name: value})
+        except Exception:
+            pass
+        logged_at_set = list(handle.log)
+        try:
+            handle.fmu.exitInitializationMode()
+            handle.fmu.doStep(0.0, 1e-3)
+        except Exception:
+            pass
+        return logged_at_set, handle.log[len(logged_at_set):]
+
+
+@pytest.mark.parametrize("name", KERNEL_FMUS)
+def test_native_refuses_what_the_python_fmu_refuses_with_the_same_message(fmu, native_fmu, name):
+    block_class = load_slave_class(name).block_class
+    checked = 0
+    for parameter in block_class.parameters:
+        for value in _refused_values(parameter):
+            python_log = _refusal_log(fmu(name), parameter.name, value)
+            native_log = _refusal_log(native_fmu(name), parameter.name, value)
+            assert python_log[0], f"the Python FMU accepted {parameter.name} = {value!r}"
+            assert native_log == python_log, f"{name}.{parameter.name} = {value!r}"
+            checked += 1
+    for port in block_class.inputs:
+        if port.kind is float and not port.allow_nonfinite:
+            python_log = _refusal_log(fmu(name), port.name, math.nan)
+            assert python_log[0] and _refusal_log(native_fmu(name), port.name, math.nan) == python_log
+            checked += 1
+    assert checked or not (block_class.parameters or block_class.inputs)
