@@ -25,8 +25,11 @@ Rules a kernel follows (the tracer refuses anything else, naming the line):
 * randomness only through ``ops.default_rng`` / ``ops.random`` / ``ops.standard_normal`` on a
   generator held in an attribute listed in :attr:`KernelBlock.kernel_rngs`;
 * attributes written by a kernel are outputs or names listed in :attr:`KernelBlock.kernel_states`;
-* a failure is ``ops.require(condition, template, *values)``: the template is a ``str.format``
-  string with ``{}``, ``{:g}`` or ``{:.Ng}`` fields.
+* a failure is ``ops.require(condition, template, *values, error=SomeError)``: the template is a
+  ``str.format`` string with ``{}``, ``{:g}``, ``{:.Ng}``, ``{:.Nf}`` or ``{:.Ne}`` fields; ``error``
+  is the exception class raised in Python (default :class:`KernelRequirementError`), whose name
+  the native FMU writes in the same message. In ``kernel_check`` the message is prefixed with the
+  block's name and raised as ``ParameterError``, as ``check_parameters`` always did.
 """
 
 from __future__ import annotations
@@ -63,9 +66,9 @@ def _sign(x: float) -> float:
     return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
 
 
-def _require(condition: Any, template: str, *values: Any) -> None:
+def _require(condition: Any, template: str, *values: Any, error: type = None) -> None:
     if not condition:
-        raise KernelRequirementError(template.format(*values))
+        raise (error or KernelRequirementError)(template.format(*values))
 
 
 def _round(x: float) -> int:

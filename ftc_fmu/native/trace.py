@@ -425,13 +425,14 @@ class SymbolicOps:
             tracer.region = outer
         return statement.carries
 
-    def require(self, condition, template: str, *values: Any, error: str = "KernelRequirementError"):
+    def require(self, condition, template: str, *values: Any, error: Optional[type] = None):
         if _is_constant(condition):
             if not condition:
                 raise TraceError(f"ops.require fails for every parameter value: {template!r}, at {_kernel_line()}")
             return
         region = _tracer().region
-        region.body.append(Require(_operand(condition), template, tuple(values), error, region))
+        error_name = error.__name__ if error is not None else "KernelRequirementError"
+        region.body.append(Require(_operand(condition), template, tuple(values), error_name, region))
 
     # ------------------------------------------------------------------ randomness
     def default_rng(self, seed, *more):
