@@ -35,6 +35,7 @@ Rules a kernel follows (the tracer refuses anything else, naming the line):
 from __future__ import annotations
 
 import math
+import os
 from typing import Any, Callable, ClassVar, Sequence, Tuple
 
 import numpy as np
@@ -159,8 +160,19 @@ class FloatOps:
 FLOAT_OPS = FloatOps()
 
 
+#: ``FTC_FMU_KERNELS=interpret`` runs kernels with :data:`FLOAT_OPS` instead of the generated
+#: Python (slower; for stepping through a kernel in a debugger).
+INTERPRET = os.environ.get("FTC_FMU_KERNELS", "") == "interpret"
+
+
 class KernelBlock(Block):
     """A block whose math is written once as kernels (see the module docstring).
+
+    At run time the kernels execute as Python generated from their trace
+    (:mod:`ftc_fmu.core.kernel_python`), made once per class at its first instantiation:
+    :meth:`compiled_check`, :meth:`compiled_init`, :meth:`compiled_outputs` and
+    :meth:`compiled_advance`. ``Block.initialize``, ``update_outputs`` and ``advance`` are those
+    functions themselves unless a subclass overrides them (e.g. for a Python-only option).
 
     Attributes
     ----------
@@ -178,6 +190,12 @@ class KernelBlock(Block):
     kernel_rngs: ClassVar[Tuple[str, ...]] = ()
     native_options: ClassVar[dict] = {}
 
+    def __init__(self, **parameter_values: Any) -> None:
+        cls = type(self)
+        if "compiled_advance" not in cls.__dict__:
+            _install_compiled_kernels(cls)
+        super().__init__(**parameter_values)
+
     def kernel_check(self, ops: Any) -> None:
         """Relations between parameters: ``ops.require(condition, template, *values)``."""
 
@@ -190,18 +208,48 @@ class KernelBlock(Block):
     def kernel_advance(self, ops: Any, t: float, h: float) -> None:
         """Advance the kernel states from ``t`` to ``t + h`` (s) with the inputs valid at ``t``."""
 
+    # The generated functions (replaced per class by _install_compiled_kernels).
+    def compiled_check(self) -> None:
+        self.kernel_check(FLOAT_OPS)
+
+    def compiled_init(self) -> None:
+        self.kernel_init(FLOAT_OPS)
+
+    def compiled_outputs(self) -> None:
+        self.kernel_outputs(FLOAT_OPS)
+
+    def compiled_advance(self, t: float, h: float) -> None:
+        self.kernel_advance(FLOAT_OPS, t, h)
+
     # ------------------------------------------------------------------ the Block interface
     def check_parameters(self) -> None:
         try:
-            self.kernel_check(FLOAT_OPS)
+            self.compiled_check()
         except KernelRequirementError as exc:
             raise ParameterError(f"{self.name}: {exc}") from None
 
     def initialize(self) -> None:
-        self.kernel_init(FLOAT_OPS)
+        self.compiled_init()
 
     def update_outputs(self) -> None:
-        self.kernel_outputs(FLOAT_OPS)
+        self.compiled_outputs()
 
     def advance(self, t: float, h: float) -> None:
-        self.kernel_advance(FLOAT_OPS, t, h)
+        self.compiled_advance(t, h)
+
+
+def _install_compiled_kernels(cls: type) -> None:
+    """Generate ``cls``'s kernel functions and make them its methods (once per class)."""
+    if INTERPRET:
+        functions = {name: getattr(KernelBlock, "compiled_" + name.split("_", 1)[1])
+                     for name in ("kernel_check", "kernel_init", "kernel_outputs", "kernel_advance")}
+    else:
+        from .kernel_python import compile_kernels
+
+        functions = compile_kernels(cls)
+    for method, function in functions.items():
+        suffix = method.split("_", 1)[1]
+        setattr(cls, "compiled_" + suffix, function)
+        block_method = {"init": "initialize", "outputs": "update_outputs", "advance": "advance"}.get(suffix)
+        if block_method is not None and getattr(cls, block_method) is getattr(KernelBlock, block_method):
+            setattr(cls, block_method, function)

@@ -13,7 +13,8 @@ import re
 import string
 from typing import Any, Dict, List, Optional, Tuple
 
-from .trace import CondStatement, FoldStatement, Node, Region, Require, SeedRng, Store, TraceError
+from ..core.trace import (CondStatement, FoldStatement, Node, Region, Require, SeedRng, Store, TraceError,
+                          mark_live)
 
 #: C operators of the binary nodes, and the helpers of ftc_kernel.h for the rest.
 _BINARY = {"+": "+", "-": "-", "*": "*", "/": "/"}
@@ -31,7 +32,7 @@ def c_double(value: float) -> str:
         return "NAN"
     if math.isinf(value):
         return "INFINITY" if value > 0 else "(-INFINITY)"
-    text = repr(float(value))
+    text = repr(float(value))  # ints and bools of the kernel become doubles
     return f"({text})" if text.startswith("-") else text
 
 
@@ -47,80 +48,6 @@ def c_string(text: str) -> str:
         else:
             out.append(f"\\{byte:03o}")
     return '"' + "".join(out) + '"'
-
-
-# ---------------------------------------------------------------------------- liveness
-def _walk(region: Region):
-    for item in region.body:
-        yield item
-        if isinstance(item, CondStatement):
-            yield from _walk(item.then)
-            yield from _walk(item.otherwise)
-        elif isinstance(item, FoldStatement):
-            yield from _walk(item.body)
-
-
-def _mark(value: Any) -> None:
-    if not isinstance(value, Node) or value.live:
-        return
-    value.live = True
-    _mark_enclosing(value.region)
-    if value.op in ("phi", "carry", "loop_index"):
-        _mark_statement(value.args[0])
-    elif value.op == "call":
-        for argument in value.args[1:]:
-            _mark(argument)
-    elif value.op == "index":
-        _mark(value.args[1])
-    elif value.op not in ("load", "arg", "draw"):
-        for argument in value.args:
-            _mark(argument)
-
-
-def _mark_enclosing(region: Region) -> None:
-    if region.owner is not None:
-        _mark_statement(region.owner)
-
-
-def _mark_statement(statement: Any) -> None:
-    if statement.live:
-        return
-    statement.live = True
-    if isinstance(statement, CondStatement):
-        _mark_enclosing(statement.then.parent)
-        _mark(statement.condition)
-        for value in (*statement.then_values, *statement.otherwise_values):
-            _mark(value)
-    else:
-        _mark_enclosing(statement.body.parent)
-        _mark(statement.count)
-        for value in (*statement.initial, *statement.next_values):
-            _mark(value)
-
-
-def mark_live(root: Region) -> None:
-    """Mark every node and statement a side effect needs (stores, requirements, seeds, draws)."""
-    items = list(_walk(root))
-    for item in items:
-        if isinstance(item, (Node, CondStatement, FoldStatement)):
-            item.live = False
-    for region_item in items:
-        if isinstance(region_item, Store):
-            _mark(region_item.value)
-        elif isinstance(region_item, Require):
-            _mark(region_item.condition)
-            for value in region_item.values:
-                _mark(value)
-        elif isinstance(region_item, SeedRng):
-            for value in region_item.seeds:
-                _mark(value)
-        elif isinstance(region_item, Node) and region_item.op == "draw":
-            _mark(region_item)
-    for item in items:  # a branch or loop holding a side effect runs even if it computes nothing used
-        if isinstance(item, Require):
-            _mark_enclosing(item.region)
-        elif isinstance(item, Node) and item.op == "draw":
-            _mark_enclosing(item.region)
 
 
 # ---------------------------------------------------------------------------- emission

@@ -15,7 +15,7 @@ from ..core import Block
 from ..core.kernels import KernelBlock
 from ..core.ports import Input, Output, Parameter
 from .emit_c import c_double, c_string, write_kernel, write_tables
-from .trace import Slot, TraceError, TraceNamespace, trace_kernel
+from ..core.trace import Slot, TraceError, TraceNamespace, trace_kernel
 
 _TYPE_CODES = {"Real": "FTC_REAL", "Integer": "FTC_INTEGER", "Boolean": "FTC_BOOLEAN", "String": "FTC_STRING"}
 _CAUSALITY_CODES = {"parameter": "FTC_PARAMETER", "input": "FTC_INPUT", "output": "FTC_OUTPUT"}

@@ -10,7 +10,7 @@ import math
 import numpy as np
 
 from ..core import Experiment, Input, Output, Parameter, State, make_integrator
-from ..core.kernels import FLOAT_OPS, KernelBlock
+from ..core.kernels import KernelBlock
 
 
 class MassSpringDamper(KernelBlock):
@@ -78,7 +78,7 @@ class MassSpringDamper(KernelBlock):
         self.position, self.velocity = ops.fold(self.substeps, substep, (self.position, self.velocity))
 
     def initialize(self) -> None:
-        super().initialize()
+        self.compiled_init()
         self._integrator = None if self.solver == "rk4" else make_integrator(self.solver, self.substeps)
 
     def _rhs(self, t: float, s: np.ndarray) -> np.ndarray:
@@ -87,7 +87,7 @@ class MassSpringDamper(KernelBlock):
 
     def advance(self, t: float, h: float) -> None:
         if self._integrator is None:
-            self.kernel_advance(FLOAT_OPS, t, h)
+            self.compiled_advance(t, h)
             return
         self.position, self.velocity = (float(v) for v in self._integrator.integrate(self._rhs, t, self.state, h))
 

@@ -20,7 +20,7 @@ import types
 from dataclasses import dataclass, field
 from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
-from ..core.errors import FtcFmuError
+from .errors import FtcFmuError
 
 
 class TraceError(FtcFmuError, TypeError):
@@ -152,6 +152,7 @@ class Require:
     values: Tuple[Any, ...]
     error: str
     region: Optional[Region] = None
+    error_class: Optional[type] = None
     live: bool = True
 
 
@@ -244,11 +245,11 @@ def _operand(value: Any) -> Any:
                              f"return it from the branch/body instead, at {_kernel_line()}")
         return value
     if isinstance(value, bool):
-        return 1.0 if value else 0.0
+        return value
     if isinstance(value, (int, float)):
         if isinstance(value, int) and abs(value) > 2**53:
             raise TraceError(f"integer constant {value} is not exact as a double, at {_kernel_line()}")
-        return float(value)
+        return value  # Python's type is kept: generated Python computes with it as the block does
     if hasattr(value, "dtype") and getattr(value, "shape", None) == ():  # numpy scalar
         return float(value)
     raise TraceError(f"{type(value).__name__} value {value!r} cannot be traced (numbers only), at {_kernel_line()}")
@@ -272,7 +273,7 @@ def _choice_code(node: Node, other: Any) -> Any:
             raise TraceError(f"comparison of a number with the string {other!r}, at {_kernel_line()}")
         if other not in node.choices:
             raise TraceError(f"{other!r} is not one of the choices {node.choices}, at {_kernel_line()}")
-        return float(node.choices.index(other))
+        return node.choices.index(other)
     return other
 
 
@@ -372,7 +373,7 @@ class SymbolicOps:
             return values[int(i)]
         if not all(_is_constant(v) for v in values):
             raise TraceError(f"ops.index needs a table of constants, at {_kernel_line()}")
-        return Node("index", (tuple(float(v) for v in values), _operand(i)), _tracer().region)
+        return Node("index", (tuple(values), _operand(i)), _tracer().region)
 
     # ------------------------------------------------------------------ control flow
     def cond(self, condition, then: Callable[[], Any], otherwise: Callable[[], Any]):
@@ -432,7 +433,7 @@ class SymbolicOps:
             return
         region = _tracer().region
         error_name = error.__name__ if error is not None else "KernelRequirementError"
-        region.body.append(Require(_operand(condition), template, tuple(values), error_name, region))
+        region.body.append(Require(_operand(condition), template, tuple(values), error_name, region, error))
 
     # ------------------------------------------------------------------ randomness
     def default_rng(self, seed, *more):
@@ -541,6 +542,107 @@ class TraceNamespace:
         operand = _operand(value)
         tracer.root.body.append(Store((slot.storage, slot.index), operand, name))
         self._bound[name] = operand
+
+
+# ---------------------------------------------------------------------------- liveness
+def _walk(region: Region):
+    for item in region.body:
+        yield item
+        if isinstance(item, CondStatement):
+            yield from _walk(item.then)
+            yield from _walk(item.otherwise)
+        elif isinstance(item, FoldStatement):
+            yield from _walk(item.body)
+
+
+def _mark(value: Any) -> None:
+    if not isinstance(value, Node) or value.live:
+        return
+    value.live = True
+    _mark_enclosing(value.region)
+    if value.op in ("phi", "carry", "loop_index"):
+        _mark_statement(value.args[0])
+    elif value.op == "call":
+        for argument in value.args[1:]:
+            _mark(argument)
+    elif value.op == "index":
+        _mark(value.args[1])
+    elif value.op not in ("load", "arg", "draw"):
+        for argument in value.args:
+            _mark(argument)
+
+
+def _mark_enclosing(region: Region) -> None:
+    if region.owner is not None:
+        _mark_statement(region.owner)
+
+
+def _mark_statement(statement: Any) -> None:
+    if statement.live:
+        return
+    statement.live = True
+    if isinstance(statement, CondStatement):
+        _mark_enclosing(statement.then.parent)
+        _mark(statement.condition)
+        for value in (*statement.then_values, *statement.otherwise_values):
+            _mark(value)
+    else:
+        _mark_enclosing(statement.body.parent)
+        _mark(statement.count)
+        for value in (*statement.initial, *statement.next_values):
+            _mark(value)
+
+
+def mark_live(root: Region) -> None:
+    """Mark every node and statement a side effect needs (stores, requirements, seeds, draws)."""
+    items = list(_walk(root))
+    for item in items:
+        if isinstance(item, (Node, CondStatement, FoldStatement)):
+            item.live = False
+    for region_item in items:
+        if isinstance(region_item, Store):
+            _mark(region_item.value)
+        elif isinstance(region_item, Require):
+            _mark(region_item.condition)
+            for value in region_item.values:
+                _mark(value)
+        elif isinstance(region_item, SeedRng):
+            for value in region_item.seeds:
+                _mark(value)
+        elif isinstance(region_item, Node) and region_item.op == "draw":
+            _mark(region_item)
+    for item in items:  # a branch or loop holding a side effect runs even if it computes nothing used
+        if isinstance(item, Require):
+            _mark_enclosing(item.region)
+        elif isinstance(item, Node) and item.op == "draw":
+            _mark_enclosing(item.region)
+
+
+def kernel_slots(block_class: type) -> Dict[str, Slot]:
+    """Slots of a kernel block by name: parameters, inputs and outputs (``"v"``, in declaration
+    order), kernel states (``"s"``) and the time."""
+    slots: Dict[str, Slot] = {}
+    ports = (*block_class.parameters, *block_class.inputs, *block_class.outputs)
+    for index, port in enumerate(ports):
+        kind = getattr(port, "kind", float)
+        choices = tuple(port.choices) if kind is str and getattr(port, "choices", None) else None
+        slots[port.name] = Slot(port.name, "v", index, choices, kind is int)
+    for index, name in enumerate(block_class.kernel_states):
+        if name in slots:
+            raise TraceError(f"{block_class.__name__}: kernel state {name!r} has the name of a variable")
+        slots[name] = Slot(name, "s", index)
+    slots["time"] = Slot("time", "time", 0)
+    return slots
+
+
+#: The kernels of a block: (method name, C/Python function name, scalar arguments, what it writes).
+def kernel_signatures(block_class: type) -> Tuple[Tuple[str, Tuple[str, ...], Tuple[str, ...]], ...]:
+    """``(method, arguments, writable)`` of each of the four kernels of ``block_class``."""
+    states = tuple(block_class.kernel_states)
+    return (("kernel_check", (), ()),
+            ("kernel_init", (), (*states, *block_class.kernel_rngs)),
+            ("kernel_outputs", (), tuple(o.name for o in block_class.outputs)),
+            ("kernel_advance", ("t", "h"), states))
 
 
 def trace_kernel(function: Callable[..., Any], namespace_factory: Callable[[Tracer], TraceNamespace],

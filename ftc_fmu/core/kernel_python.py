@@ -1,0 +1,256 @@
+"""Python functions generated from traced kernels: how a kernel block runs in Python.
+
+A kernel block's kernels are traced once per class (:mod:`ftc_fmu.core.trace`) and written out as
+straight-line Python, one statement per recorded operation, like the C of the native FMU: the
+block and its Python FMU then run exactly the operations the native FMU runs (bit for bit), with
+no ``ops`` indirection, and only what an output, a state or a check needs is computed.
+
+Semantics are those of :data:`ftc_fmu.core.kernels.FLOAT_OPS` (Python ints stay ints, a comparison
+is a bool, a division by zero raises); ``tests/test_kernels.py`` checks that running the kernels
+with ``FLOAT_OPS`` and running the generated functions give identical results.
+"""
+
+from __future__ import annotations
+
+import linecache
+import math
+from typing import Any, Callable, Dict, List, Tuple
+
+from .trace import (CondStatement, FoldStatement, Node, Region, Require, SeedRng, Store, TraceError,
+                    TraceNamespace, kernel_signatures, kernel_slots, mark_live, trace_kernel)
+
+_BINARY = {"+", "-", "*", "/", "%", "<", "<=", ">", ">=", "==", "!="}
+#: Operations whose Python value is a bool.
+_BOOLEAN = {"<", "<=", ">", ">=", "==", "!=", "&&", "||", "!"}
+#: Python functions of the C calls the tracer records (the C library's, through ``math``).
+_FUNCTIONS = {
+    "sin": "_m.sin", "cos": "_m.cos", "tan": "_m.tan", "asin": "_m.asin", "acos": "_m.acos", "atan": "_m.atan",
+    "atan2": "_m.atan2", "sinh": "_m.sinh", "cosh": "_m.cosh", "tanh": "_m.tanh", "exp": "_m.exp",
+    "expm1": "_m.expm1", "log": "_m.log", "log1p": "_m.log1p", "sqrt": "_m.sqrt", "floor": "_m.floor",
+    "ceil": "_m.ceil", "pow": "_m.pow", "fabs": "abs", "rint": "round", "ftc_min": "min", "ftc_max": "max",
+    "ftc_sign": "_sign", "ftc_isfinite": "_m.isfinite",
+}
+
+
+def _python_constant(value: Any) -> str:
+    if isinstance(value, float):
+        if math.isnan(value):
+            return "_nan"
+        if math.isinf(value):
+            return "_inf" if value > 0 else "(-_inf)"
+    text = repr(value)
+    return f"({text})" if text.startswith("-") else text
+
+
+class PythonWriter:
+    """Writes one traced kernel body as the body of a Python function."""
+
+    def __init__(self, block_class: type, namespace: Dict[str, Any], root: Region) -> None:
+        self.block_class = block_class
+        self.namespace = namespace
+        self.names: Dict[int, str] = {}
+        self.counter = 0
+        self.lines: List[str] = []
+        self.inline: Dict[int, str] = {}
+        self.uses: Dict[int, List[Region]] = {}
+        self.stored = set()
+        self._count_uses(root)
+
+    # A pure value used once, in the region that computes it, is written into its user's
+    # expression instead of a temporary: fewer Python statements, the same IEEE operations.
+    def _use(self, value: Any, region: Region) -> None:
+        if isinstance(value, Node):
+            self.uses.setdefault(id(value), []).append(region)
+
+    def _count_uses(self, region: Region) -> None:
+        for item in region.body:
+            if isinstance(item, Node):
+                if item.live:
+                    operands = item.args[1:] if item.op in ("call",) else (
+                        (item.args[1],) if item.op == "index" else (
+                            () if item.op in ("load", "arg", "draw", "phi", "carry", "loop_index") else item.args))
+                    for operand in operands:
+                        self._use(operand, region)
+            elif isinstance(item, Store):
+                self.stored.add(item.name)
+                self._use(item.value, region)
+            elif isinstance(item, SeedRng):
+                for seed in item.seeds:
+                    self._use(seed, region)
+            elif isinstance(item, Require):
+                self._use(item.condition, region)
+                for value in item.values:
+                    self._use(value, region)
+            elif isinstance(item, CondStatement) and item.live:
+                self._use(item.condition, region)
+                self._count_uses(item.then)
+                self._count_uses(item.otherwise)
+                for value in item.then_values:
+                    self._use(value, item.then)
+                for value in item.otherwise_values:
+                    self._use(value, item.otherwise)
+            elif isinstance(item, FoldStatement) and item.live:
+                self._use(item.count, region)
+                for value in item.initial:
+                    self._use(value, region)
+                self._count_uses(item.body)
+                for value in item.next_values:
+                    self._use(value, item.body)
+
+    def _inlinable(self, node: Node) -> bool:
+        uses = self.uses.get(id(node), [])
+        if len(uses) != 1 or node.op in ("arg", "draw", "phi", "carry", "loop_index"):
+            return False
+        if node.op == "load" and (node.name in self.stored or node.args[0][0] == "time"):
+            return False
+        return uses[0] is node.region
+
+    def constant(self, value: Any) -> str:
+        """A name in the generated module's globals for a non-literal constant (tuple, class)."""
+        name = f"_k{len(self.namespace)}"
+        self.namespace[name] = value
+        return name
+
+    def name(self, node: Node, prefix: str = "t") -> str:
+        key = id(node)
+        if key not in self.names:
+            if node.op == "load" and node.name:
+                self.names[key] = f"b_{node.name}"
+            elif node.op == "arg":
+                self.names[key] = node.name
+            else:
+                self.counter += 1
+                self.names[key] = f"{prefix}{self.counter}"
+        return self.names[key]
+
+    def operand(self, value: Any) -> str:
+        if isinstance(value, Node):
+            return self.inline.get(id(value)) or self.name(value)
+        return _python_constant(value)
+
+    def truth(self, value: Any) -> str:
+        """``value`` as a bool (comparisons and logical operations already are)."""
+        if isinstance(value, Node) and value.op in _BOOLEAN:
+            return self.operand(value)
+        return f"bool({self.operand(value)})"
+
+    def expression(self, node: Node) -> str:
+        op, args = node.op, node.args
+        if op in _BINARY:
+            return f"{self.operand(args[0])} {op} {self.operand(args[1])}"
+        if op == "neg":
+            return f"-{self.operand(args[0])}"
+        if op == "&&":
+            return f"({self.truth(args[0])} and {self.truth(args[1])})"
+        if op == "||":
+            return f"({self.truth(args[0])} or {self.truth(args[1])})"
+        if op == "!":
+            return f"(not {self.operand(args[0])})"
+        if op == "where":
+            return f"({self.operand(args[1])} if {self.operand(args[0])} else {self.operand(args[2])})"
+        if op == "call":
+            return f"{_FUNCTIONS[args[0]]}({', '.join(self.operand(a) for a in args[1:])})"
+        if op == "index":
+            return f"{self.constant(args[0])}[int({self.operand(args[1])})]"
+        if op == "draw":
+            function, rng = args
+            generator = f"self.{self.block_class.kernel_rngs[rng]}"
+            if function == "ftc_rng_random":
+                return f"{generator}.random()"
+            return f"float({generator}.standard_normal())"
+        if op == "load":
+            storage, _ = args[0]
+            return "self.time" if storage == "time" else f"self.{node.name}"
+        raise TraceError(f"cannot write node {op!r} as Python")
+
+    def emit(self, region: Region, indent: int) -> None:
+        pad = "    " * indent
+        start = len(self.lines)
+        for item in region.body:
+            if isinstance(item, Node):
+                if item.live and item.op not in ("arg", "phi", "carry", "loop_index"):
+                    if self._inlinable(item):
+                        self.inline[id(item)] = f"({self.expression(item)})"
+                    else:
+                        self.lines.append(f"{pad}{self.name(item)} = {self.expression(item)}")
+            elif isinstance(item, Store):
+                self.lines.append(f"{pad}self.{item.name} = {self.operand(item.value)}")
+            elif isinstance(item, SeedRng):
+                rng = self.block_class.kernel_rngs[item.rng]
+                seeds = ", ".join(self.operand(s) for s in item.seeds)
+                self.lines.append(f"{pad}self.{rng} = _default_rng({seeds})")
+            elif isinstance(item, Require):
+                error = self.constant(item.error_class) if item.error_class else "_requirement"
+                values = "".join(f"{self.operand(v)}, " for v in item.values)
+                self.lines.append(f"{pad}if not {self.operand(item.condition)}:")
+                self.lines.append(f"{pad}    raise {error}({item.template!r}.format({values}))")
+            elif isinstance(item, CondStatement) and item.live:
+                results = [self.name(phi, "c") for phi in item.results]
+                self.lines.append(f"{pad}if {self.operand(item.condition)}:")
+                self.emit(item.then, indent + 1)
+                for name, value in zip(results, item.then_values):
+                    self.lines.append(f"{pad}    {name} = {self.operand(value)}")
+                self.lines.append(f"{pad}else:")
+                self.emit(item.otherwise, indent + 1)
+                for name, value in zip(results, item.otherwise_values):
+                    self.lines.append(f"{pad}    {name} = {self.operand(value)}")
+            elif isinstance(item, FoldStatement) and item.live:
+                carries = [self.name(c, "f") for c in item.carries]
+                for name, value in zip(carries, item.initial):
+                    self.lines.append(f"{pad}{name} = {self.operand(value)}")
+                counter = self.name(item.index, "j")
+                self.lines.append(f"{pad}for {counter} in range(int({self.operand(item.count)})):")
+                self.emit(item.body, indent + 1)
+                if carries:
+                    self.lines.append(f"{pad}    {', '.join(carries)}, = "
+                                      f"{', '.join(self.operand(v) for v in item.next_values)},")
+        if len(self.lines) == start:
+            self.lines.append(f"{pad}pass")
+
+
+def _sign(x: float) -> float:
+    return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
+
+
+def compile_kernels(block_class: type) -> Dict[str, Callable[..., None]]:
+    """The four kernels of ``block_class`` as generated Python functions, by method name.
+
+    Raises
+    ------
+    TraceError
+        If a kernel cannot be traced (the message names the kernel's line).
+    """
+    from .kernels import FLOAT_OPS, KernelRequirementError
+
+    slots = kernel_slots(block_class)
+    rngs = {name: k for k, name in enumerate(block_class.kernel_rngs)}
+    namespace: Dict[str, Any] = {"_m": math, "_sign": _sign, "_nan": math.nan, "_inf": math.inf,
+                                 "_default_rng": FLOAT_OPS.default_rng, "_requirement": KernelRequirementError}
+    sources = []
+    for method, arguments, writable in kernel_signatures(block_class):
+        def stand_in(tracer, writable=writable):
+            return TraceNamespace(block_class, slots, rngs, writable, tracer)
+        try:
+            root, _ = trace_kernel(getattr(block_class, method), stand_in, *arguments)
+        except TraceError as exc:
+            raise TraceError(f"{block_class.__name__}.{method}: {exc}") from None
+        mark_live(root)
+        writer = PythonWriter(block_class, namespace, root)
+        for item in root.body:
+            if isinstance(item, Node) and item.op == "arg":
+                writer.name(item)
+        writer.emit(root, 1)
+        parameters = "".join(f", {a}" for a in arguments)
+        sources.append(f"def {method}(self{parameters}):\n" + "\n".join(writer.lines) + "\n")
+    source = "\n".join(sources)
+    filename = f"<kernels of {block_class.__module__}.{block_class.__qualname__}>"
+    linecache.cache[filename] = (len(source), None, source.splitlines(True), filename)
+    exec(compile(source, filename, "exec"), namespace)
+    return {method: namespace[method] for method, _, _ in kernel_signatures(block_class)}
+
+
+def kernel_source(block_class: type) -> str:
+    """The generated Python of ``block_class``'s kernels (for reading and debugging)."""
+    compile_kernels(block_class)
+    filename = f"<kernels of {block_class.__module__}.{block_class.__qualname__}>"
+    return "".join(linecache.cache[filename][2])
