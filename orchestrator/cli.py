@@ -60,7 +60,8 @@ class _Progress:
 
 
 def run_command(scenario, out: Optional[Path], stop: Optional[float], step: Optional[float],
-                sets, timeout: Optional[float], plots: bool = True, label: Optional[Path] = None) -> int:
+                sets, timeout: Optional[float], plots: bool = True, label: Optional[Path] = None,
+                backend: Optional[str] = None) -> int:
     """Run one scenario (a TOML path or a System, e.g. an imported SSP) from the command line;
     returns the exit code. ``label`` names it in the messages (default: the scenario path)."""
     from .errors import SimulationError
@@ -70,7 +71,7 @@ def run_command(scenario, out: Optional[Path], stop: Optional[float], step: Opti
     progress = _Progress(label.stem)
     try:
         result = run_scenario(scenario, out=out, stop=stop, step=step, overrides=_overrides(sets),
-                              timeout=timeout, progress=progress, plots=plots)
+                              timeout=timeout, progress=progress, plots=plots, backend=backend)
     except SimulationError as error:
         progress.close()
         print(f"ftc-fmu run: the run stopped early: {error}", file=sys.stderr)
@@ -88,7 +89,8 @@ def run_command(scenario, out: Optional[Path], stop: Optional[float], step: Opti
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    return run_command(args.scenario, args.out, args.stop, args.step, args.set, args.timeout, not args.no_plots)
+    return run_command(args.scenario, args.out, args.stop, args.step, args.set, args.timeout, not args.no_plots,
+                       backend=args.backend)
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
@@ -107,6 +109,8 @@ def add_run_options(p, out_default: str = "the scenario's output.folder") -> Non
     p.add_argument("--set", action="append", metavar="COMP.PARAM=VALUE", help="override a parameter (repeatable)")
     p.add_argument("--timeout", type=float, default=None, help="wall-clock limit (s); stops cleanly between steps")
     p.add_argument("--no-plots", action="store_true", help="write no PNG figures")
+    p.add_argument("--backend", choices=("python", "native", "auto"), default=None,
+                   help="which build of our FMUs to run (default: the scenario's experiment.backend, else python)")
 
 
 def add_subcommands(sub) -> None:

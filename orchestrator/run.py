@@ -55,7 +55,7 @@ def write_outputs(system: System, result: Result, folder: Path, plots: bool = Tr
 def run_scenario(scenario: Union[str, Path, System], out: Optional[Path] = None, stop: Optional[float] = None,
                  step: Optional[float] = None, overrides: Optional[Dict[str, Any]] = None,
                  write: bool = True, plots: bool = True, timeout: Optional[float] = None,
-                 progress: Optional[Callable[[int, int], None]] = None) -> Result:
+                 progress: Optional[Callable[[int, int], None]] = None, backend: Optional[str] = None) -> Result:
     """Run a scenario file (or a :class:`System`); by default write its outputs.
 
     Parameters
@@ -72,6 +72,8 @@ def run_scenario(scenario: Union[str, Path, System], out: Optional[Path] = None,
         Write CSV / summary.json (and PNG figures).
     timeout : float, optional
         Wall-clock limit (s); the run stops cleanly between steps.
+    backend : str, optional
+        Override the scenario's ``experiment.backend`` (``python``, ``native`` or ``auto``).
 
     Raises
     ------
@@ -85,6 +87,8 @@ def run_scenario(scenario: Union[str, Path, System], out: Optional[Path] = None,
         system.stop = stop
     if step is not None:
         system.step = step
+    if backend is not None:
+        system.backend = backend
     if overrides:
         apply_overrides(system, overrides)
     folder = None

@@ -51,7 +51,7 @@ else:  # pragma: no cover
     import tomli as tomllib
 
 _TOP = {"experiment", "output", "components", "connections", "figures", "metrics"}
-_EXPERIMENT = {"start", "stop", "step", "algorithm", "loop_solver", "loop_tolerance", "loop_max_iterations",
+_EXPERIMENT = {"start", "stop", "step", "algorithm", "loop_solver", "backend", "loop_tolerance", "loop_max_iterations",
                "allow_nonfinite"}
 _OUTPUT = {"folder", "record", "decimation"}
 _COMPONENT = {"fmu", "parameters", "start", "rate"}
@@ -86,6 +86,7 @@ def parse_scenario(text: str, source: str = "<string>", base_dir: Optional[Path]
     system = System(start=experiment.get("start", 0.0), stop=experiment["stop"], step=experiment["step"],
                     algorithm=experiment.get("algorithm", "gauss-seidel"),
                     loop_solver=experiment.get("loop_solver", "error"), source=source, base_dir=base_dir)
+    system.backend = experiment.get("backend", system.backend)
     system.loop_tolerance = experiment.get("loop_tolerance", system.loop_tolerance)
     system.loop_max_iterations = experiment.get("loop_max_iterations", system.loop_max_iterations)
     system.allow_nonfinite = bool(experiment.get("allow_nonfinite", False))

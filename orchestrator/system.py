@@ -29,6 +29,9 @@ from .component import FmuDescription
 from .errors import ScenarioError
 
 ALGORITHMS = ("gauss-seidel", "jacobi")
+#: Backends of our own FMUs a system may run (see ``ftc-fmu build --backend``).
+SYSTEM_BACKENDS = ("python", "native", "auto")
+DEFAULT_BACKEND = "python"
 LOOP_SOLVERS = ("error", "fixed-point")
 _THROUGH = re.compile(r"^([A-Za-z_][\w]*)(?:\[(\d+)\])?$")
 
@@ -80,6 +83,9 @@ class System:
     loop_solver : str
         ``"error"`` (default: an algebraic loop is reported) or ``"fixed-point"`` (iterate the
         loop's set/get at each communication point until it converges).
+    backend : str
+        Which build of our own FMUs (components named by FMU name) to run: ``"python"``,
+        ``"native"`` or ``"auto"`` (native where the block has kernels); FMU paths are run as they are.
     source : str
         Where the description came from, used in error messages (a file path or ``"<python>"``).
     base_dir : Path, optional
@@ -88,12 +94,13 @@ class System:
 
     def __init__(self, start: float = 0.0, stop: float = 1.0, step: float = 1e-3,
                  algorithm: str = "gauss-seidel", loop_solver: str = "error", source: str = "<python>",
-                 base_dir: Optional[Path] = None) -> None:
+                 base_dir: Optional[Path] = None, backend: str = DEFAULT_BACKEND) -> None:
         self.start = start
         self.stop = stop
         self.step = step
         self.algorithm = algorithm
         self.loop_solver = loop_solver
+        self.backend = backend
         self.loop_tolerance = 1e-10
         self.loop_max_iterations = 50
         self.source = source
@@ -163,7 +170,10 @@ class System:
             raise ScenarioError(f"fmu = {text!r} is neither a path to an .fmu file nor one of our FMUs"
                                 f"{_hint(text, names)}; our FMUs: {', '.join(names)}", self.source,
                                 f"{spec.entry}.fmu")
-        return ensure_built([text])[0]
+        if self.backend not in SYSTEM_BACKENDS:
+            raise ScenarioError(f"backend = {self.backend!r} is not allowed: expected one of "
+                                f"{', '.join(SYSTEM_BACKENDS)}", self.source, "experiment.backend")
+        return ensure_built([text], backend=self.backend)[0]
 
     def description(self, name: str) -> FmuDescription:
         """The (cached) model description of component ``name``."""
