@@ -68,7 +68,8 @@ class PythonWriter:
                 if item.live:
                     operands = item.args[1:] if item.op in ("call",) else (
                         (item.args[1],) if item.op == "index" else (
-                            () if item.op in ("load", "arg", "draw", "phi", "carry", "loop_index") else item.args))
+                            () if item.op in ("load", "arg", "draw", "phi", "carry", "loop_index", "numbers")
+                            else item.args))
                     for operand in operands:
                         self._use(operand, region)
             elif isinstance(item, Store):
@@ -99,7 +100,7 @@ class PythonWriter:
 
     def _inlinable(self, node: Node) -> bool:
         uses = self.uses.get(id(node), [])
-        if len(uses) != 1 or node.op in ("arg", "draw", "phi", "carry", "loop_index"):
+        if len(uses) != 1 or node.op in ("arg", "draw", "phi", "carry", "loop_index", "numbers"):
             return False
         if node.op == "load" and (node.name in self.stored or node.args[0][0] == "time"):
             return False
@@ -128,6 +129,11 @@ class PythonWriter:
             return self.inline.get(id(value)) or self.name(value)
         return _python_constant(value)
 
+    def _choice_text(self, value: Any, other: Any) -> str:
+        if not isinstance(value, Node) and isinstance(other, Node) and other.choices:
+            return repr(other.choices[int(value)])
+        return self.operand(value)
+
     def truth(self, value: Any) -> str:
         """``value`` as a bool (comparisons and logical operations already are)."""
         if isinstance(value, Node) and value.op in _BOOLEAN:
@@ -136,6 +142,11 @@ class PythonWriter:
 
     def expression(self, node: Node) -> str:
         op, args = node.op, node.args
+        if op in ("==", "!=") and any(isinstance(a, Node) and a.choices for a in args):
+            # a string parameter compared with one of its choices: the tracer holds the choice's
+            # index (as C does); Python compares the text
+            left, right = (self._choice_text(a, b) for a, b in (args, args[::-1]))
+            return f"{left} {op} {right}"
         if op in _BINARY:
             return f"{self.operand(args[0])} {op} {self.operand(args[1])}"
         if op == "neg":
@@ -158,6 +169,14 @@ class PythonWriter:
             if function == "ftc_rng_random":
                 return f"{generator}.random()"
             return f"float({generator}.standard_normal())"
+        if op == "numbers":
+            return f"_numbers(self.{args[1]})"
+        if op == "numbers_rows":
+            return f"{self.operand(args[0])}.rows"
+        if op == "numbers_columns":
+            return f"{self.operand(args[0])}.columns"
+        if op == "numbers_cell":
+            return f"{self.operand(args[0])}.cell({self.operand(args[1])}, {self.operand(args[2])})"
         if op == "load":
             storage, _ = args[0]
             return "self.time" if storage == "time" else f"self.{node.name}"
@@ -224,7 +243,10 @@ def compile_kernels(block_class: type) -> Dict[str, Callable[..., None]]:
 
     slots = kernel_slots(block_class)
     rngs = {name: k for k, name in enumerate(block_class.kernel_rngs)}
+    from .formats import parse_numbers
+
     namespace: Dict[str, Any] = {"_m": math, "_sign": _sign, "_nan": math.nan, "_inf": math.inf,
+                                 "_numbers": parse_numbers,
                                  "_default_rng": FLOAT_OPS.default_rng, "_requirement": KernelRequirementError}
     sources = []
     for method, arguments, writable in kernel_signatures(block_class):

@@ -22,6 +22,8 @@ Rules a kernel follows (the tracer refuses anything else, naming the line):
   evaluated, each a function without arguments), ``ops.logical_and/or/not``;
 * loops whose count is a parameter: ``ops.fold(n, body, carry)``; loops over class constants
   (channel counts) are plain Python loops;
+* the numbers of a ``NumberRows`` string parameter through ``ops.numbers(self.p)`` (``.rows``,
+  ``.columns``, ``.cell(i, j)``, 0 outside);
 * randomness only through ``ops.default_rng`` / ``ops.random`` / ``ops.standard_normal`` on a
   generator held in an attribute listed in :attr:`KernelBlock.kernel_rngs`;
 * attributes written by a kernel are outputs or names listed in :attr:`KernelBlock.kernel_states`;
@@ -42,6 +44,7 @@ import numpy as np
 
 from .block import Block
 from .errors import FtcFmuError, ParameterError
+from .formats import Numbers, parse_numbers
 from .rng import make_rng
 
 
@@ -136,6 +139,11 @@ class FloatOps:
     @staticmethod
     def isfinite(x: float) -> bool:
         return math.isfinite(x)
+
+    @staticmethod
+    def numbers(value: Any) -> Numbers:
+        """The parsed numbers of a :class:`~ftc_fmu.core.formats.NumberRows` parameter's text."""
+        return value if isinstance(value, Numbers) else parse_numbers(value)
 
     # ------------------------------------------------------------------ randomness
     @staticmethod

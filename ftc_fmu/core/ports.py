@@ -42,6 +42,9 @@ class Parameter:
         ``True`` if it may be changed during a run (FMI variability ``tunable``), else ``fixed``.
     choices : tuple, optional
         The allowed values, for enumerated integer or string parameters.
+    format : StageSet or NumberRows, optional
+        For a string parameter: how its text is checked and canonicalised at set time
+        (:mod:`ftc_fmu.core.formats`).
     """
 
     name: str
@@ -53,6 +56,7 @@ class Parameter:
     kind: Optional[type] = None
     tunable: bool = False
     choices: Optional[Tuple[Any, ...]] = None
+    format: Any = None
 
     def __post_init__(self) -> None:
         if self.kind is None:
@@ -88,7 +92,10 @@ class Parameter:
         """
         where = f"{owner}.{self.name}" if owner else self.name
         unit = f" {self.unit}" if self.unit not in ("", "1") else ""
-        problem = f"parameter {where} = {value!r}{unit} is not allowed: expected {self.range_text()}{unit}"
+        from .formats import shown
+
+        text = shown(value) if isinstance(value, str) else repr(value)
+        problem = f"parameter {where} = {text}{unit} is not allowed: expected {self.range_text()}{unit}"
         try:
             if self.kind is bool:
                 if isinstance(value, str) or not isinstance(value, (bool, int, float)) or value not in (0, 1):
@@ -107,7 +114,7 @@ class Parameter:
             else:
                 if not isinstance(value, str):
                     raise ParameterError(problem)
-                converted = value
+                converted = value if self.format is None else self.format.canonical(value, where)
         except (TypeError, ValueError, OverflowError) as exc:
             if isinstance(exc, ParameterError):
                 raise

@@ -191,6 +191,24 @@ class FoldStatement:
     live: bool = False
 
 
+class NumbersRef:
+    """What ``ops.numbers(...)`` gives while tracing: the parsed rows of a string parameter."""
+
+    def __init__(self, node: Node) -> None:
+        self.node = node
+
+    @property
+    def rows(self) -> Node:
+        return Node("numbers_rows", (self.node,), _tracer().region)
+
+    @property
+    def columns(self) -> Node:
+        return Node("numbers_columns", (self.node,), _tracer().region)
+
+    def cell(self, i: Any, j: Any) -> Node:
+        return Node("numbers_cell", (self.node, _operand(i), _operand(j)), _tracer().region)
+
+
 class RngRef:
     """A generator held in slot ``index`` (what reading a ``kernel_rngs`` attribute gives)."""
 
@@ -435,6 +453,18 @@ class SymbolicOps:
         error_name = error.__name__ if error is not None else "KernelRequirementError"
         region.body.append(Require(_operand(condition), template, tuple(values), error_name, region, error))
 
+    def numbers(self, value: Any) -> NumbersRef:
+        """The parsed numbers of a ``NumberRows`` parameter (or of the value a format checks)."""
+        if isinstance(value, NumbersRef):
+            return value
+        if not (isinstance(value, Node) and value.op == "load" and value.name):
+            raise TraceError(f"ops.numbers needs a NumberRows string parameter, at {_kernel_line()}")
+        tracer = _tracer()
+        node = Node("numbers", (value.args[0], value.name), tracer.root)
+        _remove(tracer.root.body, node)
+        tracer.root.body.insert(0, node)
+        return NumbersRef(node)
+
     # ------------------------------------------------------------------ randomness
     def default_rng(self, seed, *more):
         return RngSeed((seed, *more))
@@ -567,7 +597,7 @@ def _mark(value: Any) -> None:
             _mark(argument)
     elif value.op == "index":
         _mark(value.args[1])
-    elif value.op not in ("load", "arg", "draw"):
+    elif value.op not in ("load", "arg", "draw", "numbers"):
         for argument in value.args:
             _mark(argument)
 
@@ -643,6 +673,15 @@ def kernel_signatures(block_class: type) -> Tuple[Tuple[str, Tuple[str, ...], Tu
             ("kernel_init", (), (*states, *block_class.kernel_rngs)),
             ("kernel_outputs", (), tuple(o.name for o in block_class.outputs)),
             ("kernel_advance", ("t", "h"), states))
+
+
+def trace_numbers_check(check: Callable[..., Any]) -> Region:
+    """Trace a ``NumberRows`` check ``check(ops, numbers)`` on the candidate numbers of a set."""
+    tracer = Tracer()
+    with tracer:
+        node = Node("numbers", (("candidate", 0), "candidate"), tracer.root)
+        check(SYMBOLIC_OPS, NumbersRef(node))
+    return tracer.root
 
 
 def trace_kernel(function: Callable[..., Any], namespace_factory: Callable[[Tracer], TraceNamespace],

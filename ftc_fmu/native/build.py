@@ -27,7 +27,7 @@ from .model import NativeModelError, generate_model
 
 RUNTIME_DIR = Path(__file__).resolve().parent / "runtime"
 #: Runtime sources every native FMU compiles, besides its generated model.c.
-RUNTIME_SOURCES = ("fmi2_cosim.c", "ftc_format.c", "ftc_rng.c")
+RUNTIME_SOURCES = ("fmi2_cosim.c", "ftc_format.c", "ftc_strings.c", "ftc_rng.c")
 RUNTIME_HEADERS = ("ftc_runtime.h", "ftc_rng.h")
 FMI2_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
 #: Flags without which C would not repeat Python's arithmetic exactly: no fused multiply-add,

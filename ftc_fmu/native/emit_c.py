@@ -54,7 +54,8 @@ def c_string(text: str) -> str:
 class KernelWriter:
     """Writes one traced kernel as the body of a C function."""
 
-    def __init__(self, tables: List[Tuple[float, ...]]) -> None:
+    def __init__(self, tables: List[Tuple[float, ...]], numbers_slots: Optional[Dict[int, int]] = None) -> None:
+        self.numbers_slots = numbers_slots or {}
         self.names: Dict[int, str] = {}
         self.counter = 0
         self.lines: List[str] = []
@@ -113,6 +114,12 @@ class KernelWriter:
         if op == "draw":
             function, rng = args
             return f"{function}(&inst->rngs[{rng}])"
+        if op == "numbers_rows":
+            return f"(double){self.operand(args[0])}->rows"
+        if op == "numbers_columns":
+            return f"(double){self.operand(args[0])}->columns"
+        if op == "numbers_cell":
+            return f"ftc_cell({self.operand(args[0])}, {self.operand(args[1])}, {self.operand(args[2])})"
         if op == "load":
             storage, index = args[0]
             if storage == "time":
@@ -124,7 +131,11 @@ class KernelWriter:
         pad = "    " * indent
         for item in region.body:
             if isinstance(item, Node):
-                if item.live and item.op not in ("arg", "phi", "carry", "loop_index"):
+                if item.live and item.op == "numbers":
+                    (storage, index), _ = item.args
+                    source = "candidate" if storage == "candidate" else f"&inst->state.numbers[{self.numbers_slots[index]}]"
+                    self.lines.append(f"{pad}const ftc_numbers *{self.name(item)} = {source};")
+                elif item.live and item.op not in ("arg", "phi", "carry", "loop_index"):
                     self.lines.append(f"{pad}const double {self.name(item)} = {self.expression(item)};")
             elif isinstance(item, Store):
                 storage, index = item.slot
@@ -206,15 +217,21 @@ class KernelWriter:
         self.lines.append(f"{pad}}}")
 
 
-def write_kernel(name: str, root: Region, arguments: Tuple[str, ...], tables: List[Tuple[float, ...]]) -> str:
-    """The C function ``int name(ftc_instance *inst, double args...)`` of a traced kernel body."""
+def write_kernel(name: str, root: Region, arguments: Tuple[str, ...], tables: List[Tuple[float, ...]],
+                 numbers_slots: Optional[Dict[int, int]] = None, candidate: bool = False) -> str:
+    """The C function ``int name(ftc_instance *inst, double args...)`` of a traced kernel body.
+
+    ``numbers_slots`` maps the value reference of each ``NumberRows`` parameter to its slot in
+    ``inst->state.numbers``; ``candidate`` adds the ``const ftc_numbers *candidate`` argument of a
+    format check.
+    """
     mark_live(root)
-    writer = KernelWriter(tables)
+    writer = KernelWriter(tables, numbers_slots)
     for item in root.body:
         if isinstance(item, Node) and item.op == "arg":
             writer.name(item)
     writer.emit(root, 1)
-    parameters = "".join(f", double {a}" for a in arguments)
+    parameters = "".join(f", double {a}" for a in arguments) + (", const ftc_numbers *candidate" if candidate else "")
     unused = "".join(f"    (void){a};\n" for a in arguments)
     body = "\n".join(writer.lines)
     return f"int {name}(ftc_instance *inst{parameters})\n{{\n{unused}{body}\n    return 0;\n}}\n"

@@ -13,9 +13,10 @@ from xml.etree.ElementTree import Element
 
 from ..core import Block
 from ..core.kernels import KernelBlock
+from ..core.formats import NumberRows, StageSet
 from ..core.ports import Input, Output, Parameter
 from .emit_c import c_double, c_string, write_kernel, write_tables
-from ..core.trace import Slot, TraceError, TraceNamespace, trace_kernel
+from ..core.trace import Slot, TraceError, TraceNamespace, trace_kernel, trace_numbers_check
 
 _TYPE_CODES = {"Real": "FTC_REAL", "Integer": "FTC_INTEGER", "Boolean": "FTC_BOOLEAN", "String": "FTC_STRING"}
 _CAUSALITY_CODES = {"parameter": "FTC_PARAMETER", "input": "FTC_INPUT", "output": "FTC_OUTPUT"}
@@ -56,18 +57,61 @@ def _unit_text(unit: str) -> str:
 
 
 def _spellings(block_class: type[Block], parameter: Parameter) -> List[Tuple[str, int]]:
-    """Every spelling ``set_parameter`` accepts for a string parameter, with its choice index."""
-    choices = list(parameter.choices or ())
-    table = [(choice, k) for k, choice in enumerate(choices)]
-    aliases = getattr(block_class, "string_aliases", None)
-    if aliases is not None:
-        for spelling, canonical in aliases(parameter.name).items():
-            if canonical in choices and spelling not in choices:
-                table.append((spelling, choices.index(canonical)))
-    return table
+    """The texts a string parameter stores (after its format canonicalised them), with their codes."""
+    return [(choice, k) for k, choice in enumerate(parameter.choices or ())]
 
 
-def _variable_entry(block_class: type[Block], variable: Variable) -> str:
+class FormatTables:
+    """The C data of the string formats of one model: stage sets, number rows and their checks."""
+
+    def __init__(self) -> None:
+        self.lines: List[str] = []
+        self.stage_sets: List[Tuple[StageSet, str]] = []
+        self.numbers: Dict[int, int] = {}        # value reference -> slot in inst->state.numbers
+        self.checks: List[Tuple[object, str]] = []
+        self.functions: List[str] = []
+        self.max_rows = self.max_columns = self.max_length = 1
+
+    def stage_set(self, fmt: StageSet) -> str:
+        for known, name in self.stage_sets:
+            if known == fmt:
+                return f"&{name}"
+        k = len(self.stage_sets)
+        name = f"ftc_stage_set_{k}"
+        names = [n for g in fmt.groups for n in g]
+        groups = [g for g, group in enumerate(fmt.groups) for _ in group]
+        aliases_from = [a for a, _ in fmt.aliases] or [""]
+        aliases_to = [b for _, b in fmt.aliases] or [""]
+        self.lines += [
+            f"static const char *const {name}_names[] = {{{', '.join(c_string(n) for n in names)}}};",
+            f"static const int {name}_groups[] = {{{', '.join(str(g) for g in groups)}}};",
+            f"static const char *const {name}_solo[] = {{{', '.join(c_string(n) for n in fmt.solo) or c_string('')}}};",
+            f"static const char *const {name}_from[] = {{{', '.join(c_string(a) for a in aliases_from)}}};",
+            f"static const char *const {name}_to[] = {{{', '.join(c_string(a) for a in aliases_to)}}};",
+            f"static const ftc_stage_set {name} = {{{len(names)}, {name}_names, {name}_groups, {len(fmt.groups)}, "
+            f"{len(fmt.solo)}, {name}_solo, {len(fmt.aliases)}, {name}_from, {name}_to, {c_string(fmt.allowed)}}};"]
+        self.stage_sets.append((fmt, name))
+        return f"&{name}"
+
+    def number_rows(self, fmt: NumberRows, value_reference: int, tables: List[Tuple[float, ...]]) -> Tuple[int, str]:
+        slot = self.numbers.setdefault(value_reference, len(self.numbers))
+        self.max_rows = max(self.max_rows, fmt.max_rows)
+        self.max_columns = max(self.max_columns, fmt.max_columns)
+        self.max_length = max(self.max_length, fmt.max_length)
+        if fmt.check is None:
+            return slot, "NULL"
+        for known, name in self.checks:
+            if known is fmt.check:
+                return slot, name
+        name = f"ftc_check_numbers_{len(self.checks)}"
+        root = trace_numbers_check(fmt.check)
+        self.functions.append("static " + write_kernel(name, root, (), tables, self.numbers, candidate=True))
+        self.checks.append((fmt.check, name))
+        return slot, name
+
+
+def _variable_entry(block_class: type[Block], variable: Variable, formats: "FormatTables",
+                    tables: List[Tuple[float, ...]]) -> str:
     declaration = variable.declaration
     has_min = has_max = 0
     minimum = maximum = 0.0
@@ -75,6 +119,7 @@ def _variable_entry(block_class: type[Block], variable: Variable) -> str:
     n_choices = n_spellings = 0
     choices_name = spellings_name = codes_name = "NULL"
     allow_nonfinite = 0
+    stage_set, numbers_slot, numbers_what, rows, columns, length, check, default_text = "NULL", -1, "", 0, 0, 0, "NULL", ""
     lines = []
     if isinstance(declaration, Parameter):
         unit_text = _unit_text(declaration.unit)
@@ -96,9 +141,16 @@ def _variable_entry(block_class: type[Block], variable: Variable) -> str:
                 lines.append(f"static const char *const {spellings_name}[] = "
                              f"{{{', '.join(c_string(s) for s, _ in table)}}};")
                 lines.append(f"static const int {codes_name}[] = {{{', '.join(str(c) for _, c in table)}}};")
-        elif declaration.kind is str:
-            raise NativeModelError(f"{block_class.__name__}: string parameter {declaration.name!r} has no choices; "
-                                   f"the native runtime stores strings as choice indices")
+        if isinstance(declaration.format, StageSet):
+            stage_set = formats.stage_set(declaration.format)
+        elif isinstance(declaration.format, NumberRows):
+            fmt = declaration.format
+            numbers_slot, check = formats.number_rows(fmt, variable.value_reference, tables)
+            numbers_what, rows, columns, length = fmt.what, fmt.max_rows, fmt.max_columns, fmt.max_length
+            default_text = declaration.default
+        elif declaration.kind is str and declaration.choices is None:
+            raise NativeModelError(f"{block_class.__name__}: string parameter {declaration.name!r} has neither "
+                                   f"choices nor a format (ftc_fmu.core.formats): the native runtime cannot store it")
     elif isinstance(declaration, Input):
         allow_nonfinite = int(declaration.allow_nonfinite)
         if declaration.kind is str:
@@ -106,7 +158,8 @@ def _variable_entry(block_class: type[Block], variable: Variable) -> str:
     entry = (f"    {{{c_string(variable.name)}, {_TYPE_CODES[variable.type_name]}, "
              f"{_CAUSALITY_CODES[variable.causality]}, {has_min}, {has_max}, {c_double(minimum)}, {c_double(maximum)}, "
              f"{c_string(unit_text)}, {c_string(allowed_text)}, {n_choices}, {choices_name}, {n_spellings}, "
-             f"{spellings_name}, {codes_name}, {allow_nonfinite}}},")
+             f"{spellings_name}, {codes_name}, {allow_nonfinite}, {stage_set}, {numbers_slot}, {c_string(numbers_what)}, "
+             f"{rows}, {columns}, {length}, {check}, {c_string(default_text)}}},")
     return "\n".join(lines), entry
 
 
@@ -115,7 +168,7 @@ def _default(variable: Variable) -> float:
     if isinstance(declaration, Parameter):
         value = declaration.default
         if declaration.kind is str:
-            return float(list(declaration.choices).index(value))
+            return float(list(declaration.choices).index(value)) if declaration.choices else 0.0
         return float(value)
     if isinstance(declaration, Input):
         return float(declaration.start)
@@ -126,7 +179,8 @@ def _slots(block_class: type[KernelBlock], variables: Sequence[Variable]) -> Dic
     slots: Dict[str, Slot] = {}
     for variable in variables:
         declaration = variable.declaration
-        choices = tuple(declaration.choices) if getattr(declaration, "kind", None) is str else None
+        choices = (tuple(declaration.choices) if getattr(declaration, "kind", None) is str
+                   and getattr(declaration, "choices", None) else None)
         integer = getattr(declaration, "kind", None) is int
         slots[variable.name] = Slot(variable.name, "v", variable.value_reference, choices, integer)
     for k, name in enumerate(block_class.kernel_states):
@@ -182,6 +236,14 @@ def generate_model(block_class: type[Block], fmu_name: str, model_description: E
         ("ftc_model_advance", block_class.kernel_advance, ("t", "h"), states),
     )
     tables: List[Tuple[float, ...]] = []
+    formats = FormatTables()
+    table_entries = []
+    declarations = []
+    for variable in variables:
+        declaration, entry = _variable_entry(block_class, variable, formats, tables)
+        if declaration:
+            declarations.append(declaration)
+        table_entries.append(entry)
     functions = []
     for c_name, function, arguments, writable in kernels:
         def namespace(tracer, writable=writable):
@@ -190,18 +252,11 @@ def generate_model(block_class: type[Block], fmu_name: str, model_description: E
             root, _ = trace_kernel(function, namespace, *arguments)
         except TraceError as exc:
             raise NativeModelError(f"{block_class.__name__}.{function.__name__} (FMU {fmu_name}): {exc}") from None
-        text = write_kernel(c_name, root, arguments, tables)
+        text = write_kernel(c_name, root, arguments, tables, formats.numbers)
         if c_name == "ftc_model_check" and block_class.native_options:
             extra = _native_option_checks(block_class, slots, fmu_name)
             text = text.replace("    return 0;\n}\n", extra + "\n    return 0;\n}\n")
         functions.append(text)
-    table_entries = []
-    declarations = []
-    for variable in variables:
-        declaration, entry = _variable_entry(block_class, variable)
-        if declaration:
-            declarations.append(declaration)
-        table_entries.append(entry)
     experiment = block_class.default_experiment
     guid = model_description.get("guid")
     header = "\n".join([
@@ -213,6 +268,10 @@ def generate_model(block_class: type[Block], fmu_name: str, model_description: E
         f"#define FTC_N_VALUES {len(variables)}",
         f"#define FTC_N_STATES {len(states)}",
         f"#define FTC_N_RNGS {len(block_class.kernel_rngs)}",
+        f"#define FTC_N_NUMBERS {len(formats.numbers)}",
+        f"#define FTC_NUMBERS_MAX_ROWS {formats.max_rows}",
+        f"#define FTC_NUMBERS_MAX_COLUMNS {formats.max_columns}",
+        f"#define FTC_NUMBERS_TEXT {formats.max_length}",
         f"#define FTC_DEFAULT_START_TIME {c_double(experiment.start_time)}",
         "#endif", ""])
     defaults = ", ".join(c_double(_default(v)) for v in variables)
@@ -220,7 +279,8 @@ def generate_model(block_class: type[Block], fmu_name: str, model_description: E
         f"/* {fmu_name}: generated by ftc-fmu from {block_class.__module__}.{block_class.__qualname__}; do not edit.",
         " * Each statement is one operation of the block's kernels, in the order Python performs them. */",
         '#include "ftc_runtime.h"', "",
-        *declarations, "",
+        *formats.lines, *declarations, "",
+        *formats.functions, "",
         "const ftc_variable ftc_variables[FTC_N_VALUES] = {", *table_entries, "};", "",
         f"const double ftc_defaults[FTC_N_VALUES] = {{{defaults}}};", "",
         write_tables(tables),

@@ -2,48 +2,50 @@
 
 from __future__ import annotations
 
-import math
-from typing import Any, List, Tuple
-
-import numpy as np
-
-from ..core import Block, Experiment, Output, Parameter, State, make_rng
-from ..core.errors import ParameterError
+from ..core import Experiment, Output, Parameter, State
+from ..core.formats import NumberRows
+from ..core.kernels import KernelBlock
 
 SHAPES = ("constant", "step", "sine", "ramp", "table", "noise")
 
 
-def parse_table(text: str, owner: str = "SignalSource") -> Tuple[np.ndarray, np.ndarray]:
-    """Parse ``"t0 v0; t1 v1; ..."`` (commas or spaces inside a point) into time and value arrays.
+def _check_table(ops, points) -> None:
+    """Points ``'time value'``: two numbers each, times strictly increasing (a kernel)."""
+    ops.require(points.columns == 2, "(two numbers 'time value' per point; points have {:g})", points.columns)
 
-    Times must be finite and strictly increasing; at least one point is needed.
-    """
-    times: List[float] = []
-    values: List[float] = []
-    for index, chunk in enumerate(c for c in text.split(";") if c.strip()):
-        fields = chunk.replace(",", " ").split()
-        try:
-            if len(fields) != 2:
-                raise ValueError
-            t, v = float(fields[0]), float(fields[1])
-            if not (math.isfinite(t) and math.isfinite(v)):
-                raise ValueError
-        except ValueError:
-            raise ParameterError(
-                f"parameter {owner}.table point {index + 1} {chunk.strip()!r} is not allowed: expected "
-                f"two finite numbers 'time value', points separated by ';'") from None
-        if times and t <= times[-1]:
-            raise ParameterError(
-                f"parameter {owner}.table point {index + 1}: time {t:g} s is not after {times[-1]:g} s; "
-                f"times must increase strictly")
-        times.append(t)
-        values.append(v)
-    if not times:
-        raise ParameterError(f"parameter {owner}.table is empty: expected points 'time value; time value; ...'")
-    return np.array(times), np.array(values)
+    def first_decrease(j, bad):
+        late = ops.logical_and(bad < 0.0, points.cell(j + 1, 0) <= points.cell(j, 0))
+        return (ops.where(late, j + 1, bad),)
+
+    (bad,) = ops.fold(points.rows - 1, first_decrease, (-1,))
+    ops.require(bad < 0.0, "(times increasing strictly): point {:g} at {:g} s is not after {:g} s",
+                bad + 1, points.cell(bad, 0), points.cell(bad - 1, 0))
 
 
-class SignalSource(Block):
+#: The table format: up to 1000 points 'time value; time value; ...'.
+TABLE_FORMAT = NumberRows("points 'time value; time value; ...'", max_rows=1000, max_columns=2,
+                          max_length=40000, check=_check_table)
+
+
+def interpolate(ops, points, t):
+    """Linear interpolation of the points at ``t`` (s), held constant before the first and after the last."""
+    n = points.rows
+
+    def last_before(j, last):
+        return (ops.where(points.cell(j, 0) <= t, j, last),)
+
+    (last,) = ops.fold(n, last_before, (-1,))
+
+    def segment():
+        t0, v0 = points.cell(last, 0), points.cell(last, 1)
+        t1, v1 = points.cell(last + 1, 0), points.cell(last + 1, 1)
+        return v0 + (v1 - v0) * (t - t0) / (t1 - t0)
+
+    return ops.cond(last < 0.0, lambda: points.cell(0, 1),
+                    lambda: ops.cond(last >= n - 1, lambda: points.cell(n - 1, 1), segment))
+
+
+class SignalSource(KernelBlock):
     """A time signal ``y(t) = offset + shape(t)``.
 
     Shapes (parameter ``shape``):
@@ -68,43 +70,50 @@ class SignalSource(Block):
         Parameter("phase", 0.0, "rad", "sine phase", min=-1e3, max=1e3, tunable=True),
         Parameter("slope", 1.0, "1/s", "ramp slope (output units per second)", min=-1e12, max=1e12, tunable=True),
         Parameter("t_start", 0.0, "s", "time the step, sine or ramp starts", min=-1e12, max=1e12, tunable=True),
-        Parameter("table", "0 0; 1 1", "", "piecewise-linear points 'time value; time value; ...' (s, output units)"),
+        Parameter("table", "0 0; 1 1", "", "piecewise-linear points 'time value; time value; ...' (s, output units)",
+                  format=TABLE_FORMAT),
         Parameter("seed", 0, "", "seed of the noise generator", min=0, max=2**31 - 1, kind=int),
     )
     states = (State("rng", "", "numpy PCG64 generator of the noise shape"),
               State("noise_sample", "", "the current standard-normal noise draw"))
     outputs = (Output("y", "", "the signal value"),)
     default_experiment = Experiment(0.0, 10.0, 1e-2)
+    kernel_states = ("noise_sample",)
+    kernel_rngs = ("rng",)
 
-    def set_parameter(self, name: str, value: Any) -> None:
-        super().set_parameter(name, value)
-        if name == "table":
-            self._table = parse_table(self.table, self.name)
+    def kernel_init(self, ops) -> None:
+        self.rng = ops.default_rng(self.seed)
+        self.noise_sample = ops.standard_normal(self.rng)
 
-    def initialize(self) -> None:
-        self._table = parse_table(self.table, self.name)
-        self.rng = make_rng(self.seed, self.name)
-        self.noise_sample = float(self.rng.standard_normal())
+    def kernel_advance(self, ops, t: float, h: float) -> None:
+        self.noise_sample = ops.cond(self.shape == "noise", lambda: ops.standard_normal(self.rng),
+                                     lambda: self.noise_sample)
 
-    def advance(self, t: float, h: float) -> None:
-        if self.shape == "noise":
-            self.noise_sample = float(self.rng.standard_normal())
-
-    def value_at(self, t: float) -> float:
+    def value_at(self, ops, t: float) -> float:
         """The signal value at time ``t`` (s)."""
-        shape = self.shape
-        if shape == "constant":
-            return self.offset
-        if shape == "step":
-            return self.offset + (self.amplitude if t >= self.t_start else 0.0)
-        if shape == "sine":
-            return self.offset + self.amplitude * math.sin(self.omega * max(t - self.t_start, 0.0) + self.phase)
-        if shape == "ramp":
-            return self.offset + self.slope * max(t - self.t_start, 0.0)
-        if shape == "noise":
-            return self.offset + self.amplitude * self.noise_sample
-        times, values = self._table
-        return self.offset + float(np.interp(t, times, values))
+        shape, offset = self.shape, self.offset
 
-    def update_outputs(self) -> None:
-        self.y = self.value_at(self.time)
+        def tau():
+            return ops.max(t - self.t_start, 0.0)
+
+        def table():
+            return offset + interpolate(ops, ops.numbers(self.table), t)
+
+        def noise():
+            return ops.cond(shape == "noise", lambda: offset + self.amplitude * self.noise_sample, table)
+
+        def ramp():
+            return ops.cond(shape == "ramp", lambda: offset + self.slope * tau(), noise)
+
+        def sine():
+            return ops.cond(shape == "sine",
+                            lambda: offset + self.amplitude * ops.sin(self.omega * tau() + self.phase), ramp)
+
+        def step():
+            return ops.cond(shape == "step", lambda: offset + ops.where(t >= self.t_start, self.amplitude, 0.0),
+                            sine)
+
+        return ops.cond(shape == "constant", lambda: offset, step)
+
+    def kernel_outputs(self, ops) -> None:
+        self.y = self.value_at(ops, self.time)

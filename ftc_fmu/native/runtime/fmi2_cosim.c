@@ -98,8 +98,13 @@ static int ftc_reset_block(ftc_instance *inst, const char *action)
 /* The state of a new instance: defaults, inputs at their start values, reset at t = 0. */
 static void ftc_new_block(ftc_instance *inst)
 {
+    char error[FTC_MESSAGE_SIZE];
     memset(&inst->state, 0, sizeof inst->state);
     memcpy(inst->state.values, ftc_defaults, sizeof inst->state.values);
+    for (int vr = 0; vr < FTC_N_VALUES; ++vr)   /* the defaults' numbers */
+        if (ftc_variables[vr].numbers_slot >= 0)
+            ftc_parse_numbers(&ftc_variables[vr], ftc_variables[vr].name, ftc_variables[vr].default_text,
+                              &inst->state.numbers[ftc_variables[vr].numbers_slot], error, sizeof error);
     inst->state.start_time = FTC_DEFAULT_START_TIME;
     inst->state.outputs_stale = 1;
     inst->state.time = 0.0;
@@ -129,9 +134,7 @@ static int ftc_evaluate_outputs(ftc_instance *inst, const char *name)
 static void ftc_value_text(const ftc_variable *v, double value, const char *string_value, char *out, size_t size)
 {
     if (v->type == FTC_STRING) {
-        const char *s = string_value ? string_value : "";
-        char quote = (strchr(s, '\'') != NULL && strchr(s, '"') == NULL) ? '"' : '\'';
-        snprintf(out, size, "%c%s%c", quote, s, quote);
+        ftc_python_string_repr(string_value ? string_value : "", out, size);
     } else if (v->type == FTC_BOOLEAN) {
         snprintf(out, size, "%s", value != 0.0 ? "True" : "False");
     } else {
@@ -143,8 +146,38 @@ static void ftc_value_text(const ftc_variable *v, double value, const char *stri
 static int ftc_check_parameter(ftc_instance *inst, const ftc_variable *v, double value, const char *string_value,
                                double *result)
 {
-    char shown[600], detail[1400], action[300];
+    char shown[FTC_MESSAGE_SIZE], detail[2 * FTC_MESSAGE_SIZE], action[300], where[300];
+    char canonical[FTC_MESSAGE_SIZE];
     int ok = 1;
+    snprintf(action, sizeof action, "setting parameter '%s'", v->name);
+    snprintf(where, sizeof where, "%s.%s", FTC_BLOCK_NAME, v->name);
+    if (v->type == FTC_STRING && string_value != NULL && v->stage_set != NULL) {
+        if (!ftc_stage_set_canonical(v->stage_set, where, string_value, canonical, sizeof canonical, detail,
+                                     sizeof detail)) {
+            ftc_report(inst, action, "ParameterError", detail);
+            return 0;
+        }
+        string_value = canonical;
+    }
+    if (v->type == FTC_STRING && string_value != NULL && v->numbers_slot >= 0) {
+        ftc_numbers candidate;
+        if (!ftc_parse_numbers(v, where, string_value, &candidate, detail, sizeof detail)) {
+            ftc_report(inst, action, "ParameterError", detail);
+            return 0;
+        }
+        if (v->numbers_check != NULL) {
+            ftc_message_begin(inst);
+            if (v->numbers_check(inst, &candidate)) {
+                size_t length = strlen(detail);
+                snprintf(detail + length, sizeof detail - length, "%s", inst->message);
+                ftc_report(inst, action, "ParameterError", detail);
+                return 0;
+            }
+        }
+        inst->state.numbers[v->numbers_slot] = candidate;
+        *result = 0.0;
+        return 1;
+    }
     if (v->type == FTC_STRING) {
         ok = 0;
         for (int k = 0; k < v->n_spellings; ++k) {
@@ -167,9 +200,8 @@ static int ftc_check_parameter(ftc_instance *inst, const ftc_variable *v, double
     }
     if (ok) return 1;
     ftc_value_text(v, value, string_value, shown, sizeof shown);
-    snprintf(detail, sizeof detail, "parameter %s.%s = %s%s is not allowed: expected %s%s", FTC_BLOCK_NAME, v->name,
+    snprintf(detail, sizeof detail, "parameter %s = %s%s is not allowed: expected %s%s", where,
              shown, v->unit_text, v->allowed_text, v->unit_text);
-    snprintf(action, sizeof action, "setting parameter '%s'", v->name);
     ftc_report(inst, action, "ParameterError", detail);
     return 0;
 }
@@ -348,7 +380,8 @@ fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
         if (s == fmi2OK) {
             const ftc_variable *v = &ftc_variables[vr[i]];
             int code = (int)x;
-            if (code >= 0 && code < v->n_choices) value[i] = v->choices[code];
+            if (v->numbers_slot >= 0) value[i] = inst->state.numbers[v->numbers_slot].text;
+            else if (code >= 0 && code < v->n_choices) value[i] = v->choices[code];
         }
         if (s > status) status = s;
     }

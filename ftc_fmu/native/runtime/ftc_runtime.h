@@ -23,7 +23,36 @@
 #define FTC_MESSAGE_SIZE 2048
 #endif
 
+#ifndef FTC_N_NUMBERS
+#define FTC_N_NUMBERS 0
+#define FTC_NUMBERS_MAX_ROWS 1
+#define FTC_NUMBERS_MAX_COLUMNS 1
+#define FTC_NUMBERS_TEXT 1
+#endif
+
 typedef enum { FTC_REAL = 0, FTC_INTEGER = 1, FTC_BOOLEAN = 2, FTC_STRING = 3 } ftc_type;
+struct ftc_instance;
+
+/* The parsed numbers of a NumberRows string parameter (ftc_fmu/core/formats.py). */
+typedef struct {
+    int rows, columns;
+    double cells[FTC_NUMBERS_MAX_ROWS * FTC_NUMBERS_MAX_COLUMNS];
+    char text[FTC_NUMBERS_TEXT + 1];
+} ftc_numbers;
+
+/* A StageSet string format: names joined by '+', at most one per group, some stand alone. */
+typedef struct {
+    int n_names;                        /* every groupable name, groups in canonical order */
+    const char *const *names;
+    const int *groups;                  /* the group of each name                          */
+    int n_groups;
+    int n_solo;
+    const char *const *solo;
+    int n_aliases;
+    const char *const *alias_from;
+    const char *const *alias_to;
+    const char *allowed;                /* what the refusals say is allowed                */
+} ftc_stage_set;
 typedef enum { FTC_PARAMETER = 0, FTC_INPUT = 1, FTC_OUTPUT = 2 } ftc_causality;
 
 /* One FMI variable; its value reference is its index in ftc_variables and in ftc_state.values. */
@@ -41,6 +70,12 @@ typedef struct {
     const char *const *spellings;
     const int *spelling_codes;
     int allow_nonfinite;          /* Real inputs: accept NaN/Inf                           */
+    const ftc_stage_set *stage_set;   /* String parameters with a StageSet format          */
+    int numbers_slot;             /* String parameters with a NumberRows format, else -1   */
+    const char *numbers_what;
+    int numbers_max_rows, numbers_max_columns, numbers_max_length;
+    int (*numbers_check)(struct ftc_instance *inst, const ftc_numbers *candidate);
+    const char *default_text;     /* the default of a NumberRows parameter                 */
 } ftc_variable;
 
 typedef struct {
@@ -53,6 +88,7 @@ typedef struct {
     double values[FTC_N_VALUES];
     double states[FTC_N_STATES > 0 ? FTC_N_STATES : 1];
     ftc_rng rngs[FTC_N_RNGS > 0 ? FTC_N_RNGS : 1];
+    ftc_numbers numbers[FTC_N_NUMBERS > 0 ? FTC_N_NUMBERS : 1];
     char failure[FTC_MESSAGE_SIZE];
 } ftc_state;
 
@@ -86,6 +122,17 @@ void ftc_message_number(ftc_instance *inst, double value, const char *printf_for
 void ftc_message_repr(ftc_instance *inst, double value, int integer);
 /* Ends a kernel's failure: remembers the error class name, returns 1. */
 int ftc_kernel_failure(ftc_instance *inst, const char *error);
+
+/* ---- string formats (ftc_strings.c) ----------------------------------------------------- */
+void ftc_python_string_repr(const char *text, char *out, size_t size);
+/* 1 with the canonical text in out, or 0 with the refusal in error. */
+int ftc_stage_set_canonical(const ftc_stage_set *set, const char *where, const char *text, char *out, size_t size,
+                            char *error, size_t error_size);
+/* 1 with the numbers parsed (error then holds the prefix a failing check follows), or 0. */
+int ftc_parse_numbers(const ftc_variable *v, const char *where, const char *text, ftc_numbers *numbers,
+                      char *error, size_t error_size);
+/* cell (row, column) of parsed numbers, 0 outside */
+double ftc_cell(const ftc_numbers *numbers, double row, double column);
 
 /* ---- Python semantics the kernels use ------------------------------------------------- */
 /* Python's float % (the sign of the divisor; CPython's float_rem). */
