@@ -16,7 +16,8 @@ import linecache
 import math
 from typing import Any, Callable, Dict, List, Tuple
 
-from .trace import (CondStatement, FoldStatement, Node, Region, Require, SeedRng, Store, TraceError,
+from .trace import (CondStatement, DelayPush, DelayReset, FoldStatement, Node, Region, Require, SeedRng, Store,
+                    TraceError,
                     TraceNamespace, kernel_signatures, kernel_slots, mark_live, trace_kernel)
 
 _BINARY = {"+", "-", "*", "/", "%", "<", "<=", ">", ">=", "==", "!="}
@@ -67,13 +68,15 @@ class PythonWriter:
             if isinstance(item, Node):
                 if item.live:
                     operands = item.args[1:] if item.op in ("call",) else (
-                        (item.args[1],) if item.op == "index" else (
-                            () if item.op in ("load", "arg", "draw", "phi", "carry", "loop_index", "numbers")
-                            else item.args))
+                        (item.args[1],) if item.op in ("index", "delay_read") else ((item.args[0],) if item.op == "one_of" else (
+                            () if item.op in ("load", "arg", "draw", "phi", "carry", "loop_index", "numbers", "delay_count")
+                            else item.args)))
                     for operand in operands:
                         self._use(operand, region)
             elif isinstance(item, Store):
                 self.stored.add(item.name)
+                self._use(item.value, region)
+            elif isinstance(item, DelayPush):
                 self._use(item.value, region)
             elif isinstance(item, SeedRng):
                 for seed in item.seeds:
@@ -100,7 +103,8 @@ class PythonWriter:
 
     def _inlinable(self, node: Node) -> bool:
         uses = self.uses.get(id(node), [])
-        if len(uses) != 1 or node.op in ("arg", "draw", "phi", "carry", "loop_index", "numbers"):
+        if len(uses) != 1 or node.op in ("arg", "draw", "phi", "carry", "loop_index", "numbers", "delay_read",
+                                         "delay_count"):
             return False
         if node.op == "load" and (node.name in self.stored or node.args[0][0] == "time"):
             return False
@@ -169,6 +173,12 @@ class PythonWriter:
             if function == "ftc_rng_random":
                 return f"{generator}.random()"
             return f"float({generator}.standard_normal())"
+        if op == "one_of":
+            return f"({self.operand(args[0])} in {self.constant(frozenset(args[2]))})"
+        if op == "delay_read":
+            return f"self.{self.block_class.kernel_delay_lines[args[0]]}.read({self.operand(args[1])})"
+        if op == "delay_count":
+            return f"self.{self.block_class.kernel_delay_lines[args[0]]}.count"
         if op == "numbers":
             return f"_numbers(self.{args[1]})"
         if op == "numbers_rows":
@@ -198,6 +208,11 @@ class PythonWriter:
                 rng = self.block_class.kernel_rngs[item.rng]
                 seeds = ", ".join(self.operand(s) for s in item.seeds)
                 self.lines.append(f"{pad}self.{rng} = _default_rng({seeds})")
+            elif isinstance(item, DelayReset):
+                self.lines.append(f"{pad}self.{self.block_class.kernel_delay_lines[item.line]} = _delay_line()")
+            elif isinstance(item, DelayPush):
+                line = self.block_class.kernel_delay_lines[item.line]
+                self.lines.append(f"{pad}self.{line}.push({self.operand(item.value)})")
             elif isinstance(item, Require):
                 error = self.constant(item.error_class) if item.error_class else "_requirement"
                 values = "".join(f"{self.operand(v)}, " for v in item.values)
@@ -246,7 +261,7 @@ def compile_kernels(block_class: type) -> Dict[str, Callable[..., None]]:
     from .formats import parse_numbers
 
     namespace: Dict[str, Any] = {"_m": math, "_sign": _sign, "_nan": math.nan, "_inf": math.inf,
-                                 "_numbers": parse_numbers,
+                                 "_numbers": parse_numbers, "_delay_line": FLOAT_OPS.delay_line,
                                  "_default_rng": FLOAT_OPS.default_rng, "_requirement": KernelRequirementError}
     sources = []
     for method, arguments, writable in kernel_signatures(block_class):

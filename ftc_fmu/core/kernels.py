@@ -48,6 +48,46 @@ from .formats import Numbers, parse_numbers
 from .rng import make_rng
 
 
+class DelayLine:
+    """The inputs of the last :attr:`CAPACITY` pushes, for a transport delay (``ops.delay_*``).
+
+    The value pushed ``n`` pushes ago is ``read(n)``; plain data, copied with the block's state.
+    """
+
+    CAPACITY = 65536
+
+    __slots__ = ("values", "count")
+
+    def __init__(self) -> None:
+        self.values: list = []
+        self.count = 0
+
+    def push(self, value: float) -> None:
+        if len(self.values) < self.CAPACITY:
+            self.values.append(value)
+        else:
+            self.values[self.count % self.CAPACITY] = value
+        self.count += 1
+
+    def read(self, n: int) -> float:
+        """The value pushed ``n`` pushes ago (``1 <= n <= min(count, CAPACITY)``), else 0.0."""
+        n = int(n)
+        if n < 1 or n > self.count or n > self.CAPACITY:
+            return 0.0
+        return self.values[(self.count - n) % self.CAPACITY]
+
+    def __getstate__(self):
+        return {"values": list(self.values), "count": self.count}
+
+    def __setstate__(self, state) -> None:
+        self.values, self.count = list(state["values"]), state["count"]
+
+    def __deepcopy__(self, memo):
+        copy = DelayLine()
+        copy.values, copy.count = list(self.values), self.count
+        return copy
+
+
 class KernelRequirementError(FtcFmuError, ValueError):
     """An ``ops.require`` condition of a kernel does not hold (message from the kernel's template)."""
 
@@ -141,6 +181,29 @@ class FloatOps:
         return math.isfinite(x)
 
     @staticmethod
+    def is_one_of(value: Any, choices: Sequence[Any]) -> bool:
+        """``value in choices``: for a string parameter, one of several of its choices."""
+        return value in choices
+
+    # ------------------------------------------------------------------ transport delay
+    @staticmethod
+    def delay_line() -> DelayLine:
+        """A new, empty delay line (assign it to an attribute listed in ``kernel_delay_lines``)."""
+        return DelayLine()
+
+    @staticmethod
+    def delay_push(line: DelayLine, value: float) -> None:
+        line.push(value)
+
+    @staticmethod
+    def delay_read(line: DelayLine, n: Any) -> float:
+        return line.read(n)
+
+    @staticmethod
+    def delay_count(line: DelayLine) -> int:
+        return line.count
+
+    @staticmethod
     def numbers(value: Any) -> Numbers:
         """The parsed numbers of a :class:`~ftc_fmu.core.formats.NumberRows` parameter's text."""
         return value if isinstance(value, Numbers) else parse_numbers(value)
@@ -189,6 +252,8 @@ class KernelBlock(Block):
         (integrator states, estimates, counters, modes): scalars.
     kernel_rngs : tuple of str
         Attributes holding a random generator made by ``ops.default_rng``.
+    kernel_delay_lines : tuple of str
+        Attributes holding a :class:`DelayLine` made by ``ops.delay_line()`` in ``kernel_init``.
     native_options : dict
         Parameter values the native FMU cannot run, ``{parameter: (allowed values, reason)}``;
         e.g. ``{"solver": (("rk4",), "scipy's solve_ivp runs in the Python FMU only")}``.
@@ -196,6 +261,7 @@ class KernelBlock(Block):
 
     kernel_states: ClassVar[Tuple[str, ...]] = ()
     kernel_rngs: ClassVar[Tuple[str, ...]] = ()
+    kernel_delay_lines: ClassVar[Tuple[str, ...]] = ()
     native_options: ClassVar[dict] = {}
 
     def __init__(self, **parameter_values: Any) -> None:

@@ -209,6 +209,36 @@ class NumbersRef:
         return Node("numbers_cell", (self.node, _operand(i), _operand(j)), _tracer().region)
 
 
+class DelayRef:
+    """A delay line held in slot ``index`` (what reading a ``kernel_delay_lines`` attribute gives)."""
+
+    def __init__(self, index: int, name: str) -> None:
+        self.index = index
+        self.name = name
+
+
+class NewDelayLine:
+    """What ``ops.delay_line()`` gives while tracing: assign it to a ``kernel_delay_lines`` attribute."""
+
+
+@dataclass(eq=False)
+class DelayReset:
+    """Empty delay line ``line``."""
+
+    line: int
+    live: bool = True
+
+
+@dataclass(eq=False)
+class DelayPush:
+    """Push ``value`` into delay line ``line``."""
+
+    line: int
+    value: Any
+    region: Optional[Region] = None
+    live: bool = True
+
+
 class RngRef:
     """A generator held in slot ``index`` (what reading a ``kernel_rngs`` attribute gives)."""
 
@@ -465,6 +495,38 @@ class SymbolicOps:
         tracer.root.body.insert(0, node)
         return NumbersRef(node)
 
+    def is_one_of(self, value: Any, choices: Sequence[Any]):
+        """``value in choices`` for a string parameter (traced as a table of its choice indices)."""
+        if _is_constant(value):
+            return value in choices
+        if not (isinstance(value, Node) and value.choices):
+            raise TraceError(f"ops.is_one_of needs a string parameter with choices, at {_kernel_line()}")
+        unknown = [c for c in choices if c not in value.choices]
+        if unknown:
+            raise TraceError(f"{unknown[0]!r} is not one of the choices of {value.name}, at {_kernel_line()}")
+        members = tuple(choice in choices for choice in value.choices)
+        return Node("one_of", (_operand(value), members, tuple(choices)), _tracer().region)
+
+    # ------------------------------------------------------------------ transport delay
+    def delay_line(self) -> NewDelayLine:
+        return NewDelayLine()
+
+    def delay_push(self, line: Any, value: Any) -> None:
+        region = _tracer().region
+        region.body.append(DelayPush(self._line(line).index, _operand(value), region))
+
+    def delay_read(self, line: Any, n: Any) -> Node:
+        return Node("delay_read", (self._line(line).index, _operand(n)), _tracer().region)
+
+    def delay_count(self, line: Any) -> Node:
+        return Node("delay_count", (self._line(line).index,), _tracer().region)
+
+    @staticmethod
+    def _line(line: Any) -> DelayRef:
+        if not isinstance(line, DelayRef):
+            raise TraceError(f"delay operations need an attribute listed in kernel_delay_lines, at {_kernel_line()}")
+        return line
+
     # ------------------------------------------------------------------ randomness
     def default_rng(self, seed, *more):
         return RngSeed((seed, *more))
@@ -506,8 +568,11 @@ class TraceNamespace:
     """
 
     def __init__(self, block_class: type, slots: Dict[str, Slot], rngs: Dict[str, int],
-                 writable: Sequence[str], tracer: Tracer, extra: Optional[Dict[str, Any]] = None) -> None:
+                 writable: Sequence[str], tracer: Tracer, extra: Optional[Dict[str, Any]] = None,
+                 delays: Optional[Dict[str, int]] = None) -> None:
         object.__setattr__(self, "_block_class", block_class)
+        object.__setattr__(self, "_delays", dict(delays if delays is not None else
+                                                 {n: k for k, n in enumerate(getattr(block_class, "kernel_delay_lines", ()))}))
         object.__setattr__(self, "_slots", slots)
         object.__setattr__(self, "_rngs", rngs)
         object.__setattr__(self, "_writable", frozenset(writable))
@@ -532,6 +597,10 @@ class TraceNamespace:
             ref = RngRef(self._rngs[name], name)
             bound[name] = ref
             return ref
+        if name in self._delays:
+            line = DelayRef(self._delays[name], name)
+            bound[name] = line
+            return line
         try:
             attribute = getattr(self._block_class, name)
         except AttributeError:
@@ -560,6 +629,11 @@ class TraceNamespace:
             if tracer.region is not tracer.root:
                 raise TraceError(f"generator {name} seeded inside ops.cond/ops.fold, at {_kernel_line()}")
             tracer.root.body.append(SeedRng(self._rngs[name], tuple(_operand(s) for s in value.seeds)))
+            return
+        if name in self._delays and name in self._writable:
+            if not isinstance(value, NewDelayLine) or tracer.region is not tracer.root:
+                raise TraceError(f"{name} must be assigned ops.delay_line() in kernel_init, at {_kernel_line()}")
+            tracer.root.body.append(DelayReset(self._delays[name]))
             return
         if name not in self._writable:
             kind = "an output or kernel state this kernel may write"
@@ -597,6 +671,11 @@ def _mark(value: Any) -> None:
             _mark(argument)
     elif value.op == "index":
         _mark(value.args[1])
+    elif value.op == "one_of":
+        _mark(value.args[0])
+    elif value.op in ("delay_read", "delay_count"):
+        if len(value.args) > 1:
+            _mark(value.args[1])
     elif value.op not in ("load", "arg", "draw", "numbers"):
         for argument in value.args:
             _mark(argument)
@@ -639,10 +718,12 @@ def mark_live(root: Region) -> None:
         elif isinstance(region_item, SeedRng):
             for value in region_item.seeds:
                 _mark(value)
+        elif isinstance(region_item, DelayPush):
+            _mark(region_item.value)
         elif isinstance(region_item, Node) and region_item.op == "draw":
             _mark(region_item)
     for item in items:  # a branch or loop holding a side effect runs even if it computes nothing used
-        if isinstance(item, Require):
+        if isinstance(item, (Require, DelayPush)):
             _mark_enclosing(item.region)
         elif isinstance(item, Node) and item.op == "draw":
             _mark_enclosing(item.region)
@@ -670,7 +751,7 @@ def kernel_signatures(block_class: type) -> Tuple[Tuple[str, Tuple[str, ...], Tu
     """``(method, arguments, writable)`` of each of the four kernels of ``block_class``."""
     states = tuple(block_class.kernel_states)
     return (("kernel_check", (), ()),
-            ("kernel_init", (), (*states, *block_class.kernel_rngs)),
+            ("kernel_init", (), (*states, *block_class.kernel_rngs, *getattr(block_class, "kernel_delay_lines", ()))),
             ("kernel_outputs", (), tuple(o.name for o in block_class.outputs)),
             ("kernel_advance", ("t", "h"), states))
 

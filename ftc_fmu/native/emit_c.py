@@ -13,8 +13,8 @@ import re
 import string
 from typing import Any, Dict, List, Optional, Tuple
 
-from ..core.trace import (CondStatement, FoldStatement, Node, Region, Require, SeedRng, Store, TraceError,
-                          mark_live)
+from ..core.trace import (CondStatement, DelayPush, DelayReset, FoldStatement, Node, Region, Require, SeedRng,
+                          Store, TraceError, mark_live)
 
 #: C operators of the binary nodes, and the helpers of ftc_kernel.h for the rest.
 _BINARY = {"+": "+", "-": "-", "*": "*", "/": "/"}
@@ -114,6 +114,16 @@ class KernelWriter:
         if op == "draw":
             function, rng = args
             return f"{function}(&inst->rngs[{rng}])"
+        if op == "one_of":
+            value, members, _ = args
+            table = tuple(1.0 if m else 0.0 for m in members)
+            if table not in self.tables:
+                self.tables.append(table)
+            return f"ftc_table_{self.tables.index(table)}[(long){self.operand(value)}]"
+        if op == "delay_read":
+            return f"ftc_delay_read(&inst->state.delays[{args[0]}], {self.operand(args[1])})"
+        if op == "delay_count":
+            return f"(double)inst->state.delays[{args[0]}].count"
         if op == "numbers_rows":
             return f"(double){self.operand(args[0])}->rows"
         if op == "numbers_columns":
@@ -146,6 +156,10 @@ class KernelWriter:
                                   f"ftc_seed_rng(&inst->rngs[{item.rng}], seeds, {len(item.seeds)}); }}")
             elif isinstance(item, Require):
                 self.emit_require(item, pad)
+            elif isinstance(item, DelayReset):
+                self.lines.append(f"{pad}inst->state.delays[{item.line}].count = 0;")
+            elif isinstance(item, DelayPush):
+                self.lines.append(f"{pad}ftc_delay_push(&inst->state.delays[{item.line}], {self.operand(item.value)});")
             elif isinstance(item, CondStatement):
                 if item.live:
                     self.emit_cond(item, indent)

@@ -231,7 +231,8 @@ def generate_model(block_class: type[Block], fmu_name: str, model_description: E
     states = list(block_class.kernel_states)
     kernels = (
         ("ftc_model_check", block_class.kernel_check, (), ()),
-        ("ftc_model_init", block_class.kernel_init, (), (*states, *block_class.kernel_rngs)),
+        ("ftc_model_init", block_class.kernel_init, (), (*states, *block_class.kernel_rngs,
+                                                         *block_class.kernel_delay_lines)),
         ("ftc_model_outputs", block_class.kernel_outputs, (), outputs),
         ("ftc_model_advance", block_class.kernel_advance, ("t", "h"), states),
     )
@@ -269,6 +270,7 @@ def generate_model(block_class: type[Block], fmu_name: str, model_description: E
         f"#define FTC_N_STATES {len(states)}",
         f"#define FTC_N_RNGS {len(block_class.kernel_rngs)}",
         f"#define FTC_N_NUMBERS {len(formats.numbers)}",
+        f"#define FTC_N_DELAYS {len(block_class.kernel_delay_lines)}",
         f"#define FTC_NUMBERS_MAX_ROWS {formats.max_rows}",
         f"#define FTC_NUMBERS_MAX_COLUMNS {formats.max_columns}",
         f"#define FTC_NUMBERS_TEXT {formats.max_length}",

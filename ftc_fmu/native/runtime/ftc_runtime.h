@@ -30,8 +30,23 @@
 #define FTC_NUMBERS_TEXT 1
 #endif
 
+#ifndef FTC_N_DELAYS
+#define FTC_N_DELAYS 0
+#endif
+#if FTC_N_DELAYS > 0
+#define FTC_DELAY_CAPACITY 65536   /* == ftc_fmu.core.kernels.DelayLine.CAPACITY */
+#else
+#define FTC_DELAY_CAPACITY 1
+#endif
+
 typedef enum { FTC_REAL = 0, FTC_INTEGER = 1, FTC_BOOLEAN = 2, FTC_STRING = 3 } ftc_type;
 struct ftc_instance;
+
+/* A transport delay line: the last FTC_DELAY_CAPACITY pushed values (kernels.DelayLine). */
+typedef struct {
+    double values[FTC_DELAY_CAPACITY];
+    long count;
+} ftc_delay;
 
 /* The parsed numbers of a NumberRows string parameter (ftc_fmu/core/formats.py). */
 typedef struct {
@@ -89,6 +104,7 @@ typedef struct {
     double states[FTC_N_STATES > 0 ? FTC_N_STATES : 1];
     ftc_rng rngs[FTC_N_RNGS > 0 ? FTC_N_RNGS : 1];
     ftc_numbers numbers[FTC_N_NUMBERS > 0 ? FTC_N_NUMBERS : 1];
+    ftc_delay delays[FTC_N_DELAYS > 0 ? FTC_N_DELAYS : 1];
     char failure[FTC_MESSAGE_SIZE];
 } ftc_state;
 
@@ -151,6 +167,18 @@ static inline double ftc_min(double a, double b) { return (b < a) ? b : a; }
 static inline double ftc_max(double a, double b) { return (b > a) ? b : a; }
 static inline double ftc_sign(double x) { return x > 0.0 ? 1.0 : (x < 0.0 ? -1.0 : 0.0); }
 static inline double ftc_isfinite(double x) { return isfinite(x) ? 1.0 : 0.0; }
+static inline void ftc_delay_push(ftc_delay *line, double value)
+{
+    line->values[line->count % FTC_DELAY_CAPACITY] = value;
+    ++line->count;
+}
+/* the value pushed n pushes ago (1 <= n <= min(count, capacity)), else 0 */
+static inline double ftc_delay_read(const ftc_delay *line, double pushes_ago)
+{
+    long n = (long)pushes_ago;
+    if (n < 1 || n > line->count || n > FTC_DELAY_CAPACITY) return 0.0;
+    return line->values[(line->count - n) % FTC_DELAY_CAPACITY];
+}
 
 /* numpy.random.default_rng(seed) / default_rng([s0, s1, ...]) from kernel values. */
 void ftc_seed_rng(ftc_rng *rng, const double *seeds, int n);
