@@ -10,6 +10,7 @@ import pytest
 from ftc_fmu.core.errors import ParameterError
 from ftc_fmu.faults import (ACTUATOR_EFFECTS, ActuatorFault1, ActuatorFault2, ActuatorFault4, Profile,
                             SensorFault1, actuator_fault_block, dead_zone, hazard_rate, sensor_fault_block)
+from ftc_fmu.core.kernels import FLOAT_OPS
 from ftc_fmu.faults.effects import loss_of_accuracy_square
 
 from .conftest import REFERENCE_DIR
@@ -124,7 +125,7 @@ def test_dead_zone_on_both_sides_of_each_breakpoint():
         else:
             y = 0.0
         assert example2.output_values()["y_1"] == y, u
-        assert dead_zone(u, 0.8, 0.2, 0.75, 0.2, -0.7, 0.5) == y
+        assert dead_zone(FLOAT_OPS, u, 0.8, 0.2, 0.75, 0.2, -0.7, 0.5) == y
     assert (0.75 + 0.2 * math.cos(4.0)) * 3.5 > 0  # sanity: slope positive where evaluated
 
 
@@ -150,7 +151,7 @@ def test_saturation_stuck_and_stage_order():
     assert chain.effect_1 == "dead_zone+loe+bias+saturation"
     for u_value in (-3.0, -0.6, 0.0, 0.7, 1.2, 5.0):
         chain.set_input("u_1", u_value)
-        expected = min(max(0.5 * dead_zone(u_value, 2.0, 0.0, 2.0, 0.0, -0.5, 0.5) + 0.25, -1.0), 1.0)
+        expected = min(max(0.5 * dead_zone(FLOAT_OPS, u_value, 2.0, 0.0, 2.0, 0.0, -0.5, 0.5) + 0.25, -1.0), 1.0)
         assert chain.output_values()["y_1"] == expected
 
 
@@ -197,24 +198,24 @@ def test_probability_per_hour_onset_distribution_and_switching():
     for seed in range(n):
         block = ActuatorFault1(effect_1="bias", activation_1="probability", probability_per_hour_1=p, t_on_1=10.0,
                                seed=seed)
-        onsets.append(block.channels[0].onset)
+        onsets.append(block.onset_1)
     onsets = np.array(onsets) - 10.0
     assert onsets.min() >= 0.0
     tolerance = 4 * math.sqrt(p * (1 - p) / n)
     assert abs(np.mean(onsets < 3600.0) - p) < tolerance
     assert abs(np.mean(onsets < 7200.0) - 0.75) < 4 * math.sqrt(0.75 * 0.25 / n)
-    assert hazard_rate(p) == pytest.approx(math.log(2) / 3600.0)
+    assert hazard_rate(FLOAT_OPS, p) == pytest.approx(math.log(2) / 3600.0)
     # the channel switches on at the first communication point at or after the drawn onset
     block = ActuatorFault1(effect_1="bias", bias_offset_1=1.0, activation_1="probability",
                            probability_per_hour_1=1.0 - 1e-6, t_on_1=0.0, t_off_1=1e30, seed=3)
-    onset = block.channels[0].onset
+    onset = block.onset_1
     assert 0.0 < onset < 100.0
     t, out = run(block, int(onset / 0.01) + 100, 0.01, None, ("active_1", "y_1"))
     assert np.array_equal(out["active_1"], t >= onset) and 0 < out["active_1"].sum() < 101
     assert np.array_equal(out["y_1"], out["active_1"].astype(float))
     certain = ActuatorFault1(effect_1="bias", activation_1="probability", probability_per_hour_1=1.0, t_on_1=2.0)
     never = ActuatorFault1(effect_1="bias", activation_1="probability", probability_per_hour_1=0.0)
-    assert certain.channels[0].onset == 2.0 and never.channels[0].onset == math.inf
+    assert certain.onset_1 == 2.0 and never.onset_1 == math.inf
 
 
 def test_stuck_hold_relatches_at_every_onset_of_an_intermittent_fault():
@@ -300,7 +301,7 @@ def test_effect_names_and_block_factory():
     for bad in (0, 17, 2.0):
         with pytest.raises(ValueError, match="channel count"):
             actuator_fault_block(bad)
-    assert loss_of_accuracy_square(13.0, 8.0, 0.5, 0.3, 1) == -0.5  # switching instant: the new half period
+    assert loss_of_accuracy_square(FLOAT_OPS, 13.0, 8.0, 0.5, 0.3, 1) == -0.5  # switching instant: the new half period
 
 
 def test_transport_delay_holds_the_input_of_n_steps_before():

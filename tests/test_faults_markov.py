@@ -87,10 +87,9 @@ def test_halfcar_markov_statistics_over_1000_s():
         block.reset(0.0)
         front = np.empty(steps, dtype=np.int8)
         rear = np.empty(steps, dtype=np.int8)
-        chain_f, chain_r = block.channels[0].chain, block.channels[1].chain
         for k in range(steps):
-            front[k] = chain_f.mode
-            rear[k] = chain_r.mode
+            front[k] = block.chain_mode_1
+            rear[k] = block.chain_mode_2
             block.advance(k * h, h)
         for modes, q12, q21 in ((front, 1.0, 2.0), (rear, 1.5, 2.0)):
             share = q12 / (q12 + q21)
@@ -105,11 +104,11 @@ def test_halfcar_markov_statistics_over_1000_s():
     assert (round(min(rates[1.5]), 3), round(max(rates[1.5]), 3)) == (1.669, 1.806)
     assert round(max(deviations), 3) == 0.027
     block.update_outputs()
-    assert (block.mode_1, block.mode_2) == (chain_f.mode, chain_r.mode)
+    assert (block.mode_1, block.mode_2) == (block.chain_mode_1, block.chain_mode_2)
 
 
 def test_three_mode_chain_time_in_mode_matches_the_stationary_distribution():
-    """A 3-mode chain (the scipy expm path) at h = 10 ms over T = 4000 s, seed 11.
+    """A 3-mode chain (the Taylor expm path of the kernels) at h = 10 ms over T = 4000 s, seed 11.
 
     Tolerance per mode: 4 sd of the time average, sd^2 = 2 int_0^inf C(tau) dtau / T from the
     fundamental matrix of Q (for these rates sd = 0.005 to 0.007). The observed switch count is
@@ -123,10 +122,9 @@ def test_three_mode_chain_time_in_mode_matches_the_stationary_distribution():
     steps = int(horizon / h)
     block = ActuatorFault1(effect_1="markov_loe", markov_q_1=text, markov_scaling_1="1 0.5 0.2", seed=11)
     block.reset(0.0)
-    chain = block.channels[0].chain
     modes = np.empty(steps, dtype=np.int8)
     for k in range(steps):
-        modes[k] = chain.mode
+        modes[k] = block.chain_mode_1
         block.advance(k * h, h)
     pi = stationary_distribution(q)
     for mode in (1, 2, 3):

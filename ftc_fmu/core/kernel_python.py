@@ -217,7 +217,7 @@ class PythonWriter:
                 error = self.constant(item.error_class) if item.error_class else "_requirement"
                 values = "".join(f"{self.operand(v)}, " for v in item.values)
                 self.lines.append(f"{pad}if not {self.operand(item.condition)}:")
-                self.lines.append(f"{pad}    raise {error}({item.template!r}.format({values}))")
+                self.lines.append(f"{pad}    raise {error}(_message({item.template!r}, ({values})))")
             elif isinstance(item, CondStatement) and item.live:
                 results = [self.name(phi, "c") for phi in item.results]
                 self.lines.append(f"{pad}if {self.operand(item.condition)}:")
@@ -254,7 +254,7 @@ def compile_kernels(block_class: type) -> Dict[str, Callable[..., None]]:
     TraceError
         If a kernel cannot be traced (the message names the kernel's line).
     """
-    from .kernels import FLOAT_OPS, KernelRequirementError
+    from .kernels import FLOAT_OPS, KernelRequirementError, requirement_message
 
     slots = kernel_slots(block_class)
     rngs = {name: k for k, name in enumerate(block_class.kernel_rngs)}
@@ -262,6 +262,7 @@ def compile_kernels(block_class: type) -> Dict[str, Callable[..., None]]:
 
     namespace: Dict[str, Any] = {"_m": math, "_sign": _sign, "_nan": math.nan, "_inf": math.inf,
                                  "_numbers": parse_numbers, "_delay_line": FLOAT_OPS.delay_line,
+                                 "_message": requirement_message,
                                  "_default_rng": FLOAT_OPS.default_rng, "_requirement": KernelRequirementError}
     sources = []
     for method, arguments, writable in kernel_signatures(block_class):

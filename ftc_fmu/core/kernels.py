@@ -44,7 +44,7 @@ import numpy as np
 
 from .block import Block
 from .errors import FtcFmuError, ParameterError
-from .formats import Numbers, parse_numbers
+from .formats import Numbers, parse_numbers, shown
 from .rng import make_rng
 
 
@@ -110,9 +110,21 @@ def _sign(x: float) -> float:
     return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
 
 
+class _ShownText(str):
+    """A string value of a requirement message: ``{!r}`` shows it as the native runtime does."""
+
+    def __repr__(self) -> str:
+        return shown(str(self))
+
+
+def requirement_message(template: str, values: Sequence[Any]) -> str:
+    """``template.format(*values)``, string values quoted by ``{!r}`` as :func:`~ftc_fmu.core.formats.shown`."""
+    return template.format(*(_ShownText(v) if isinstance(v, str) else v for v in values))
+
+
 def _require(condition: Any, template: str, *values: Any, error: type = None) -> None:
     if not condition:
-        raise (error or KernelRequirementError)(template.format(*values))
+        raise (error or KernelRequirementError)(requirement_message(template, values))
 
 
 def _round(x: float) -> int:

@@ -29,27 +29,21 @@ ACTIVATIONS = ("always", "window", "markov", "probability")
 SECONDS_PER_HOUR = 3600.0
 
 
-def hazard_rate(probability_per_hour: float) -> float:
+def hazard_rate(ops, probability_per_hour: float) -> float:
     """Constant failure rate (1/s) for which a fault occurs within one hour with this probability."""
-    p = float(probability_per_hour)
-    if p <= 0.0:
-        return 0.0
-    if p >= 1.0:
-        return math.inf
-    return -math.log1p(-p) / SECONDS_PER_HOUR
+    p = probability_per_hour
+    return ops.cond(p <= 0.0, lambda: 0.0,
+                    lambda: ops.cond(p >= 1.0, lambda: math.inf, lambda: -ops.log1p(-p) / SECONDS_PER_HOUR))
 
 
-def onset_time(uniform: float, t_on: float, probability_per_hour: float) -> float:
+def onset_time(ops, uniform: float, t_on: float, probability_per_hour: float) -> float:
     """The random onset (s) from one uniform draw ``U`` in [0, 1): ``t_on - ln(1 - U) / lambda``.
 
     ``inf`` if the probability is zero; ``t_on`` if it is one.
     """
-    rate = hazard_rate(probability_per_hour)
-    if rate == 0.0:
-        return math.inf
-    if math.isinf(rate):
-        return float(t_on)
-    return float(t_on) - math.log1p(-float(uniform)) / rate
+    rate = hazard_rate(ops, probability_per_hour)
+    return ops.cond(rate == 0.0, lambda: math.inf,
+                    lambda: ops.cond(rate == math.inf, lambda: t_on, lambda: t_on - ops.log1p(-uniform) / rate))
 
 
 def in_window(t: float, t_on: float, t_off: float) -> bool:

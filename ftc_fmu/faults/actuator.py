@@ -14,16 +14,14 @@ its next noise sample. With two ``markov_loe`` channels this is the normative or
 from __future__ import annotations
 
 import functools
-from typing import FrozenSet, List, Tuple
+from typing import Tuple
 
-from ..core import Experiment, Input, Output, Parameter, State, make_rng
-from .activation import onset_time
-from .channels import FaultBlock, FaultChannel, activation_parameters, channel_block_class
-from .effects import ACTUATOR_ALIASES, ACTUATOR_EFFECTS, ACTUATOR_SOLO, ACTUATOR_STAGES, dead_zone, saturate
-from .markov import parse_generator, parse_scaling
-from .profiles import profile_from, profile_parameters
-
-_MULTIPLICATIVE = ("loe", "gain", "markov_loe")
+from ..core import Experiment, Input, Output, Parameter, State
+from ..core.kernels import DelayLine
+from .channels import FaultBlock, activation_parameters, channel_block_class
+from .effects import ACTUATOR_EFFECTS, ACTUATOR_FORMAT, dead_zone, saturate
+from .markov import MAX_MODES, SCALING_FORMAT
+from .profiles import profile_parameters, profile_value, profile_fields
 
 
 def actuator_channel_parameters(i: int) -> Tuple[Parameter, ...]:
@@ -31,10 +29,12 @@ def actuator_channel_parameters(i: int) -> Tuple[Parameter, ...]:
     return (
         Parameter(f"effect_{i}", "none", "",
                   f"channel {i}: fault effect, stages joined by '+' in the order dead_zone, loe|gain|markov_loe, "
-                  f"bias, noise, saturation; or stuck_hold, stuck_value, delay, none", choices=ACTUATOR_EFFECTS),
+                  f"bias, noise, saturation; or stuck_hold, stuck_value, delay, none", choices=ACTUATOR_EFFECTS,
+                  format=ACTUATOR_FORMAT),
         *activation_parameters(i),
         Parameter(f"markov_scaling_{i}", "1 0.6", "",
-                  f"channel {i}: effectiveness per Markov mode for markov_loe, e.g. '1 0.6' (each in [0, 1])"),
+                  f"channel {i}: effectiveness per Markov mode for markov_loe, e.g. '1 0.6' (each in [0, 1])",
+                  format=SCALING_FORMAT),
         *profile_parameters("rho", i, "effectiveness rho(t) of loe (in [0, 1])", "", offset=1.0,
                             offset_range=(0.0, 1.0), amplitude_range=(-1.0, 1.0)),
         *profile_parameters("gain", i, "gain error c(t) of gain, y = (1 + c) u", "", offset=0.0,
@@ -59,6 +59,11 @@ def actuator_channel_parameters(i: int) -> Tuple[Parameter, ...]:
     )
 
 
+def actuator_channel_states(i: int) -> Tuple[str, ...]:
+    """The kernel states of actuator channel ``i`` besides the activation's."""
+    return (f"latched_{i}", f"latch_{i}", f"z_{i}", f"n_delay_{i}")
+
+
 class ActuatorFault(FaultBlock):
     """N-channel actuator fault: ``y_i`` is ``u_i`` with the effect of channel ``i`` while it is active.
 
@@ -68,151 +73,127 @@ class ActuatorFault(FaultBlock):
     (the additive bias applied; 0 otherwise).
     """
 
-    effect_groups = ACTUATOR_STAGES
-    effect_solo = ACTUATOR_SOLO
-    effect_aliases = ACTUATOR_ALIASES
-    chain_stages = frozenset({"markov_loe"})
+    effect_format = ACTUATOR_FORMAT
+    effect_names = ACTUATOR_EFFECTS
+    chain_stages = ("markov_loe",)
     states = (State("rng", "", "numpy PCG64 generator shared by the channels, drawn in channel order"),
-              State("channels", "", "per channel: Markov mode, stuck latch, random onset, noise sample"))
+              State("channels", "", "per channel: Markov mode, stuck latch, random onset, noise sample, "
+                                    "transport-delay line"))
     default_experiment = Experiment(0.0, 10.0, 1e-3)
 
-    def check_channel(self, i: int, stages: FrozenSet[str]) -> None:
-        super().check_channel(i, stages)
-        if "loe" in stages:
-            rho = profile_from(self, "rho", i)
-            lo, hi = rho.bounds()
-            if lo < 0.0 or hi > 1.0:
-                raise self.profile_error(i, "rho", "effectiveness", rho, 0.0, 1.0)
-        if "markov_loe" in stages:
-            n_modes = parse_generator(self.channel_parameter("markov_q", i)).shape[0]
-            scaling = parse_scaling(self.channel_parameter("markov_scaling", i))
-            if len(scaling) != n_modes:
-                raise self.parameter_error(
-                    f"channel {i}: markov_scaling_{i} = {self.channel_parameter('markov_scaling', i)!r} has "
-                    f"{len(scaling)} factors but markov_q_{i} has {n_modes} modes")
-        if "saturation" in stages:
+    def kernel_check(self, ops) -> None:
+        for i in range(1, self.n_channels + 1):
+            self.check_activation(ops, i)
+            self.profile_check(ops, i, "rho", "effectiveness", self.has_stage(ops, i, "loe"), 0.0, 1.0)
+            markov = self.has_stage(ops, i, "markov_loe")
+            n_factors = ops.numbers(self.channel_parameter("markov_scaling", i)).columns
+            n_modes = self.n_modes(ops, i)
+            ops.require(ops.logical_not(ops.logical_and(markov, n_factors != n_modes)),
+                        f"channel {i}: markov_scaling_{i} = {{!r}} has {{:g}} factors but markov_q_{i} has {{:g}} modes",
+                        self.channel_parameter("markov_scaling", i), n_factors, n_modes)
             lo, hi = self.channel_parameter("sat_min", i), self.channel_parameter("sat_max", i)
-            if not lo < hi:
-                raise self.parameter_error(f"channel {i}: sat_min_{i} = {lo:g} must be below sat_max_{i} = {hi:g}")
-        if "dead_zone" in stages:
+            ops.require(ops.logical_not(ops.logical_and(self.has_stage(ops, i, "saturation"), ops.logical_not(lo < hi))),
+                        f"channel {i}: sat_min_{i} = {{:g}} must be below sat_max_{i} = {{:g}}", lo, hi)
+            zone = self.has_stage(ops, i, "dead_zone")
             b_l, b_r = self.channel_parameter("b_l", i), self.channel_parameter("b_r", i)
-            if not b_l < b_r:
-                raise self.parameter_error(f"channel {i}: dead zone b_l_{i} = {b_l:g} must be below b_r_{i} = {b_r:g}")
+            ops.require(ops.logical_not(ops.logical_and(zone, ops.logical_not(b_l < b_r))),
+                        f"channel {i}: dead zone b_l_{i} = {{:g}} must be below b_r_{i} = {{:g}}", b_l, b_r)
             for side, trig in (("l", "sin"), ("r", "cos")):
                 h0 = self.channel_parameter(f"h_{side}0", i)
                 h1 = self.channel_parameter(f"h_{side}_{trig}", i)
-                if abs(h1) > h0:
-                    raise self.parameter_error(
-                        f"channel {i}: dead zone slope h_{side}(u) = {h0:g} + {h1:g} {trig}(u) becomes negative: "
-                        f"|h_{side}_{trig}_{i}| must not exceed h_{side}0_{i}")
+                ops.require(ops.logical_not(ops.logical_and(zone, ops.abs(h1) > h0)),
+                            f"channel {i}: dead zone slope h_{side}(u) = {{:g}} + {{:g}} {trig}(u) becomes negative: "
+                            f"|h_{side}_{trig}_{i}| must not exceed h_{side}0_{i}", h0, h1)
 
-    def initialize(self) -> None:
-        self.rng = make_rng(self.seed, self.name)
-        channels: List[FaultChannel] = []
+    def kernel_init(self, ops) -> None:
+        self.rng = ops.default_rng(self.seed)
         for i in range(1, self.n_channels + 1):
-            ch = self.build_channel(i)
-            stages = ch.stages
-            ch.rho_name, ch.bias_name = f"rho_{i}", f"bias_{i}"
-            ch.stuck = ("hold" if "stuck_hold" in stages else "value" if "stuck_value" in stages else None)
-            ch.stuck_value = self.channel_parameter("stuck_value", i)
-            ch.delay = self.channel_parameter("delay", i) if "delay" in stages else None
-            ch.n_delay = 0  # set from the first step size
-            ch.history = []  # inputs at the last n_delay communication points, oldest first
-            ch.dead_zone = (tuple(self.channel_parameter(p, i) for p in ("h_l0", "h_l_sin", "h_r0", "h_r_cos", "b_l", "b_r"))
-                            if "dead_zone" in stages else None)
-            ch.multiplier = next((s for s in _MULTIPLICATIVE if s in stages), None)
-            ch.rho = profile_from(self, "rho", i)
-            ch.gain = profile_from(self, "gain", i)
-            ch.scaling = parse_scaling(self.channel_parameter("markov_scaling", i))
-            ch.bias = profile_from(self, "bias", i) if "bias" in stages else None
-            ch.noise = "noise" in stages
-            ch.noise_mean = self.channel_parameter("noise_mean", i)
-            ch.noise_std = self.channel_parameter("noise_std", i)
-            ch.z = 0.0
-            ch.saturation = ((self.channel_parameter("sat_min", i), self.channel_parameter("sat_max", i))
-                             if "saturation" in stages else None)
-            channels.append(ch)
-        for ch in channels:  # initialization draws, in channel order
-            if ch.stages and ch.activation == "probability":
-                ch.onset = onset_time(self.rng.random(), ch.t_on, self.channel_parameter("probability_per_hour", ch.index))
-                ch.t_fault = ch.onset
-            if ch.noise:
-                ch.z = float(self.rng.standard_normal())
-        self.channels = channels
+            self.init_activation(ops, i)
+            setattr(self, f"latched_{i}", False)
+            setattr(self, f"latch_{i}", 0.0)
+            setattr(self, f"z_{i}", 0.0)
+            setattr(self, f"n_delay_{i}", 0)
+            setattr(self, f"line_{i}", ops.delay_line())
+        for i in range(1, self.n_channels + 1):  # initialization draws, in channel order
+            self.draw_onset(ops, i, self.rng)
+            setattr(self, f"z_{i}", ops.cond(self.has_stage(ops, i, "noise"), lambda: ops.standard_normal(self.rng),
+                                             lambda: getattr(self, f"z_{i}")))
 
-    def is_active(self, ch: FaultChannel, t: float) -> bool:
-        """Ground truth of channel ``ch`` at ``t``: activation on and (Markov LOE) a faulty mode."""
-        if not self.activation_active(ch, t):
-            return False
-        if ch.multiplier == "markov_loe":
-            return ch.scaling[ch.chain.mode - 1] != 1.0
-        return True
+    def is_active(self, ops, i: int, t):
+        """Ground truth of channel ``i`` at ``t``: activation on and (Markov LOE) a faulty mode."""
+        scaling = ops.numbers(self.channel_parameter("markov_scaling", i))
+        faulty_mode = scaling.cell(0, getattr(self, f"chain_mode_{i}") - 1) != 1.0
+        return ops.logical_and(self.activation_active(ops, i, t),
+                               ops.logical_or(ops.logical_not(self.has_stage(ops, i, "markov_loe")), faulty_mode))
 
-    def channel_output(self, ch: FaultChannel, u: float, t: float, active: bool) -> Tuple[float, float, float]:
-        """``(y, rho, b)`` of channel ``ch`` for input ``u`` at time ``t``."""
-        if not active:
-            return u, 1.0, 0.0
-        if ch.delay is not None:
-            full = ch.n_delay > 0 and len(ch.history) == ch.n_delay
-            return (ch.history[0] if full else u), 1.0, 0.0
-        if ch.stuck is not None:
-            if ch.stuck == "value":
-                return ch.stuck_value, 1.0, 0.0
-            return (ch.latch if ch.latched else u), 1.0, 0.0
-        v = u
-        if ch.dead_zone is not None:
-            v = dead_zone(v, *ch.dead_zone)
-        rho = 1.0
-        multiplier = ch.multiplier
-        if multiplier is not None:
-            if multiplier == "loe":
-                rho = ch.rho.value(t)
-            elif multiplier == "gain":
-                rho = 1.0 + ch.gain.value(t)
-            else:
-                rho = ch.scaling[ch.chain.mode - 1]
-            v = rho * v
-        b = 0.0
-        if ch.bias is not None:
-            b = ch.bias.value(t)
-            v = v + b
-        if ch.noise:
-            v = v + (ch.noise_mean + ch.noise_std * ch.z)
-        if ch.saturation is not None:
-            v = saturate(v, *ch.saturation)
-        return v, rho, b
+    def faulty_output(self, ops, i: int, u, t):
+        """``(y, rho, b)`` of active channel ``i`` for input ``u`` at time ``t``."""
+        def delayed():
+            n = getattr(self, f"n_delay_{i}")
+            line = getattr(self, f"line_{i}")
+            full = ops.logical_and(n > 0, ops.delay_count(line) >= n)
+            return ops.cond(full, lambda: ops.delay_read(line, n), lambda: u), 1.0, 0.0
 
-    def update_outputs(self) -> None:
+        def stuck():
+            held = ops.where(getattr(self, f"latched_{i}"), getattr(self, f"latch_{i}"), u)
+            return ops.where(self.has_stage(ops, i, "stuck_value"), self.channel_parameter("stuck_value", i), held), 1.0, 0.0
+
+        def stages():
+            p = lambda name: self.channel_parameter(name, i)  # noqa: E731
+            v = ops.cond(self.has_stage(ops, i, "dead_zone"),
+                         lambda: dead_zone(ops, u, p("h_l0"), p("h_l_sin"), p("h_r0"), p("h_r_cos"), p("b_l"), p("b_r")),
+                         lambda: u)
+            scaling = ops.numbers(p("markov_scaling"))
+            loe, gain, markov = (self.has_stage(ops, i, s) for s in ("loe", "gain", "markov_loe"))
+            rho = ops.cond(loe, lambda: profile_value(ops, *profile_fields(self, "rho", i), t),
+                           lambda: ops.cond(gain, lambda: 1.0 + profile_value(ops, *profile_fields(self, "gain", i), t),
+                                            lambda: ops.where(markov, scaling.cell(0, getattr(self, f"chain_mode_{i}") - 1),
+                                                              1.0)))
+            v = ops.where(ops.logical_or(ops.logical_or(loe, gain), markov), rho * v, v)
+            biased = self.has_stage(ops, i, "bias")
+            b = ops.cond(biased, lambda: profile_value(ops, *profile_fields(self, "bias", i), t), lambda: 0.0)
+            v = ops.where(biased, v + b, v)
+            v = ops.where(self.has_stage(ops, i, "noise"), v + (p("noise_mean") + p("noise_std") * getattr(self, f"z_{i}")), v)
+            v = ops.where(self.has_stage(ops, i, "saturation"), saturate(ops, v, p("sat_min"), p("sat_max")), v)
+            return v, rho, b
+
+        return ops.cond(self.has_stage(ops, i, "delay"), delayed,
+                        lambda: ops.cond(ops.logical_or(self.has_stage(ops, i, "stuck_hold"),
+                                                        self.has_stage(ops, i, "stuck_value")), stuck, stages))
+
+    def kernel_outputs(self, ops) -> None:
         t = self.time
-        for ch in self.channels:
-            active = self.is_active(ch, t)
-            y, rho, b = self.channel_output(ch, getattr(self, ch.u_name), t, active)
-            setattr(self, ch.y_name, y)
-            setattr(self, ch.active_name, active)
-            setattr(self, ch.mode_name, ch.chain.mode if ch.chain is not None else int(active))
-            setattr(self, ch.rho_name, rho)
-            setattr(self, ch.bias_name, b)
+        for i in range(1, self.n_channels + 1):
+            active = self.is_active(ops, i, t)
+            u = getattr(self, f"u_{i}")
+            y, rho, b = ops.cond(active, lambda: self.faulty_output(ops, i, u, t), lambda: (u, 1.0, 0.0))
+            setattr(self, f"y_{i}", y)
+            setattr(self, f"active_{i}", active)
+            setattr(self, f"mode_{i}", self.mode_output(ops, i, active))
+            setattr(self, f"rho_{i}", rho)
+            setattr(self, f"bias_{i}", b)
 
-    def advance(self, t: float, h: float) -> None:
-        rng = self.rng
-        for ch in self.channels:
-            if ch.delay is not None:
-                if not ch.history:
-                    ch.n_delay = int(round(ch.delay / h))
-                ch.history.append(getattr(self, ch.u_name))
-                if len(ch.history) > ch.n_delay:
-                    del ch.history[0]
-            if ch.stuck == "hold":
-                if self.is_active(ch, t):
-                    if not ch.latched:
-                        ch.latch = getattr(self, ch.u_name)
-                        ch.latched = True
-                else:
-                    ch.latched = False
-            if ch.chain is not None:
-                self.advance_chain(ch, rng.random(), t, h)
-            if ch.noise:
-                ch.z = float(rng.standard_normal())
+    def kernel_advance(self, ops, t, h) -> None:
+        for i in range(1, self.n_channels + 1):
+            u = getattr(self, f"u_{i}")
+            line = getattr(self, f"line_{i}")
+            delay = self.has_stage(ops, i, "delay")
+            first = ops.logical_and(delay, ops.delay_count(line) == 0)
+            n = ops.where(first, ops.round(self.channel_parameter("delay", i) / h), getattr(self, f"n_delay_{i}"))
+            ops.require(n <= DelayLine.CAPACITY,
+                        f"channel {i}: delay_{i} = {{:g}} s is {{:g}} steps of {{:g}} s; a transport delay keeps at most "
+                        f"{DelayLine.CAPACITY} steps", self.channel_parameter("delay", i), n, h)
+            setattr(self, f"n_delay_{i}", n)
+            ops.cond(delay, lambda: (ops.delay_push(line, u), 0.0)[1], lambda: 0.0)
+            hold = self.has_stage(ops, i, "stuck_hold")
+            active = self.is_active(ops, i, t)
+            latched = getattr(self, f"latched_{i}")
+            setattr(self, f"latch_{i}", ops.where(ops.logical_and(ops.logical_and(hold, active), ops.logical_not(latched)),
+                                                  u, getattr(self, f"latch_{i}")))
+            setattr(self, f"latched_{i}", ops.where(hold, active, latched))
+            self.advance_chain(ops, i, self.rng, t, h)
+            setattr(self, f"z_{i}", ops.cond(self.has_stage(ops, i, "noise"), lambda: ops.standard_normal(self.rng),
+                                             lambda: getattr(self, f"z_{i}")))
 
 
 def _actuator_channel_ports(i: int):
@@ -239,7 +220,7 @@ def actuator_fault_block(n: int) -> type:
                    f"its own activation (always, time window, Markov chain or probability per hour) and "
                    f"ground-truth labels. y_i reads u_i directly.")
     return channel_block_class(ActuatorFault, n, __name__, actuator_channel_parameters, _actuator_channel_ports,
-                               seed, description)
+                               actuator_channel_states, seed, description, rngs=("rng",), delay_lines=("line_{i}",))
 
 
 ActuatorFault1 = actuator_fault_block(1)

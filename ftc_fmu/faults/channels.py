@@ -1,20 +1,27 @@
 """What the N-channel actuator and sensor fault blocks share: per-channel activation parameters,
-parsed-string validation, activation state and the per-channel record.
+the activation and Markov-chain kernels, and the block factory.
 
 Every per-channel parameter carries the suffix ``_<i>`` (``i = 1..N``). The activation of channel
 ``i`` (see :mod:`ftc_fmu.faults.activation`) is independent of its effect: the effect says what
-the fault does, the activation says when.
+the fault does, the activation says when. The blocks are :class:`~ftc_fmu.core.kernels.KernelBlock` s:
+their math is written once, as kernels over ``ops``, for the Python block and the native FMU.
+
+Kernel states of channel ``i`` (besides the subclass's own): ``chain_mode_i`` (the Markov mode,
+1-based), ``t_fault_i`` (onset ``t_F`` of the current activation, s), ``onset_i`` (random onset of
+a 'probability' activation, s) and ``cum_<a><b>_i`` / ``cum_h_i`` (row-wise cumulative sums of
+``expm(Q h)`` for the last step size ``h``).
 """
 
 from __future__ import annotations
 
 import math
-from typing import Any, ClassVar, Dict, FrozenSet, Optional, Sequence, Tuple
+from typing import Any, ClassVar, Dict, List, Sequence, Tuple
 
-from ..core import Block, Parameter
-from .activation import ACTIVATIONS
-from .effects import canonical_effect, effect_stages
-from .markov import MAX_MODES, MarkovChain, parse_generator, parse_scaling
+from ..core import Parameter
+from ..core.formats import StageSet
+from ..core.kernels import KernelBlock
+from .activation import ACTIVATIONS, onset_time
+from .markov import GENERATOR_FORMAT, MAX_MODES, cumulative_rows_kernel, next_mode_kernel
 
 #: Largest channel count the block factories accept (FMUs are shipped for 1 to 4).
 MAX_CHANNELS = 16
@@ -35,7 +42,8 @@ def activation_parameters(i: int) -> Tuple[Parameter, ...]:
                   min=-NEVER, max=NEVER),
         Parameter(f"markov_q_{i}", "-1 1; 2 -2", "",
                   f"channel {i}: generator matrix Q of the Markov chain in 1/s, rows separated by ';' "
-                  f"(Q[i,j] >= 0 rate from mode i to j, rows sum to 0, at most {MAX_MODES} modes)"),
+                  f"(Q[i,j] >= 0 rate from mode i to j, rows sum to 0, at most {MAX_MODES} modes)",
+                  format=GENERATOR_FORMAT),
         Parameter(f"markov_mode0_{i}", 1, "", f"channel {i}: initial Markov mode (1 = healthy)",
                   min=1, max=MAX_MODES),
         Parameter(f"probability_per_hour_{i}", 0.0, "",
@@ -44,153 +52,168 @@ def activation_parameters(i: int) -> Tuple[Parameter, ...]:
     )
 
 
-class FaultChannel:
-    """Configuration and state of one channel, rebuilt from the parameters at each reset.
-
-    Plain data: it is deep-copied with the block for getFMUstate and pickled for serialization.
-    """
-
-    def __init__(self, index: int) -> None:
-        self.index = index
-        self.u_name = f"u_{index}"
-        self.y_name = f"y_{index}"
-        self.active_name = f"active_{index}"
-        self.mode_name = f"mode_{index}"
-        self.stages: FrozenSet[str] = frozenset()
-        self.activation = "window"
-        self.t_on = 0.0
-        self.t_off = NEVER
-        self.chain: Optional[MarkovChain] = None
-        #: Random onset of the 'probability' activation (s).
-        self.onset = math.inf
-        #: Onset t_F of the current activation (s): origin of onset-relative fault terms.
-        self.t_fault = math.inf
-        #: stuck_hold / freeze latch.
-        self.latched = False
-        self.latch = 0.0
-
-    def __repr__(self) -> str:
-        return f"<channel {self.index}: {'+'.join(sorted(self.stages)) or 'none'}, {self.activation}>"
+def channel_states(i: int) -> Tuple[str, ...]:
+    """The kernel states every fault channel ``i`` keeps (activation and Markov chain)."""
+    cumulative = tuple(f"cum_{a}{b}_{i}" for a in range(MAX_MODES) for b in range(MAX_MODES))
+    return (f"chain_mode_{i}", f"t_fault_{i}", f"onset_{i}", f"cum_h_{i}", *cumulative)
 
 
-class FaultBlock(Block):
+class FaultBlock(KernelBlock):
     """Base of the N-channel fault blocks (subclasses are made by the block factories).
 
-    Subclasses set :attr:`n_channels`, the effect names (:attr:`effect_groups`,
-    :attr:`effect_solo`, :attr:`effect_aliases`) and implement the effect.
+    Subclasses set :attr:`n_channels` and :attr:`effect_format` (the :class:`StageSet` of the effect
+    names) and write the effect's kernels; this class gives them the per-channel helpers.
     """
 
     n_channels: ClassVar[int] = 0
-    effect_groups: ClassVar[Sequence[Tuple[str, ...]]] = ()
-    effect_solo: ClassVar[Sequence[str]] = ()
-    effect_aliases: ClassVar[Dict[str, str]] = {}
+    effect_format: ClassVar[StageSet] = StageSet(())
     #: Effect stages that need the Markov chain (besides activation 'markov').
-    chain_stages: ClassVar[FrozenSet[str]] = frozenset()
+    chain_stages: ClassVar[Tuple[str, ...]] = ()
+    #: Every effect name (the effect parameters' choices).
+    effect_names: ClassVar[Tuple[str, ...]] = ()
 
-    # ------------------------------------------------------------------ parameters
-    def set_parameter(self, name: str, value: Any) -> None:
-        """Set a parameter; effect strings are put in canonical order, Markov strings validated.
-
-        Raises
-        ------
-        ParameterError
-            For an unknown effect stage, a generator matrix that is not square, has negative
-            off-diagonal rates or rows not summing to zero, or mode scalings outside [0, 1].
-        """
-        base, _, channel = name.rpartition("_")
-        if isinstance(value, str) and channel.isdigit():
-            where = f"{self.name}.{name}"
-            if base == "effect":
-                value = canonical_effect(value, self.effect_groups, self.effect_solo, where, self.effect_aliases)
-            elif base == "markov_q":
-                parse_generator(value, where)
-            elif base == "markov_scaling":
-                parse_scaling(value, where)
-        super().set_parameter(name, value)
-
+    # ------------------------------------------------------------------ per-channel helpers
     def channel_parameter(self, base: str, i: int) -> Any:
         """The value of parameter ``<base>_<i>``."""
         return getattr(self, f"{base}_{i}")
 
-    def uses_chain(self, i: int) -> bool:
-        """True if channel ``i`` runs a Markov chain (activation 'markov' or a Markov effect)."""
-        stages = effect_stages(self.channel_parameter("effect", i), self.effect_aliases)
-        if not stages:
-            return False  # effect 'none': the channel is inert (no chain, no draws, never active)
-        return self.channel_parameter("activation", i) == "markov" or bool(stages & self.chain_stages)
+    def has_stage(self, ops, i: int, stage: str):
+        """Whether channel ``i``'s effect includes ``stage``."""
+        fmt = self.effect_format
+        return ops.is_one_of(self.channel_parameter("effect", i),
+                             tuple(e for e in self.effect_names if stage in fmt.stages(e)))
 
-    def check_parameters(self) -> None:
-        for i in range(1, self.n_channels + 1):
-            self.check_channel(i, effect_stages(self.channel_parameter("effect", i), self.effect_aliases))
+    def has_effect(self, ops, i: int):
+        """Whether channel ``i`` has an effect at all (``effect_i != 'none'``)."""
+        return self.channel_parameter("effect", i) != "none"
 
-    def check_channel(self, i: int, stages: FrozenSet[str]) -> None:
-        """Check the relations between channel ``i``'s parameters; raise :meth:`parameter_error`."""
-        if not stages:
-            return
+    def uses_chain(self, ops, i: int):
+        """Whether channel ``i`` runs a Markov chain (activation 'markov' or a Markov effect)."""
+        chained = self.channel_parameter("activation", i) == "markov"
+        for stage in self.chain_stages:
+            chained = ops.logical_or(chained, self.has_stage(ops, i, stage))
+        return ops.logical_and(self.has_effect(ops, i), chained)
+
+    def n_modes(self, ops, i: int):
+        """The number of modes of channel ``i``'s chain."""
+        return ops.numbers(self.channel_parameter("markov_q", i)).rows
+
+    # ------------------------------------------------------------------ checks
+    def check_activation(self, ops, i: int) -> None:
+        """The relations of channel ``i``'s activation (only for a channel with an effect)."""
+        active = self.has_effect(ops, i)
         activation = self.channel_parameter("activation", i)
         t_on, t_off = self.channel_parameter("t_on", i), self.channel_parameter("t_off", i)
-        if activation in ("window", "probability") and not t_on < t_off:
-            raise self.parameter_error(
-                f"channel {i}: t_on_{i} = {t_on:g} s must be before t_off_{i} = {t_off:g} s (activation {activation!r})")
-        if self.uses_chain(i):
-            n_modes = parse_generator(self.channel_parameter("markov_q", i), f"{self.name}.markov_q_{i}").shape[0]
-            mode0 = self.channel_parameter("markov_mode0", i)
-            if mode0 > n_modes:
-                raise self.parameter_error(
-                    f"channel {i}: markov_mode0_{i} = {mode0} is not a mode of markov_q_{i} (modes 1..{n_modes})")
+        ops.require(ops.logical_not(ops.logical_and(ops.logical_and(active, ops.is_one_of(activation, ("window", "probability"))),
+                                                    ops.logical_not(t_on < t_off))),
+                    f"channel {i}: t_on_{i} = {{:g}} s must be before t_off_{i} = {{:g}} s (activation {{!r}})",
+                    t_on, t_off, activation)
+        mode0 = self.channel_parameter("markov_mode0", i)
+        n_modes = self.n_modes(ops, i)
+        ops.require(ops.logical_not(ops.logical_and(self.uses_chain(ops, i), mode0 > n_modes)),
+                    f"channel {i}: markov_mode0_{i} = {{}} is not a mode of markov_q_{i} (modes 1..{{:g}})",
+                    mode0, n_modes)
 
-    def profile_error(self, i: int, magnitude: str, meaning: str, profile, low: float, high: float):
-        """The error for a profile that leaves ``[low, high]``."""
-        lo, hi = profile.bounds()
-        return self.parameter_error(
-            f"channel {i}: the {meaning} {magnitude}(t) = {profile.describe()} takes values in [{lo:g}, {hi:g}], "
-            f"outside the allowed [{low:g}, {high:g}] (parameters {magnitude}_profile_{i}, {magnitude}_offset_{i}, "
-            f"{magnitude}_amplitude_{i})")
+    def profile_check(self, ops, i: int, magnitude: str, meaning: str, present, low: float, high: float) -> None:
+        """Refuse a profile of ``magnitude`` on channel ``i`` that leaves ``[low, high]`` (if ``present``)."""
+        from .profiles import PROFILE_FORMULAS, PROFILE_KINDS, profile_bounds, profile_fields
 
-    # ------------------------------------------------------------------ channels
-    def build_channel(self, i: int) -> FaultChannel:
-        """The channel record with its effect stages, activation and Markov chain (no random draws)."""
-        ch = FaultChannel(i)
-        ch.stages = effect_stages(self.channel_parameter("effect", i), self.effect_aliases)
-        ch.activation = self.channel_parameter("activation", i)
-        ch.t_on = self.channel_parameter("t_on", i)
-        ch.t_off = self.channel_parameter("t_off", i)
-        if self.uses_chain(i):
-            q = parse_generator(self.channel_parameter("markov_q", i), f"{self.name}.markov_q_{i}")
-            ch.chain = MarkovChain(q, self.channel_parameter("markov_mode0", i))
-        if ch.activation == "always":
-            ch.t_fault = self.time
-        elif ch.activation == "window":
-            ch.t_fault = ch.t_on
-        elif ch.activation == "markov" and ch.chain.mode != 1:
-            ch.t_fault = self.time
-        return ch
+        kind, offset, amplitude, omega, phase, t0 = profile_fields(self, magnitude, i)
+        lo, hi = profile_bounds(ops, kind, offset, amplitude)
+        outside = ops.logical_and(present, ops.logical_or(lo < low, hi > high))
+        for name in PROFILE_KINDS:
+            formula = _renumber(PROFILE_FORMULAS[name])
+            ops.require(ops.logical_not(ops.logical_and(outside, kind == name)),
+                        f"channel {i}: the {meaning} {magnitude}(t) = {formula} takes values in [{{0:g}}, {{1:g}}], "
+                        f"outside the allowed [{low:g}, {high:g}] (parameters {magnitude}_profile_{i}, "
+                        f"{magnitude}_offset_{i}, {magnitude}_amplitude_{i})",
+                        lo, hi, offset, amplitude, omega, phase, t0)
 
-    @staticmethod
-    def activation_active(ch: FaultChannel, t: float) -> bool:
-        """Whether channel ``ch``'s activation is on at time ``t`` (s); never for effect 'none'."""
-        if not ch.stages:
-            return False
-        activation = ch.activation
-        if activation == "window":
-            return ch.t_on <= t < ch.t_off
-        if activation == "always":
-            return True
-        if activation == "markov":
-            return ch.chain.mode != 1
-        return ch.onset <= t < ch.t_off
+    # ------------------------------------------------------------------ activation and chain
+    def init_activation(self, ops, i: int) -> None:
+        """Channel ``i``'s chain mode and onset at ``self.time`` (no random draws)."""
+        activation = self.channel_parameter("activation", i)
+        mode0 = self.channel_parameter("markov_mode0", i)
+        setattr(self, f"chain_mode_{i}", mode0)
+        setattr(self, f"onset_{i}", math.inf)
+        setattr(self, f"cum_h_{i}", math.nan)
+        for a in range(MAX_MODES):
+            for b in range(MAX_MODES):
+                setattr(self, f"cum_{a}{b}_{i}", 0.0)
+        now = self.time
+        setattr(self, f"t_fault_{i}",
+                ops.where(activation == "always", now,
+                          ops.where(activation == "window", self.channel_parameter("t_on", i),
+                                    ops.where(ops.logical_and(activation == "markov", mode0 != 1), now, math.inf))))
 
-    @staticmethod
-    def advance_chain(ch: FaultChannel, uniform: float, t: float, h: float) -> None:
-        """Move the chain to its mode at ``t + h``; a departure from mode 1 sets the onset ``t_F``."""
-        was_healthy = ch.chain.mode == 1
-        ch.chain.advance(uniform, h)
-        if was_healthy and ch.chain.mode != 1:
-            ch.t_fault = t + h
+    def draw_onset(self, ops, i: int, rng) -> None:
+        """The random onset of a 'probability' activation (one uniform from ``rng``)."""
+        probable = ops.logical_and(self.has_effect(ops, i), self.channel_parameter("activation", i) == "probability")
+        onset = ops.cond(probable,
+                         lambda: onset_time(ops, ops.random(rng), self.channel_parameter("t_on", i),
+                                            self.channel_parameter("probability_per_hour", i)),
+                         lambda: getattr(self, f"onset_{i}"))
+        setattr(self, f"onset_{i}", onset)
+        setattr(self, f"t_fault_{i}", ops.where(probable, onset, getattr(self, f"t_fault_{i}")))
+
+    def activation_active(self, ops, i: int, t):
+        """Whether channel ``i``'s activation is on at time ``t`` (s); never for effect 'none'."""
+        activation = self.channel_parameter("activation", i)
+        t_off = self.channel_parameter("t_off", i)
+        window = ops.logical_and(self.channel_parameter("t_on", i) <= t, t < t_off)
+        probable = ops.logical_and(getattr(self, f"onset_{i}") <= t, t < t_off)
+        on = ops.where(activation == "window", window,
+                       ops.where(activation == "always", True,
+                                 ops.where(activation == "markov", getattr(self, f"chain_mode_{i}") != 1, probable)))
+        return ops.logical_and(self.has_effect(ops, i), on)
+
+    def advance_chain(self, ops, i: int, rng, t, h) -> None:
+        """If channel ``i`` runs a chain: draw its uniform and move it to its mode at ``t + h``;
+        a departure from mode 1 sets the onset ``t_F = t + h``."""
+        q = ops.numbers(self.channel_parameter("markov_q", i))
+        n_modes = q.rows
+        names = [f"cum_{a}{b}_{i}" for a in range(MAX_MODES) for b in range(MAX_MODES)]
+
+        def recompute():
+            return tuple(v for row in cumulative_rows_kernel(ops, q, h) for v in row)
+
+        def cached():
+            return tuple(getattr(self, name) for name in names)
+
+        def step():
+            flat = ops.cond(getattr(self, f"cum_h_{i}") == h, cached, recompute)
+            rows = [list(flat[a * MAX_MODES:(a + 1) * MAX_MODES]) for a in range(MAX_MODES)]
+            mode = getattr(self, f"chain_mode_{i}")
+            new_mode = next_mode_kernel(ops, rows, mode, n_modes, ops.random(rng))
+            onset = ops.where(ops.logical_and(mode == 1, new_mode != 1), t + h, getattr(self, f"t_fault_{i}"))
+            return (new_mode, onset, h, *flat)
+
+        def keep():
+            return (getattr(self, f"chain_mode_{i}"), getattr(self, f"t_fault_{i}"), getattr(self, f"cum_h_{i}"),
+                    *cached())
+
+        values = ops.cond(self.uses_chain(ops, i), step, keep)
+        setattr(self, f"chain_mode_{i}", values[0])
+        setattr(self, f"t_fault_{i}", values[1])
+        setattr(self, f"cum_h_{i}", values[2])
+        for name, value in zip(names, values[3:]):
+            setattr(self, name, value)
+
+    def mode_output(self, ops, i: int, active):
+        """``mode_i``: the Markov mode if the channel runs a chain, else 1 while active and 0 otherwise."""
+        return ops.where(self.uses_chain(ops, i), getattr(self, f"chain_mode_{i}"), ops.where(active, 1, 0))
 
 
-def channel_block_class(base: type, n: int, module: str, channel_parameters, channel_ports, seed: Parameter,
-                        description: str) -> type:
+def _renumber(formula: str) -> str:
+    """A profile formula template with its fields moved after (low, high): ``{0:g}`` -> ``{2:g}``."""
+    for k in range(4, -1, -1):
+        formula = formula.replace(f"{{{k}:g}}", f"{{{k + 2}:g}}")
+    return formula
+
+
+def channel_block_class(base: type, n: int, module: str, channel_parameters, channel_ports, channel_kernel_states,
+                        seed: Parameter, description: str, rngs: Sequence[str] = (),
+                        delay_lines: Sequence[str] = ()) -> type:
     """The ``n``-channel subclass ``<base name><n>`` of a fault block class.
 
     Parameters
@@ -205,22 +228,37 @@ def channel_block_class(base: type, n: int, module: str, channel_parameters, cha
         ``i -> tuple of Parameter`` of channel ``i``.
     channel_ports : callable
         ``i -> (inputs, outputs)`` of channel ``i``.
+    channel_kernel_states : callable
+        ``i -> tuple of str``: the kernel states of channel ``i`` besides :func:`channel_states`.
     seed : Parameter
         The block's seed parameter (documents the draw order).
     description : str
         The block's one-paragraph description.
+    rngs, delay_lines : sequence of str
+        The block's generators and delay lines (names; ``{i}`` is replaced per channel).
     """
-    if not isinstance(n, int) or not 1 <= n <= MAX_CHANNELS:
+    if not isinstance(n, int) or isinstance(n, bool) or not 1 <= n <= MAX_CHANNELS:
         raise ValueError(f"channel count {n!r} is not an integer in [1, {MAX_CHANNELS}]")
-    parameters, inputs, outputs = [], [], []
+    parameters, inputs, outputs, states = [], [], [], []
     for i in range(1, n + 1):
         parameters.extend(channel_parameters(i))
         channel_inputs, channel_outputs = channel_ports(i)
         inputs.extend(channel_inputs)
         outputs.extend(channel_outputs)
+        states.extend(channel_states(i))
+        states.extend(channel_kernel_states(i))
     parameters.append(seed)
+
+    def expand(names: Sequence[str]) -> Tuple[str, ...]:
+        out: List[str] = []
+        for name in names:
+            out.extend(name.format(i=i) for i in range(1, n + 1)) if "{i}" in name else out.append(name)
+        return tuple(out)
+
     name = f"{base.__name__}{n}"
-    namespace = {"__module__": module, "__qualname__": name, "__doc__": base.__doc__, "n_channels": n,
-                 "description": description, "parameters": tuple(parameters), "inputs": tuple(inputs),
-                 "outputs": tuple(outputs)}
+    namespace: Dict[str, Any] = {
+        "__module__": module, "__qualname__": name, "__doc__": base.__doc__, "n_channels": n,
+        "description": description, "parameters": tuple(parameters), "inputs": tuple(inputs),
+        "outputs": tuple(outputs), "kernel_states": tuple(states), "kernel_rngs": expand(rngs),
+        "kernel_delay_lines": expand(delay_lines)}
     return type(name, (base,), namespace)

@@ -23,46 +23,45 @@ combination joined by ``+``; ``freeze`` (hold the last healthy measurement) and 
 from __future__ import annotations
 
 import itertools
-import math
 from typing import FrozenSet, Iterable, List, Sequence, Tuple
 
-from ..core.errors import ParameterError
+from ..core.formats import StageSet
 
 # ---------------------------------------------------------------------------------------- formulas
+# Kernel functions (``ops`` first): the blocks' kernels call them, and so may Python code with
+# ``ftc_fmu.core.kernels.FLOAT_OPS``.
 
 
-def dead_zone(u: float, h_l0: float, h_l_sin: float, h_r0: float, h_r_cos: float, b_l: float, b_r: float) -> float:
+def dead_zone(ops, u: float, h_l0: float, h_l_sin: float, h_r0: float, h_r_cos: float, b_l: float, b_r: float) -> float:
     """Dead zone ``D(u)`` of ``high_order_deadzone.md`` §4 (b_l < b_r).
 
     ``D = h_r(u) (u - b_r)`` for ``u >= b_r``, ``0`` for ``b_l < u < b_r``, ``h_l(u) (u - b_l)`` for
     ``u <= b_l``, with ``h_l(u) = h_l0 + h_l_sin sin(u)`` and ``h_r(u) = h_r0 + h_r_cos cos(u)``.
     """
-    if u >= b_r:
-        return (h_r0 + h_r_cos * math.cos(u)) * (u - b_r)
-    if u <= b_l:
-        return (h_l0 + h_l_sin * math.sin(u)) * (u - b_l)
-    return 0.0
+    return ops.cond(u >= b_r, lambda: (h_r0 + h_r_cos * ops.cos(u)) * (u - b_r),
+                    lambda: ops.cond(u <= b_l, lambda: (h_l0 + h_l_sin * ops.sin(u)) * (u - b_l), lambda: 0.0))
 
 
-def saturate(v: float, low: float, high: float) -> float:
-    """``min(max(v, low), high)``."""
-    return high if v > high else low if v < low else v
+def saturate(ops, v: float, low: float, high: float) -> float:
+    """``min(max(v, low), high)``, written as ``high if v > high else low if v < low else v``."""
+    return ops.where(v > high, high, ops.where(v < low, low, v))
 
 
-def drift(t: float, rate: float, t_ref: float) -> float:
-    """Drift ``b = rate (t - t_ref)``."""
-    return rate * (t - t_ref)
-
-
-def loss_of_accuracy_square(t: float, t_fault: float, amplitude: float, frequency: float, initial_sign: int) -> float:
+def loss_of_accuracy_square(ops, t: float, t_fault: float, amplitude: float, frequency: float,
+                            initial_sign: float) -> float:
     """Square wave ``initial_sign * A * sq(t - t_F; f)`` of ``sensor_fault_mimo.md`` §4.
 
     ``sq = +1`` while ``floor(2 f (t - t_F))`` is even (the first half period after the onset),
     ``-1`` while it is odd; switching instants ``t_F + k / (2 f)`` belong to the new half period.
     ``f = 0`` gives the constant ``initial_sign * A``.
     """
-    half_periods = math.floor(2.0 * frequency * (t - t_fault))
-    return initial_sign * amplitude * (1.0 if half_periods % 2 == 0 else -1.0)
+    half_periods = ops.floor(2.0 * frequency * (t - t_fault))
+    return initial_sign * amplitude * ops.where(half_periods % 2 == 0, 1.0, -1.0)
+
+
+def drift(t: float, rate: float, t_ref: float) -> float:
+    """Drift ``b = rate (t - t_ref)``."""
+    return rate * (t - t_ref)
 
 
 def equivalent_sensor_fault(x: float, kappa: float, b: float) -> float:
@@ -99,39 +98,19 @@ ACTUATOR_EFFECTS: Tuple[str, ...] = ("none", *_combinations(ACTUATOR_STAGES), *A
 SENSOR_EFFECTS: Tuple[str, ...] = ("none", *_combinations(SENSOR_STAGES), *SENSOR_SOLO)
 
 
+ACTUATOR_FORMAT = StageSet(ACTUATOR_STAGES, ACTUATOR_SOLO, tuple(ACTUATOR_ALIASES.items()))
+SENSOR_FORMAT = StageSet(SENSOR_STAGES, SENSOR_SOLO)
+
+
+def effects_with(stage: str, effects: Sequence[str], fmt: StageSet) -> Tuple[str, ...]:
+    """The effect names (choices) whose stages include ``stage``."""
+    return tuple(e for e in effects if stage in fmt.stages(e))
+
+
 def canonical_effect(text: str, groups: Sequence[Tuple[str, ...]], solo: Iterable[str], where: str,
                      aliases: dict = {}) -> str:
-    """Put an effect string in canonical order (``"bias+loe"`` -> ``"loe+bias"``).
-
-    Raises
-    ------
-    ParameterError
-        Naming ``where``: unknown stage names, two stages of one exclusive group (e.g. ``loe`` and
-        ``gain``), or a stand-alone effect combined with others.
-    """
-    solo = tuple(solo)
-    text = aliases.get(text.strip(), text.strip())
-    names = [n.strip() for n in text.split("+")]
-    known = [n for g in groups for n in g]
-    allowed = (f"'none', {', '.join(repr(s) for s in solo)}, or one or more of "
-               f"{', '.join(repr(n) for n in known)} joined by '+'")
-    problem = f"parameter {where} = {text!r} is not allowed: "
-    if names == ["none"] or (len(names) == 1 and names[0] in solo):
-        return names[0]
-    repeated = sorted({n for n in names if names.count(n) > 1})
-    if repeated:
-        raise ParameterError(problem + f"{repeated[0]!r} appears twice; expected {allowed}")
-    unknown = [n for n in names if n not in known]
-    if unknown:
-        extra = " (stand-alone effects cannot be combined)" if any(n in solo or n == "none" for n in unknown) else ""
-        raise ParameterError(problem + f"unknown or misplaced effect {unknown[0]!r}{extra}; expected {allowed}")
-    for group in groups:
-        chosen = [n for n in names if n in group]
-        if len(chosen) > 1:
-            raise ParameterError(problem + f"{' and '.join(repr(c) for c in chosen)} exclude each other; "
-                                 f"expected {allowed}")
-    order = {name: k for k, group in enumerate(groups) for name in group}
-    return "+".join(sorted(names, key=order.__getitem__))
+    """Put an effect string in canonical order (``"bias+loe"`` -> ``"loe+bias"``); see :class:`StageSet`."""
+    return StageSet(tuple(groups), tuple(solo), tuple(aliases.items())).canonical(text, where)
 
 
 def effect_stages(effect: str, aliases: dict = {}) -> FrozenSet[str]:

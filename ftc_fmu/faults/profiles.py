@@ -31,13 +31,41 @@ PROFILE_KINDS = ("constant", "step", "sine", "ramp", "square")
 _TWO_PI = 2.0 * math.pi
 
 
-def square_wave(theta: float) -> float:
+def square_wave(ops, theta: float) -> float:
     """``+1`` when ``theta mod 2 pi`` is in ``[0, pi)``, else ``-1`` (theta in rad)."""
-    return 1.0 if theta % _TWO_PI < math.pi else -1.0
+    return ops.where(theta % _TWO_PI < math.pi, 1.0, -1.0)
+
+
+def profile_value(ops, kind, offset, amplitude, omega, phase, t0, t):
+    """The magnitude at absolute time ``t`` (s) of a profile (a kernel function)."""
+    tau = t - t0
+    return ops.cond(kind == "constant", lambda: offset,
+                    lambda: ops.cond(kind == "step", lambda: ops.where(tau >= 0.0, offset + amplitude, offset),
+                    lambda: ops.cond(kind == "sine", lambda: offset + amplitude * ops.sin(omega * tau + phase),
+                    lambda: ops.cond(kind == "ramp", lambda: ops.where(tau > 0.0, offset + amplitude * tau, offset),
+                    lambda: offset + amplitude * square_wave(ops, omega * tau + phase)))))
+
+
+def profile_bounds(ops, kind, offset, amplitude):
+    """Smallest and largest value a profile takes over all times (``inf`` for a ramp)."""
+    flat = ops.logical_or(kind == "constant", amplitude == 0.0)
+    wave = ops.is_one_of(kind, ("sine", "square"))
+    low = ops.where(flat, offset, ops.where(kind == "step", ops.min(offset, offset + amplitude),
+                    ops.where(wave, offset - ops.abs(amplitude), ops.where(amplitude > 0.0, offset, -math.inf))))
+    high = ops.where(flat, offset, ops.where(kind == "step", ops.max(offset, offset + amplitude),
+                     ops.where(wave, offset + ops.abs(amplitude), ops.where(amplitude > 0.0, math.inf, offset))))
+    return low, high
+
+
+#: ``describe()`` of each kind, as ``str.format`` templates of (offset, amplitude, omega, phase, t0).
+PROFILE_FORMULAS = {"constant": "{0:g}", "step": "{0:g} + {1:g}*[t >= {4:g}]",
+                    "sine": "{0:g} + {1:g}*sin({2:g}*(t - {4:g}) + {3:g})",
+                    "ramp": "{0:g} + {1:g}*max(t - {4:g}, 0)", "square": "{0:g} + {1:g}*sq({2:g}*(t - {4:g}) + {3:g})"}
 
 
 class Profile:
-    """One fault magnitude as a function of time (plain data: deep-copied with the block state).
+    """One fault magnitude as a function of time, for Python use (the blocks read their profile
+    parameters in their kernels through :func:`profile_value` directly).
 
     Parameters
     ----------
@@ -68,46 +96,21 @@ class Profile:
         self.phase = float(phase)
         self.t0 = float(t0)
 
-    def __getstate__(self):
-        return {name: getattr(self, name) for name in self.__slots__}
-
-    def __setstate__(self, state) -> None:
-        for name, value in state.items():
-            setattr(self, name, value)
-
     def value(self, t: float) -> float:
         """The magnitude at absolute time ``t`` (s)."""
-        kind = self.kind
-        if kind == "constant":
-            return self.offset
-        tau = t - self.t0
-        if kind == "step":
-            return self.offset + self.amplitude if tau >= 0.0 else self.offset
-        if kind == "sine":
-            return self.offset + self.amplitude * math.sin(self.omega * tau + self.phase)
-        if kind == "ramp":
-            return self.offset + self.amplitude * tau if tau > 0.0 else self.offset
-        return self.offset + self.amplitude * square_wave(self.omega * tau + self.phase)
+        from ..core.kernels import FLOAT_OPS
+
+        return profile_value(FLOAT_OPS, self.kind, self.offset, self.amplitude, self.omega, self.phase, self.t0, t)
 
     def bounds(self) -> Tuple[float, float]:
         """Smallest and largest value the profile takes over all times (``inf`` for a ramp)."""
-        offset, amplitude = self.offset, self.amplitude
-        if self.kind == "constant" or amplitude == 0.0:
-            return offset, offset
-        if self.kind == "step":
-            return min(offset, offset + amplitude), max(offset, offset + amplitude)
-        if self.kind in ("sine", "square"):
-            return offset - abs(amplitude), offset + abs(amplitude)
-        return (offset, math.inf) if amplitude > 0.0 else (-math.inf, offset)
+        from ..core.kernels import FLOAT_OPS
+
+        return profile_bounds(FLOAT_OPS, self.kind, self.offset, self.amplitude)
 
     def describe(self) -> str:
         """The formula with numbers, for error messages."""
-        o, a, w, p, t0 = (f"{x:g}" for x in (self.offset, self.amplitude, self.omega, self.phase, self.t0))
-        return {"constant": f"{o}",
-                "step": f"{o} + {a}*[t >= {t0}]",
-                "sine": f"{o} + {a}*sin({w}*(t - {t0}) + {p})",
-                "ramp": f"{o} + {a}*max(t - {t0}, 0)",
-                "square": f"{o} + {a}*sq({w}*(t - {t0}) + {p})"}[self.kind]
+        return PROFILE_FORMULAS[self.kind].format(self.offset, self.amplitude, self.omega, self.phase, self.t0)
 
     def __repr__(self) -> str:
         return f"Profile({self.kind}: {self.describe()})"
@@ -156,7 +159,12 @@ def profile_parameters(magnitude: str, channel: int, meaning: str, unit: str = "
     )
 
 
-def profile_from(block: object, magnitude: str, channel: int) -> Profile:
-    """Build the :class:`Profile` of ``magnitude`` on ``channel`` from ``block``'s parameters."""
+def profile_fields(block: object, magnitude: str, channel: int) -> Tuple:
+    """``(kind, offset, amplitude, omega, phase, t0)`` of ``magnitude`` on ``channel`` (parameters of ``block``)."""
     s = f"_{channel}"
-    return Profile(*(getattr(block, f"{magnitude}_{field}{s}") for field in PROFILE_FIELDS))
+    return tuple(getattr(block, f"{magnitude}_{field}{s}") for field in PROFILE_FIELDS)
+
+
+def profile_from(block: object, magnitude: str, channel: int) -> Profile:
+    """The :class:`Profile` of ``magnitude`` on ``channel`` from ``block``'s parameters (Python use)."""
+    return Profile(*profile_fields(block, magnitude, channel))

@@ -20,15 +20,12 @@ measurement noise not on its own fault.
 from __future__ import annotations
 
 import functools
-from typing import FrozenSet, List, Tuple
+from typing import Tuple
 
-import numpy as np
-
-from ..core import Experiment, Input, Output, Parameter, State, make_rng
-from .activation import onset_time
-from .channels import FaultBlock, FaultChannel, activation_parameters, channel_block_class
-from .effects import SENSOR_EFFECTS, SENSOR_SOLO, SENSOR_STAGES, loss_of_accuracy_square
-from .profiles import profile_from, profile_parameters
+from ..core import Experiment, Input, Output, Parameter, State
+from .channels import FaultBlock, activation_parameters, channel_block_class
+from .effects import SENSOR_EFFECTS, SENSOR_FORMAT, loss_of_accuracy_square
+from .profiles import profile_fields, profile_parameters, profile_value
 
 
 def sensor_channel_parameters(i: int) -> Tuple[Parameter, ...]:
@@ -36,7 +33,7 @@ def sensor_channel_parameters(i: int) -> Tuple[Parameter, ...]:
     return (
         Parameter(f"effect_{i}", "none", "",
                   f"channel {i}: fault kinds joined by '+' in the order bias, drift, loss_of_accuracy, "
-                  f"loss_of_effectiveness, noise; or freeze, none", choices=SENSOR_EFFECTS),
+                  f"loss_of_effectiveness, noise; or freeze, none", choices=SENSOR_EFFECTS, format=SENSOR_FORMAT),
         *activation_parameters(i),
         *profile_parameters("bias", i, "bias b(t) of bias", "", offset=0.0),
         Parameter(f"drift_rate_{i}", 0.0, "1/s", f"channel {i}: drift slope lambda, b = lambda (t - t_ref) "
@@ -67,6 +64,12 @@ def sensor_channel_parameters(i: int) -> Tuple[Parameter, ...]:
     )
 
 
+def sensor_channel_states(i: int) -> Tuple[str, ...]:
+    """The kernel states of sensor channel ``i`` besides the activation's."""
+    return (f"z_{i}", f"w_{i}", f"loa_uniform_{i}", f"latched_{i}", f"latch_{i}", f"has_last_healthy_{i}",
+            f"last_healthy_{i}")
+
+
 class SensorFault(FaultBlock):
     """N-channel sensor fault: ``y_i`` is the measurement of ``u_i`` with channel ``i``'s fault.
 
@@ -84,119 +87,116 @@ class SensorFault(FaultBlock):
     ``active_i``, ``mode_i``, ``kappa_i``, ``bias_i`` (the total additive b) and ``noise_i``.
     """
 
-    effect_groups = SENSOR_STAGES
-    effect_solo = SENSOR_SOLO
+    effect_format = SENSOR_FORMAT
+    effect_names = SENSOR_EFFECTS
     states = (State("noise_rngs", "", "measurement-noise generators, channel i: default_rng(seed + i - 1)"),
               State("fault_rngs", "", "fault generators, channel i: default_rng([seed, i])"),
               State("channels", "", "per channel: noise samples, Markov mode, freeze latch, onset, last healthy value"))
     default_experiment = Experiment(0.0, 10.0, 1e-3)
 
-    def check_channel(self, i: int, stages: FrozenSet[str]) -> None:
-        super().check_channel(i, stages)
-        if "loss_of_effectiveness" in stages:
-            kappa = profile_from(self, "kappa", i)
-            lo, hi = kappa.bounds()
-            if lo < 0.0 or hi > 1.0:
-                raise self.profile_error(i, "kappa", "effectiveness", kappa, 0.0, 1.0)
-
-    def initialize(self) -> None:
-        self.noise_rngs = [make_rng(self.seed + i - 1, self.name) for i in range(1, self.n_channels + 1)]
-        self.fault_rngs = [np.random.default_rng([self.seed, i]) for i in range(1, self.n_channels + 1)]
-        channels: List[FaultChannel] = []
+    def kernel_check(self, ops) -> None:
         for i in range(1, self.n_channels + 1):
-            ch = self.build_channel(i)
-            stages = ch.stages
-            ch.f_name, ch.kappa_name, ch.bias_name, ch.noise_name = f"f_{i}", f"kappa_{i}", f"bias_{i}", f"noise_{i}"
-            ch.freeze = "freeze" in stages
-            ch.kappa = profile_from(self, "kappa", i) if "loss_of_effectiveness" in stages else None
-            ch.bias = profile_from(self, "bias", i) if "bias" in stages else None
-            ch.drift = "drift" in stages
-            ch.drift_rate = self.channel_parameter("drift_rate", i)
-            ch.drift_from_onset = self.channel_parameter("drift_origin", i) == "onset"
-            ch.drift_t_ref = self.channel_parameter("drift_t_ref", i)
-            ch.loa = self.channel_parameter("loa_shape", i) if "loss_of_accuracy" in stages else None
-            ch.loa_amplitude = self.channel_parameter("loa_amplitude", i)
-            ch.loa_frequency = self.channel_parameter("loa_frequency", i)
-            ch.loa_sign = self.channel_parameter("loa_initial_sign", i)
-            ch.meas_mean = self.channel_parameter("meas_noise_mean", i)
-            ch.meas_std = self.channel_parameter("meas_noise_std", i)
-            ch.noise = "noise" in stages
-            ch.noise_mean = self.channel_parameter("noise_mean", i)
-            ch.noise_std = self.channel_parameter("noise_std", i)
-            ch.last_healthy = None
-            ch.z = float(self.noise_rngs[i - 1].standard_normal())
-            rng = self.fault_rngs[i - 1]
-            ch.w = float(rng.standard_normal()) if ch.noise else 0.0
-            if stages and ch.activation == "probability":
-                ch.onset = onset_time(rng.random(), ch.t_on, self.channel_parameter("probability_per_hour", i))
-                ch.t_fault = ch.onset
-            ch.loa_uniform = float(rng.random()) if ch.loa == "random" else 0.5
-            channels.append(ch)
-        self.channels = channels
+            self.check_activation(ops, i)
+            self.profile_check(ops, i, "kappa", "effectiveness", self.has_stage(ops, i, "loss_of_effectiveness"),
+                               0.0, 1.0)
 
-    def faulty_terms(self, ch: FaultChannel, t: float) -> Tuple[float, float]:
-        """``(kappa, b)`` of an active, non-frozen channel at time ``t``."""
-        kappa = ch.kappa.value(t) if ch.kappa is not None else 1.0
+    def kernel_init(self, ops) -> None:
+        for i in range(1, self.n_channels + 1):
+            setattr(self, f"noise_rng_{i}", ops.default_rng(self.seed + i - 1))
+            setattr(self, f"fault_rng_{i}", ops.default_rng(self.seed, i))
+        for i in range(1, self.n_channels + 1):
+            rng = getattr(self, f"fault_rng_{i}")
+            self.init_activation(ops, i)
+            setattr(self, f"latched_{i}", False)
+            setattr(self, f"latch_{i}", 0.0)
+            setattr(self, f"has_last_healthy_{i}", False)
+            setattr(self, f"last_healthy_{i}", 0.0)
+            setattr(self, f"z_{i}", ops.standard_normal(getattr(self, f"noise_rng_{i}")))
+            setattr(self, f"w_{i}", ops.cond(self.has_stage(ops, i, "noise"), lambda: ops.standard_normal(rng),
+                                             lambda: 0.0))
+            self.draw_onset(ops, i, rng)
+            random_loa = ops.logical_and(self.has_stage(ops, i, "loss_of_accuracy"),
+                                         self.channel_parameter("loa_shape", i) == "random")
+            setattr(self, f"loa_uniform_{i}", ops.cond(random_loa, lambda: ops.random(rng), lambda: 0.5))
+
+    def faulty_terms(self, ops, i: int, t):
+        """``(kappa, b)`` of an active, non-frozen channel ``i`` at time ``t``."""
+        p = lambda name: self.channel_parameter(name, i)  # noqa: E731
+        kappa = ops.cond(self.has_stage(ops, i, "loss_of_effectiveness"),
+                         lambda: profile_value(ops, *profile_fields(self, "kappa", i), t), lambda: 1.0)
         b = 0.0
-        if ch.bias is not None:
-            b += ch.bias.value(t)
-        if ch.drift:
-            b += ch.drift_rate * (t - (ch.t_fault if ch.drift_from_onset else ch.drift_t_ref))
-        if ch.loa is not None:
-            if ch.loa == "square":
-                b += loss_of_accuracy_square(t, ch.t_fault, ch.loa_amplitude, ch.loa_frequency, ch.loa_sign)
-            else:
-                b += ch.loa_amplitude * (2.0 * ch.loa_uniform - 1.0)
+        biased = self.has_stage(ops, i, "bias")
+        b = ops.where(biased, b + ops.cond(biased, lambda: profile_value(ops, *profile_fields(self, "bias", i), t),
+                                           lambda: 0.0), b)
+        t_fault = getattr(self, f"t_fault_{i}")
+        origin = ops.where(p("drift_origin") == "onset", t_fault, p("drift_t_ref"))
+        b = ops.where(self.has_stage(ops, i, "drift"), b + p("drift_rate") * (t - origin), b)
+        loa = self.has_stage(ops, i, "loss_of_accuracy")
+        square = p("loa_shape") == "square"
+        term = ops.cond(loa, lambda: ops.cond(
+            square, lambda: loss_of_accuracy_square(ops, t, t_fault, p("loa_amplitude"), p("loa_frequency"),
+                                                    p("loa_initial_sign")),
+            lambda: p("loa_amplitude") * (2.0 * getattr(self, f"loa_uniform_{i}") - 1.0)), lambda: 0.0)
+        b = ops.where(loa, b + term, b)
         return kappa, b
 
-    def channel_output(self, ch: FaultChannel, u: float, t: float, active: bool) -> Tuple[float, float, float, float, float]:
-        """``(y, f, kappa, b, noise)`` of channel ``ch`` for the true value ``u`` at time ``t``."""
-        meas_noise = ch.meas_mean + ch.meas_std * ch.z
-        if not active:
-            return u + meas_noise, 0.0, 1.0, 0.0, meas_noise
-        if ch.freeze:
-            if ch.latched:
-                y = ch.latch
-            elif ch.last_healthy is not None:
-                y = ch.last_healthy
-            else:
-                y = u + meas_noise
+    def channel_output(self, ops, i: int, u, t, active):
+        """``(y, f, kappa, b, noise)`` of channel ``i`` for the true value ``u`` at time ``t``."""
+        p = lambda name: self.channel_parameter(name, i)  # noqa: E731
+        meas_noise = p("meas_noise_mean") + p("meas_noise_std") * getattr(self, f"z_{i}")
+
+        def frozen():
+            y = ops.where(getattr(self, f"latched_{i}"), getattr(self, f"latch_{i}"),
+                          ops.where(getattr(self, f"has_last_healthy_{i}"), getattr(self, f"last_healthy_{i}"),
+                                    u + meas_noise))
             return y, y - u, 1.0, 0.0, 0.0
-        kappa, b = self.faulty_terms(ch, t)
-        noise = meas_noise + (ch.noise_mean + ch.noise_std * ch.w) if ch.noise else meas_noise
-        return kappa * u + b + noise, (kappa - 1.0) * u + b, kappa, b, noise
 
-    def update_outputs(self) -> None:
+        def faulty():
+            kappa, b = self.faulty_terms(ops, i, t)
+            noise = ops.where(self.has_stage(ops, i, "noise"),
+                              meas_noise + (p("noise_mean") + p("noise_std") * getattr(self, f"w_{i}")), meas_noise)
+            return kappa * u + b + noise, (kappa - 1.0) * u + b, kappa, b, noise
+
+        return ops.cond(active, lambda: ops.cond(self.has_stage(ops, i, "freeze"), frozen, faulty),
+                        lambda: (u + meas_noise, 0.0, 1.0, 0.0, meas_noise))
+
+    def kernel_outputs(self, ops) -> None:
         t = self.time
-        for ch in self.channels:
-            active = self.activation_active(ch, t)
-            y, f, kappa, b, noise = self.channel_output(ch, getattr(self, ch.u_name), t, active)
-            setattr(self, ch.y_name, y)
-            setattr(self, ch.f_name, f)
-            setattr(self, ch.active_name, active)
-            setattr(self, ch.mode_name, ch.chain.mode if ch.chain is not None else int(active))
-            setattr(self, ch.kappa_name, kappa)
-            setattr(self, ch.bias_name, b)
-            setattr(self, ch.noise_name, noise)
+        for i in range(1, self.n_channels + 1):
+            active = self.activation_active(ops, i, t)
+            y, f, kappa, b, noise = self.channel_output(ops, i, getattr(self, f"u_{i}"), t, active)
+            setattr(self, f"y_{i}", y)
+            setattr(self, f"f_{i}", f)
+            setattr(self, f"active_{i}", active)
+            setattr(self, f"mode_{i}", self.mode_output(ops, i, active))
+            setattr(self, f"kappa_{i}", kappa)
+            setattr(self, f"bias_{i}", b)
+            setattr(self, f"noise_{i}", noise)
 
-    def advance(self, t: float, h: float) -> None:
-        for ch, noise_rng, rng in zip(self.channels, self.noise_rngs, self.fault_rngs):
-            if ch.freeze:
-                u = getattr(self, ch.u_name)
-                if self.activation_active(ch, t):
-                    if not ch.latched:
-                        ch.latch = self.channel_output(ch, u, t, True)[0]
-                        ch.latched = True
-                else:
-                    ch.latched = False
-                    ch.last_healthy = u + ch.meas_mean + ch.meas_std * ch.z
-            ch.z = float(noise_rng.standard_normal())
-            if ch.noise:
-                ch.w = float(rng.standard_normal())
-            if ch.chain is not None:
-                self.advance_chain(ch, rng.random(), t, h)
-            if ch.loa == "random":
-                ch.loa_uniform = float(rng.random())
+    def kernel_advance(self, ops, t, h) -> None:
+        for i in range(1, self.n_channels + 1):
+            rng = getattr(self, f"fault_rng_{i}")
+            u = getattr(self, f"u_{i}")
+            freeze = self.has_stage(ops, i, "freeze")
+            active = self.activation_active(ops, i, t)
+            latched = getattr(self, f"latched_{i}")
+            latch = ops.cond(ops.logical_and(ops.logical_and(freeze, active), ops.logical_not(latched)),
+                             lambda: self.channel_output(ops, i, u, t, True)[0], lambda: getattr(self, f"latch_{i}"))
+            healthy = ops.logical_and(freeze, ops.logical_not(active))
+            measured = u + self.channel_parameter("meas_noise_mean", i) + self.channel_parameter("meas_noise_std", i) * \
+                getattr(self, f"z_{i}")
+            setattr(self, f"latch_{i}", latch)
+            setattr(self, f"latched_{i}", ops.where(freeze, active, latched))
+            setattr(self, f"last_healthy_{i}", ops.where(healthy, measured, getattr(self, f"last_healthy_{i}")))
+            setattr(self, f"has_last_healthy_{i}", ops.logical_or(healthy, getattr(self, f"has_last_healthy_{i}")))
+            setattr(self, f"z_{i}", ops.standard_normal(getattr(self, f"noise_rng_{i}")))
+            setattr(self, f"w_{i}", ops.cond(self.has_stage(ops, i, "noise"), lambda: ops.standard_normal(rng),
+                                             lambda: getattr(self, f"w_{i}")))
+            self.advance_chain(ops, i, rng, t, h)
+            random_loa = ops.logical_and(self.has_stage(ops, i, "loss_of_accuracy"),
+                                         self.channel_parameter("loa_shape", i) == "random")
+            setattr(self, f"loa_uniform_{i}", ops.cond(random_loa, lambda: ops.random(rng),
+                                                       lambda: getattr(self, f"loa_uniform_{i}")))
 
 
 def _sensor_channel_ports(i: int):
@@ -226,7 +226,7 @@ def sensor_fault_block(n: int) -> type:
                    f"time window, Markov chain or probability per hour), seeded measurement noise and "
                    f"ground-truth labels. y_i reads u_i directly.")
     return channel_block_class(SensorFault, n, __name__, sensor_channel_parameters, _sensor_channel_ports,
-                               seed, description)
+                               sensor_channel_states, seed, description, rngs=("noise_rng_{i}", "fault_rng_{i}"))
 
 
 SensorFault1 = sensor_fault_block(1)

@@ -186,7 +186,14 @@ class KernelWriter:
                 raise TraceError(f"ops.require template {item.template!r}: field {{{field}:{spec}}} is not "
                                  f"supported (use {{}}, {{:g}}, {{:.Ng}}, {{:.Nf}}, {{:.Ne}})")
             precision, kind = match.group(2), match.group(3)
-            if kind:
+            if isinstance(value, Node) and value.op == "load" and value.choices:
+                storage, index = value.args[0]
+                text = f"ftc_variables[{index}].choices[(int){self.operand(value)}]"
+                self.lines.append(f"{pad}    ftc_message_string(inst, {text}, {int(conversion == 'r')});")
+            elif isinstance(value, Node) and value.op == "load" and value.args[0][1] in self.numbers_slots:
+                text = f"inst->state.numbers[{self.numbers_slots[value.args[0][1]]}].text"
+                self.lines.append(f"{pad}    ftc_message_string(inst, {text}, {int(conversion == 'r')});")
+            elif kind:
                 self.lines.append(f"{pad}    ftc_message_number(inst, {self.operand(value)}, "
                                   f"{c_string('%' + ('.' + precision if precision else '') + kind)});")
             else:

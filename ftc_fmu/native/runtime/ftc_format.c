@@ -84,6 +84,17 @@ void ftc_message_repr(ftc_instance *inst, double value, int integer)
     ftc_message_text(inst, text);
 }
 
+void ftc_message_string(ftc_instance *inst, const char *text, int quoted)
+{
+    char shown[FTC_MESSAGE_SIZE];
+    if (!quoted) {
+        ftc_message_text(inst, text);
+        return;
+    }
+    ftc_python_string_repr(text, shown, sizeof shown);
+    ftc_message_text(inst, shown);
+}
+
 int ftc_kernel_failure(ftc_instance *inst, const char *error)
 {
     inst->failed_error = error;

@@ -136,6 +136,8 @@ void ftc_message_begin(ftc_instance *inst);
 void ftc_message_text(ftc_instance *inst, const char *text);
 void ftc_message_number(ftc_instance *inst, double value, const char *printf_format);
 void ftc_message_repr(ftc_instance *inst, double value, int integer);
+/* a string value of a message: as it is, or quoted as Python's repr (formats.shown) */
+void ftc_message_string(ftc_instance *inst, const char *text, int quoted);
 /* Ends a kernel's failure: remembers the error class name, returns 1. */
 int ftc_kernel_failure(ftc_instance *inst, const char *error);
 
