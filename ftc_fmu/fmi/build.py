@@ -1,29 +1,37 @@
-"""Building FMUs from the slave scripts in ``fmus/`` with pythonfmu.
+"""Building FMUs from slave scripts: ours in ``fmus/`` by name, or a user's script by path.
 
-Each FMU carries a copy of the ``ftc_fmu`` package in its resources, so on the importing side it
-needs only Python with numpy and scipy.
+An FMU is written entirely by this package (no pythonfmu): ``modelDescription.xml``
+(:mod:`.model_description`), our FMI binary compiled from ``wrapper/fmi2_python.c``
+(:mod:`.binary`), the C source under ``sources/``, and in ``resources/`` the slave script, the
+``ftc_fmu`` package, the user's bundled modules (:mod:`.bundle`) and ``fmi2_python.cfg``. The
+archive is reproducible (:mod:`.archive`): the same sources give the same bytes.
 """
 
 from __future__ import annotations
 
 import contextlib
-import importlib.util
 import os
 import sys
-import tempfile
+import sysconfig
 from pathlib import Path
 from typing import Dict, Iterator, List, Optional, Sequence
 
-import ftc_fmu
-
 from ..core.errors import UnknownNameError
-from .documentation import write_documentation
+from . import wrapper
+from .archive import write_archive
+from .binary import platform_folder, library_suffix, wrapper_library
+from .bundle import PACKAGE_DIR, FmuScriptError, SlaveScript, copy_tree_files, load_script
+from .documentation import write_documentation_files
+from .model_description import model_description_bytes
 from .slave import BlockSlave
+from .wrapper import loader
 
-PACKAGE_DIR = Path(ftc_fmu.__file__).resolve().parent
 PROJECT_DIR = PACKAGE_DIR.parent
-#: Where the slave scripts live.
+#: Where our slave scripts live.
 SCRIPTS_DIR = PROJECT_DIR / "fmus"
+
+__all__ = ["available_scripts", "script_for", "load_slave_class", "describe", "build_fmu", "build_script",
+           "ensure_built", "fmu_path", "default_build_dir", "FmuScriptError"]
 
 
 def default_build_dir() -> Path:
@@ -32,7 +40,7 @@ def default_build_dir() -> Path:
 
 
 def available_scripts() -> Dict[str, Path]:
-    """Every FMU that can be built, by name (the slave script's stem)."""
+    """Every FMU of ``fmus/`` that can be built, by name (the slave script's stem)."""
     return {p.stem: p for p in sorted(SCRIPTS_DIR.glob("*.py")) if not p.stem.startswith("_")}
 
 
@@ -48,19 +56,13 @@ def script_for(name: str) -> Path:
     return scripts[name]
 
 
+def _load(name: str) -> SlaveScript:
+    return load_script(script_for(name), module_name=name)
+
+
 def load_slave_class(name: str) -> type[BlockSlave]:
-    """Import FMU ``name``'s slave script under its own module name and return its slave class."""
-    script = script_for(name)
-    module = sys.modules.get(name)
-    if module is None or Path(getattr(module, "__file__", "")).resolve() != script.resolve():
-        spec = importlib.util.spec_from_file_location(name, script)
-        module = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(module)
-    classes = [obj for obj in vars(module).values()
-               if isinstance(obj, type) and issubclass(obj, BlockSlave) and obj is not BlockSlave]
-    if len(classes) != 1:
-        raise TypeError(f"{script}: expected exactly one BlockSlave subclass, found {len(classes)}")
-    return classes[0]
+    """Import FMU ``name``'s slave script (raises :class:`FmuScriptError` if it cannot) and return its class."""
+    return _load(name).slave_class
 
 
 def describe(name: str) -> str:
@@ -74,8 +76,9 @@ def describe(name: str) -> str:
 
 def _source_mtime(script: Path) -> float:
     newest = script.stat().st_mtime
-    for path in PACKAGE_DIR.rglob("*.py"):
-        newest = max(newest, path.stat().st_mtime)
+    for path in PACKAGE_DIR.rglob("*"):
+        if path.suffix in (".py", ".c") and "__pycache__" not in path.parts:
+            newest = max(newest, path.stat().st_mtime)
     return newest
 
 
@@ -104,32 +107,92 @@ def _build_lock(out_dir: Path) -> Iterator[None]:
         yield
 
 
-def build_fmu(name: str, out_dir: Optional[Path] = None) -> Path:
-    """Build FMU ``name`` into ``out_dir`` (default :func:`default_build_dir`) and return its path.
+def _python_config() -> Dict[str, str]:
+    """Where a C host finds a Python for this FMU: this interpreter's libpython and site-packages."""
+    config = {"python_version": "%d.%d" % sys.version_info[:2]}
+    libdir, soname = sysconfig.get_config_var("LIBDIR"), sysconfig.get_config_var("INSTSONAME")
+    if sysconfig.get_config_var("Py_ENABLE_SHARED") and libdir and soname:
+        config["libpython"] = str(Path(libdir) / soname)
+    config["libpython_soname"] = soname or f"libpython{sys.version_info[0]}.{sys.version_info[1]}.so.1.0"
+    folders: List[str] = []
+    for key in ("purelib", "platlib"):
+        folder = sysconfig.get_paths().get(key)
+        if folder and folder not in folders:
+            folders.append(folder)
+    if sys.prefix != sys.base_prefix:  # a virtual environment: also its base interpreter's
+        for key in ("purelib", "platlib"):
+            folder = sysconfig.get_paths(vars={"base": sys.base_prefix, "platbase": sys.base_prefix}).get(key)
+            if folder and folder not in folders:
+                folders.append(folder)
+    config["site_dirs"] = os.pathsep.join(folders)
+    return config
 
-    The file is written under a temporary name and moved into place, so a reader never sees a
-    half-written FMU.
+
+def fmu_files(script: SlaveScript, cache_dir: Path) -> Dict[str, bytes]:
+    """Every member of ``script``'s FMU, by archive name."""
+    slave = script.slave_class
+    name = slave.fmu_name
+    block_class = slave.block_class
+    files: Dict[str, bytes] = {}
+    for root, path in script.roots.items():
+        arcname = f"resources/{path.name}" if path.is_file() else f"resources/{root}"
+        files.update(copy_tree_files(path, arcname))
+    script_name = f"{name}.py"
+    files[f"resources/{script_name}"] = script.path.read_bytes()
+    roots = [path.name if path.is_file() else root for root, path in script.roots.items()]
+    digest = _hash_of_members(files, roots)
+    description, guid = model_description_bytes(slave)
+    config = {"model_identifier": name, "slave_script": script_name, "slave_class": slave.__name__,
+              "bundle": ",".join(roots), "bundle_hash": digest, "guid": guid, "loader": wrapper.LOADER,
+              **_python_config()}
+    files[f"resources/{loader.CONFIG_FILE}"] = "".join(f"{k}={v}\n" for k, v in config.items()).encode("utf-8")
+    files["modelDescription.xml"] = description
+    files[f"binaries/{platform_folder()}/{name}{library_suffix()}"] = wrapper_library(cache_dir).read_bytes()
+    files["sources/fmi2_python.c"] = wrapper.SOURCE.read_bytes()
+    for relative, data in write_documentation_files(block_class, name).items():
+        files[f"documentation/{relative}"] = data
+    return files
+
+
+def _hash_of_members(files: Dict[str, bytes], roots: Sequence[str]) -> str:
+    """The loader's content hash of the bundled roots, computed from the archive members."""
+    import hashlib
+
+    digest = hashlib.sha256()
+    prefix = "resources/"
+    members = sorted(n[len(prefix):] for n in files
+                     if n.startswith(prefix) and (n[len(prefix):] in roots or n[len(prefix):].split("/")[0] in roots))
+    for relative in members:
+        data = files[prefix + relative]
+        digest.update(relative.encode("utf-8") + b"\0" + str(len(data)).encode("ascii") + b"\0")
+        digest.update(data)
+    return digest.hexdigest()
+
+
+def build_script(script_path: Path, out_dir: Optional[Path] = None) -> Path:
+    """Build the FMU of slave script ``script_path`` (ours or a user's) into ``out_dir``.
+
+    ``out_dir`` defaults to the script's folder. Raises :class:`FmuScriptError` for a script that
+    cannot be used.
     """
-    from pythonfmu.builder import FmuBuilder
+    script = load_script(Path(script_path))
+    out_dir = Path(out_dir) if out_dir else script.path.parent
+    return _write(script, out_dir)
 
-    script = script_for(name)
-    slave_class = load_slave_class(name)
-    out_dir = Path(out_dir or default_build_dir())
+
+def _write(script: SlaveScript, out_dir: Path) -> Path:
     out_dir.mkdir(parents=True, exist_ok=True)
-    options = {
-        "canGetAndSetFMUstate": True,
-        "canSerializeFMUstate": True,
-        "canHandleVariableCommunicationStepSize": not slave_class.block_class.requires_fixed_step,
-    }
-    with tempfile.TemporaryDirectory(prefix=f"ftc_fmu_{name}_") as temp:
-        temp_dir = Path(temp)
-        documentation = temp_dir / "documentation"
-        write_documentation(documentation, slave_class.block_class, name)
-        built = FmuBuilder.build_FMU(script, dest=temp_dir / "out", project_files=[PACKAGE_DIR],
-                                     documentation_folder=documentation, **options)
-        target = fmu_path(name, out_dir)
-        os.replace(built, target)
-    return target
+    files = fmu_files(script, default_build_dir() / ".wrapper")
+    return write_archive(out_dir / f"{script.name}.fmu", files)
+
+
+def build_fmu(name: str, out_dir: Optional[Path] = None) -> Path:
+    """Build FMU ``name`` of ``fmus/`` into ``out_dir`` (default :func:`default_build_dir`)."""
+    script = _load(name)
+    if script.name != name:
+        raise FmuScriptError(f"{script.path}: the FMU name given to slave_class is {script.name!r}; "
+                             f"the script of FMU {name!r} must use {name!r}")
+    return _write(script, Path(out_dir or default_build_dir()))
 
 
 def ensure_built(names: Optional[Sequence[str]] = None, out_dir: Optional[Path] = None,

@@ -65,3 +65,8 @@ def write_documentation(folder: Path, block_class: type[Block], fmu_name: str) -
     path = folder / "index.html"
     path.write_text(block_documentation_html(block_class, fmu_name), encoding="utf-8")
     return path
+
+
+def write_documentation_files(block_class: type[Block], fmu_name: str) -> dict:
+    """The documentation folder's files as {relative name: bytes} (``index.html``)."""
+    return {"index.html": block_documentation_html(block_class, fmu_name).encode("utf-8")}

@@ -1,85 +1,142 @@
-"""Completes the modelDescription.xml that pythonfmu writes.
+"""The modelDescription.xml of a block's FMU, written from the block's declarations.
 
-pythonfmu writes no units, no ranges, no output dependencies and no InitialUnknowns. This module
-adds, from a block's declarations:
+Written here (not by pythonfmu) so that it is complete and reproducible:
 
-* ``UnitDefinitions`` and the ``unit`` of every Real variable;
-* ``min``/``max`` of numeric parameters;
+* ``UnitDefinitions`` with a ``BaseUnit`` (SI exponents and factor) for every unit made of known
+  symbols with integer powers, and the ``unit`` of every Real variable;
+* ``min``/``max`` of numeric parameters, start values from a freshly made block;
 * ``ModelStructure/Outputs`` with truthful ``dependencies`` (empty for state outputs, the inputs
-  read for direct-feedthrough outputs);
-* ``ModelStructure/InitialUnknowns`` listing every output (``initial="calculated"``), without a
-  ``dependencies`` attribute: the initial value of an output may depend on every parameter.
+  read for direct-feedthrough outputs) and ``ModelStructure/InitialUnknowns`` listing every output
+  (``initial="calculated"``), without a ``dependencies`` attribute;
+* no ``generationDateAndTime``, and a ``guid`` derived from a hash of the rest of the description:
+  the same block gives the same bytes.
 """
 
 from __future__ import annotations
 
-from typing import Dict, Iterable, List
-from xml.etree.ElementTree import Element, SubElement
+import hashlib
+import uuid
+from typing import Any, Dict, List
+from xml.etree.ElementTree import Element, SubElement, indent, tostring
 
 from ..core import Block
+from .slave import BlockSlave, fmi_variables
+from .units import BASE_UNITS, base_unit
 
-#: Order of the children of fmiModelDescription in the FMI 2.0 schema.
-_CHILD_ORDER = ("ModelExchange", "CoSimulation", "UnitDefinitions", "TypeDefinitions", "LogCategories",
-                "DefaultExperiment", "VendorAnnotations", "ModelVariables", "ModelStructure")
+#: The generation tool written into every FMU.
+GENERATION_TOOL = "ftc-fmu (fmi2_python wrapper)"
+LOG_CATEGORIES = {
+    "logStatusWarning": "Log messages with fmi2Warning status.",
+    "logStatusDiscard": "Log messages with fmi2Discard status.",
+    "logStatusError": "Log messages with fmi2Error status.",
+    "logStatusFatal": "Log messages with fmi2Fatal status.",
+    "logAll": "Log all messages.",
+}
 
 
 def _number(value: float) -> str:
     return f"{value:.16g}"
 
 
-def complete_model_description(root: Element, block_class: type[Block]) -> Element:
-    """Add units, ranges and the model structure of ``block_class`` to ``root`` (in place)."""
-    declarations: Dict[str, object] = {}
-    for port in (*block_class.parameters, *block_class.inputs, *block_class.outputs):
-        declarations[port.name] = port
+def _start(type_name: str, value: Any) -> str:
+    if type_name == "Real":
+        return _number(float(value))
+    if type_name == "Integer":
+        return str(int(value))
+    if type_name == "Boolean":
+        return "true" if value else "false"
+    return str(value)
 
-    model_variables = root.find("ModelVariables")
-    index_by_name: Dict[str, int] = {}
+
+def _unit_definitions(units: List[str]) -> Element:
+    definitions = Element("UnitDefinitions")
+    for unit in units:
+        node = SubElement(definitions, "Unit", name=unit)
+        base = base_unit(unit)
+        if base is not None:
+            exponents, factor = base
+            attributes = {k: str(exponents[k]) for k in BASE_UNITS if k in exponents}
+            if factor != 1.0:
+                attributes["factor"] = _number(factor)
+            SubElement(node, "BaseUnit", attributes)
+    return definitions
+
+
+def model_description(slave_class: type[BlockSlave], guid: str = "") -> Element:
+    """The ``fmiModelDescription`` element of ``slave_class``'s FMU (with the given ``guid``)."""
+    block_class: type[Block] = slave_class.block_class
+    name = slave_class.fmu_name
+    block = block_class()
+    root = Element("fmiModelDescription", {
+        "fmiVersion": "2.0", "modelName": name, "guid": guid, "description": " ".join(block_class.description.split()),
+        "author": slave_class.author, "license": slave_class.license, "version": slave_class.version,
+        "generationTool": GENERATION_TOOL, "variableNamingConvention": "structured"})
+    SubElement(root, "CoSimulation", {
+        "modelIdentifier": name, "needsExecutionTool": "true",
+        "canHandleVariableCommunicationStepSize": "false" if block_class.requires_fixed_step else "true",
+        "canInterpolateInputs": "false", "canBeInstantiatedOnlyOncePerProcess": "false",
+        "canNotUseMemoryManagementFunctions": "true", "canGetAndSetFMUstate": "true",
+        "canSerializeFMUstate": "true"})
+    variables = fmi_variables(block_class)
     units: List[str] = []
-    for index, variable in enumerate(model_variables, start=1):
-        name = variable.get("name")
-        index_by_name[name] = index
-        port = declarations.get(name)
-        if port is None:
-            continue
-        type_node = variable[0]
-        unit = getattr(port, "unit", "")
-        if type_node.tag == "Real" and unit:
-            type_node.set("unit", unit)
-            if unit not in units:
-                units.append(unit)
-        minimum, maximum = getattr(port, "min", None), getattr(port, "max", None)
-        if type_node.tag in ("Real", "Integer") and getattr(port, "choices", None) is None:
-            if minimum is not None:
-                type_node.set("min", _number(minimum) if type_node.tag == "Real" else str(int(minimum)))
-            if maximum is not None:
-                type_node.set("max", _number(maximum) if type_node.tag == "Real" else str(int(maximum)))
-
+    for variable in variables:
+        unit = getattr(variable.port, "unit", "")
+        if variable.type_name == "Real" and unit and unit not in units:
+            units.append(unit)
     if units:
-        unit_definitions = Element("UnitDefinitions")
-        for unit in units:
-            SubElement(unit_definitions, "Unit", name=unit)
-        root.append(unit_definitions)
+        root.append(_unit_definitions(units))
+    categories = SubElement(root, "LogCategories")
+    for category, description in LOG_CATEGORIES.items():
+        SubElement(categories, "Category", name=category, description=description)
+    experiment = block_class.default_experiment
+    SubElement(root, "DefaultExperiment", startTime=str(float(experiment.start_time)),
+               stopTime=str(float(experiment.stop_time)), stepSize=str(float(experiment.step_size)))
 
-    structure = root.find("ModelStructure")
-    for child in list(structure):
-        structure.remove(child)
+    model_variables = SubElement(root, "ModelVariables")
+    for variable in variables:
+        attributes: Dict[str, str] = {"name": variable.name, "valueReference": str(variable.value_reference),
+                                      "description": variable.description, "causality": variable.causality,
+                                      "variability": variable.variability}
+        if variable.causality == "output":
+            attributes["initial"] = "calculated"
+        node = SubElement(model_variables, "ScalarVariable", attributes)
+        type_attributes: Dict[str, str] = {}
+        port = variable.port
+        if variable.causality != "output":
+            type_attributes["start"] = _start(variable.type_name, getattr(block, variable.name))
+        unit = getattr(port, "unit", "")
+        if variable.type_name == "Real" and unit:
+            type_attributes["unit"] = unit
+        if variable.type_name in ("Real", "Integer") and getattr(port, "choices", None) is None:
+            for bound in ("min", "max"):
+                value = getattr(port, bound, None)
+                if value is not None:
+                    type_attributes[bound] = _number(value) if variable.type_name == "Real" else str(int(value))
+        SubElement(node, variable.type_name, type_attributes)
+
+    structure = SubElement(root, "ModelStructure")
+    index = {v.name: v.value_reference + 1 for v in variables}
     if block_class.outputs:
         outputs = SubElement(structure, "Outputs")
         for output in block_class.outputs:
-            dependencies = " ".join(str(index_by_name[name]) for name in output.depends_on)
-            SubElement(outputs, "Unknown", index=str(index_by_name[output.name]), dependencies=dependencies)
+            SubElement(outputs, "Unknown", index=str(index[output.name]),
+                       dependencies=" ".join(str(index[n]) for n in output.depends_on))
         initial_unknowns = SubElement(structure, "InitialUnknowns")
         for output in block_class.outputs:
-            SubElement(initial_unknowns, "Unknown", index=str(index_by_name[output.name]))
-
-    _sort_children(root)
+            SubElement(initial_unknowns, "Unknown", index=str(index[output.name]))
     return root
 
 
-def _sort_children(root: Element) -> None:
-    children: Iterable[Element] = list(root)
-    for child in children:
-        root.remove(child)
-    for child in sorted(children, key=lambda c: _CHILD_ORDER.index(c.tag) if c.tag in _CHILD_ORDER else 99):
-        root.append(child)
+def _serialize(root: Element) -> bytes:
+    indent(root, space="  ")
+    return b'<?xml version="1.0" encoding="UTF-8"?>\n' + tostring(root, encoding="utf-8") + b"\n"
+
+
+def model_description_bytes(slave_class: type[BlockSlave]) -> tuple[bytes, str]:
+    """The modelDescription.xml bytes of ``slave_class``'s FMU and its GUID.
+
+    The GUID is a UUID made from the SHA-256 of the description written with an empty GUID.
+    """
+    unsigned = _serialize(model_description(slave_class))
+    guid = "{" + str(uuid.UUID(bytes=hashlib.sha256(unsigned).digest()[:16], version=5)) + "}"
+    return _serialize(model_description(slave_class, guid)), guid

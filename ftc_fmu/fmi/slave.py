@@ -1,82 +1,124 @@
-"""``BlockSlave``: the one pythonfmu slave that turns any :class:`~ftc_fmu.core.Block` into an FMU.
+"""``BlockSlave``: the one slave class that turns any :class:`~ftc_fmu.core.Block` into an FMU.
 
-An FMU slave script in ``fmus/`` is a few lines::
+An FMU slave script is a few lines::
 
     from ftc_fmu.fmi import slave_class
     from ftc_fmu.plants.mass_spring_damper import MassSpringDamper
 
     MassSpringDamperSlave = slave_class(MassSpringDamper, "mass_spring_damper")
 
-What this layer guarantees for every block:
+The FMU's binary is our own FMI 2.0 wrapper (``ftc_fmu/fmi/wrapper/fmi2_python.c``), which calls
+the methods below; it never turns a Python exception into fmi2Fatal, so this class reports
+failures through FMI statuses:
 
 * parameters: causality ``parameter``, variability ``fixed`` or ``tunable``, range-checked at set
-  time: an out-of-range value is refused (the old value stays), an fmi2Error message naming the
-  variable, the value and the allowed range is logged at once, and the next ``fmi2DoStep``
-  returns fmi2Discard with the same message;
-* inputs: ``continuous`` Reals, ``discrete`` Integers/Booleans/Strings;
+  time: an out-of-range value is refused (the old value stays) and ``fmi2Set*`` returns fmi2Error
+  after logging a message naming the variable, the value and the allowed range; a refused
+  relation between parameters (``Block.check_parameters``) makes ``fmi2ExitInitializationMode``
+  return fmi2Error with the block's message;
+* inputs: ``continuous`` Reals, ``discrete`` Integers/Booleans/Strings; a refused input value
+  (NaN, out of range) is fmi2Error from the setter, the old value staying;
 * outputs: ``initial="calculated"``, listed in ``InitialUnknowns``, with truthful
   ``ModelStructure/Outputs`` dependencies; a direct-feedthrough output is evaluated when read, from
-  the inputs set last;
-* ``getFMUstate``/``setFMUstate`` (and serialization) capture the whole block: integrator states,
-  RNG state, filters, estimates, Markov modes;
-* a Python exception in the block is logged as an fmi2Error message that names the block, the
-  instance, the time and the cause; ``fmi2DoStep`` then returns fmi2Discard, and a Real output
-  whose evaluation failed reads as NaN.
-
-Why errors are not raised into pythonfmu: its native layer turns any Python exception into
-fmi2Fatal and then releases the slave's references twice (once on the error, once in
-fmi2FreeInstance), which corrupts the importing Python process. So no exception leaves this
-class; errors are logged and reported through the status of the next ``fmi2DoStep``.
+  the inputs set last; a failing evaluation is fmi2Error from ``fmi2Get*`` (values read as NaN);
+* a Python exception in ``doStep`` is fmi2Error with a message naming the block, the instance,
+  the time and the cause; the instance then refuses further steps (until a state is restored);
+* ``getFMUstate``/``setFMUstate`` (and serialization in a data-only format, see
+  :mod:`ftc_fmu.fmi.state_codec`) capture the whole block: integrator states, RNG state,
+  filters, estimates, Markov modes.
 """
 
 from __future__ import annotations
 
-import pickle
 import sys
-from typing import Any, ClassVar, Dict, List, Optional
-
-from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
-from pythonfmu.default_experiment import DefaultExperiment
-from pythonfmu.enums import Fmi2Initial, Fmi2Status
+from dataclasses import dataclass
+from typing import Any, Callable, ClassVar, Dict, List, Optional, Sequence, Tuple
 
 from ..core import Block
-from .model_description import complete_model_description
+from .state_codec import StateFormatError, decode_state, encode_state
 
-_VARIABLE_CLASS = {float: Real, int: Integer, bool: Boolean, str: String}
-
-#: Extra references to the globals of every slave script module. pythonfmu 0.7's native loader
-#: re-executes the slave script on each fmi2Instantiate and then releases one reference to the
-#: module's ``__dict__`` that it never owned; without these pins a second instance of the same FMU
-#: in one process frees the module's globals and crashes. Each class creation (which the loader's
-#: re-execution repeats) and each instantiation adds one pin, so the count never falls.
-_MODULE_GLOBALS_PINS: list = []
+#: FMI 2.0 status codes as the wrapper reads them.
+OK, WARNING, DISCARD, ERROR = 0, 1, 2, 3
+_TYPE_NAMES = {float: "Real", int: "Integer", bool: "Boolean", str: "String"}
+_CATEGORIES = {OK: "logAll", WARNING: "logStatusWarning", DISCARD: "logStatusDiscard", ERROR: "logStatusError"}
 
 
-def _pin_module_globals(module_name: str) -> None:
-    module = sys.modules.get(module_name)
-    if module is not None:
-        _MODULE_GLOBALS_PINS.append(module.__dict__)
+@dataclass(frozen=True)
+class FmiVariable:
+    """One model variable of a block's FMU, in value-reference order.
+
+    Attributes
+    ----------
+    name : str
+        The block's parameter, input or output name.
+    value_reference : int
+        Its FMI value reference (its index in :func:`fmi_variables`).
+    type_name : str
+        ``Real``, ``Integer``, ``Boolean`` or ``String``.
+    causality : str
+        ``parameter``, ``input`` or ``output``.
+    variability : str
+        ``fixed``, ``tunable``, ``continuous`` or ``discrete``.
+    description : str
+        The block's description with unit and allowed range.
+    port : object
+        The block's declaration (:class:`~ftc_fmu.core.Parameter`, ``Input`` or ``Output``).
+    """
+
+    name: str
+    value_reference: int
+    type_name: str
+    causality: str
+    variability: str
+    description: str
+    port: Any
+
+
+def _describe(text: str, unit: str, allowed: str = "") -> str:
+    parts = [text]
+    if unit and unit != "1":
+        parts.append(f"[{unit}]")
+    if allowed:
+        parts.append(f"({allowed})")
+    return " ".join(p for p in parts if p)
+
+
+def fmi_variables(block_class: type[Block]) -> List[FmiVariable]:
+    """The model variables of ``block_class``'s FMU: parameters, inputs, outputs, in this order."""
+    variables: List[FmiVariable] = []
+    for parameter in block_class.parameters:
+        variables.append(FmiVariable(
+            parameter.name, len(variables), _TYPE_NAMES[parameter.kind], "parameter",
+            "tunable" if parameter.tunable else "fixed",
+            _describe(parameter.description, parameter.unit, parameter.range_text()), parameter))
+    for port in block_class.inputs:
+        variables.append(FmiVariable(
+            port.name, len(variables), _TYPE_NAMES[port.kind], "input",
+            "continuous" if port.kind is float else "discrete", _describe(port.description, port.unit), port))
+    for port in block_class.outputs:
+        variables.append(FmiVariable(
+            port.name, len(variables), _TYPE_NAMES[port.kind], "output",
+            "continuous" if port.kind is float else "discrete", _describe(port.description, port.unit), port))
+    return variables
 
 
 _SLAVE_CLASSES: Dict[tuple, type] = {}
 
 
-def slave_class(block_class: type, fmu_name: str) -> type:
-    """The slave class of FMU ``fmu_name`` wrapping ``block_class``, for a script in ``fmus/``::
+def slave_class(block_class: type[Block], fmu_name: str) -> type["BlockSlave"]:
+    """The slave class of FMU ``fmu_name`` wrapping ``block_class``, for a slave script::
 
         MassSpringDamperSlave = slave_class(MassSpringDamper, "mass_spring_damper")
 
-    The class is named after the FMU (``mass_spring_damper`` -> ``MassSpringDamperSlave``), so
-    class names are unique across FMUs, and belongs to the calling script's module. It is made
-    once per process: pythonfmu's loader re-executes the script on every fmi2Instantiate and
-    leaks a reference to each class it finds there, so a class statement in the script would
-    leave one class object behind per instance.
+    The class is named after the FMU (``mass_spring_damper`` -> ``MassSpringDamperSlave``) and
+    belongs to the calling script's module; it is made once per (module, FMU, block).
     """
-    script_globals = sys._getframe(1).f_globals
-    # Every execution of the script (its import, and each re-execution by pythonfmu's loader just
-    # before it releases one reference to these globals) adds one pin: the count never falls.
-    _MODULE_GLOBALS_PINS.append(script_globals)
-    module = script_globals.get("__name__", "__main__")
+    if not (isinstance(block_class, type) and issubclass(block_class, Block)):
+        raise TypeError(f"slave_class({block_class!r}, {fmu_name!r}): the first argument must be a Block subclass")
+    if not fmu_name.isidentifier():
+        raise ValueError(f"slave_class(..., {fmu_name!r}): the FMU name must be a valid identifier "
+                         f"(letters, digits and underscores)")
+    module = sys._getframe(1).f_globals.get("__name__", "__main__")
     key = (module, fmu_name, block_class)
     if key not in _SLAVE_CLASSES:
         name = "".join(part.capitalize() for part in fmu_name.split("_")) + "Slave"
@@ -85,240 +127,209 @@ def slave_class(block_class: type, fmu_name: str) -> type:
     return _SLAVE_CLASSES[key]
 
 
-def _drop_repeated_path(resources: Optional[str]) -> None:
-    """pythonfmu inserts the resources folder into ``sys.path`` on every instantiation; keep one."""
-    if resources and sys.path.count(resources) > 1:
-        first = sys.path.index(resources)
-        sys.path[first + 1:] = [p for p in sys.path[first + 1:] if p != resources]
-
-
-class BlockSlave(Fmi2Slave):
-    """FMI 2.0 co-simulation slave wrapping one block instance.
+class BlockSlave:
+    """FMI 2.0 co-simulation slave wrapping one block instance (driven by ``fmi2_python.c``).
 
     Subclasses set :attr:`block_class` (the block) and :attr:`fmu_name` (the model identifier and
     FMU file name, unique among all FMUs).
+
+    Parameters
+    ----------
+    instance_name : str
+        The FMI instance name.
+    resources : str
+        The FMU's resources folder (a path).
+    visible, logging_on : bool
+        ``fmi2Instantiate``'s flags; with ``logging_on`` false only warnings and errors are logged.
     """
 
     block_class: ClassVar[type[Block]] = Block
     fmu_name: ClassVar[str] = ""
-    author = "ftc-fmu"
-    license = "MIT"
-    version = "0.1.0"
+    author: ClassVar[str] = "ftc-fmu"
+    license: ClassVar[str] = "MIT"
+    version: ClassVar[str] = "0.1.0"
 
-    def __init_subclass__(cls, **kwargs: Any) -> None:
-        super().__init_subclass__(**kwargs)
-        _pin_module_globals(cls.__module__)
-
-    def __init__(self, **kwargs: Any) -> None:
-        _pin_module_globals(type(self).__module__)
-        _drop_repeated_path(kwargs.get("resources"))
-        super().__init__(**kwargs)
+    def __init__(self, instance_name: str = "instance", resources: str = "", visible: bool = False,
+                 logging_on: bool = False, **_: Any) -> None:
+        self.instance_name = instance_name
+        self.resources = resources
+        self.visible = visible
+        self.logging_on = logging_on
+        #: (status, category, message) tuples the wrapper hands to the FMI logger after each call
+        self._fmi_log: List[Tuple[int, str, str]] = []
         block_class = self.block_class
-        self.modelName = self.fmu_name or type(self).__name__
-        self.description = block_class.description
-        experiment = block_class.default_experiment
-        self.default_experiment = DefaultExperiment(
-            start_time=experiment.start_time, stop_time=experiment.stop_time, step_size=experiment.step_size)
         self.block = block_class()
-        self._start_time = experiment.start_time
+        self._start_time = block_class.default_experiment.start_time
         self._outputs_stale = True
         self._needs_reset = False
-        self._register_block_variables()
-        self._getters: Dict[type, Dict[int, Any]] = {kind: {} for kind in _VARIABLE_CLASS.values()}
-        self._setters: Dict[type, Dict[int, Any]] = {kind: {} for kind in _VARIABLE_CLASS.values()}
-        for vr, variable in self.vars.items():
-            self._getters[type(variable)][vr] = variable.getter
-            if variable.setter is not None:
-                self._setters[type(variable)][vr] = variable.setter
-        # Instance attributes shadow pythonfmu's get_/set_ methods (which the native layer calls).
-        self.get_real = self._typed_getter(Real, float("nan"))
-        self.get_integer = self._typed_getter(Integer, 0)
-        self.get_boolean = self._typed_getter(Boolean, False)
-        self.get_string = self._typed_getter(String, "")
-        self.set_real = self._typed_setter(Real)
-        self.set_integer = self._typed_setter(Integer)
-        self.set_boolean = self._typed_setter(Boolean)
-        self.set_string = self._typed_setter(String)
+        self._initialized = False
+        #: set by a failed initialization or doStep: the next doStep refuses with this message
+        self._failure: Optional[str] = None
+        self.variables = fmi_variables(block_class)
+        getters: Dict[str, Dict[int, Callable[[], Any]]] = {kind: {} for kind in _TYPE_NAMES.values()}
+        setters: Dict[str, Dict[int, Callable[[Any], bool]]] = {kind: {} for kind in _TYPE_NAMES.values()}
+        for variable in self.variables:
+            if variable.causality == "parameter":
+                getters[variable.type_name][variable.value_reference] = self._getter(variable.name)
+                setters[variable.type_name][variable.value_reference] = self._parameter_setter(variable.name)
+            elif variable.causality == "input":
+                getters[variable.type_name][variable.value_reference] = self._getter(variable.name)
+                setters[variable.type_name][variable.value_reference] = self._input_setter(variable.name)
+            else:
+                getters[variable.type_name][variable.value_reference] = self._output_getter(variable.name)
+        # instance attributes: the wrapper looks these up once per instance
+        self.get_real = self._typed_getter(getters["Real"], "Real", float("nan"), None)
+        self.get_integer = self._typed_getter(getters["Integer"], "Integer", 0, int)
+        self.get_boolean = self._typed_getter(getters["Boolean"], "Boolean", False, bool)
+        self.get_string = self._typed_getter(getters["String"], "String", "", str)
+        self.set_real = self._typed_setter(setters["Real"], "Real")
+        self.set_integer = self._typed_setter(setters["Integer"], "Integer")
+        self.set_boolean = self._typed_setter(setters["Boolean"], "Boolean")
+        self.set_string = self._typed_setter(setters["String"], "String")
 
-    # ------------------------------------------------------------------ variables
-    def _register_block_variables(self) -> None:
-        block = self.block
-        for parameter in block.parameters:
-            variable_class = _VARIABLE_CLASS[parameter.kind]
-            self.register_variable(variable_class(
-                parameter.name,
-                causality=Fmi2Causality.parameter,
-                variability=Fmi2Variability.tunable if parameter.tunable else Fmi2Variability.fixed,
-                description=self._describe(parameter.description, parameter.unit, parameter.range_text()),
-                getter=self._getter(parameter.name),
-                setter=self._parameter_setter(parameter.name),
-            ), nested=False)
-        for port in block.inputs:
-            variable_class = _VARIABLE_CLASS[port.kind]
-            self.register_variable(variable_class(
-                port.name,
-                causality=Fmi2Causality.input,
-                variability=Fmi2Variability.continuous if port.kind is float else Fmi2Variability.discrete,
-                description=self._describe(port.description, port.unit),
-                getter=self._getter(port.name),
-                setter=self._input_setter(port.name),
-            ), nested=False)
-        for port in block.outputs:
-            variable_class = _VARIABLE_CLASS[port.kind]
-            self.register_variable(variable_class(
-                port.name,
-                causality=Fmi2Causality.output,
-                variability=Fmi2Variability.continuous if port.kind is float else Fmi2Variability.discrete,
-                initial=Fmi2Initial.calculated,
-                description=self._describe(port.description, port.unit),
-                getter=self._output_getter(port.name),
-            ), nested=False)
+    # ------------------------------------------------------------------ log
+    def log(self, message: str, status: int = ERROR, category: Optional[str] = None) -> None:
+        """Queue ``message`` for the FMI logger (an OK-status message only with logging on)."""
+        if status == OK and not self.logging_on:
+            return
+        self._fmi_log.append((int(status), category or _CATEGORIES.get(status, "logAll"), str(message)))
 
-    @staticmethod
-    def _describe(text: str, unit: str, allowed: str = "") -> str:
-        parts = [text]
-        if unit and unit != "1":
-            parts.append(f"[{unit}]")
-        if allowed:
-            parts.append(f"({allowed})")
-        return " ".join(p for p in parts if p)
+    def _where(self) -> str:
+        return f"{self.block.name} (instance {self.instance_name!r})"
 
-    def _getter(self, name: str):
+    def _report(self, action: str, exc: BaseException) -> str:
+        message = (f"{self._where()} failed {action} at t = {self.block.time:.9g} s: "
+                   f"{type(exc).__name__}: {exc}")
+        self.log(message, ERROR)
+        return message
+
+    # ------------------------------------------------------------------ variable access
+    def _getter(self, name: str) -> Callable[[], Any]:
         block = self.block
         return lambda: getattr(block, name)
 
-    def _parameter_setter(self, name: str):
+    def _parameter_setter(self, name: str) -> Callable[[Any], bool]:
         action = f"setting parameter {name!r}"
 
-        def set_parameter(value: Any) -> None:
-            if self._guarded(action, self.block.set_parameter, name, value):
-                self._needs_reset = self._needs_reset or not self._initialized
-                self._outputs_stale = True
+        def set_parameter(value: Any) -> bool:
+            try:
+                self.block.set_parameter(name, value)
+            except Exception as exc:
+                self._report(action, exc)
+                return False
+            self._needs_reset = self._needs_reset or not self._initialized
+            self._outputs_stale = True
+            return True
         return set_parameter
 
-    def _input_setter(self, name: str):
+    def _input_setter(self, name: str) -> Callable[[Any], bool]:
         block = self.block
         action = f"setting input {name!r}"
         check = block._input_by_name[name].check
 
-        def set_input(value: Any) -> None:
-            try:  # the hot path: inlined rather than through _guarded
+        def set_input(value: Any) -> bool:
+            try:  # the hot path
                 setattr(block, name, check(value, block.name))
-            except Exception:
-                self._guarded(action, block.set_input, name, value)  # logs and records the failure
-                return
+            except Exception as exc:
+                self._report(action, exc)
+                return False
             self._outputs_stale = True
+            return True
         return set_input
 
-    def _output_getter(self, name: str):
+    def _output_getter(self, name: str) -> Callable[[], Any]:
         block = self.block
-        action = f"evaluating outputs for {name!r}"
+        return lambda: getattr(block, name)
 
-        def get_output() -> Any:
-            if self._outputs_stale:
-                try:
-                    self._evaluate_outputs()
-                except Exception as exc:
-                    self._report(action, exc)
-                    value = getattr(block, name)
-                    return float("nan") if isinstance(value, float) else value
-            return getattr(block, name)
-        return get_output
-
-    def _evaluate_outputs(self) -> None:
-        if self._needs_reset:
-            self.block.reset(self._start_time)
-            self._needs_reset = False
-        self.block.update_outputs()
-        self._outputs_stale = False
-
-    def _guarded(self, action: str, function, *args: Any) -> bool:
-        """Run ``function``; on an exception log an fmi2Error naming block, instance, time, cause.
-
-        Returns True on success. A failure is remembered and makes the next doStep fail.
-        """
+    def _evaluate_outputs(self) -> bool:
+        """Evaluate the outputs if inputs, parameters or the state changed; False on failure."""
         try:
-            function(*args)
-            return True
+            if self._needs_reset:
+                self.block.reset(self._start_time)
+                self._needs_reset = False
+            self.block.update_outputs()
         except Exception as exc:
-            self._report(action, exc)
+            self._report("evaluating outputs", exc)
             return False
+        self._outputs_stale = False
+        return True
 
-    def _report(self, action: str, exc: Exception) -> None:
-        message = (f"{self.block.name} (instance {self.instance_name!r}) failed {action} at "
-                   f"t = {self.block.time:.9g} s: {type(exc).__name__}: {exc}")
-        self.log(message, Fmi2Status.error)
-        self._failure = message
+    def _typed_getter(self, getters: Dict[int, Callable[[], Any]], kind: str, missing: Any,
+                      convert: Optional[type]) -> Callable[[Sequence[int]], Any]:
+        """``get_<type>(vrs)``: a list of values, or ERROR after logging why."""
+        outputs = {vr for vr, variable in enumerate(self.variables) if variable.causality == "output"}
 
-    # ------------------------------------------------------------------ typed access (the hot path)
-    # pythonfmu's own get_/set_ methods check every variable's type and raise on a bad value
-    # reference (which would become fmi2Fatal). These use per-type tables built once, and refuse
-    # a bad value reference with a logged error instead.
-    def _typed_getter(self, kind: type, missing: Any):
-        """``get_<type>(vrs)`` over the table of ``kind``; Integer/Boolean/String values converted."""
-        getters = self._getters[kind]
-        convert = {Integer: int, Boolean: bool, String: str}.get(kind)
-
-        def get(vrs: List[int]) -> List[Any]:
+        def get(vrs: Sequence[int]) -> Any:
+            status = OK
+            if self._outputs_stale and not outputs.isdisjoint(vrs) and not self._evaluate_outputs():
+                status = ERROR
             try:
                 values = [getters[vr]() for vr in vrs]
-            except KeyError as exc:
-                self._refuse(f"reading value reference {exc.args[0]}: it is not a {kind.__name__} variable")
-                values = [getters[vr]() if vr in getters else missing for vr in vrs]
+            except KeyError:
+                bad = [vr for vr in vrs if vr not in getters]
+                self.log(f"{self._where()} refused reading value reference(s) {', '.join(map(str, bad))}: "
+                         f"not {kind} variables of this FMU", ERROR)
+                return ERROR
+            if status != OK:
+                return ERROR
             return [convert(v) for v in values] if convert else values
         return get
 
-    def _typed_setter(self, kind: type):
-        """``set_<type>(vrs, values)`` over the table of ``kind``."""
-        setters = self._setters[kind]
-
-        def set_values(vrs: List[int], values: List[Any]) -> None:
+    def _typed_setter(self, setters: Dict[int, Callable[[Any], bool]], kind: str) -> Callable[..., int]:
+        """``set_<type>(vrs, values)``: OK, or ERROR if any value was refused (each is logged)."""
+        def set_values(vrs: Sequence[int], values: Sequence[Any]) -> int:
+            status = OK
             for vr, value in zip(vrs, values):
                 setter = setters.get(vr)
                 if setter is None:
-                    self._refuse(f"setting value reference {vr}: it is not a settable {kind.__name__} variable")
-                else:
-                    setter(value)
+                    self.log(f"{self._where()} refused setting value reference {vr}: it is not a settable "
+                             f"{kind} variable of this FMU", ERROR)
+                    status = ERROR
+                elif not setter(value):
+                    status = ERROR
+            return status
         return set_values
 
-    def _refuse(self, what: str) -> None:
-        message = f"{self.block.name} (instance {self.instance_name!r}) refused {what}"
-        self.log(message, Fmi2Status.error)
-        self._failure = message
-
     # ------------------------------------------------------------------ FMI calls
-    _initialized = False
-    #: The first error logged since the last successful doStep, reported by the next doStep.
-    _failure: Optional[str] = None
-
-    def setup_experiment(self, start_time: float, stop_time: Optional[float], tolerance: Optional[float]) -> None:
+    def setup_experiment(self, start_time: float, stop_time: Optional[float], tolerance: Optional[float]) -> int:
         self._start_time = float(start_time)
+        return OK
 
-    def enter_initialization_mode(self) -> None:
+    def enter_initialization_mode(self) -> int:
         self._initialized = False
         self._needs_reset = True
+        return OK
 
-    def exit_initialization_mode(self) -> None:
-        self._guarded("initializing", self.block.reset, self._start_time)
+    def exit_initialization_mode(self) -> int:
         self._needs_reset = False
-        self._initialized = True
         self._outputs_stale = True
+        try:
+            self.block.reset(self._start_time)
+        except Exception as exc:
+            self._failure = self._report("initializing", exc)
+            return ERROR
+        self._initialized = True
+        self._failure = None
+        return OK
 
-    def do_step(self, current_time: float, step_size: float) -> bool:
+    def do_step(self, current_time: float, step_size: float) -> int:
         if self._failure is not None:
-            self.log(f"refusing doStep at t = {current_time:.9g} s after an earlier error: {self._failure}",
-                     Fmi2Status.error)
-            return False
+            self.log(f"{self._where()} refusing doStep at t = {current_time:.9g} s after an earlier error: "
+                     f"{self._failure}", ERROR)
+            return ERROR
         try:
             self.block.step(current_time, step_size)
         except Exception as exc:
-            self.log(f"{self.block.name} (instance {self.instance_name!r}) failed in doStep at "
-                     f"t = {current_time:.9g} s with h = {step_size:.9g} s: {type(exc).__name__}: {exc}",
-                     Fmi2Status.error)
-            self._failure = f"doStep at t = {current_time:.9g} s failed: {type(exc).__name__}: {exc}"
-            return False
+            message = (f"{self._where()} failed in doStep at t = {current_time:.9g} s with h = {step_size:.9g} s: "
+                       f"{type(exc).__name__}: {exc}")
+            self.log(message, ERROR)
+            self._failure = message
+            return ERROR
         self._outputs_stale = True
-        return True
+        return OK
+
+    def terminate(self) -> int:
+        return OK
 
     # ------------------------------------------------------------------ state save/restore
     def _get_fmu_state(self) -> Dict[str, Any]:
@@ -326,22 +337,29 @@ class BlockSlave(Fmi2Slave):
                 "failure": self._failure, "needs_reset": self._needs_reset,
                 "initialized": self._initialized, "start_time": self._start_time}
 
-    def _set_fmu_state(self, state: Dict[str, Any]) -> None:
-        self.block.set_state(state["block"])
-        self._outputs_stale = state["outputs_stale"]
-        self._failure = state["failure"]
-        self._needs_reset = state["needs_reset"]
-        self._initialized = state["initialized"]
-        self._start_time = state["start_time"]
+    def _set_fmu_state(self, state: Dict[str, Any]) -> int:
+        try:
+            block_state = state["block"]
+            flags = (bool(state["outputs_stale"]), state["failure"], bool(state["needs_reset"]),
+                     bool(state["initialized"]), float(state["start_time"]))
+        except (TypeError, KeyError, ValueError) as exc:
+            self.log(f"{self._where()} refused setFMUstate: not a state of this FMU ({type(exc).__name__}: {exc})",
+                     ERROR)
+            return ERROR
+        self.block.set_state(block_state)
+        self._outputs_stale, self._failure, self._needs_reset, self._initialized, self._start_time = flags
+        return OK
 
-    @staticmethod
-    def _fmu_state_to_bytes(state: Dict[str, Any]) -> bytes:
-        return pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL)
+    def _fmu_state_to_bytes(self, state: Dict[str, Any]) -> bytes:
+        return encode_state({"fmu": self.fmu_name, "state": state})
 
-    @staticmethod
-    def _fmu_state_from_bytes(state: bytes) -> Dict[str, Any]:
-        return pickle.loads(state)
-
-    # ------------------------------------------------------------------ model description
-    def to_xml(self, model_options: Dict[str, str] = dict()):
-        return complete_model_description(super().to_xml(model_options), self.block_class)
+    def _fmu_state_from_bytes(self, data: bytes) -> Dict[str, Any]:
+        try:
+            document = decode_state(data)
+        except StateFormatError as exc:
+            raise StateFormatError(f"{self._where()}: {exc}") from None
+        if not isinstance(document, dict) or document.get("fmu") != self.fmu_name:
+            name = document.get("fmu") if isinstance(document, dict) else None
+            raise StateFormatError(f"{self._where()}: refusing to restore a state of FMU {name!r}; "
+                                   f"this is {self.fmu_name!r}")
+        return document["state"]

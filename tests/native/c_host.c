@@ -5,9 +5,10 @@
  * communication step from stdin, steps, and prints the outputs of every communication point.
  *
  * usage: c_host UNZIP_DIR MODEL_IDENTIFIER GUID STEP N_STEPS INPUT_VR OUTPUT_VRS [VR=VALUE ...]
- *   OUTPUT_VRS  comma-separated value references of Real outputs, e.g. "5,6,7"
+ *   INPUT_VR    value reference of the Real input read from stdin, or "-" for none
+ *   OUTPUT_VRS  comma-separated value references of Real outputs, e.g. "5,6,7", or "-" for none
  *   VR=VALUE    Real parameter values set in initialization mode
- * stdin:  N_STEPS + 1 input values (one per communication point t_k = k STEP, k = 0..N_STEPS)
+ * stdin:  (with an input) N_STEPS + 1 input values (one per communication point t_k = k STEP, k = 0..N_STEPS)
  * stdout: one line per communication point: "t y_1 y_2 ..." with %.17g (exact round trip)
  * Exit code 0 on success; an FMI error is reported on stderr with exit code 2.
  *
@@ -54,11 +55,12 @@ int main(int argc, char **argv) {
     const char *unzip_dir = argv[1], *model_identifier = argv[2], *guid = argv[3];
     double step = strtod(argv[4], NULL);
     long n_steps = strtol(argv[5], NULL, 10);
-    fmi2ValueReference input_vr = (fmi2ValueReference)strtoul(argv[6], NULL, 10);
+    int has_input = strcmp(argv[6], "-") != 0;
+    fmi2ValueReference input_vr = has_input ? (fmi2ValueReference)strtoul(argv[6], NULL, 10) : 0;
     fmi2ValueReference output_vrs[MAX_OUTPUTS];
     size_t n_outputs = 0;
     char *list = strdup(argv[7]);
-    for (char *token = strtok(list, ","); token && n_outputs < MAX_OUTPUTS; token = strtok(NULL, ","))
+    for (char *token = strcmp(list, "-") ? strtok(list, ",") : NULL; token && n_outputs < MAX_OUTPUTS; token = strtok(NULL, ","))
         output_vrs[n_outputs++] = (fmi2ValueReference)strtoul(token, NULL, 10);
     free(list);
 
@@ -100,9 +102,11 @@ int main(int argc, char **argv) {
     fmi2Real outputs[MAX_OUTPUTS];
     for (long k = 0; k <= n_steps; k++) {
         double t = k * step, u;
-        if (scanf("%lf", &u) != 1) { fprintf(stderr, "c_host: expected %ld input values\n", n_steps + 1); return 1; }
-        CHECK(set_real(fmu, &input_vr, 1, &u), "fmi2SetReal (input)");
-        CHECK(get_real(fmu, output_vrs, n_outputs, outputs), "fmi2GetReal");
+        if (has_input) {
+            if (scanf("%lf", &u) != 1) { fprintf(stderr, "c_host: expected %ld input values\n", n_steps + 1); return 1; }
+            CHECK(set_real(fmu, &input_vr, 1, &u), "fmi2SetReal (input)");
+        }
+        if (n_outputs) CHECK(get_real(fmu, output_vrs, n_outputs, outputs), "fmi2GetReal");
         printf("%.17g", t);
         for (size_t i = 0; i < n_outputs; i++) printf(" %.17g", outputs[i]);
         printf("\n");
