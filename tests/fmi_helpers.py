@@ -75,3 +75,20 @@ def open_fmu(path: Path, instance_name: str = "instance", unzip_dir: str | None 
             handle.close()
         except Exception:
             pass
+
+
+def bundled_module(path: Path, module: str):
+    """The module ``module`` (e.g. ``ftc_fmu.controllers.pid``) as FMU ``path`` runs it in this process.
+
+    Our Python FMUs import their own copy of ``ftc_fmu`` under a private package name; a test that
+    patches a block inside an FMU patches that copy. The FMU must have been instantiated once.
+    """
+    import importlib
+    import sys
+
+    from ftc_fmu.fmi.bundle import code_identity
+
+    identity = code_identity(Path(path))
+    if identity is None or identity["package"] not in sys.modules:
+        raise LookupError(f"{path}: not instantiated in this process")
+    return importlib.import_module(f"{identity['package']}.{module}")

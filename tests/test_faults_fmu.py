@@ -159,27 +159,36 @@ def test_invalid_parameters_are_refused_at_set_time_with_a_logged_error(fmu, nam
         variable = next(iter(values))
         before = handle.fmu.getString([handle.vr[variable]]) if handle.types[variable] == "String" else \
             handle.fmu.getReal([handle.vr[variable]])
-        handle.set(**values)
+        with pytest.raises(FMICallException, match="status 3"):  # fmi2Error from the setter
+            handle.set(**values)
         assert any(logged in line for line in handle.log), handle.log
         after = handle.fmu.getString([handle.vr[variable]]) if handle.types[variable] == "String" else \
             handle.fmu.getReal([handle.vr[variable]])
-        assert after == before  # the old value stays
+        assert after == before  # the old value stays, and the instance goes on with it
         handle.fmu.exitInitializationMode()
-        with pytest.raises(FMICallException, match="discard"):
-            handle.fmu.doStep(0.0, 1e-3)
+        handle.fmu.doStep(0.0, 1e-3)
 
 
-def test_invalid_relation_is_logged_at_initialization_and_the_fmu_refuses_to_step(fmu):
+def _initialize_refused(handle, **values) -> None:
+    """Set ``values`` in initialization mode; fmi2ExitInitializationMode must return fmi2Error."""
+    handle.fmu.setupExperiment(startTime=0.0)
+    handle.fmu.enterInitializationMode()
+    handle.set(**values)
+    with pytest.raises(FMICallException, match="fmi2ExitInitializationMode failed with status 3"):
+        handle.fmu.exitInitializationMode()
+
+
+def test_invalid_relation_is_an_error_at_initialization_and_the_fmu_refuses_to_step(fmu):
     with open_fmu(fmu("actuator_fault_1")) as handle:
-        handle.initialize(effect_1="dead_zone", b_l_1=0.0, b_r_1=0.0)
+        _initialize_refused(handle, effect_1="dead_zone", b_l_1=0.0, b_r_1=0.0)
         assert any("ActuatorFault1: channel 1: dead zone b_l_1 = 0 must be below b_r_1 = 0" in line
                    for line in handle.log), handle.log
-        with pytest.raises(FMICallException, match="discard"):
+        with pytest.raises(FMICallException, match="status 3"):
             handle.fmu.doStep(0.0, 1e-3)
     with open_fmu(fmu("actuator_fault_1")) as handle:
-        handle.initialize(effect_1="loe", rho_profile_1="sine", rho_offset_1=0.5, rho_amplitude_1=0.6)
+        _initialize_refused(handle, effect_1="loe", rho_profile_1="sine", rho_offset_1=0.5, rho_amplitude_1=0.6)
         assert any("takes values in [-0.1, 1.1], outside the allowed [0, 1]" in line for line in handle.log)
-        with pytest.raises(FMICallException, match="discard"):
+        with pytest.raises(FMICallException, match="status 3"):
             handle.fmu.doStep(0.0, 1e-3)
     with open_fmu(fmu("actuator_fault_1")) as handle:  # canonical effect names are stored
         handle.initialize(effect_1="bias+loe")

@@ -17,7 +17,7 @@ from ftc_fmu.fmi.build import available_scripts, load_slave_class
 from ftc_fmu.plants.mass_spring_damper import MassSpringDamper, analytic_response
 from ftc_fmu.sources.signal import SignalSource
 
-from .fmi_helpers import open_fmu
+from .fmi_helpers import bundled_module, open_fmu
 
 ALL_FMUS = sorted(available_scripts())
 
@@ -196,7 +196,7 @@ def test_two_fmus_and_two_instances_of_one_fmu_side_by_side(fmu):
 
 
 def test_many_instances_of_one_fmu_in_one_process(fmu):
-    """Regression: pythonfmu 0.7 drops a reference to the slave module's globals per instance."""
+    """Regression (pythonfmu 0.7 dropped a reference to the slave module's globals per instance)."""
     unzip = fmpy.extract(str(fmu("signal_source")))
     for i in range(60):
         with open_fmu(fmu("signal_source"), f"i{i}", unzip_dir=unzip) as handle:
@@ -205,72 +205,87 @@ def test_many_instances_of_one_fmu_in_one_process(fmu):
             assert handle.get("y") == [float(i)]
 
 
-def test_out_of_range_parameter_through_fmi_is_refused_and_logged(fmu):
-    """The value is refused at set time with a logged error, and the FMU then refuses to step."""
+def test_out_of_range_parameter_through_fmi_is_an_error_at_set_time(fmu):
+    """fmi2SetReal returns fmi2Error with a logged message naming variable, value and range; the
+    old value stays and the instance goes on consistently."""
     with open_fmu(fmu("mass_spring_damper")) as handle:
         handle.fmu.setupExperiment(startTime=0.0)
         handle.fmu.enterInitializationMode()
-        handle.set(m=-1.0)
+        with pytest.raises(FMICallException, match="fmi2SetReal failed with status 3"):
+            handle.set(m=-1.0)
         assert any("parameter MassSpringDamper.m = -1.0 kg is not allowed: expected a finite float in "
                    "[1e-09, 1e+09] kg" in line for line in handle.log), handle.log
         handle.fmu.exitInitializationMode()
         assert handle.fmu.getReal([handle.vr["m"]]) == [1.0]  # the old value stays
-        with pytest.raises(FMICallException, match="discard"):
+        handle.fmu.doStep(0.0, 0.01)
+
+
+def test_a_refused_parameter_raises_in_fmpy_simulate_fmu_with_the_message_logged(fmu, capsys):
+    with pytest.raises(FMICallException, match="fmi2SetReal failed with status 3"):
+        fmpy.simulate_fmu(str(fmu("mass_spring_damper")), start_values={"k": -1.0}, output_interval=1e-3)
+    printed = capsys.readouterr().out  # FMPy's default logger prints the FMU's messages
+    assert "parameter MassSpringDamper.k = -1.0 N/m is not allowed: expected a finite float in [0, 1e+12] N/m" \
+        in printed
+
+
+def test_a_refused_parameter_relation_is_an_error_from_exit_initialization_mode(fmu):
+    with open_fmu(fmu("pid_controller")) as handle:
+        handle.fmu.setupExperiment(startTime=0.0)
+        handle.fmu.enterInitializationMode()
+        handle.set(u_min=2.0, u_max=1.0)  # each value is in range; together they are not
+        with pytest.raises(FMICallException, match="fmi2ExitInitializationMode failed with status 3"):
+            handle.fmu.exitInitializationMode()
+        assert any("u_min = 2 must be below u_max = 1" in line for line in handle.log), handle.log
+        with pytest.raises(FMICallException, match="status 3"):
             handle.fmu.doStep(0.0, 0.01)
 
 
-def test_non_finite_input_through_fmi_is_refused_and_logged(fmu):
+def test_non_finite_input_through_fmi_is_an_error_at_set_time(fmu):
     with open_fmu(fmu("pid_controller")) as handle:
         handle.initialize()
-        handle.set(y=float("nan"))
+        with pytest.raises(FMICallException, match="fmi2SetReal failed with status 3"):
+            handle.set(y=float("nan"))
         assert any("input PID.y = nan is not allowed: expected a finite number" in line for line in handle.log)
-        with pytest.raises(FMICallException, match="discard"):
-            handle.fmu.doStep(0.0, 0.01)
-        assert "refusing doStep at t = 0 s" in handle.log[-1]
+        handle.fmu.doStep(0.0, 0.01)  # the old value stayed: the instance goes on
 
 
-def test_failing_output_evaluation_reads_as_nan(fmu, monkeypatch):
+def test_failing_output_evaluation_is_an_error_from_get_real(fmu):
     def broken(self):
         raise ValueError("sqrt of a negative number")
 
-    with open_fmu(fmu("pid_controller")) as handle:
+    path = fmu("pid_controller")
+    with open_fmu(path) as handle:
         handle.initialize()
-        monkeypatch.setattr(PID, "update_outputs", broken)
-        handle.set(r=1.0)
-        assert np.isnan(handle.get("u")[0])
+        pid = bundled_module(path, "ftc_fmu.controllers.pid").PID
+        original = pid.update_outputs
+        pid.update_outputs = broken
+        try:
+            handle.set(r=1.0)
+            with pytest.raises(FMICallException, match="fmi2GetReal failed with status 3"):
+                handle.get("u")
+        finally:
+            pid.update_outputs = original
         assert any("failed evaluating outputs" in line and "ValueError" in line for line in handle.log)
 
 
-def test_exception_inside_a_block_becomes_a_logged_fmi_error(fmu, monkeypatch):
+def test_exception_inside_a_block_becomes_a_logged_fmi_error(fmu):
     def broken(self, t, h):
         raise ZeroDivisionError("division by zero in the model")
 
-    with open_fmu(fmu("pid_controller"), "ctrl") as handle:
+    path = fmu("pid_controller")
+    with open_fmu(path, "ctrl") as handle:
         handle.initialize()
         handle.fmu.doStep(0.0, 0.1)
-        monkeypatch.setattr(PID, "advance", broken)
-        with pytest.raises(FMICallException):
-            handle.fmu.doStep(0.1, 0.1)
+        pid = bundled_module(path, "ftc_fmu.controllers.pid").PID
+        original = pid.advance
+        pid.advance = broken
+        try:
+            with pytest.raises(FMICallException, match="status 3"):
+                handle.fmu.doStep(0.1, 0.1)
+            with pytest.raises(FMICallException, match="status 3"):  # no further steps after the error
+                handle.fmu.doStep(0.2, 0.1)
+        finally:
+            pid.advance = original
     message = [line for line in handle.log if "ZeroDivisionError" in line]
     assert message and "PID (instance 'ctrl')" in message[0] and "t = 0.1 s" in message[0]
-
-
-def test_instances_after_the_slave_class_was_made_elsewhere_in_the_process(fmu):
-    """Regression: the slave class already exists (made by load_slave_class) when pythonfmu first
-    imports the script; the script's globals must still be pinned before each instantiation."""
-    code = (
-        "import sys; sys.path.insert(0, {root!r})\n"
-        "import ftc_fmu\n"
-        "from ftc_fmu.fmi.build import load_slave_class\n"
-        "from tests.fmi_helpers import open_fmu\n"
-        "load_slave_class('signal_source')\n"
-        "for i in range(5):\n"
-        "    with open_fmu({path!r}, f'i{{i}}') as handle:\n"
-        "        handle.initialize(shape='ramp', slope=float(i))\n"
-        "        handle.fmu.doStep(0.0, 1.0)\n"
-        "        assert handle.get('y') == [float(i)]\n"
-        "    load_slave_class('signal_source')\n"
-        "print('ok')\n"
-    ).format(root=str(Path(__file__).resolve().parents[1]), path=str(fmu("signal_source")))
-    completed = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
-    assert completed.returncode == 0 and completed.stdout.strip() == "ok", completed.stdout + completed.stderr
+    assert "refusing doStep at t = 0.2 s after an earlier error" in handle.log[-1]

@@ -14,11 +14,11 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from ftc_fmu.controllers.pid import PID
 from ftc_fmu.core import Parameter, ParameterError
 from orchestrator import Result, ScenarioError, SimulationError, System, parse_scenario, run_scenario
 from orchestrator.component import remove_extracted
 
+from .fmi_helpers import bundled_module, open_fmu
 from .native_fmu import build_native_lag
 from .test_scenario_errors import GOOD
 
@@ -41,24 +41,30 @@ def test_do_step_failure_statuses_stop_the_run_and_keep_the_data(native_lag, tmp
     assert len(Result.from_csv(tmp_path / "results.csv").time) == 26
 
 
-def test_a_python_exception_inside_an_fmu_stops_the_run_with_the_block_message(monkeypatch, tmp_path):
-    original = PID.advance
+def test_a_python_exception_inside_an_fmu_stops_the_run_with_the_block_message(fmu, tmp_path):
+    path = fmu("pid_controller")
+    with open_fmu(path):  # imports the FMU's own copy of ftc_fmu in this process
+        pid = bundled_module(path, "ftc_fmu.controllers.pid").PID
+    original = pid.advance
 
     def failing(self, t, h):
         if t >= 0.5:
             raise FloatingPointError("controller diverged")
         original(self, t, h)
 
-    monkeypatch.setattr(PID, "advance", failing)
-    system = System(stop=1.0, step=0.01)
-    system.add("ctrl", "pid_controller", start={"r": 1.0})
-    system.add("plant", "mass_spring_damper")
-    system.connect("plant.x", "ctrl.y")
-    system.connect("ctrl.u", "plant.f")
-    with pytest.raises(SimulationError) as info:
-        run_scenario(system, out=tmp_path)
+    pid.advance = failing  # the FMU runs its own code: patch that copy, not the host's PID
+    try:
+        system = System(stop=1.0, step=0.01)
+        system.add("ctrl", "pid_controller", start={"r": 1.0})
+        system.add("plant", "mass_spring_damper")
+        system.connect("plant.x", "ctrl.y")
+        system.connect("ctrl.u", "plant.f")
+        with pytest.raises(SimulationError) as info:
+            run_scenario(system, out=tmp_path)
+    finally:
+        pid.advance = original
     message = str(info.value)
-    assert "ctrl failed doStep(0.5, 0.01) at t = 0.5 s with status discard" in message
+    assert "ctrl failed doStep(0.5, 0.01) at t = 0.5 s with status error" in message
     assert "PID (instance 'ctrl') failed in doStep at t = 0.5 s" in message and "controller diverged" in message
     assert len(Result.from_csv(tmp_path / "results.csv").time) == 51
 

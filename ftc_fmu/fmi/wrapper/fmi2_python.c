@@ -369,11 +369,25 @@ static const char *category_of(fmi2Status status) {
     }
 }
 
+/* The message goes as the logger's format string with every '%' doubled: a host that formats it
+ * (as FMI specifies) prints the text exactly, and a host that takes it as plain text (many do)
+ * still gets the whole message. */
 static void log_to_host(const fmi2CallbackFunctions *callbacks, const char *instance, fmi2Status status,
                         const char *category, const char *message) {
-    if (callbacks && callbacks->logger)
-        callbacks->logger(callbacks->componentEnvironment, instance ? instance : "", status,
-                          category ? category : category_of(status), "%s", message);
+    if (!callbacks || !callbacks->logger) return;
+    size_t n = strlen(message), percents = 0;
+    for (size_t i = 0; i < n; i++) percents += message[i] == '%';
+    char *format = malloc(n + percents + 1);
+    if (!format) return;
+    char *out = format;
+    for (size_t i = 0; i < n; i++) {
+        *out++ = message[i];
+        if (message[i] == '%') *out++ = '%';
+    }
+    *out = '\0';
+    callbacks->logger(callbacks->componentEnvironment, instance ? instance : "", status,
+                      category ? category : category_of(status), format);
+    free(format);
 }
 
 static void log_message(Instance *c, fmi2Status status, const char *message) {
