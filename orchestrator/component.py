@@ -142,6 +142,24 @@ def _number(value: Any) -> Optional[float]:
         return None
 
 
+def code_copy(path: Path) -> Optional[Dict[str, Any]]:
+    """Which copy of its bundled code an ftc-fmu Python FMU will run in this process, or None.
+
+    ``hash``: the content hash of the code the FMU carries (its private package name is
+    ``_ftc_fmu_<hash>``); ``shared``: True when that code is already imported in this process
+    (by another component or an earlier run: provably the same files), False when this FMU
+    imports it first.
+    """
+    import sys
+
+    from ftc_fmu.fmi.bundle import code_identity
+
+    identity = code_identity(path)
+    if identity is None:
+        return None
+    return {"hash": identity["hash"], "shared": identity["package"] in sys.modules}
+
+
 class Component:
     """An instantiated FMU: FMPy's ``FMU2Slave`` plus raw batched calls and a captured log.
 
@@ -162,6 +180,8 @@ class Component:
         self.description = description
         self.variables = description.variables
         self.log: List[Tuple[int, str]] = []
+        #: for our Python FMUs: which copy of the bundled code this instance runs (see code_copy)
+        self.code = code_copy(description.path)
         self._callbacks = fmi2CallbackFunctions()
         self._callbacks.logger = fmi2CallbackLoggerTYPE(self._on_log)
         self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
@@ -228,7 +248,9 @@ class Component:
                    source: Optional[str] = None) -> None:
         """setupExperiment, enterInitializationMode, set ``values``, exitInitializationMode.
 
-        Raises :class:`ScenarioError` if the FMU refuses a value (status or logged error).
+        Raises :class:`ScenarioError` if the FMU refuses a value (an fmi2Error from the setter, or
+        a logged error) or the initialization (e.g. a refused relation between parameters), with
+        the FMU's own message.
         """
         from fmpy.fmi1 import FMICallException
 
@@ -240,15 +262,19 @@ class Component:
                 try:
                     self.set_value(name, value)
                 except FMICallException:
-                    raise ScenarioError(f"{self.name}.{name} = {value!r} was refused by the FMU: "
-                                        f"{self.last_messages(1)}", source, f"components.{self.name}") from None
+                    errors = self.errors_since(mark)
+                    reason = errors[-1] if errors else self.last_messages(1)
+                    raise ScenarioError(f"{self.name}.{name} = {value!r} was refused by the FMU: {reason}",
+                                        source, f"components.{self.name}") from None
                 errors = self.errors_since(mark)
                 if errors:
                     raise ScenarioError(f"{self.name}.{name} = {value!r} was refused by the FMU: {errors[-1]}",
                                         source, f"components.{self.name}")
             self.fmu.exitInitializationMode()
         except FMICallException as exc:
-            raise ScenarioError(f"{self.name} failed to initialize ({exc}): {self.last_messages()}", source,
+            errors = self.errors_since(mark)
+            reason = errors[-1] if errors else f"{exc}: {self.last_messages()}"
+            raise ScenarioError(f"{self.name} failed to initialize: {reason}", source,
                                 f"components.{self.name}") from None
         errors = self.errors_since(mark)
         if errors:

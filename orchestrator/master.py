@@ -347,6 +347,7 @@ class Master:
             "algebraic_loop": ("solved by fixed-point iteration: " + self.loop_description) if loop_mode else "none",
             "loop_iterations_max": max(self.loop_iterations) if self.loop_iterations else 0,
             "source": system.source,
+            "fmu_code": {name: c.code for name, c in self.components.items() if c.code is not None},
         })
         if stop_reason != "completed":
             raise SimulationError(message, failed_component, t, result)
