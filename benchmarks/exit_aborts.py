@@ -1,0 +1,106 @@
+"""Count processes that abort at exit after using our Python FMUs.
+
+Runs ``ftc-fmu run scenarios/demo.toml`` and ``ftc-fmu run demo.ssp`` (the same scenario exported
+with ``ftc-fmu export-ssp``) N times each, in fresh processes, and counts exit codes: an abort at
+exit (SIGABRT, "corrupted double-linked list", "free(): corrupted unsorted chunks") shows as a
+negative exit code. With ``--c-host`` it also runs the C host of ``tests/native/c_host.c`` on
+every FMU N times.
+
+    python benchmarks/exit_aborts.py [--runs 200] [--workers 2] [--c-host]
+
+pythonfmu 0.7's binary aborted in 13 of the 34 FMUs in the C host every time, and occasionally in
+Python hosts; the counts printed here are the regression measure (all must be 0).
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import os
+import subprocess
+import sys
+import tempfile
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+from typing import Dict, List
+
+ROOT = Path(__file__).resolve().parents[1]
+DEMO = ROOT / "scenarios" / "demo.toml"
+
+
+def _run(command: List[str], cwd: Path, stdin: str = "") -> int:
+    completed = subprocess.run(command, cwd=cwd, input=stdin, capture_output=True, text=True, timeout=600)
+    return completed.returncode
+
+
+def count_exit_codes(command: List[str], runs: int, workers: int, cwd: Path) -> Dict[int, int]:
+    """Exit code -> number of runs, over ``runs`` fresh processes of ``command``."""
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        codes = list(pool.map(lambda _: _run(command, cwd), range(runs)))
+    return dict(collections.Counter(codes))
+
+
+def c_host_counts(runs: int, workers: int, folder: Path) -> Dict[int, int]:
+    """Exit codes of the C host over ``runs`` runs of every FMU (plain environment)."""
+    import fmpy
+
+    from ftc_fmu.fmi.build import ensure_built
+
+    headers = Path(fmpy.__file__).resolve().parent / "c-code"
+    host = folder / "c_host"
+    subprocess.run(["gcc", "-O2", f"-I{headers}", str(ROOT / "tests" / "native" / "c_host.c"), "-o", str(host),
+                    "-ldl"], check=True)
+    env = {k: v for k, v in os.environ.items() if k not in ("LD_PRELOAD", "PYTHONPATH", "VIRTUAL_ENV")}
+    jobs = []
+    for path in ensure_built():
+        description = fmpy.read_model_description(str(path))
+        unzip = fmpy.extract(str(path), unzipdir=str(folder / path.stem))
+        inputs = [v for v in description.modelVariables if v.causality == "input" and v.type == "Real"]
+        outputs = [v for v in description.modelVariables if v.causality == "output" and v.type == "Real"][:3]
+        command = [str(host), unzip, description.coSimulation.modelIdentifier, description.guid, "0.001", "20",
+                   str(inputs[0].valueReference) if inputs else "-",
+                   ",".join(str(v.valueReference) for v in outputs) or "-"]
+        jobs += [command] * runs
+
+    def one(command: List[str]) -> int:
+        return subprocess.run(command, input="0.5\n" * 21, capture_output=True, text=True, env=env,
+                              timeout=600).returncode
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        return dict(collections.Counter(pool.map(one, jobs)))
+
+
+def main(argv: List[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, default=200, help="runs of each command (default 200)")
+    parser.add_argument("--workers", type=int, default=2, help="processes at a time (default 2)")
+    parser.add_argument("--c-host", action="store_true", help="also run the C host on every FMU --runs times")
+    args = parser.parse_args(argv)
+    from ftc_fmu.fmi.build import ensure_built
+
+    ensure_built()
+    aborts = 0
+    with tempfile.TemporaryDirectory(prefix="ftc_fmu_exit_aborts_") as temp:
+        folder = Path(temp)
+        ssp = folder / "demo.ssp"
+        cli = [sys.executable, "-m", "ftc_fmu.cli"]
+        subprocess.run([*cli, "export-ssp", str(DEMO), str(ssp)], check=True, capture_output=True)
+        commands = {
+            "ftc-fmu run scenarios/demo.toml": [*cli, "run", str(DEMO), "--out", str(folder / "toml"), "--no-plots"],
+            "ftc-fmu run demo.ssp": [*cli, "run", str(ssp), "--out", str(folder / "ssp"), "--no-plots"],
+        }
+        for label, command in commands.items():
+            counts = count_exit_codes(command, args.runs, args.workers, ROOT)
+            bad = sum(n for code, n in counts.items() if code != 0)
+            aborts += bad
+            print(f"{label}: {args.runs} runs, exit codes {counts}, aborts/failures {bad}")
+        if args.c_host:
+            counts = c_host_counts(args.runs, args.workers, folder)
+            bad = sum(n for code, n in counts.items() if code != 0)
+            aborts += bad
+            print(f"C host, every FMU x {args.runs}: exit codes {counts}, aborts/failures {bad}")
+    print(f"total aborts/failures: {aborts}")
+    return 1 if aborts else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
