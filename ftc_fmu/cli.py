@@ -16,12 +16,20 @@ from .core.errors import FtcFmuError
 
 def _cmd_list(args: argparse.Namespace) -> int:
     from .fmi.build import available_scripts, describe
+    from .fmi.bundle import FmuScriptError
 
     names = available_scripts()
     width = max(len(n) for n in names)
+    broken = 0
     for name in names:
-        print(f"{name:<{width}}  {describe(name)}")
-    return 0
+        try:
+            text = describe(name)
+        except FmuScriptError as exc:  # one broken script does not hide the others
+            print(f"ftc-fmu list: error: {exc}", file=sys.stderr)
+            broken += 1
+            continue
+        print(f"{name:<{width}}  {text}")
+    return 1 if broken else 0
 
 
 def _cmd_info(args: argparse.Namespace) -> int:
@@ -49,11 +57,20 @@ def _cmd_info(args: argparse.Namespace) -> int:
     return 0
 
 
-def _cmd_build(args: argparse.Namespace) -> int:
-    from .fmi.build import ensure_built
+def _is_script(text: str) -> bool:
+    return text.endswith(".py") or "/" in text or "\\" in text
 
-    for path in ensure_built(args.names or None, args.out, force=args.force):
-        print(path)
+
+def _cmd_build(args: argparse.Namespace) -> int:
+    from .fmi.build import build_script, ensure_built
+
+    scripts = [n for n in args.names if _is_script(n)]
+    names = [n for n in args.names if not _is_script(n)]
+    if names or not scripts:
+        for path in ensure_built(names or None, args.out, force=args.force):
+            print(path)
+    for script in scripts:
+        print(build_script(Path(script), args.out))
     return 0
 
 
@@ -62,7 +79,10 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     from .fmi.validation import validate
 
     if args.fmus:
-        paths = [Path(p) if p.endswith(".fmu") else ensure_built([p])[0] for p in args.fmus]
+        from .fmi.build import build_script
+
+        paths = [Path(p) if p.endswith(".fmu") else build_script(Path(p), args.out) if _is_script(p)
+                 else ensure_built([p])[0] for p in args.fmus]
     else:
         paths = ensure_built()
     failures = 0
@@ -86,13 +106,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(handler=_cmd_info)
 
     p = sub.add_parser("build", help="build FMUs into the build folder")
-    p.add_argument("names", nargs="*", help="FMU names (default: all)")
-    p.add_argument("--out", type=Path, default=None, help="output folder (default: build/fmus)")
+    p.add_argument("names", nargs="*", help="FMU names (default: all) or paths of your own slave scripts (.py)")
+    p.add_argument("--out", type=Path, default=None,
+                   help="output folder (default: build/fmus; for a script path: the script's folder)")
     p.add_argument("--force", action="store_true", help="rebuild even if up to date")
     p.set_defaults(handler=_cmd_build)
 
     p = sub.add_parser("validate", help="validate FMUs with FMPy and simulate their default experiment")
-    p.add_argument("fmus", nargs="*", help=".fmu files or FMU names (default: build and validate all)")
+    p.add_argument("fmus", nargs="*", help=".fmu files, FMU names or slave scripts (default: build and validate all)")
+    p.add_argument("--out", type=Path, default=None, help="where a slave script's FMU is built (default: its folder)")
     p.add_argument("--no-simulate", action="store_true", help="only run FMPy's validator")
     p.set_defaults(handler=_cmd_validate)
 
