@@ -1,0 +1,121 @@
+"""FMU states in a data-only format (never pickle) and reproducible FMU builds."""
+
+from __future__ import annotations
+
+import os
+import pickle
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy.fmi1 import FMICallException
+from fmpy.validation import validate_fmu
+
+from ftc_fmu.fmi.build import available_scripts, build_fmu
+from ftc_fmu.fmi.state_codec import MAGIC, StateFormatError, decode_state, encode_state
+
+from .fmi_helpers import open_fmu
+
+
+class _CreatesAFile:
+    """Unpickling this runs ``open(path, 'w')``: what a malicious state file would do."""
+
+    def __init__(self, path: str) -> None:
+        self.path = path
+
+    def __reduce__(self):
+        return (open, (self.path, "w"))
+
+
+def test_a_pickle_payload_is_refused_by_deserialize_and_never_executed(fmu, tmp_path):
+    target = tmp_path / "created_by_pickle"
+    payload = pickle.dumps({"block": _CreatesAFile(str(target))})
+    with open_fmu(fmu("pid_controller")) as handle:
+        handle.initialize()
+        with pytest.raises(FMICallException, match="fmi2DeSerializeFMUstate failed with status 3"):
+            handle.fmu.deSerializeFMUstate(payload)
+        handle.fmu.doStep(0.0, 0.01)  # the instance is untouched
+    assert not target.exists()
+    message = [line for line in handle.log if "fmi2DeSerializeFMUstate failed" in line]
+    assert message and "pickle data is never loaded" in message[0], handle.log
+
+
+def test_the_codec_refuses_foreign_classes_and_tags(tmp_path):
+    with pytest.raises(StateFormatError, match="cannot store a value of type"):
+        encode_state({"f": _CreatesAFile("x")})
+    header = MAGIC + b"1\n"
+    for body, match in [(b'{"$object": ["os", "system", {"$dict": []}]}', "not code of this FMU"),
+                        (b'{"$object": ["ftc_fmu.core.block", "Block.__init__.__globals__", {"$dict": []}]}',
+                         "not a class of this FMU"),
+                        (b'{"$ndarray": ["|O", [1], "AAAAAAAAAAA="]}', "not a numeric dtype"),
+                        (b'{"$generator": ["RandomState", {}]}', "unknown bit generator"),
+                        (b'{"$eval": "1"}', "unknown tag"), (b"not json", "invalid JSON")]:
+        with pytest.raises(StateFormatError, match=match):
+            decode_state(header + body)
+    with pytest.raises(StateFormatError, match="format version"):
+        decode_state(MAGIC + b"2\n{}")
+
+
+def test_the_codec_round_trips_the_data_of_block_states():
+    rng = np.random.default_rng(7)
+    rng.normal(size=3)
+    state = {"a": np.arange(6.0).reshape(2, 3), "n": np.int64(3), "f": np.float64(0.5), "t": (1, "x", None),
+             "nan": float("nan"), "big": 2**100, 3: [True, {1.5: "k"}], "s": {1, 2}, "rng": rng}
+    restored = decode_state(encode_state(state))
+    assert np.array_equal(restored["a"], state["a"]) and restored["a"].dtype == state["a"].dtype
+    assert restored["n"] == 3 and restored["n"].dtype == np.int64 and restored["t"] == (1, "x", None)
+    assert np.isnan(restored["nan"]) and restored["big"] == 2**100 and restored[3] == [True, {1.5: "k"}]
+    assert restored["s"] == {1, 2}
+    assert np.array_equal(restored["rng"].normal(size=5), rng.normal(size=5))
+
+
+def test_every_fmu_serializes_and_restores_its_state_bit_for_bit(built_fmus):
+    h = 1e-3
+    for name, path in sorted(built_fmus.items()):
+        with open_fmu(path) as handle:
+            handle.initialize()
+            outputs = [v.name for v in handle.description.modelVariables
+                       if v.causality == "output" and v.type == "Real"]
+            for k in range(5):
+                handle.fmu.doStep(k * h, h)
+            state = handle.fmu.getFMUstate()
+            data = handle.fmu.serializeFMUstate(state)
+            assert bytes(data).startswith(MAGIC), name
+
+            def run():
+                trace = []
+                for k in range(5, 10):
+                    handle.fmu.doStep(k * h, h)
+                    trace.append(handle.get(*outputs))
+                return trace
+
+            first = run()
+            restored = handle.fmu.deSerializeFMUstate(data)
+            handle.fmu.setFMUstate(restored)
+            second = run()
+            handle.fmu.freeFMUstate(restored)
+            handle.fmu.freeFMUstate(state)
+        assert np.array_equal(np.array(first), np.array(second), equal_nan=True), name
+
+
+@pytest.mark.parametrize("name", ["mass_spring_damper", "actuator_fault_2", "halfcar_ftc_controller"])
+def test_two_builds_are_byte_identical_and_validate(name, tmp_path, monkeypatch):
+    paths = []
+    for i in (1, 2):
+        monkeypatch.setenv("FTC_FMU_BUILD_DIR", str(tmp_path / f"cache{i}"))  # the binary is compiled twice
+        paths.append(build_fmu(name, tmp_path / f"build{i}"))
+    first, second = (p.read_bytes() for p in paths)
+    assert first == second
+    with zipfile.ZipFile(paths[0]) as archive:
+        names = archive.namelist()
+        assert names == sorted(names)
+        assert {info.date_time for info in archive.infolist()} == {(1980, 1, 1, 0, 0, 0)}
+        description = archive.read("modelDescription.xml").decode()
+    assert "generationDateAndTime" not in description and "<BaseUnit" in description
+    assert validate_fmu(str(paths[0])) == []
+    completed = subprocess.run([sys.executable, "-m", "fmpy.cli", "validate", str(paths[0])], capture_output=True,
+                               text=True)
+    assert completed.returncode == 0, completed.stdout + completed.stderr
