@@ -295,9 +295,8 @@ class Component:
         except Exception:
             pass
         try:
-            # FMPy's freeInstance also unloads the library. Keep it so: a pythonfmu library still
-            # loaded when the interpreter exits runs its native teardown during Python's own
-            # finalization, which intermittently corrupts the heap ("corrupted double-linked list").
+            # FMPy's freeInstance also unloads the library (harmless for our own fmi2_python binary,
+            # which has no teardown; pythonfmu's corrupted the heap at exit when left loaded).
             self.fmu.freeInstance()
         except Exception:
             pass
