@@ -348,6 +348,7 @@ class Master:
             "loop_iterations_max": max(self.loop_iterations) if self.loop_iterations else 0,
             "source": system.source,
             "backend": system.backend,
+            "fmu_code": {name: c.code for name, c in self.components.items() if c.code is not None},
         })
         if stop_reason != "completed":
             raise SimulationError(message, failed_component, t, result)

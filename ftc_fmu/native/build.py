@@ -16,11 +16,9 @@ import shutil
 import subprocess
 import sys
 import tempfile
-import zipfile
 from pathlib import Path
-from typing import Dict, List, Optional
-from xml.dom.minidom import parseString
-from xml.etree.ElementTree import Element, SubElement, tostring
+from typing import Dict, List, Optional, Tuple
+from xml.etree.ElementTree import Element, SubElement, fromstring
 
 from ..core.errors import FtcFmuError
 from .model import NativeModelError, generate_model
@@ -74,10 +72,12 @@ def _shared_suffix(platform: str) -> str:
 
 
 def _compile(compiler: str, sources_dir: Path, output: Path, extra: List[str]) -> None:
-    sources = [str(sources_dir / s) for s in ("model.c", *RUNTIME_SOURCES)]
-    command = [compiler, "-shared", *EXACT_FLAGS, "-fvisibility=hidden", f"-I{sources_dir}", *extra, *sources,
+    # relative file names, compiled in the sources folder: nothing of the build machine's paths
+    # ends up in the binary, so the same sources give the same bytes
+    sources = ["model.c", *RUNTIME_SOURCES]
+    command = [compiler, "-shared", *EXACT_FLAGS, "-fvisibility=hidden", "-I.", *extra, *sources,
                "-o", str(output), "-lm"]
-    completed = subprocess.run(command, capture_output=True, text=True)
+    completed = subprocess.run(command, capture_output=True, text=True, cwd=sources_dir)
     if completed.returncode != 0:
         raise NativeBuildError(f"compiling {output.name} failed ({' '.join(command)}):\n{completed.stderr.strip()}")
 
@@ -92,32 +92,30 @@ def native_model_description(python_description: Element) -> Element:
     files = SubElement(cosimulation, "SourceFiles")
     for name in ("model.c", *RUNTIME_SOURCES):
         SubElement(files, "File", name=name)
-    root.set("generationTool", "ftc-fmu (native)")
     return root
 
 
-def python_model_description(name: str) -> Element:
-    """The modelDescription of FMU ``name`` exactly as its Python FMU declares it."""
-    from ..fmi.build import build_options, load_slave_class
+def native_model_description_bytes(name: str) -> Tuple[bytes, str]:
+    """``(modelDescription.xml, GUID)`` of native FMU ``name``: the Python FMU's declarations."""
+    from ..fmi.build import load_slave_class
+    from ..fmi.model_description import model_description, signed_model_description
 
     slave_class = load_slave_class(name)
-    with tempfile.TemporaryDirectory(prefix="ftc_fmu_md_") as resources:
-        instance = slave_class(instance_name="dummyInstance", resources=resources)
-        return instance.to_xml(build_options(slave_class))
+    return signed_model_description(lambda guid: native_model_description(model_description(slave_class, guid)))
 
 
-def write_sources(name: str, folder: Path, description: Optional[Element] = None) -> Path:
+def write_sources(name: str, folder: Path, description: Optional[bytes] = None) -> Path:
     """Write the complete C sources of native FMU ``name`` into ``folder``; returns the folder.
 
-    ``description`` is the FMU's modelDescription (default: :func:`python_model_description`).
+    ``description`` is the FMU's modelDescription.xml (default: :func:`native_model_description_bytes`).
     """
     from ..fmi.build import load_slave_class
 
     block_class = load_slave_class(name).block_class
     if description is None:
-        description = python_model_description(name)
+        description, _ = native_model_description_bytes(name)
     try:
-        generated = generate_model(block_class, name, description)
+        generated = generate_model(block_class, name, fromstring(description))
     except NativeModelError as exc:
         raise NativeBuildError(str(exc)) from None
     folder.mkdir(parents=True, exist_ok=True)
@@ -134,49 +132,37 @@ def build_native_fmu(name: str, out_dir: Path) -> Path:
     """Build the native FMU ``name`` into ``out_dir/<name>.fmu`` and return its path.
 
     The binary for this platform is always built; ``binaries/win64`` too when the MinGW-w64
-    cross compiler (``x86_64-w64-mingw32-gcc``) is on ``PATH``.
+    cross compiler (``x86_64-w64-mingw32-gcc``) is on ``PATH``. The same sources give the same
+    bytes (reproducible).
 
     Raises
     ------
     NativeBuildError
         If the block has no kernels, a kernel cannot be traced, or there is no C compiler.
     """
+    from ..fmi.archive import write_archive
     from ..fmi.build import load_slave_class
-    from ..fmi.documentation import write_documentation
+    from ..fmi.documentation import write_documentation_files
 
     compiler = find_compiler()
     block_class = load_slave_class(name).block_class
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
+    description, _ = native_model_description_bytes(name)
+    files: Dict[str, bytes] = {"modelDescription.xml": description}
     with tempfile.TemporaryDirectory(prefix=f"ftc_fmu_native_{name}_") as temp:
-        temp_dir = Path(temp)
-        description = python_model_description(name)
-        sources = write_sources(name, temp_dir / "sources", description)
-        description = native_model_description(description)
-        binaries: Dict[str, Path] = {}
+        sources = write_sources(name, Path(temp) / "sources", description)
         platform = _platform_folder()
-        binary = temp_dir / "binaries" / platform / f"{name}{_shared_suffix(platform)}"
-        binary.parent.mkdir(parents=True)
+        binary = Path(temp) / f"{name}{_shared_suffix(platform)}"
         _compile(compiler, sources, binary, ["-fPIC"] if platform != "win64" else [])
-        binaries[platform] = binary
-        if platform != "win64" and shutil.which(MINGW_COMPILER):
-            windows = temp_dir / "binaries" / "win64" / f"{name}.dll"
-            windows.parent.mkdir(parents=True)
-            _compile(shutil.which(MINGW_COMPILER), sources, windows, ["-static-libgcc"])
-            binaries["win64"] = windows
-        documentation = temp_dir / "documentation"
-        write_documentation(documentation, block_class, name)
-        xml = parseString(tostring(description, "UTF-8")).toprettyxml(encoding="UTF-8")
-        staging = out_dir / f".{name}.fmu.part"
-        with zipfile.ZipFile(staging, "w", zipfile.ZIP_DEFLATED) as archive:
-            archive.writestr("modelDescription.xml", xml)
-            for platform_name, path in sorted(binaries.items()):
-                archive.write(path, f"binaries/{platform_name}/{path.name}")
-            for path in sorted(sources.iterdir()):
-                archive.write(path, f"sources/{path.name}")
-            for path in sorted(documentation.rglob("*")):
-                if path.is_file():
-                    archive.write(path, f"documentation/{path.relative_to(documentation)}")
-        target = out_dir / f"{name}.fmu"
-        os.replace(staging, target)
-    return target
+        files[f"binaries/{platform}/{binary.name}"] = binary.read_bytes()
+        mingw = shutil.which(MINGW_COMPILER)
+        if platform != "win64" and mingw:
+            windows = Path(temp) / f"{name}.dll"
+            _compile(mingw, sources, windows, ["-static-libgcc"])
+            files[f"binaries/win64/{windows.name}"] = windows.read_bytes()
+        for path in sorted(sources.iterdir()):
+            files[f"sources/{path.name}"] = path.read_bytes()
+    for relative, data in write_documentation_files(block_class, name).items():
+        files[f"documentation/{relative}"] = data
+    return write_archive(out_dir / f"{name}.fmu", files)
