@@ -13,6 +13,7 @@ Anything a kernel does that C could not repeat exactly (a Python ``if`` on a tra
 
 from __future__ import annotations
 
+import inspect
 import math
 import sys
 import traceback
@@ -602,17 +603,17 @@ class TraceNamespace:
             bound[name] = line
             return line
         try:
-            attribute = getattr(self._block_class, name)
+            attribute = inspect.getattr_static(self._block_class, name)
         except AttributeError:
             raise TraceError(f"{self._block_class.__name__} has no attribute {name!r} a kernel could read, "
                              f"at {_kernel_line()}") from None
-        if isinstance(attribute, types.FunctionType):
-            return types.MethodType(attribute, self)
         if isinstance(attribute, (staticmethod, classmethod)):
             return attribute.__get__(None, self._block_class)
+        if isinstance(attribute, types.FunctionType):
+            return types.MethodType(attribute, self)
         if isinstance(attribute, property):
             return attribute.fget(self)
-        return attribute
+        return getattr(self._block_class, name)
 
     def _first_position(self) -> int:
         body = self._tracer.root.body

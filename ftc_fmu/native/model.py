@@ -198,15 +198,15 @@ def _native_option_checks(block_class: type[KernelBlock], slots: Dict[str, Slot]
         slot = slots[name]
         codes = [float(slot.choices.index(a)) if slot.choices else float(a) for a in allowed]
         condition = " || ".join(f"inst->values[{slot.index}] == {c_double(c)}" for c in codes)
-        shown = (f"ftc_variables[{slot.index}].choices[(int)inst->values[{slot.index}]]" if slot.choices
-                 else c_string("this value"))
+        shown = (f"ftc_message_text(inst, ftc_variables[{slot.index}].choices[(int)inst->values[{slot.index}]]);"
+                 if slot.choices else f"ftc_message_repr(inst, inst->values[{slot.index}], {int(slot.integer)});")
         allowed_text = ", ".join(repr(a) for a in allowed)
         tail = (f" is not available in the native FMU ({reason}); allowed here: {allowed_text}. Use the Python "
                 f"FMU of {fmu_name} (ftc-fmu build --backend python {fmu_name}) for this option")
         lines += [f"    if (!({condition})) {{",
                   "        ftc_message_begin(inst);",
                   f"        ftc_message_text(inst, {c_string(name + ' = ')});",
-                  f"        ftc_message_text(inst, {shown});",
+                  f"        {shown}",
                   f"        ftc_message_text(inst, {c_string(tail)});",
                   "        return 1;",
                   "    }"]

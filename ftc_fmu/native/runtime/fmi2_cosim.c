@@ -28,11 +28,19 @@ typedef struct {
 } ftc_serial_header;
 
 /* ------------------------------------------------------------------------------ logging */
+/* The message goes as the logger's format string with every '%' doubled (a host that formats it
+   prints the text; the Python FMUs' binary does the same). */
 static void ftc_log(ftc_instance *inst, fmi2Status status, const char *category, const char *message)
 {
-    if (inst->functions != NULL && inst->functions->logger != NULL)
-        inst->functions->logger(inst->functions->componentEnvironment, inst->instance_name, status, category,
-                                message);
+    char escaped[2 * FTC_MESSAGE_SIZE + 1024];
+    size_t k = 0;
+    if (inst->functions == NULL || inst->functions->logger == NULL) return;
+    for (const char *c = message; *c && k + 2 < sizeof escaped; ++c) {
+        if (*c == '%') escaped[k++] = '%';
+        escaped[k++] = *c;
+    }
+    escaped[k] = '\0';
+    inst->functions->logger(inst->functions->componentEnvironment, inst->instance_name, status, category, escaped);
 }
 
 /* Python's repr() of the instance name, as the Python FMU writes it in its messages. */
@@ -43,36 +51,32 @@ static void ftc_instance_repr(const ftc_instance *inst, char *out, size_t size)
     snprintf(out, size, "%c%s%c", quote, name, quote);
 }
 
-/* Remember the first error since the last successful doStep (the next doStep reports it). */
+/* Remember an error that makes every later doStep fail (until a state is restored). */
 static void ftc_remember(ftc_instance *inst, const char *message)
 {
-    if (!inst->state.has_failure) {
-        snprintf(inst->state.failure, sizeof inst->state.failure, "%s", message);
-        inst->state.has_failure = 1;
-    } else {
-        snprintf(inst->state.failure, sizeof inst->state.failure, "%s", message);
-    }
+    snprintf(inst->state.failure, sizeof inst->state.failure, "%s", message);
+    inst->state.has_failure = 1;
 }
 
-/* "<Block> (instance '<name>') failed <action> at t = <t> s: <Error>: <detail>" */
+/* Logs "<Block> (instance '<name>') failed <action> at t = <t> s: <Error>: <detail>"; the text
+   stays in inst->message for a caller that remembers it. */
 static void ftc_report(ftc_instance *inst, const char *action, const char *error, const char *detail)
 {
-    char text[FTC_MESSAGE_SIZE + 512], name[300];
+    char text[2 * FTC_MESSAGE_SIZE + 512], name[300];
     ftc_instance_repr(inst, name, sizeof name);
     snprintf(text, sizeof text, "%s (instance %s) failed %s at t = %.9g s: %s: %s", FTC_BLOCK_NAME, name, action,
              inst->state.time, error, detail);
     ftc_log(inst, fmi2Error, "logStatusError", text);
-    ftc_remember(inst, text);
+    snprintf(inst->message, sizeof inst->message, "%s", text);
 }
 
-/* "<Block> (instance '<name>') refused <what>" */
+/* Logs "<Block> (instance '<name>') refused <what>". */
 static void ftc_refuse(ftc_instance *inst, const char *what)
 {
     char text[1024], name[300];
     ftc_instance_repr(inst, name, sizeof name);
     snprintf(text, sizeof text, "%s (instance %s) refused %s", FTC_BLOCK_NAME, name, what);
     ftc_log(inst, fmi2Error, "logStatusError", text);
-    ftc_remember(inst, text);
 }
 
 /* ------------------------------------------------------------------------------ the block */
@@ -89,7 +93,8 @@ static int ftc_reset_block(ftc_instance *inst, const char *action)
     inst->state.time = inst->state.start_time;
     ftc_message_begin(inst);
     if (ftc_model_init(inst)) {
-        ftc_report(inst, action, inst->failed_error, inst->message);
+        snprintf(detail, sizeof detail, "%s", inst->message);
+        ftc_report(inst, action, inst->failed_error, detail);
         return 1;
     }
     return 0;
@@ -111,11 +116,10 @@ static void ftc_new_block(ftc_instance *inst)
     if (ftc_model_check(inst) == 0) ftc_model_init(inst);   /* defaults pass their checks */
 }
 
-static int ftc_evaluate_outputs(ftc_instance *inst, const char *name)
+static int ftc_evaluate_outputs(ftc_instance *inst)
 {
-    char action[300];
+    const char *action = "evaluating outputs";
     if (!inst->state.outputs_stale) return 0;
-    snprintf(action, sizeof action, "evaluating outputs for '%s'", name);
     if (inst->state.needs_reset) {
         inst->state.time = inst->state.start_time;
         if (ftc_reset_block(inst, action)) return 1;
@@ -123,7 +127,9 @@ static int ftc_evaluate_outputs(ftc_instance *inst, const char *name)
     }
     ftc_message_begin(inst);
     if (ftc_model_outputs(inst)) {
-        ftc_report(inst, action, inst->failed_error, inst->message);
+        char detail[FTC_MESSAGE_SIZE];
+        snprintf(detail, sizeof detail, "%s", inst->message);
+        ftc_report(inst, action, inst->failed_error, detail);
         return 1;
     }
     inst->state.outputs_stale = 0;
@@ -214,8 +220,8 @@ static fmi2Status ftc_set_value(ftc_instance *inst, fmi2ValueReference vr, ftc_t
     const ftc_variable *v;
     double converted = value;
     if (vr >= FTC_N_VALUES || ftc_variables[vr].type != type || ftc_variables[vr].causality == FTC_OUTPUT) {
-        snprintf(what, sizeof what, "setting value reference %u: it is not a settable %s variable", (unsigned)vr,
-                 type_names[type]);
+        snprintf(what, sizeof what, "setting value reference %u: it is not a settable %s variable of this FMU",
+                 (unsigned)vr, type_names[type]);
         ftc_refuse(inst, what);
         return fmi2Error;
     }
@@ -247,23 +253,37 @@ static fmi2Status ftc_set_value(ftc_instance *inst, fmi2ValueReference vr, ftc_t
     return fmi2OK;
 }
 
-static fmi2Status ftc_get_value(ftc_instance *inst, fmi2ValueReference vr, ftc_type type, double *value)
+/* Reads vr[0..nvr) of one type into values (doubles); outputs are evaluated first if stale. */
+static fmi2Status ftc_get_values(ftc_instance *inst, const fmi2ValueReference vr[], size_t nvr, ftc_type type,
+                                 double *values)
 {
     static const char *const type_names[] = {"Real", "Integer", "Boolean", "String"};
-    if (vr >= FTC_N_VALUES || ftc_variables[vr].type != type) {
-        char what[200];
-        snprintf(what, sizeof what, "reading value reference %u: it is not a %s variable", (unsigned)vr,
-                 type_names[type]);
-        ftc_refuse(inst, what);
-        *value = type == FTC_REAL ? NAN : 0.0;
-        return fmi2Error;
+    fmi2Status status = fmi2OK;
+    int reads_output = 0;
+    for (size_t i = 0; i < nvr; ++i)
+        if (vr[i] < FTC_N_VALUES && ftc_variables[vr[i]].causality == FTC_OUTPUT) reads_output = 1;
+    if (reads_output && inst->state.outputs_stale && ftc_evaluate_outputs(inst)) status = fmi2Error;
+    {
+        char bad[600];
+        size_t length = 0;
+        bad[0] = '\0';
+        for (size_t i = 0; i < nvr; ++i) {
+            if (vr[i] >= FTC_N_VALUES || ftc_variables[vr[i]].type != type) {
+                int written = snprintf(bad + length, sizeof bad - length, "%s%u", length ? ", " : "", (unsigned)vr[i]);
+                if (written > 0 && length + (size_t)written < sizeof bad) length += (size_t)written;
+            }
+        }
+        if (length) {
+            char what[800];
+            snprintf(what, sizeof what, "reading value reference(s) %s: not %s variables of this FMU", bad,
+                     type_names[type]);
+            ftc_refuse(inst, what);
+            return fmi2Error;
+        }
     }
-    if (ftc_variables[vr].causality == FTC_OUTPUT && ftc_evaluate_outputs(inst, ftc_variables[vr].name)) {
-        *value = type == FTC_REAL ? NAN : inst->state.values[vr];
-        return fmi2OK;   /* the Python FMU reads NaN and reports the failure at the next doStep */
-    }
-    *value = inst->state.values[vr];
-    return fmi2OK;
+    for (size_t i = 0; i < nvr; ++i)
+        values[i] = (status == fmi2OK || type != FTC_REAL) ? inst->state.values[vr[i]] : NAN;
+    return status;
 }
 
 /* ------------------------------------------------------------------------------ FMI 2.0 */
@@ -337,11 +357,16 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component c)
 fmi2Status fmi2ExitInitializationMode(fmi2Component c)
 {
     ftc_instance *inst = (ftc_instance *)c;
-    int failed = ftc_reset_block(inst, "initializing");
     inst->state.needs_reset = 0;
-    inst->state.initialized = 1;
     inst->state.outputs_stale = 1;
-    return failed ? fmi2Error : fmi2OK;
+    if (ftc_reset_block(inst, "initializing")) {
+        ftc_remember(inst, inst->message);
+        return fmi2Error;
+    }
+    inst->state.initialized = 1;
+    inst->state.has_failure = 0;
+    inst->state.failure[0] = '\0';
+    return fmi2OK;
 }
 
 fmi2Status fmi2Terminate(fmi2Component c) { (void)c; return fmi2OK; }
@@ -356,13 +381,13 @@ fmi2Status fmi2Reset(fmi2Component c)
     fmi2Status NAME(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, FMI_TYPE value[])          \
     {                                                                                                      \
         ftc_instance *inst = (ftc_instance *)c;                                                            \
-        fmi2Status status = fmi2OK;                                                                        \
-        for (size_t i = 0; i < nvr; ++i) {                                                                 \
-            double x;                                                                                      \
-            fmi2Status s = ftc_get_value(inst, vr[i], FTC_KIND, &x);                                       \
-            value[i] = CONVERT;                                                                            \
-            if (s > status) status = s;                                                                    \
-        }                                                                                                  \
+        double buffer[64], *values = nvr <= 64 ? buffer : (double *)malloc(nvr * sizeof(double));          \
+        fmi2Status status;                                                                                 \
+        if (values == NULL) return fmi2Error;                                                              \
+        status = ftc_get_values(inst, vr, nvr, FTC_KIND, values);                                          \
+        if (status != fmi2Error || FTC_KIND == FTC_REAL)                                                   \
+            for (size_t i = 0; i < nvr; ++i) { double x = values[i]; value[i] = CONVERT; }                 \
+        if (values != buffer) free(values);                                                                \
         return status;                                                                                     \
     }
 FTC_GETTER(fmi2GetReal, fmi2Real, FTC_REAL, x)
@@ -372,19 +397,20 @@ FTC_GETTER(fmi2GetBoolean, fmi2Boolean, FTC_BOOLEAN, (x != 0.0) ? fmi2True : fmi
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2String value[])
 {
     ftc_instance *inst = (ftc_instance *)c;
-    fmi2Status status = fmi2OK;
-    for (size_t i = 0; i < nvr; ++i) {
-        double x;
-        fmi2Status s = ftc_get_value(inst, vr[i], FTC_STRING, &x);
-        value[i] = "";
-        if (s == fmi2OK) {
+    double buffer[64], *values = nvr <= 64 ? buffer : (double *)malloc(nvr * sizeof(double));
+    fmi2Status status;
+    if (values == NULL) return fmi2Error;
+    status = ftc_get_values(inst, vr, nvr, FTC_STRING, values);
+    if (status == fmi2OK) {
+        for (size_t i = 0; i < nvr; ++i) {
             const ftc_variable *v = &ftc_variables[vr[i]];
-            int code = (int)x;
+            int code = (int)values[i];
+            value[i] = "";
             if (v->numbers_slot >= 0) value[i] = inst->state.numbers[v->numbers_slot].text;
             else if (code >= 0 && code < v->n_choices) value[i] = v->choices[code];
         }
-        if (s > status) status = s;
     }
+    if (values != buffer) free(values);
     return status;
 }
 
@@ -528,25 +554,23 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
                       fmi2Boolean noSetFMUStatePriorToCurrentPoint)
 {
     ftc_instance *inst = (ftc_instance *)c;
-    char text[FTC_MESSAGE_SIZE + 512], name[300];
+    char text[2 * FTC_MESSAGE_SIZE + 512], name[300];
     (void)noSetFMUStatePriorToCurrentPoint;
+    ftc_instance_repr(inst, name, sizeof name);
     if (inst->state.has_failure) {
-        snprintf(text, sizeof text, "refusing doStep at t = %.9g s after an earlier error: %s",
-                 currentCommunicationPoint, inst->state.failure);
+        snprintf(text, sizeof text, "%s (instance %s) refusing doStep at t = %.9g s after an earlier error: %s",
+                 FTC_BLOCK_NAME, name, currentCommunicationPoint, inst->state.failure);
         ftc_log(inst, fmi2Error, "logStatusError", text);
-        return fmi2Discard;
+        return fmi2Error;
     }
     ftc_message_begin(inst);
     if (ftc_model_advance(inst, currentCommunicationPoint, communicationStepSize)) {
-        ftc_instance_repr(inst, name, sizeof name);
         snprintf(text, sizeof text, "%s (instance %s) failed in doStep at t = %.9g s with h = %.9g s: %s: %s",
                  FTC_BLOCK_NAME, name, currentCommunicationPoint, communicationStepSize, inst->failed_error,
                  inst->message);
         ftc_log(inst, fmi2Error, "logStatusError", text);
-        snprintf(inst->state.failure, sizeof inst->state.failure, "doStep at t = %.9g s failed: %s: %s",
-                 currentCommunicationPoint, inst->failed_error, inst->message);
-        inst->state.has_failure = 1;
-        return fmi2Discard;
+        ftc_remember(inst, text);
+        return fmi2Error;
     }
     inst->state.time = currentCommunicationPoint + communicationStepSize;
     inst->state.outputs_stale = 1;
