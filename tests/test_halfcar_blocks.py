@@ -10,9 +10,11 @@ import pytest
 from ftc_fmu.controllers.halfcar_blf import (blf_finite_time, blf_value, blf_weight, clamp_into_bounds,
                                              smooth_power)
 from ftc_fmu.controllers.halfcar_ftc import HalfCarFtcController
-from ftc_fmu.controllers.halfcar_rbf import GaussianRbfBasis
+from ftc_fmu.controllers.halfcar_rbf import (diagonal_centres, diagonal_spacing, diagonal_squared_norm,
+                                             inverse_width_squared)
 from ftc_fmu.core import rk4_step
 from ftc_fmu.core.errors import ParameterError
+from ftc_fmu.core.kernels import FLOAT_OPS as OPS
 from ftc_fmu.plants.halfcar import HalfCarPlant, halfcar_derivatives
 from ftc_fmu.sources.halfcar_road import HalfCarRoad
 
@@ -51,7 +53,7 @@ def test_plant_equations_are_the_spec_equations_in_both_damper_regimes(signs):
         inputs = rng.normal(0.0, [500.0, 500.0, 0.02, 0.3, 0.02, 0.3])
         plant = HalfCarPlant(b_tf=50.0, b_tr=70.0)
         expected = spec_derivatives(x, *inputs, b_tf=50.0, b_tr=70.0)
-        got = halfcar_derivatives(plant._params, tuple(x), *inputs)
+        got = halfcar_derivatives(OPS, plant._params, tuple(x), *inputs)
         np.testing.assert_allclose(got, expected, rtol=1e-13, atol=1e-12)
 
 
@@ -94,7 +96,7 @@ def test_fast_rk4_equals_the_core_rk4_with_held_forces_and_extrapolated_road():
     t0 = 0.37
 
     def rhs(s, x):
-        return np.array(halfcar_derivatives(plant._params, x, inputs["u_f"], inputs["u_r"],
+        return np.array(halfcar_derivatives(OPS, plant._params, x, inputs["u_f"], inputs["u_r"],
                                             inputs["z0_f"] + inputs["dz0_f"] * (s - t0), inputs["dz0_f"],
                                             inputs["z0_r"] + inputs["dz0_r"] * (s - t0), inputs["dz0_r"]))
 
@@ -197,34 +199,37 @@ def test_blf_terms_and_their_derivative():
     """g' is the derivative of g away from z = 0 (where mu jumps from 1/k_a^2 to 1/k_b^2, so g has a kink)."""
     beta, eps, k_a, k_b = (0.6 - 1.0) / 2.0, 1e-3, 0.05, 0.06
     for z in (-0.049, -0.02, -1e-4, 3e-4, 0.01, 0.0599):
-        mu, g, dg = blf_finite_time(z, k_a, k_b, beta, eps)
+        mu, g, dg = blf_finite_time(OPS, z, k_a, k_b, beta, eps)
         assert mu == pytest.approx(1.0 / ((k_b if z > 0 else k_a) ** 2 - z * z))
-        assert g == pytest.approx(mu**beta * smooth_power(z, beta, eps))
+        assert g == pytest.approx(mu**beta * smooth_power(OPS, z, beta, eps))
         step = 1e-9
-        numeric = (blf_finite_time(z + step, k_a, k_b, beta, eps)[1] - blf_finite_time(z - step, k_a, k_b, beta, eps)[1]) / (2 * step)
+        numeric = (blf_finite_time(OPS, z + step, k_a, k_b, beta, eps)[1]
+                   - blf_finite_time(OPS, z - step, k_a, k_b, beta, eps)[1]) / (2 * step)
         assert dg == pytest.approx(numeric, rel=1e-5)
         # dV/dz = kappa mu z (spec 5.2)
-        numeric_v = (blf_value(z + step, k_a, k_b, 0.01) - blf_value(z - step, k_a, k_b, 0.01)) / (2 * step)
+        numeric_v = (blf_value(OPS, z + step, k_a, k_b, 0.01) - blf_value(OPS, z - step, k_a, k_b, 0.01)) / (2 * step)
         assert 0.01 * mu * z == pytest.approx(numeric_v, rel=1e-5, abs=1e-12)
-    assert blf_weight(0.04, k_a, k_b) < blf_weight(-0.04, k_a, k_b)  # the lower bound is the closer one
+    assert blf_weight(OPS, 0.04, k_a, k_b) < blf_weight(OPS, -0.04, k_a, k_b)  # the lower bound is the closer one
     # sg(z) -> sign(z)|z|^gam for |z| >> eps
-    assert smooth_power(0.5, beta, eps) == pytest.approx(0.5**0.6, rel=1e-5)
-    assert smooth_power(-0.5, beta, eps) == pytest.approx(-(0.5**0.6), rel=1e-5)
-    assert clamp_into_bounds(0.07, k_a, k_b) == (pytest.approx(0.999 * k_b), True)
-    assert clamp_into_bounds(-0.05, k_a, k_b) == (pytest.approx(-0.999 * k_a), True)
-    assert clamp_into_bounds(0.03, k_a, k_b) == (0.03, False)
+    assert smooth_power(OPS, 0.5, beta, eps) == pytest.approx(0.5**0.6, rel=1e-5)
+    assert smooth_power(OPS, -0.5, beta, eps) == pytest.approx(-(0.5**0.6), rel=1e-5)
+    assert clamp_into_bounds(OPS, 0.07, k_a, k_b) == (pytest.approx(0.999 * k_b), True)
+    assert clamp_into_bounds(OPS, -0.05, k_a, k_b) == (pytest.approx(-0.999 * k_a), True)
+    assert clamp_into_bounds(OPS, 0.03, k_a, k_b) == (0.03, False)
 
 
 def test_rbf_basis_of_spec_5_5():
-    basis = GaussianRbfBasis.diagonal(11, 4, -1.0, 1.0, 1.0)
-    np.testing.assert_allclose([c[0] for c in basis.centres], -1.0 + 0.2 * np.arange(11), atol=1e-15)
-    assert all(len(set(c)) == 1 for c in basis.centres)
+    basis_centres = diagonal_centres(11, 4, -1.0, 1.0)
+    np.testing.assert_allclose([c[0] for c in basis_centres], -1.0 + 0.2 * np.arange(11), atol=1e-15)
+    assert all(len(set(c)) == 1 for c in basis_centres)
     z = (0.01, -0.2, 0.03, 0.4)
     centres = np.outer(-1.0 + 0.2 * np.arange(11), np.ones(4))
     s = np.exp(-np.sum((np.array(z) - centres) ** 2, axis=1))
-    assert basis.squared_norm(z) == pytest.approx(float(s @ s), rel=1e-14)
+    squared_norm = diagonal_squared_norm(OPS, z, 11, -1.0, diagonal_spacing(OPS, 11, -1.0, 1.0),
+                                         inverse_width_squared(OPS, 1.0))
+    assert squared_norm == pytest.approx(float(s @ s), rel=1e-14)
     with pytest.raises(ValueError, match="width"):
-        GaussianRbfBasis([[0.0]], 0.0)
+        inverse_width_squared(OPS, 0.0)
 
 
 # ---------------------------------------------------------------------------------------------- controller

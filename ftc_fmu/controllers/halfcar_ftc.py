@@ -27,9 +27,10 @@ from __future__ import annotations
 
 from typing import Tuple
 
-from ..core import Block, Experiment, Input, Output, Parameter, State
+from ..core import Experiment, Input, Output, Parameter, State
+from ..core.kernels import KernelBlock
 from .halfcar_blf import blf_finite_time, clamp_into_bounds, smooth_power
-from .halfcar_rbf import GaussianRbfBasis
+from .halfcar_rbf import diagonal_spacing, diagonal_squared_norm, inverse_width_squared
 
 _FEEDTHROUGH = ("z_c", "dz_c", "phi", "dphi")
 
@@ -39,7 +40,7 @@ def _gain(name: str, default: float, unit: str, description: str, low: float = 0
     return Parameter(name, default, unit, description, min=low, max=high, tunable=tunable)
 
 
-class HalfCarFtcController(Block):
+class HalfCarFtcController(KernelBlock):
     """Adaptive finite-time FTC of heave and pitch with asymmetric BLFs, RBF-NN and projection.
 
     Inputs are the measured body states; outputs are the actuator commands (direct feedthrough),
@@ -134,73 +135,72 @@ class HalfCarFtcController(Block):
     )
     default_experiment = Experiment(0.0, 5.0, 1e-3)
 
-    def check_parameters(self) -> None:
-        if not self.m_min < self.m_max:
-            raise self.parameter_error(f"m_min = {self.m_min:g} kg must be below m_max = {self.m_max:g} kg")
-        if not self.i_min < self.i_max:
-            raise self.parameter_error(f"i_min = {self.i_min:g} kg.m2 must be below i_max = {self.i_max:g} kg.m2")
-        if not self.m_min <= self.m_hat0 <= self.m_max:
-            raise self.parameter_error(
-                f"m_hat0 = {self.m_hat0:g} kg must lie in [m_min, m_max] = [{self.m_min:g}, {self.m_max:g}] kg")
-        if not self.i_min <= self.i_hat0 <= self.i_max:
-            raise self.parameter_error(
-                f"i_hat0 = {self.i_hat0:g} kg.m2 must lie in [i_min, i_max] = [{self.i_min:g}, {self.i_max:g}] kg.m2")
-        if self.rbf_nodes > 1 and not self.rbf_centre_low < self.rbf_centre_high:
-            raise self.parameter_error(f"rbf_centre_low = {self.rbf_centre_low:g} must be below rbf_centre_high = "
-                                       f"{self.rbf_centre_high:g}")
+    kernel_states = ("theta1_hat", "theta2_hat", "vartheta1_hat", "vartheta2_hat", "violations", "saturations",
+                     "rbf_spacing", "rbf_inverse_width_sq")
 
-    def initialize(self) -> None:
+    def kernel_check(self, ops) -> None:
+        ops.require(self.m_min < self.m_max, "m_min = {:g} kg must be below m_max = {:g} kg", self.m_min, self.m_max)
+        ops.require(self.i_min < self.i_max, "i_min = {:g} kg.m2 must be below i_max = {:g} kg.m2",
+                    self.i_min, self.i_max)
+        ops.require(ops.logical_and(self.m_min <= self.m_hat0, self.m_hat0 <= self.m_max),
+                    "m_hat0 = {:g} kg must lie in [m_min, m_max] = [{:g}, {:g}] kg", self.m_hat0, self.m_min, self.m_max)
+        ops.require(ops.logical_and(self.i_min <= self.i_hat0, self.i_hat0 <= self.i_max),
+                    "i_hat0 = {:g} kg.m2 must lie in [i_min, i_max] = [{:g}, {:g}] kg.m2",
+                    self.i_hat0, self.i_min, self.i_max)
+        ops.require(ops.logical_or(ops.logical_not(self.rbf_nodes > 1), self.rbf_centre_low < self.rbf_centre_high),
+                    "rbf_centre_low = {:g} must be below rbf_centre_high = {:g}",
+                    self.rbf_centre_low, self.rbf_centre_high)
+
+    def kernel_init(self, ops) -> None:
         self.theta1_hat = 1.0 / self.m_hat0
         self.theta2_hat = 1.0 / self.i_hat0
-        self.vartheta1_hat = float(self.vartheta1_hat0)
-        self.vartheta2_hat = float(self.vartheta2_hat0)
+        self.vartheta1_hat = self.vartheta1_hat0
+        self.vartheta2_hat = self.vartheta2_hat0
         self.violations = 0
         self.saturations = 0
-        self.basis = GaussianRbfBasis.diagonal(self.rbf_nodes, 4, self.rbf_centre_low, self.rbf_centre_high,
-                                               self.rbf_width)
+        self.rbf_spacing = diagonal_spacing(ops, self.rbf_nodes, self.rbf_centre_low, self.rbf_centre_high)
+        self.rbf_inverse_width_sq = inverse_width_squared(ops, self.rbf_width)
 
     # ------------------------------------------------------------------ the control law
-    def _channel(self, x: float, dx: float, k_a: float, k_b: float, kappa: float, c_v: float, s_v: float,
+    def _channel(self, ops, x: float, dx: float, k_a: float, k_b: float, kappa: float, c_v: float, s_v: float,
                  c_u: float, s_u: float, vartheta: float, a_nn: float, ss: float
                  ) -> Tuple[float, float, float, bool]:
         """One backstepping channel: ``(alpha, z_next, nu, violated)`` for the output ``x`` and its rate ``dx``."""
         beta = 0.5 * (self.gam - 1.0)
         eps = self.eps
-        x_law, violated = clamp_into_bounds(x, k_a, k_b)
-        mu, g, dg = blf_finite_time(x_law, k_a, k_b, beta, eps)
+        x_law, violated = clamp_into_bounds(ops, x, k_a, k_b)
+        mu, g, dg = blf_finite_time(ops, x_law, k_a, k_b, beta, eps)
         alpha = -c_v * x_law - s_v * g
         dalpha = (-c_v - s_v * dg) * dx
         error = dx - alpha
-        nu = (-c_u * error - s_u * smooth_power(error, beta, eps) - kappa * mu * x_law - 0.5 * error
+        nu = (-c_u * error - s_u * smooth_power(ops, error, beta, eps) - kappa * mu * x_law - 0.5 * error
               - error * vartheta * ss / (2.0 * a_nn * a_nn) + dalpha)
         return alpha, error, nu, violated
 
-    def _law(self) -> Tuple[float, ...]:
+    def _law(self, ops) -> Tuple[float, ...]:
         """Everything the outputs and the adaptation need, from the inputs and the step-start state."""
         z_c, dz_c, phi, dphi = self.z_c, self.dz_c, self.phi, self.dphi
-        ss = self.basis.squared_norm((z_c, dz_c, phi, dphi))
-        alpha1, z2, nu1, bad1 = self._channel(z_c, dz_c, self.k_a1, self.k_b1, self.kappa1, self.c1, self.s1,
+        ss = diagonal_squared_norm(ops, (z_c, dz_c, phi, dphi), self.rbf_nodes, self.rbf_centre_low,
+                                   self.rbf_spacing, self.rbf_inverse_width_sq)
+        alpha1, z2, nu1, bad1 = self._channel(ops, z_c, dz_c, self.k_a1, self.k_b1, self.kappa1, self.c1, self.s1,
                                               self.c2, self.s2, self.vartheta1_hat, self.a_nn1, ss)
-        alpha3, z4, nu2, bad3 = self._channel(phi, dphi, self.k_a3, self.k_b3, self.kappa3, self.c3, self.s3,
+        alpha3, z4, nu2, bad3 = self._channel(ops, phi, dphi, self.k_a3, self.k_b3, self.kappa3, self.c3, self.s3,
                                               self.c4, self.s4, self.vartheta2_hat, self.a_nn2, ss)
-        if self.enabled:
-            u_heave = nu1 / self.theta1_hat
-            u_pitch = nu2 / self.theta2_hat
-        else:
-            u_heave = u_pitch = 0.0
+        u_heave = ops.where(self.enabled, nu1 / self.theta1_hat, 0.0)
+        u_pitch = ops.where(self.enabled, nu2 / self.theta2_hat, 0.0)
         a, b = self.a, self.b
         v_f = (b * u_heave + u_pitch) / (a + b)
         v_r = (a * u_heave - u_pitch) / (a + b)
-        return alpha1, z2, alpha3, z4, u_heave, u_pitch, v_f, v_r, ss, bad1 or bad3
+        return alpha1, z2, alpha3, z4, u_heave, u_pitch, v_f, v_r, ss, ops.logical_or(bad1, bad3)
 
-    def update_outputs(self) -> None:
-        alpha1, z2, alpha3, z4, u_heave, u_pitch, v_f, v_r, _, _ = self._law()
+    def kernel_outputs(self, ops) -> None:
+        alpha1, z2, alpha3, z4, u_heave, u_pitch, v_f, v_r, _, _ = self._law(ops)
         limit = self.u_max
         self.alpha1, self.z2, self.alpha3, self.z4 = alpha1, z2, alpha3, z4
         self.u_heave, self.u_pitch = u_heave, u_pitch
-        self.saturated = abs(v_f) > limit or abs(v_r) > limit
-        self.v_f = min(max(v_f, -limit), limit)
-        self.v_r = min(max(v_r, -limit), limit)
+        self.saturated = ops.logical_or(ops.abs(v_f) > limit, ops.abs(v_r) > limit)
+        self.v_f = ops.min(ops.max(v_f, -limit), limit)
+        self.v_r = ops.min(ops.max(v_r, -limit), limit)
         self.m_hat = 1.0 / self.theta1_hat
         self.i_hat = 1.0 / self.theta2_hat
         self.nn_norm_heave = self.vartheta1_hat
@@ -210,19 +210,20 @@ class HalfCarFtcController(Block):
         self.z_c_upper, self.z_c_lower = self.k_b1, -self.k_a1
         self.phi_upper, self.phi_lower = self.k_b3, -self.k_a3
 
-    def advance(self, t: float, h: float) -> None:
-        _, z2, _, z4, u_heave, u_pitch, v_f, v_r, ss, violated = self._law()
-        if violated:
-            self.violations += 1
-        if abs(v_f) > self.u_max or abs(v_r) > self.u_max:
-            self.saturations += 1
-        if not self.enabled:
-            return
+    def kernel_advance(self, ops, t: float, h: float) -> None:
+        _, z2, _, z4, u_heave, u_pitch, v_f, v_r, ss, violated = self._law(ops)
+        self.violations = ops.where(violated, self.violations + 1, self.violations)
+        saturated = ops.logical_or(ops.abs(v_f) > self.u_max, ops.abs(v_r) > self.u_max)
+        self.saturations = ops.where(saturated, self.saturations + 1, self.saturations)
+        # Passive (enabled = false): the estimates stay frozen.
         d_vartheta1 = self.lam1 * z2 * z2 * ss / (2.0 * self.a_nn1 * self.a_nn1) - self.sig1 * self.vartheta1_hat
         d_vartheta2 = self.lam2 * z4 * z4 * ss / (2.0 * self.a_nn2 * self.a_nn2) - self.sig2 * self.vartheta2_hat
         theta1 = self.theta1_hat + h * self.gm1 * z2 * u_heave
         theta2 = self.theta2_hat + h * self.gm2 * z4 * u_pitch
-        self.vartheta1_hat += h * d_vartheta1
-        self.vartheta2_hat += h * d_vartheta2
-        self.theta1_hat = min(max(theta1, 1.0 / self.m_max), 1.0 / self.m_min)
-        self.theta2_hat = min(max(theta2, 1.0 / self.i_max), 1.0 / self.i_min)
+        enabled = self.enabled
+        self.vartheta1_hat = ops.where(enabled, self.vartheta1_hat + h * d_vartheta1, self.vartheta1_hat)
+        self.vartheta2_hat = ops.where(enabled, self.vartheta2_hat + h * d_vartheta2, self.vartheta2_hat)
+        self.theta1_hat = ops.where(enabled, ops.min(ops.max(theta1, 1.0 / self.m_max), 1.0 / self.m_min),
+                                    self.theta1_hat)
+        self.theta2_hat = ops.where(enabled, ops.min(ops.max(theta2, 1.0 / self.i_max), 1.0 / self.i_min),
+                                    self.theta2_hat)

@@ -1,69 +1,82 @@
-"""Gaussian radial-basis-function network used by the half-car controller (spec 5.5).
+"""Gaussian radial-basis-function network used by the half-car controller (spec 5.5), as kernels.
 
-``S_j(Z) = exp(-||Z - c_j||^2 / eta^2)`` for nodes ``j = 1..n``. The minimal-learning-parameter
-controllers need only ``S(Z)^T S(Z)``: the single adapted "norm" parameter per channel replaces the
-weight vector, so the weights themselves are never formed.
+``S_j(Z) = exp(-||Z - c_j||^2 / eta^2)`` for nodes ``j = 1..n`` with centres evenly spaced on the
+diagonal, ``c_j = (low + spacing (j - 1)) [1, ..., 1]``. The minimal-learning-parameter controllers
+need only ``S(Z)^T S(Z)``: the single adapted "norm" parameter per channel replaces the weight
+vector, so the weights themselves are never formed.
+
+The node count is a parameter of the controller, so the sum over the nodes is an ``ops.fold``; the
+centres are formed inside it (one multiply-add per node) instead of being stored.
 """
 
 from __future__ import annotations
 
-import math
-from typing import Sequence, Tuple
+from typing import Any, Sequence, Tuple
+
+from ..core.kernels import FLOAT_OPS
 
 
-class GaussianRbfBasis:
-    """A Gaussian RBF basis with explicit centres and one common width.
+def diagonal_spacing(ops: Any, n_nodes: int, low: float, high: float) -> float:
+    """Distance ``(high - low)/(n_nodes - 1)`` between neighbouring diagonal centres; 0 for one node."""
+    return ops.cond(n_nodes > 1, lambda: (high - low) / (n_nodes - 1), lambda: 0.0)
 
-    Plain data only (tuples of floats), so the owning block stays copyable and picklable.
+
+def inverse_width_squared(ops: Any, width: float) -> float:
+    """``1/eta^2`` of a width ``eta`` (> 0, in the units of the inputs).
+
+    Raises
+    ------
+    ValueError
+        If ``width`` is not positive.
+    """
+    ops.require(width > 0.0, "RBF width = {:g} is not allowed: expected a positive number", width, error=ValueError)
+    return 1.0 / (width * width)
+
+
+def diagonal_centre(ops: Any, j: int, low: float, spacing: float) -> float:
+    """The common coordinate ``low + spacing j`` of centre ``j`` (counted from 0)."""
+    return low + spacing * j
+
+
+def diagonal_squared_norm(ops: Any, z: Sequence[float], n_nodes: int, low: float, spacing: float,
+                          inverse_width_sq: float) -> float:
+    """``S(z)^T S(z)`` (dimensionless) of the basis with ``n_nodes`` diagonal centres.
 
     Parameters
     ----------
-    centres : sequence of sequence of float
-        One centre per node, each of the input's dimension (SI units of the inputs).
-    width : float
-        Common width ``eta`` (> 0), in the units of the inputs.
+    ops : FloatOps or SymbolicOps
+        The kernel backend.
+    z : sequence of float
+        The network input (SI units); its length is the dimension of the centres.
+    n_nodes : int
+        Number of nodes (>= 1).
+    low, spacing : float
+        First centre coordinate and the distance between centres (:func:`diagonal_spacing`).
+    inverse_width_sq : float
+        ``1/eta^2`` (:func:`inverse_width_squared`).
     """
+    def add_node(j, total):
+        centre = diagonal_centre(ops, j, low, spacing)
+        distance2 = 0.0
+        for zi in z:
+            d = zi - centre
+            distance2 += d * d
+        activation = ops.exp(-distance2 * inverse_width_sq)
+        return (total + activation * activation,)
 
-    def __init__(self, centres: Sequence[Sequence[float]], width: float) -> None:
-        if not centres:
-            raise ValueError("an RBF basis needs at least one centre")
-        dimension = len(centres[0])
-        if any(len(c) != dimension for c in centres):
-            raise ValueError("every RBF centre must have the same dimension")
-        if not width > 0.0:
-            raise ValueError(f"RBF width = {width!r} is not allowed: expected a positive number")
-        self.centres: Tuple[Tuple[float, ...], ...] = tuple(tuple(float(v) for v in c) for c in centres)
-        self.width = float(width)
-        self._inverse_width_squared = 1.0 / (self.width * self.width)
+    (total,) = ops.fold(n_nodes, add_node, (0.0,))
+    return total
 
-    @classmethod
-    def diagonal(cls, n_nodes: int, dimension: int, low: float, high: float, width: float) -> "GaussianRbfBasis":
-        """Nodes evenly spaced on the diagonal: ``c_j = (low + (high - low) (j - 1)/(n - 1)) [1, ..., 1]``.
 
-        With ``n_nodes = 1`` the single centre is ``low``.
-        """
-        if n_nodes < 1:
-            raise ValueError(f"n_nodes = {n_nodes!r} is not allowed: expected an integer >= 1")
-        spacing = (high - low) / (n_nodes - 1) if n_nodes > 1 else 0.0
-        return cls([[low + spacing * j] * dimension for j in range(n_nodes)], width)
+def diagonal_centres(n_nodes: int, dimension: int, low: float, high: float) -> Tuple[Tuple[float, ...], ...]:
+    """The centres as a table, ``n_nodes`` tuples of ``dimension`` equal coordinates (for tests and plots).
 
-    @property
-    def n_nodes(self) -> int:
-        """Number of nodes."""
-        return len(self.centres)
-
-    def activations(self, z: Sequence[float]) -> Tuple[float, ...]:
-        """``S(z)``: the activation of every node (dimensionless, in (0, 1])."""
-        scale = self._inverse_width_squared
-        out = []
-        for centre in self.centres:
-            distance2 = 0.0
-            for zi, ci in zip(z, centre):
-                d = zi - ci
-                distance2 += d * d
-            out.append(math.exp(-distance2 * scale))
-        return tuple(out)
-
-    def squared_norm(self, z: Sequence[float]) -> float:
-        """``S(z)^T S(z)`` (dimensionless)."""
-        return sum(s * s for s in self.activations(z))
+    Raises
+    ------
+    ValueError
+        If ``n_nodes < 1``.
+    """
+    if n_nodes < 1:
+        raise ValueError(f"n_nodes = {n_nodes!r} is not allowed: expected an integer >= 1")
+    spacing = diagonal_spacing(FLOAT_OPS, n_nodes, low, high)
+    return tuple((diagonal_centre(FLOAT_OPS, j, low, spacing),) * dimension for j in range(n_nodes))

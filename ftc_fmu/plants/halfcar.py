@@ -21,23 +21,28 @@ extrapolated linearly from the step start, ``z0(s) = z0(t) + dz0(t) (s - t)`` (s
 from __future__ import annotations
 
 import math
-from typing import Sequence, Tuple
+from typing import Any, Sequence, Tuple
 
 import numpy as np
 
-from ..core import Block, Experiment, Input, Output, Parameter, State, make_integrator
+from ..core import Experiment, Input, Output, Parameter, State, make_integrator
+from ..core.kernels import FLOAT_OPS, KernelBlock
 
 #: Order of the state vector.
 STATE_NAMES = ("z_c", "dz_c", "phi", "dphi", "z_f", "dz_f", "z_r", "dz_r")
+#: Order of the held inputs (forces held, road extrapolated to the step end).
+HELD_INPUT_NAMES = ("u_f", "u_r", "z0_f", "dz0_f", "z0_r", "dz0_r")
 
 Vector8 = Tuple[float, float, float, float, float, float, float, float]
 
 
-def suspension_forces(p: Sequence[float], x: Sequence[float]) -> Tuple[float, float, float, float]:
+def suspension_forces(ops: Any, p: Sequence[float], x: Sequence[float]) -> Tuple[float, float, float, float]:
     """Spring plus damper force of the front and rear suspensions and the two deflections.
 
     Parameters
     ----------
+    ops : FloatOps or SymbolicOps
+        The kernel backend (``FLOAT_OPS`` on plain floats).
     p : sequence of float
         Packed plant parameters (see :meth:`HalfCarPlant._pack`).
     x : sequence of float
@@ -55,17 +60,19 @@ def suspension_forces(p: Sequence[float], x: Sequence[float]) -> Tuple[float, fl
     dy_r = z_c - b * phi - z_r
     vy_f = dz_c + a * dphi - dz_f
     vy_r = dz_c - b * dphi - dz_r
-    force_f = p[6] * dy_f + p[7] * dy_f * dy_f * dy_f + (p[10] if vy_f > 0.0 else p[11]) * vy_f
-    force_r = p[8] * dy_r + p[9] * dy_r * dy_r * dy_r + (p[12] if vy_r > 0.0 else p[13]) * vy_r
+    force_f = p[6] * dy_f + p[7] * dy_f * dy_f * dy_f + ops.where(vy_f > 0.0, p[10], p[11]) * vy_f
+    force_r = p[8] * dy_r + p[9] * dy_r * dy_r * dy_r + ops.where(vy_r > 0.0, p[12], p[13]) * vy_r
     return force_f, force_r, dy_f, dy_r
 
 
-def halfcar_derivatives(p: Sequence[float], x: Sequence[float], u_f: float, u_r: float,
+def halfcar_derivatives(ops: Any, p: Sequence[float], x: Sequence[float], u_f: float, u_r: float,
                         z0_f: float, dz0_f: float, z0_r: float, dz0_r: float) -> Vector8:
     """Time derivative of the half-car state.
 
     Parameters
     ----------
+    ops : FloatOps or SymbolicOps
+        The kernel backend (``FLOAT_OPS`` on plain floats).
     p : sequence of float
         Packed plant parameters (see :meth:`HalfCarPlant._pack`).
     x : sequence of float
@@ -76,7 +83,7 @@ def halfcar_derivatives(p: Sequence[float], x: Sequence[float], u_f: float, u_r:
         Road heights (m) and their rates (m/s) under the front and rear tyres.
     """
     mass, inertia, m_f, m_r, a, b = p[0], p[1], p[2], p[3], p[4], p[5]
-    force_f, force_r, _, _ = suspension_forces(p, x)
+    force_f, force_r, _, _ = suspension_forces(ops, p, x)
     tire_f = p[14] * (x[4] - z0_f) + p[15] * (x[5] - dz0_f)
     tire_r = p[16] * (x[6] - z0_r) + p[17] * (x[7] - dz0_r)
     return (x[1], (u_f + u_r - force_f - force_r) / mass,
@@ -85,7 +92,7 @@ def halfcar_derivatives(p: Sequence[float], x: Sequence[float], u_f: float, u_r:
             x[7], (force_r - tire_r - u_r) / m_r)
 
 
-class HalfCarPlant(Block):
+class HalfCarPlant(KernelBlock):
     """4-DOF nonlinear half-car with front and rear force actuators (spec section 2).
 
     State outputs: the eight states, the suspension deflections, and the performance outputs of
@@ -163,21 +170,45 @@ class HalfCarPlant(Block):
         Output("tire_load_ratio_limit", "", "tyre-load ratio limit 1 (lift-off; constant, for plots)"),
     )
     states = (
-        State("state", "m, m/s, rad, rad/s", "[z_c, dz_c, phi, dphi, z_f, dz_f, z_r, dz_r]"),
+        State("state", "m, m/s, rad, rad/s", "[z_c, dz_c, phi, dphi, z_f, dz_f, z_r, dz_r] (kernel states "
+              "state_z_c ... state_dz_r)"),
         State("held_inputs", "N, m, m/s", "actuator forces and road values used over the last step "
-                                           "(for the end-of-step accelerations and tyre loads)"),
+                                           "(for the end-of-step accelerations and tyre loads; kernel states "
+                                           "held_u_f ... held_dz0_r)"),
+        State("static_load_f", "N", "static front tyre load (constant)"),
+        State("static_load_r", "N", "static rear tyre load (constant)"),
     )
+    kernel_states = (*(f"state_{name}" for name in STATE_NAMES), *(f"held_{name}" for name in HELD_INPUT_NAMES),
+                     "static_load_f", "static_load_r")
+    native_options = {"solver": (("rk4",), "scipy's solve_ivp runs in the Python FMU only")}
     default_experiment = Experiment(0.0, 5.0, 1e-3)
 
-    def initialize(self) -> None:
-        self._params = self._pack()
-        self.static_load_f = (self.m_body * self.b / (self.a + self.b) + self.m_f) * self.g
-        self.static_load_r = (self.m_body * self.a / (self.a + self.b) + self.m_r) * self.g
-        self.state = (float(self.z_c0), float(self.dz_c0), float(self.phi0), float(self.dphi0),
-                      float(self.z_f0), float(self.dz_f0), float(self.z_r0), float(self.dz_r0))
-        # Inputs at initialization; after each step: forces held and road extrapolated to t + h.
-        self.held_inputs = (self.u_f, self.u_r, self.z0_f, self.dz0_f, self.z0_r, self.dz0_r)
-        self._integrator = None if self.solver == "rk4" else make_integrator(self.solver, rtol=1e-8, atol=1e-10)
+    # ------------------------------------------------------------------ Python-side views of the kernel states
+    @property
+    def state(self) -> Vector8:
+        """``(z_c, dz_c, phi, dphi, z_f, dz_f, z_r, dz_r)`` (m, m/s, rad, rad/s, ...)."""
+        return (self.state_z_c, self.state_dz_c, self.state_phi, self.state_dphi,
+                self.state_z_f, self.state_dz_f, self.state_z_r, self.state_dz_r)
+
+    @property
+    def held_inputs(self) -> Tuple[float, float, float, float, float, float]:
+        """``(u_f, u_r, z0_f, dz0_f, z0_r, dz0_r)`` held (forces) or extrapolated (road) to the step end."""
+        return (self.held_u_f, self.held_u_r, self.held_z0_f, self.held_dz0_f, self.held_z0_r, self.held_dz0_r)
+
+    @property
+    def _params(self) -> Tuple[float, ...]:
+        """The packed parameters of :func:`halfcar_derivatives` (see :meth:`_pack`)."""
+        return self._pack()
+
+    def _set_state(self, x: Sequence[float]) -> None:
+        (self.state_z_c, self.state_dz_c, self.state_phi, self.state_dphi,
+         self.state_z_f, self.state_dz_f, self.state_z_r, self.state_dz_r) = x
+
+    def _hold_inputs(self, ops, h: float) -> None:
+        """Forces held and the road extrapolated to the end of a step of ``h`` seconds."""
+        self.held_u_f, self.held_u_r = self.u_f, self.u_r
+        self.held_z0_f, self.held_dz0_f = self.z0_f + self.dz0_f * h, self.dz0_f
+        self.held_z0_r, self.held_dz0_r = self.z0_r + self.dz0_r * h, self.dz0_r
 
     def _pack(self) -> Tuple[float, ...]:
         """Parameters in the order :func:`halfcar_derivatives` reads them."""
@@ -186,58 +217,82 @@ class HalfCarPlant(Block):
                 self.b_fe, self.b_fc, self.b_re, self.b_rc,
                 self.k_tf, self.b_tf, self.k_tr, self.b_tr)
 
-    def update_outputs(self) -> None:
+    # ------------------------------------------------------------------ kernels
+    def kernel_init(self, ops) -> None:
+        self.static_load_f = (self.m_body * self.b / (self.a + self.b) + self.m_f) * self.g
+        self.static_load_r = (self.m_body * self.a / (self.a + self.b) + self.m_r) * self.g
+        self._set_state((self.z_c0, self.dz_c0, self.phi0, self.dphi0, self.z_f0, self.dz_f0, self.z_r0, self.dz_r0))
+        # Inputs at initialization; after each step: forces held and road extrapolated to t + h.
+        (self.held_u_f, self.held_u_r, self.held_z0_f, self.held_dz0_f, self.held_z0_r,
+         self.held_dz0_r) = (self.u_f, self.u_r, self.z0_f, self.dz0_f, self.z0_r, self.dz0_r)
+
+    def kernel_outputs(self, ops) -> None:
         x = self.state
-        p = self._params
+        p = self._pack()
         (self.z_c, self.dz_c, self.phi, self.dphi, self.z_f, self.dz_f, self.z_r, self.dz_r) = x
         u_f, u_r, z0_f, dz0_f, z0_r, dz0_r = self.held_inputs
-        derivative = halfcar_derivatives(p, x, u_f, u_r, z0_f, dz0_f, z0_r, dz0_r)
+        derivative = halfcar_derivatives(ops, p, x, u_f, u_r, z0_f, dz0_f, z0_r, dz0_r)
         self.ddz_c = derivative[1]
         self.ddphi = derivative[3]
-        _, _, self.defl_f, self.defl_r = suspension_forces(p, x)
-        self.tire_force_f = p[14] * (x[4] - z0_f) + p[15] * (x[5] - dz0_f)
-        self.tire_force_r = p[16] * (x[6] - z0_r) + p[17] * (x[7] - dz0_r)
-        self.tire_load_ratio_f = abs(self.tire_force_f) / self.static_load_f
-        self.tire_load_ratio_r = abs(self.tire_force_r) / self.static_load_r
+        _, _, self.defl_f, self.defl_r = suspension_forces(ops, p, x)
+        tire_force_f = p[14] * (x[4] - z0_f) + p[15] * (x[5] - dz0_f)
+        tire_force_r = p[16] * (x[6] - z0_r) + p[17] * (x[7] - dz0_r)
+        self.tire_force_f, self.tire_force_r = tire_force_f, tire_force_r
+        self.tire_load_ratio_f = ops.abs(tire_force_f) / self.static_load_f
+        self.tire_load_ratio_r = ops.abs(tire_force_r) / self.static_load_r
         self.defl_upper = self.defl_max
         self.defl_lower = -self.defl_max
         self.tire_load_ratio_limit = 1.0
 
+    def kernel_advance(self, ops, t: float, h: float) -> None:
+        """RK4 with ``n_substeps`` sub-steps, forces held and road extrapolated from ``t``."""
+        self._set_state(_rk4(ops, self._pack(), self.state, h, self.n_substeps, self.u_f, self.u_r,
+                             self.z0_f, self.dz0_f, self.z0_r, self.dz0_r))
+        self._hold_inputs(ops, h)
+
+    # ------------------------------------------------------------------ the Python-only solvers
+    def initialize(self) -> None:
+        super().initialize()
+        self._integrator = None if self.solver == "rk4" else make_integrator(self.solver, rtol=1e-8, atol=1e-10)
+
     def advance(self, t: float, h: float) -> None:
-        p = self._params
+        if self._integrator is None:
+            self.kernel_advance(FLOAT_OPS, t, h)
+            return
+        p = self._pack()
         u_f, u_r = self.u_f, self.u_r
         z0_f, dz0_f, z0_r, dz0_r = self.z0_f, self.dz0_f, self.z0_r, self.dz0_r
-        if self._integrator is None:
-            self.state = _rk4(p, self.state, t, h, self.n_substeps, u_f, u_r, z0_f, dz0_f, z0_r, dz0_r)
-        else:
-            def rhs(s: float, x: np.ndarray) -> np.ndarray:
-                return np.array(halfcar_derivatives(p, x, u_f, u_r, z0_f + dz0_f * (s - t), dz0_f,
-                                                    z0_r + dz0_r * (s - t), dz0_r))
-            x = self._integrator.integrate(rhs, t, np.array(self.state), h)
-            self.state = tuple(float(v) for v in x)
-        self.held_inputs = (u_f, u_r, z0_f + dz0_f * h, dz0_f, z0_r + dz0_r * h, dz0_r)
+
+        def rhs(s: float, x: np.ndarray) -> np.ndarray:
+            return np.array(halfcar_derivatives(FLOAT_OPS, p, x, u_f, u_r, z0_f + dz0_f * (s - t), dz0_f,
+                                                z0_r + dz0_r * (s - t), dz0_r))
+        x = self._integrator.integrate(rhs, t, np.array(self.state), h)
+        self._set_state(tuple(float(v) for v in x))
+        self._hold_inputs(FLOAT_OPS, h)
 
 
-def _rk4(p: Sequence[float], x: Vector8, t: float, h: float, substeps: int, u_f: float, u_r: float,
+def _rk4(ops: Any, p: Sequence[float], x: Vector8, h: float, substeps: int, u_f: float, u_r: float,
          z0_f: float, dz0_f: float, z0_r: float, dz0_r: float) -> Vector8:
-    """Classical RK4 over ``[t, t + h]`` in ``substeps`` equal steps, on plain floats (fast for 8 states).
+    """Classical RK4 over ``[t, t + h]`` in ``substeps`` equal steps (an ``ops.fold``).
 
-    The road is extrapolated linearly from ``t``; ``t`` itself enters only through ``s - t``.
+    The road is extrapolated linearly from the step start: ``t`` enters only through ``s - t``.
     """
     dt = h / substeps
     half = 0.5 * dt
     sixth = dt / 6.0
     f = halfcar_derivatives
-    for i in range(substeps):
+
+    def substep(i, *x):
         s = i * dt  # time since the step start
         sm = s + half
         se = s + dt
-        k1 = f(p, x, u_f, u_r, z0_f + dz0_f * s, dz0_f, z0_r + dz0_r * s, dz0_r)
-        k2 = f(p, [xi + half * ki for xi, ki in zip(x, k1)], u_f, u_r,
+        k1 = f(ops, p, x, u_f, u_r, z0_f + dz0_f * s, dz0_f, z0_r + dz0_r * s, dz0_r)
+        k2 = f(ops, p, [xi + half * ki for xi, ki in zip(x, k1)], u_f, u_r,
                z0_f + dz0_f * sm, dz0_f, z0_r + dz0_r * sm, dz0_r)
-        k3 = f(p, [xi + half * ki for xi, ki in zip(x, k2)], u_f, u_r,
+        k3 = f(ops, p, [xi + half * ki for xi, ki in zip(x, k2)], u_f, u_r,
                z0_f + dz0_f * sm, dz0_f, z0_r + dz0_r * sm, dz0_r)
-        k4 = f(p, [xi + dt * ki for xi, ki in zip(x, k3)], u_f, u_r,
+        k4 = f(ops, p, [xi + dt * ki for xi, ki in zip(x, k3)], u_f, u_r,
                z0_f + dz0_f * se, dz0_f, z0_r + dz0_r * se, dz0_r)
-        x = tuple(xi + sixth * (a1 + 2.0 * a2 + 2.0 * a3 + a4) for xi, a1, a2, a3, a4 in zip(x, k1, k2, k3, k4))
-    return x
+        return tuple(xi + sixth * (a1 + 2.0 * a2 + 2.0 * a3 + a4) for xi, a1, a2, a3, a4 in zip(x, k1, k2, k3, k4))
+
+    return ops.fold(substeps, substep, tuple(x))

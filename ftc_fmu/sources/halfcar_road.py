@@ -15,20 +15,25 @@ Road cases (parameter ``road_case``):
   sqrt((1 - e^{-2 alpha h}) / (2 alpha)) n_k``, ``n_k ~ N(0, 1)`` from ``default_rng(seed)``, one draw
   per step). Its rate output is the drift ``-alpha z0`` (the white-noise part has no finite value).
   The rear tyre reads the front samples through a delay buffer, interpolated linearly.
+
+Road cases 0 to 2 are kernels (``ftc_fmu.core.kernels``); the random road runs in Python only (the
+native FMU refuses it): its delay buffer holds ``wheelbase / (speed h)`` samples, a number known only
+at run time, and kernel states are scalars.
 """
 
 from __future__ import annotations
 
 import bisect
 import math
-from typing import List, Tuple
+from typing import Any, List, Tuple
 
-from ..core import Block, Experiment, Output, Parameter, State, make_rng
+from ..core import Experiment, Output, Parameter, State, make_rng
+from ..core.kernels import FLOAT_OPS, KernelBlock
 
 ROAD_CASES = (0, 1, 2, 3)
 
 
-class HalfCarRoad(Block):
+class HalfCarRoad(KernelBlock):
     """Road heights and rates under the front and rear tyres as functions of time (state outputs)."""
 
     description = ("Half-car road source: road height and rate under the front tyre and, delayed by "
@@ -66,38 +71,56 @@ class HalfCarRoad(Block):
         State("history_times", "s", "times of the buffered random-road samples (rear delay)"),
         State("history_heights", "m", "buffered front heights of the random road (rear delay)"),
     )
+    kernel_states = ("delay",)
+    native_options = {"road_case": ((0, 1, 2), "the random road's rear delay buffer runs in the Python FMU only")}
     default_experiment = Experiment(0.0, 5.0, 1e-3)
 
     def initialize(self) -> None:
-        self.delay = self.wheelbase / self.speed
+        super().initialize()
         self.rng = make_rng(self.seed, self.name)
         self.random_height = 0.0
         self.history_times: List[float] = [self.time]
         self.history_heights: List[float] = [0.0]
         self.start_time = self.time
 
-    # ------------------------------------------------------------------ analytic profiles
-    def front_profile(self, t: float) -> Tuple[float, float]:
+    # ------------------------------------------------------------------ analytic profiles (kernels)
+    def kernel_init(self, ops) -> None:
+        self.delay = self.wheelbase / self.speed
+
+    def front_profile(self, ops: Any, t: float) -> Tuple[float, float]:
         """Front road height (m) and rate (m/s) at time ``t`` (s) for the analytic road cases 0 to 2."""
         case = self.road_case
-        if case == 1:
+
+        def bump() -> Tuple[float, float]:
             start = self.bump_start
             duration = self.bump_length / self.speed
-            if start <= t <= start + duration:
+
+            def on_bump() -> Tuple[float, float]:
                 omega = 2.0 * math.pi * self.speed / self.bump_length
                 phase = omega * (t - start)
                 half = 0.5 * self.bump_height
-                return half * (1.0 - math.cos(phase)), half * omega * math.sin(phase)
-            return 0.0, 0.0
-        if case == 2:
-            if t < 0.0:
-                return 0.0, 0.0
+                return half * (1.0 - ops.cos(phase)), half * omega * ops.sin(phase)
+
+            return ops.cond(ops.logical_and(start <= t, t <= start + duration), on_bump, lambda: (0.0, 0.0))
+
+        def three_tone() -> Tuple[float, float]:
             w1, w2, w3 = self.omega1, self.omega2, self.omega3
-            height = self.amp1 * math.sin(w1 * t) + self.amp2 * math.sin(w2 * t) + self.amp3 * math.sin(w3 * t)
-            rate = (self.amp1 * w1 * math.cos(w1 * t) + self.amp2 * w2 * math.cos(w2 * t)
-                    + self.amp3 * w3 * math.cos(w3 * t))
+            height = (self.amp1 * ops.sin(w1 * t) + self.amp2 * ops.sin(w2 * t)
+                      + self.amp3 * ops.sin(w3 * t))
+            rate = (self.amp1 * w1 * ops.cos(w1 * t) + self.amp2 * w2 * ops.cos(w2 * t)
+                    + self.amp3 * w3 * ops.cos(w3 * t))
             return height, rate
-        return 0.0, 0.0
+
+        def after_start() -> Tuple[float, float]:
+            return ops.cond(t < 0.0, lambda: (0.0, 0.0), three_tone)
+
+        return ops.cond(case == 1, bump, lambda: ops.cond(case == 2, after_start, lambda: (0.0, 0.0)))
+
+    def kernel_outputs(self, ops) -> None:
+        t = self.time
+        self.z0_f, self.dz0_f = self.front_profile(ops, t)
+        self.z0_r, self.dz0_r = ops.cond(t >= self.delay, lambda: self.front_profile(ops, t - self.delay),
+                                         lambda: (0.0, 0.0))
 
     # ------------------------------------------------------------------ random road
     def _random_coefficients(self) -> Tuple[float, float]:
@@ -118,20 +141,16 @@ class HalfCarRoad(Block):
 
     # ------------------------------------------------------------------ block interface
     def update_outputs(self) -> None:
-        t = self.time
-        if self.road_case == 3:
-            alpha, _ = self._random_coefficients()
-            self.z0_f = self.random_height
-            self.dz0_f = -alpha * self.z0_f
-            rear_time = t - self.delay
-            self.z0_r = self._random_height_at(rear_time) if rear_time >= self.start_time else 0.0
-            self.dz0_r = -alpha * self.z0_r
+        if self.road_case != 3:
+            self.kernel_outputs(FLOAT_OPS)
             return
-        self.z0_f, self.dz0_f = self.front_profile(t)
-        if t >= self.delay:
-            self.z0_r, self.dz0_r = self.front_profile(t - self.delay)
-        else:
-            self.z0_r, self.dz0_r = 0.0, 0.0
+        t = self.time
+        alpha, _ = self._random_coefficients()
+        self.z0_f = self.random_height
+        self.dz0_f = -alpha * self.z0_f
+        rear_time = t - self.delay
+        self.z0_r = self._random_height_at(rear_time) if rear_time >= self.start_time else 0.0
+        self.dz0_r = -alpha * self.z0_r
 
     def advance(self, t: float, h: float) -> None:
         if self.road_case != 3:
