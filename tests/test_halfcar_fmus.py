@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from fmpy.fmi1 import FMICallException
 
-from ftc_fmu.fmi.build import load_slave_class
+from ftc_fmu.fmi.build import ensure_built, has_kernels, load_slave_class
 
 from .fmi_helpers import open_fmu
 from .test_halfcar_closed_loop import (BODY, DT, ROAD, build_diagram, fault_parameters, faults_available,
@@ -193,6 +193,42 @@ def test_inconsistent_controller_parameters_are_refused_through_fmi(fmu):
         handle.fmu.enterInitializationMode()
         handle.set(defl_max=0.0)
         assert any("HalfCarPlant.defl_max = 0.0 m is not allowed" in line for line in handle.log), handle.log
+
+
+# ---------------------------------------------------------------------------------------------- native FMUs
+#: The scenario of the native closed-loop test and its shortened horizon (s): the front bump (0 to 0.4 s),
+#: the rear one (from 0.224 s) and the first Markov mode switches of seed 0.
+NATIVE_SCENARIO = "s1_active_faulty"
+NATIVE_STOP = 0.6
+
+
+def test_native_closed_loop_results_equal_the_python_ones_bit_for_bit(tmp_path):
+    """S1 with Markov actuator faults through the orchestrator, first 0.6 s: every component whose block is
+    written as kernels runs on its native FMU (the others stay on their Python FMU in both runs), and
+    results.csv is byte for byte the one of the all-Python run."""
+    orchestrator = pytest.importorskip("orchestrator")
+    if not faults_available():
+        pytest.skip("the fault library is not there yet")
+
+    def run(backend: str):
+        system = orchestrator.load_scenario(SCENARIO_DIR / f"{NATIVE_SCENARIO}.toml")
+        switched = set()
+        for name, spec in system.components.items():
+            native = backend == "native" and has_kernels(spec.fmu)
+            spec.fmu = str(ensure_built([spec.fmu], backend="native" if native else "python")[0])
+            if native:
+                switched.add(name)
+        result = orchestrator.run_scenario(system, out=tmp_path / backend, stop=NATIVE_STOP, plots=False)
+        return result, (tmp_path / backend / "results.csv").read_bytes(), switched
+
+    python, python_csv, _ = run("python")
+    native, native_csv, switched = run("native")
+    assert {"road", "ctrl", "plant"} <= switched
+    assert len(python.time) == round(NATIVE_STOP / DT) + 1
+    for name in python.signals:
+        assert np.array_equal(native[name], python[name]), (
+            f"{name}: native and Python runs differ by {np.max(np.abs(native[name] - python[name])):.3g}")
+    assert native_csv == python_csv
 
 
 # ---------------------------------------------------------------------------------------------- scenarios
