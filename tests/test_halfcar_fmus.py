@@ -212,6 +212,7 @@ def test_native_closed_loop_results_equal_the_python_ones_bit_for_bit(tmp_path):
 
     def run(backend: str):
         system = orchestrator.load_scenario(SCENARIO_DIR / f"{NATIVE_SCENARIO}.toml")
+        system.metrics = {}  # several read the signals after 2 s, beyond the shortened horizon
         switched = set()
         for name, spec in system.components.items():
             native = backend == "native" and has_kernels(spec.fmu)
