@@ -132,6 +132,8 @@ class HalfCarFtcController(KernelBlock):
         State("vartheta2_hat", "", "pitch NN norm"),
         State("violations", "", "BLF violation counter"),
         State("saturations", "", "saturation counter"),
+        State("rbf_spacing", "", "distance between neighbouring RBF centres on the diagonal (constant)"),
+        State("rbf_inverse_width_sq", "", "1 / rbf_width^2 (constant)"),
     )
     default_experiment = Experiment(0.0, 5.0, 1e-3)
 

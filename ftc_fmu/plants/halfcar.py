@@ -20,7 +20,6 @@ extrapolated linearly from the step start, ``z0(s) = z0(t) + dz0(t) (s - t)`` (s
 
 from __future__ import annotations
 
-import math
 from typing import Any, Sequence, Tuple
 
 import numpy as np
