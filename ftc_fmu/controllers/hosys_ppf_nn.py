@@ -27,11 +27,13 @@ pendulum/cart subsystem) and :class:`PpfNnController3` (Example 2) share the cor
 
 from __future__ import annotations
 
-from typing import Any, Dict, List, Sequence, Tuple
+from collections.abc import Sequence
+from typing import Any, Dict, List, NamedTuple, Tuple
 
-from ..core import Block, Experiment, Input, Output, Parameter, State
-from .hosys_ppf import barrier, ppf_settling_time, ppf_value
-from .hosys_rbf import rbf_centres, rbf_energy
+from ..core import Experiment, Input, Output, Parameter, State
+from ..core.kernels import KernelBlock
+from .hosys_ppf import barrier, ppf_scale, ppf_settling_time, ppf_value_scaled
+from .hosys_rbf import rbf_energy_grid
 
 #: Odd integer powers the chain may carry (the root of a negative number is then real).
 ODD_POWERS = (1, 3, 5, 7, 9)
@@ -152,11 +154,57 @@ def _declarations(n: int, defaults: Dict[str, Any], state_units: Sequence[str], 
     return tuple(parameters), inputs, tuple(outputs), states
 
 
-class PpfNnControllerCore(Block):
+class StageValues(NamedTuple):
+    """One stage of the law at the current time, inputs and states (see the module docstring)."""
+
+    e: Any  #: error e_i = x_i - v_i (state units)
+    rho: Any  #: funnel half-width rho_i(t) (state units)
+    xi: Any  #: normalised error e_i / rho_i
+    r: Any  #: log barrier r_i (clamped xi)
+    mu: Any  #: barrier gain mu_i (1/state units)
+    phi: Any  #: squared RBF basis norm Phi_i
+    v_next: Any  #: v_{i+1}, the next stage's reference (the command u at the last stage)
+
+
+class EstimateView(Sequence):
+    """``theta_hat_1..n`` as a list-like view of a controller's kernel states (item assignment writes through).
+
+    For tests and scripts (``block.theta_hat[2] = -1e-3``); the kernels read the states themselves.
+    """
+
+    def __init__(self, block: "PpfNnControllerCore") -> None:
+        self._block = block
+
+    def __len__(self) -> int:
+        return self._block.n_stages
+
+    def __getitem__(self, index: Any) -> Any:
+        names = self._block._state_names["estimate"]
+        if isinstance(index, slice):
+            return [getattr(self._block, name) for name in names[index]]
+        return getattr(self._block, names[index])
+
+    def __setitem__(self, index: int, value: float) -> None:
+        setattr(self._block, self._block._state_names["estimate"][index], float(value))
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Sequence) and list(self) == list(other)
+
+    def __repr__(self) -> str:
+        return repr(list(self))
+
+
+class PpfNnControllerCore(KernelBlock):
     """The n-stage finite-time PPF adaptive RBF-NN controller (see the module docstring).
 
-    Subclasses fix :attr:`n_stages` and declare the ports with :func:`_declarations` (see
-    :func:`ppf_nn_controller_class`).
+    Subclasses fix :attr:`n_stages` and declare the ports and kernel states with
+    :func:`_declarations` and :func:`_kernel_state_names` (see :func:`ppf_nn_controller_class`).
+    Per stage ``i`` the kernel states are the estimate ``estimate_i`` (``theta_hat_i``) and
+    constants computed once from the parameters in :meth:`kernel_init`: the settling time
+    ``settling_i`` (s), the PPF scale ``ppf_scale_i = (rho0_i - rhoinf_i)^l_i``, the root exponent
+    ``root_exponent_i = 1/p_i`` and the adaptation gain ``adaptation_gain_i = g_low_i k_i^p_i /
+    2^(p_i - 1)``; then the dynamic signal ``dynamic_signal`` (``psi``) and the violation count
+    ``violations``.
     """
 
     description = ("n-stage finite-time prescribed-performance adaptive RBF-NN controller for odd-power "
@@ -164,112 +212,99 @@ class PpfNnControllerCore(Block):
                    "one adaptive scalar per stage, a dynamic signal for the unmodeled dynamics. u, e_i, xi_i, "
                    "v_i read the measured state and y_d directly; theta_hat_i and psi advance by explicit Euler.")
     n_stages = 0
-    #: Output attribute names by kind (``{"e": ("e_1", ...), ...}``), set per stage count.
-    _output_names: Dict[str, Tuple[str, ...]] = {}
-    #: ``("x_1", ..., "x_n", "y_d")``.
-    _input_names: Tuple[str, ...] = ()
+    #: Kernel state names by kind, one per stage (``{"estimate": ("estimate_1", ...), ...}``).
+    _state_names: Dict[str, Tuple[str, ...]] = {}
 
-    def check_parameters(self) -> None:
+    @property
+    def theta_hat(self) -> EstimateView:
+        """The adaptive estimates ``theta_hat_1..n`` (a list-like view; assigning an item sets the estimate)."""
+        return EstimateView(self)
+
+    def kernel_check(self, ops: Any) -> None:
         for i in range(1, self.n_stages + 1):
             rho0, rhoinf = getattr(self, f"rho0_{i}"), getattr(self, f"rhoinf_{i}")
-            if not rho0 > rhoinf:
-                raise self.parameter_error(
-                    f"rho0_{i} = {rho0:g} must exceed rhoinf_{i} = {rhoinf:g} (the funnel shrinks from rho0 to rhoinf)")
+            ops.require(rho0 > rhoinf,
+                        f"rho0_{i} = {{:g}} must exceed rhoinf_{i} = {{:g}} (the funnel shrinks from rho0 to rhoinf)",
+                        rho0, rhoinf)
 
-    def set_parameter(self, name: str, value: Any) -> None:
-        super().set_parameter(name, value)
-        self._memo_key = None
-
-    def initialize(self) -> None:
-        n = self.n_stages
-        self._p = [getattr(self, f"p_{i}") for i in range(1, n + 1)]
-        self._k = [getattr(self, f"k_{i}") for i in range(1, n + 1)]
-        self._inv_p = [1.0 / p for p in self._p]
-        self._rho0 = [getattr(self, f"rho0_{i}") for i in range(1, n + 1)]
-        self._rhoinf = [getattr(self, f"rhoinf_{i}") for i in range(1, n + 1)]
-        self._l = [getattr(self, f"l_{i}") for i in range(1, n + 1)]
-        self._settling = [ppf_settling_time(r0, ri, l) for r0, ri, l in zip(self._rho0, self._rhoinf, self._l)]
-        self._centres = [rbf_centres(self.n_nodes, getattr(self, f"centre_step_{i}")) for i in range(1, n + 1)]
-        # theta_hat_i' = eta_i mu_i (adapt_gain_i Phi_i r_i^(p_i+1) - lambda_i theta_hat_i)
-        self._eta = [getattr(self, f"eta_{i}") for i in range(1, n + 1)]
-        self._lam = [getattr(self, f"lambda_{i}") for i in range(1, n + 1)]
-        self._adapt_gain = [getattr(self, f"g_low_{i}") * self._k[i - 1] ** self._p[i - 1] / 2.0 ** (self._p[i - 1] - 1)
-                            for i in range(1, n + 1)]
-        self.theta_hat = [float(getattr(self, f"theta0_{i}")) for i in range(1, n + 1)]
-        self.psi = float(self.psi0)
+    def kernel_init(self, ops: Any) -> None:
+        for i in range(1, self.n_stages + 1):
+            p, k = getattr(self, f"p_{i}"), getattr(self, f"k_{i}")
+            rho0, rhoinf, l = getattr(self, f"rho0_{i}"), getattr(self, f"rhoinf_{i}"), getattr(self, f"l_{i}")
+            setattr(self, f"settling_{i}", ppf_settling_time(rho0, rhoinf, l, ops))
+            setattr(self, f"ppf_scale_{i}", ppf_scale(rho0, rhoinf, l, ops))
+            setattr(self, f"root_exponent_{i}", 1.0 / p)
+            # theta_hat_i' = eta_i mu_i (adaptation_gain_i Phi_i r_i^(p_i+1) - lambda_i theta_hat_i)
+            setattr(self, f"adaptation_gain_{i}", getattr(self, f"g_low_{i}") * ops.pow(k, p) / ops.pow(2.0, p - 1))
+            setattr(self, f"estimate_{i}", getattr(self, f"theta0_{i}"))
+        self.dynamic_signal = self.psi0
         self.violations = 0
-        self._memo_key = None
-        self._memo: Dict[str, Any] = {}
 
     # ------------------------------------------------------------------ the law
-    def evaluate(self) -> Dict[str, Any]:
-        """Every stage quantity at the current time, inputs and state (memoised; no side effects on outputs).
+    def stage_values(self, ops: Any) -> Tuple[List[StageValues], Any]:
+        """Every stage at :attr:`time` with the current inputs and states, and whether some ``|xi_i| >= 1``.
 
-        Returns a dict with lists ``e, rho, xi, r, mu, phi, v`` (``v[0] = y_d``), the command
-        ``u`` and ``violated`` (some ``|xi_i| >= 1``).
+        Both kernels evaluate the law at the block's time (in :meth:`kernel_advance` it equals the
+        communication point ``t``).
         """
-        values = self.__dict__
-        key = (self.time, *[values[name] for name in self._input_names], *self.theta_hat, self.psi)
-        if key == self._memo_key:
-            return self._memo
+        t = self.time
+        psi = self.dynamic_signal
+        reference = self.y_d  # v_1
+        states: List[Any] = []  # x_1..x_i
+        stages: List[StageValues] = []
+        violated: Any = False
+        for i in range(1, self.n_stages + 1):
+            x = getattr(self, f"x_{i}")
+            states.append(x)
+            rho = ppf_value_scaled(t, getattr(self, f"rhoinf_{i}"), getattr(self, f"l_{i}"),
+                                   getattr(self, f"settling_{i}"), getattr(self, f"ppf_scale_{i}"), ops)
+            e = x - reference
+            xi, r, mu, outside = barrier(e, rho, ops)
+            violated = ops.logical_or(violated, outside)
+            phi = rbf_energy_grid([*states, psi], self.n_nodes, getattr(self, f"centre_step_{i}"), self.sigma, ops)
+            theta = getattr(self, f"estimate_{i}")
+            gain = ops.pow(ops.max(theta, 0.0) * phi + self.eps_gain, getattr(self, f"root_exponent_{i}"))
+            reference = -getattr(self, f"k_{i}") * gain * r
+            stages.append(StageValues(e, rho, xi, r, mu, phi, reference))
+        return stages, violated
+
+    def kernel_outputs(self, ops: Any) -> None:
+        stages, violated = self.stage_values(ops)
+        t = self.time
         n = self.n_stages
-        t = self.time
-        x = key[1:n + 1]
-        sigma = self.sigma
-        eps = self.eps_gain
-        e, rho, xi, r, mu, phi, v = [], [], [], [], [], [], [key[n + 1]]
-        violated = False
-        z = [self.psi]
-        for i in range(n):
-            z.insert(i, x[i])  # z_i = [x_1, ..., x_i, psi]
-            rho_i = ppf_value(t, self._rho0[i], self._rhoinf[i], self._l[i], self._settling[i])
-            e_i = x[i] - v[i]
-            xi_i, r_i, mu_i, bad = barrier(e_i, rho_i)
-            violated = violated or bad
-            phi_i = rbf_energy(z, self._centres[i], sigma)
-            theta = self.theta_hat[i]
-            gain = (max(theta, 0.0) * phi_i + eps) ** self._inv_p[i]
-            v.append(-self._k[i] * gain * r_i)
-            e.append(e_i)
-            rho.append(rho_i)
-            xi.append(xi_i)
-            r.append(r_i)
-            mu.append(mu_i)
-            phi.append(phi_i)
-        self._memo = {"e": e, "rho": rho, "xi": xi, "r": r, "mu": mu, "phi": phi, "v": v, "u": v[n],
-                      "violated": violated}
-        self._memo_key = key
-        return self._memo
+        for i, stage in enumerate(stages, start=1):
+            settling = getattr(self, f"settling_{i}")
+            setattr(self, f"e_{i}", stage.e)
+            setattr(self, f"rho_{i}", stage.rho)
+            setattr(self, f"neg_rho_{i}", -stage.rho)
+            setattr(self, f"xi_{i}", stage.xi)
+            setattr(self, f"theta_hat_{i}", getattr(self, f"estimate_{i}"))
+            setattr(self, f"settling_time_{i}", settling)
+            setattr(self, f"ppf_settled_{i}", ops.where(t >= settling, 1.0, 0.0))
+            if i < n:
+                setattr(self, f"v_{i + 1}", stage.v_next)
+        self.u = stages[-1].v_next
+        self.psi = self.dynamic_signal
+        self.funnel_violation = self.violations + ops.where(violated, 1, 0)
 
-    def update_outputs(self) -> None:
-        q = self.evaluate()
-        names = self._output_names
-        values = self.__dict__
-        rho = q["rho"]
-        t = self.time
-        values.update(zip(names["e"], q["e"]))
-        values.update(zip(names["rho"], rho))
-        values.update(zip(names["neg_rho"], [-r for r in rho]))
-        values.update(zip(names["xi"], q["xi"]))
-        values.update(zip(names["theta_hat"], self.theta_hat))
-        values.update(zip(names["settling_time"], self._settling))
-        values.update(zip(names["ppf_settled"], [1.0 if t >= T else 0.0 for T in self._settling]))
-        values.update(zip(names["v"], q["v"][1:-1]))
-        self.u = q["u"]
-        self.funnel_violation = self.violations + (1 if q["violated"] else 0)
+    def kernel_advance(self, ops: Any, t: float, h: float) -> None:
+        """Explicit Euler over ``[t, t + h]`` of the estimates and the dynamic signal, inputs held."""
+        stages, violated = self.stage_values(ops)
+        self.violations = self.violations + ops.where(violated, 1, 0)
+        for i, stage in enumerate(stages, start=1):
+            theta = getattr(self, f"estimate_{i}")
+            rate = getattr(self, f"eta_{i}") * stage.mu * (
+                getattr(self, f"adaptation_gain_{i}") * stage.phi * ops.pow(stage.r, getattr(self, f"p_{i}") + 1)
+                - getattr(self, f"lambda_{i}") * theta)
+            setattr(self, f"estimate_{i}", theta + h * rate)
+        psi = self.dynamic_signal
+        self.dynamic_signal = psi + h * (-psi + self.psi_a * ops.pow(ops.abs(self.x_1), self.psi_q) + self.psi_d)
 
-    def advance(self, t: float, h: float) -> None:
-        q = self.evaluate()
-        if q["violated"]:
-            self.violations += 1
-        theta = self.theta_hat
-        phi, r, mu = q["phi"], q["r"], q["mu"]
-        for i in range(self.n_stages):
-            rate = self._eta[i] * mu[i] * (self._adapt_gain[i] * phi[i] * r[i] ** (self._p[i] + 1)
-                                           - self._lam[i] * theta[i])
-            theta[i] = theta[i] + h * rate
-        self.psi = self.psi + h * (-self.psi + self.psi_a * abs(self.x_1) ** self.psi_q + self.psi_d)
-        self._memo_key = None
+
+def _kernel_state_names(n: int) -> Dict[str, Tuple[str, ...]]:
+    """The per-stage kernel state names of an ``n``-stage controller, by kind."""
+    return {kind: tuple(f"{kind}_{i}" for i in range(1, n + 1))
+            for kind in ("estimate", "settling", "ppf_scale", "root_exponent", "adaptation_gain")}
 
 
 def ppf_nn_controller_class(n: int, defaults: Dict[str, Any], state_units: Sequence[str], command_unit: str,
@@ -294,11 +329,11 @@ def ppf_nn_controller_class(n: int, defaults: Dict[str, Any], state_units: Seque
         Default experiment of the block.
     """
     parameters, inputs, outputs, states = _declarations(n, defaults, state_units, command_unit, initial_state)
-    output_names = {kind: tuple(f"{kind}_{i}" for i in range(1, n + 1))
-                    for kind in ("e", "rho", "neg_rho", "xi", "theta_hat", "settling_time", "ppf_settled")}
-    output_names["v"] = tuple(f"v_{i}" for i in range(2, n + 1))
-    namespace = {"n_stages": n, "_output_names": output_names,
-                 "_input_names": tuple(f"x_{i}" for i in range(1, n + 1)) + ("y_d",), "parameters": parameters, "inputs": inputs, "outputs": outputs, "states": states,
+    state_names = _kernel_state_names(n)
+    namespace = {"n_stages": n, "_state_names": state_names,
+                 "kernel_states": (*(name for names in state_names.values() for name in names),
+                                   "dynamic_signal", "violations"),
+                 "parameters": parameters, "inputs": inputs, "outputs": outputs, "states": states,
                  "default_experiment": experiment, "__module__": __name__,
                  "description": PpfNnControllerCore.description.replace("n-stage", f"{n}-stage")}
     return type(class_name, (PpfNnControllerCore,), namespace)

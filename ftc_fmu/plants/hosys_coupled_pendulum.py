@@ -19,10 +19,11 @@ changes sign). Every output is a state output.
 from __future__ import annotations
 
 import math
-from typing import List, Sequence
+from typing import Any, List, Sequence, Tuple
 
-from ..core import Block, Experiment, Input, Output, Parameter, State
-from .hosys_rk4 import check_escape, rk4_floats
+from ..core import Experiment, Input, Output, Parameter, State
+from ..core.kernels import FLOAT_OPS, KernelBlock
+from .hosys_rk4 import check_escape, require_finite, rk4_floats
 
 HALF_PI = 0.5 * math.pi
 
@@ -33,7 +34,12 @@ ACTUATOR_DEAD_ZONE = {1: dict(h_l0=0.7, h_l_sin=0.0, h_r0=0.8, h_r_cos=0.0, b_l=
                       2: dict(h_l0=0.8, h_l_sin=0.0, h_r0=0.9, h_r_cos=0.0, b_l=-0.1, b_r=0.1)}
 
 
-class CoupledPendulumCartPlant(Block):
+def _outside(ops: Any, theta_1: float, theta_2: float) -> Any:
+    """Some ``|theta_i| >= pi/2`` (rad): the model's control gain ``cos theta_i`` is no longer positive."""
+    return ops.logical_or(ops.abs(theta_1) >= HALF_PI, ops.abs(theta_2) >= HALF_PI)
+
+
+class CoupledPendulumCartPlant(KernelBlock):
     """Example 1's plant: two pendulum/cart chains coupled by a spring between the pendulums."""
 
     description = ("Two inverted pendulums, each tied by a cubic spring to a sliding mass on a linear ground "
@@ -83,22 +89,30 @@ class CoupledPendulumCartPlant(Block):
               State("left_domain", "", "latched |theta_i| >= pi/2 flag"))
     default_experiment = Experiment(0.0, 30.0, 1e-4)
 
-    def initialize(self) -> None:
-        self.state = [float(self.theta_1_0), float(self.omega_1_0), float(self.z_1_0), float(self.zdot_1_0),
-                      float(self.varsigma_0),
-                      float(self.theta_2_0), float(self.omega_2_0), float(self.z_2_0), float(self.zdot_2_0),
-                      float(self.varsigma_0)]
-        self.left_domain = self._outside(self.state)
+    kernel_states = ("state_theta_1", "state_omega_1", "state_z_1", "state_zdot_1", "state_varsigma_1",
+                     "state_theta_2", "state_omega_2", "state_z_2", "state_zdot_2", "state_varsigma_2",
+                     "left_domain")
+    #: The kernel states holding ``state``, in its order.
+    _state_names = kernel_states[:10]
 
-    @staticmethod
-    def _outside(s: Sequence[float]) -> bool:
-        return abs(s[0]) >= HALF_PI or abs(s[5]) >= HALF_PI
+    @property
+    def state(self) -> List[float]:
+        """``[theta_1, omega_1, z_1, zdot_1, varsigma_1, theta_2, omega_2, z_2, zdot_2, varsigma_2]``."""
+        return [getattr(self, name) for name in self._state_names]
 
-    def _rhs(self, t: float, s: Sequence[float]) -> List[float]:
+    def kernel_init(self, ops: Any) -> None:
+        (self.state_theta_1, self.state_omega_1, self.state_z_1, self.state_zdot_1, self.state_varsigma_1,
+         self.state_theta_2, self.state_omega_2, self.state_z_2, self.state_zdot_2, self.state_varsigma_2) = (
+            self.theta_1_0, self.omega_1_0, self.z_1_0, self.zdot_1_0, self.varsigma_0,
+            self.theta_2_0, self.omega_2_0, self.z_2_0, self.zdot_2_0, self.varsigma_0)
+        self.left_domain = _outside(ops, self.theta_1_0, self.theta_2_0)
+
+    def derivatives(self, ops: Any, t: float, s: Sequence[float]) -> Tuple[float, ...]:
+        """The time derivative of ``s`` (the order of :attr:`state`) at time ``t`` (s), forces held."""
         th1, w1, z1, v1, vs1, th2, w2, z2, v2, vs2 = s
         l = self.l
-        s1, c1 = math.sin(th1), math.cos(th1)
-        s2, c2 = math.sin(th2), math.cos(th2)
+        s1, c1 = ops.sin(th1), ops.cos(th1)
+        s2, c2 = ops.sin(th2), ops.cos(th2)
         ext1 = z1 - l * s1
         ext2 = z2 - l * s2
         cub1 = self.k_s * ext1 * ext1 * ext1
@@ -107,30 +121,40 @@ class CoupledPendulumCartPlant(Block):
         g_l = self.g / l
         gain = self.unmodeled_gain
         m_p1, m_p2, m_c1, m_c2 = self.m_pend_1, self.m_pend_2, self.m_cart_1, self.m_cart_2
-        return [
+        return (
             w1,
             g_l * s1 + cub1 * c1 / (m_p1 * l) + coupling / m_p1 + gain * vs1,
             v1,
             (-self.k_w * z1 - cub1 + self.f_1) / m_c1,
-            -vs1 + th1 * th1 * math.sin(z1 * t),
+            -vs1 + th1 * th1 * ops.sin(z1 * t),
             w2,
             g_l * s2 + cub2 * c2 / (m_p2 * l) - coupling / m_p2 + gain * vs2,
             v2,
             (-self.k_w * z2 - cub2 + self.f_2) / m_c2,
-            -vs2 + th2 * th2 * math.sin(z2 * t),
-        ]
+            -vs2 + th2 * th2 * ops.sin(z2 * t),
+        )
 
-    def update_outputs(self) -> None:
+    def _rhs(self, t: float, s: Sequence[float]) -> List[float]:
+        """:meth:`derivatives` on floats, as a list (tests, :func:`~ftc_fmu.plants.hosys_rk4.rk4_floats`)."""
+        return list(self.derivatives(FLOAT_OPS, t, s))
+
+    def kernel_outputs(self, ops: Any) -> None:
         (self.theta_1, self.omega_1, self.z_1, self.zdot_1, self.varsigma_1,
          self.theta_2, self.omega_2, self.z_2, self.zdot_2, self.varsigma_2) = self.state
         self.out_of_domain = self.left_domain
 
+    def kernel_advance(self, ops: Any, t: float, h: float) -> None:
+        """RK4 over ``[t, t + h]``, ``n_substeps`` sub-steps, forces held; latch ``left_domain``."""
+        before = self.state
+        after = rk4_floats(lambda ti, s: self.derivatives(ops, ti, s), t, before, h, self.n_substeps, ops)
+        require_finite(ops, self.name, t, h, before, after)
+        (self.state_theta_1, self.state_omega_1, self.state_z_1, self.state_zdot_1, self.state_varsigma_1,
+         self.state_theta_2, self.state_omega_2, self.state_z_2, self.state_zdot_2, self.state_varsigma_2) = after
+        self.left_domain = ops.logical_or(self.left_domain, _outside(ops, after[0], after[5]))
+
     def advance(self, t: float, h: float) -> None:
+        before = self.state
         try:
-            state = rk4_floats(self._rhs, t, self.state, h, self.n_substeps)
-        except (OverflowError, ValueError) as exc:
-            check_escape(self.name, t, h, self.state, cause=exc)
-        check_escape(self.name, t, h, self.state, state)
-        self.state = state
-        if not self.left_domain and self._outside(self.state):
-            self.left_domain = True
+            self.kernel_advance(FLOAT_OPS, t, h)
+        except (OverflowError, ValueError) as exc:  # math.sin(inf) in Python; a NaN in C, refused at the end
+            check_escape(self.name, t, h, before, cause=exc)

@@ -1,26 +1,28 @@
 """Classical RK4 on a short list of floats (the hosys plants' states have 4 to 10 components).
 
-Numerically the same scheme as :func:`ftc_fmu.core.rk4_step`; plain Python floats avoid the
-~1 us cost of each numpy operation on tiny arrays, which dominates the 1e-4 s communication step
-of Example 1 (spec ``high_order_deadzone.md`` §6).
+Numerically the same scheme as :func:`ftc_fmu.core.rk4_step`, written over the kernels' ``ops``
+(``ftc_fmu.core.kernels``) so that the plants' kernels trace it into their native FMUs: the
+sub-step loop is an ``ops.fold`` (its count is a parameter), the state a tuple of scalars.
 """
 
 from __future__ import annotations
 
-import math
-from typing import Callable, List, Sequence
+from typing import Any, Callable, List, Optional, Sequence
 
-#: Right-hand side ``f(t, x) -> dx/dt`` on lists of floats.
-FloatRightHandSide = Callable[[float, Sequence[float]], List[float]]
+from ..core.kernels import FLOAT_OPS
+
+#: Right-hand side ``f(t, x) -> dx/dt`` on sequences of floats.
+FloatRightHandSide = Callable[[float, Sequence[float]], Sequence[float]]
 
 
-def rk4_floats(f: FloatRightHandSide, t: float, x: Sequence[float], h: float, substeps: int) -> List[float]:
+def rk4_floats(f: FloatRightHandSide, t: float, x: Sequence[float], h: float, substeps: int,
+               ops: Any = FLOAT_OPS) -> List[float]:
     """Integrate ``dx/dt = f(t, x)`` from ``t`` to ``t + h`` (s) with ``substeps`` equal RK4 steps.
 
     Parameters
     ----------
     f : callable
-        Right-hand side on lists of floats (passed per call, never stored).
+        Right-hand side on sequences of floats (passed per call, never stored).
     t : float
         Start time (s).
     x : sequence of float
@@ -29,6 +31,8 @@ def rk4_floats(f: FloatRightHandSide, t: float, x: Sequence[float], h: float, su
         Interval length (s).
     substeps : int
         Number of RK4 steps covering ``[t, t + h]``.
+    ops : kernel ops, optional
+        The kernels' math backend (default: floats); ``f`` computes with the same one.
 
     Returns
     -------
@@ -38,33 +42,79 @@ def rk4_floats(f: FloatRightHandSide, t: float, x: Sequence[float], h: float, su
     dt = h / substeps
     half = 0.5 * dt
     sixth = dt / 6.0
-    x = list(x)
-    for i in range(substeps):
+
+    def substep(i, *x):
         ti = t + i * dt
         k1 = f(ti, x)
         k2 = f(ti + half, [a + half * b for a, b in zip(x, k1)])
         k3 = f(ti + half, [a + half * b for a, b in zip(x, k2)])
         k4 = f(ti + dt, [a + dt * b for a, b in zip(x, k3)])
-        x = [a + sixth * (b1 + 2.0 * b2 + 2.0 * b3 + b4) for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4)]
-    return x
+        return tuple(a + sixth * (b1 + 2.0 * b2 + 2.0 * b3 + b4) for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4))
+
+    return list(ops.fold(substeps, substep, tuple(x)))
 
 
 class StateEscapeError(FloatingPointError):
     """A plant state overflowed during a step: the closed loop around the plant has escaped."""
 
 
-def check_escape(owner: str, t: float, h: float, before: Sequence[float], after: Sequence[float] = None,
-                 cause: BaseException = None) -> None:
+def escape_template(owner: str, n_states: int, reason: str = "") -> str:
+    """The message of :class:`StateEscapeError` as a ``str.format`` template (an ``ops.require`` template).
+
+    Its fields are the interval start and end (s), the start again and the ``n_states`` state
+    components at the start: ``template.format(t, t + h, t, *state)``.
+
+    Parameters
+    ----------
+    owner : str
+        The block's name.
+    n_states : int
+        Number of state components.
+    reason : str
+        Text inserted after the interval (the Python exception that ended the step, if any).
+    """
+    def literal(text: str) -> str:
+        return text.replace("{", "{{").replace("}", "}}")
+
+    state = ", ".join(["{:.6g}"] * n_states)
+    return (f"{literal(owner)}: the state left the floating-point range during [{{:.9g}}, {{:.9g}}] s{literal(reason)}; "
+            f"state at {{:.9g}} s: [{state}]. The closed loop has escaped (a controller left its funnel, or the input "
+            f"is unbounded).")
+
+
+def require_finite(ops: Any, owner: str, t: float, h: float, before: Sequence[float], after: Sequence[float]) -> None:
+    """``ops.require`` that every component of ``after`` is finite, else :class:`StateEscapeError`.
+
+    The message names the block, the interval and the state at its start, so that an FMU's log
+    says why its doStep failed.
+
+    Parameters
+    ----------
+    ops : kernel ops
+        The kernels' math backend.
+    owner : str
+        The block's name.
+    t, h : float
+        Interval start and length (s).
+    before, after : sequence of float
+        The state at ``t`` and at ``t + h``.
+    """
+    finite: Any = True
+    for value in after:
+        finite = ops.logical_and(finite, ops.isfinite(value))
+    ops.require(finite, escape_template(owner, len(before)), t, t + h, t, *before, error=StateEscapeError)
+
+
+def check_escape(owner: str, t: float, h: float, before: Sequence[float], after: Optional[Sequence[float]] = None,
+                 cause: Optional[BaseException] = None) -> None:
     """Raise :class:`StateEscapeError` if ``cause`` is set or ``after`` has a non-finite entry.
 
-    The message names the block, the interval and the state at its start, so that an FMU's
-    log says why its doStep failed (an escaping loop ends in ``OverflowError`` or ``math.sin(inf)``).
+    The Python side of :func:`require_finite`: an escaping loop can also end a step with an
+    exception (``OverflowError``, or ``ValueError`` from ``math.sin(inf)``; C's ``sin(inf)`` is a
+    NaN that :func:`require_finite` catches at the end of the step), named in the message.
     """
-    if cause is None and after is not None and all(math.isfinite(v) for v in after):
+    if cause is None and after is not None:
+        require_finite(FLOAT_OPS, owner, t, h, before, after)
         return
-    state = ", ".join(f"{v:.6g}" for v in before)
     reason = f" ({type(cause).__name__}: {cause})" if cause is not None else ""
-    raise StateEscapeError(
-        f"{owner}: the state left the floating-point range during [{t:.9g}, {t + h:.9g}] s{reason}; state at "
-        f"{t:.9g} s: [{state}]. The closed loop has escaped (a controller left its funnel, or the input is "
-        f"unbounded).")
+    raise StateEscapeError(escape_template(owner, len(before), reason).format(t, t + h, t, *before))

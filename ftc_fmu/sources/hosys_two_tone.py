@@ -12,7 +12,10 @@ from __future__ import annotations
 
 import math
 
-from ..core import Block, Experiment, Output, Parameter
+from typing import Any
+
+from ..core import Experiment, Output, Parameter
+from ..core.kernels import FLOAT_OPS, KernelBlock
 
 #: Parameter sets of the three references (spec §3).
 EXAMPLE1_SUBSYSTEM1 = dict(a_1=1.0, w_1=1.5, phi_1=math.pi / 6.0, a_2=0.5, w_2=0.8, phi_2=0.0)
@@ -20,7 +23,7 @@ EXAMPLE1_SUBSYSTEM2 = dict(a_1=0.45, w_1=0.7, phi_1=0.0, a_2=1.0, w_2=1.8, phi_2
 EXAMPLE2 = dict(a_1=0.0, w_1=0.0, phi_1=0.0, a_2=1.0, w_2=0.5, phi_2=0.0)
 
 
-class TwoToneReference(Block):
+class TwoToneReference(KernelBlock):
     """``y_d = a_1 sin(w_1 t + phi_1) + a_2 cos(w_2 t + phi_2)`` and its derivative ``y_d_dot``.
 
     Both outputs are functions of time only (state outputs). ``y_d_dot`` is for logging: the
@@ -43,15 +46,15 @@ class TwoToneReference(Block):
     )
     default_experiment = Experiment(0.0, 30.0, 1e-4)
 
-    def value_at(self, t: float) -> float:
-        """``y_d(t)`` (output units) at time ``t`` (s)."""
-        return self.a_1 * math.sin(self.w_1 * t + self.phi_1) + self.a_2 * math.cos(self.w_2 * t + self.phi_2)
+    def value_at(self, t: float, ops: Any = FLOAT_OPS) -> float:
+        """``y_d(t)`` (output units) at time ``t`` (s); ``ops``: the kernels' math backend (default: floats)."""
+        return self.a_1 * ops.sin(self.w_1 * t + self.phi_1) + self.a_2 * ops.cos(self.w_2 * t + self.phi_2)
 
-    def derivative_at(self, t: float) -> float:
-        """``dy_d/dt`` (output units per second) at time ``t`` (s)."""
-        return (self.a_1 * self.w_1 * math.cos(self.w_1 * t + self.phi_1)
-                - self.a_2 * self.w_2 * math.sin(self.w_2 * t + self.phi_2))
+    def derivative_at(self, t: float, ops: Any = FLOAT_OPS) -> float:
+        """``dy_d/dt`` (output units per second) at time ``t`` (s); ``ops`` as in :meth:`value_at`."""
+        return (self.a_1 * self.w_1 * ops.cos(self.w_1 * t + self.phi_1)
+                - self.a_2 * self.w_2 * ops.sin(self.w_2 * t + self.phi_2))
 
-    def update_outputs(self) -> None:
-        self.y_d = self.value_at(self.time)
-        self.y_d_dot = self.derivative_at(self.time)
+    def kernel_outputs(self, ops: Any) -> None:
+        self.y_d = self.value_at(self.time, ops)
+        self.y_d_dot = self.derivative_at(self.time, ops)
