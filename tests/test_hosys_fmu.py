@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from contextlib import ExitStack
 from pathlib import Path
-from typing import Dict, List
+from typing import Dict, List, Tuple
 
 import fmpy
 import numpy as np
@@ -248,3 +248,36 @@ def test_jacobi_master_breaks_the_example2_funnel(fmu, tmp_path):
     assert count[-1] > 0
     first = result.time[np.argmax(count > 0)]
     assert first == pytest.approx(0.31, abs=0.02)
+
+
+@pytest.mark.parametrize("scenario, stop", [("ex2_dead_zone", 0.5), ("ex1_dead_zone", 0.02)])
+def test_scenario_with_the_native_fmus_equals_the_python_fmus_bit_for_bit(scenario, stop, tmp_path):
+    """ex2_dead_zone (0.5 s, 500 steps) and ex1_dead_zone (0.02 s, 200 steps) through the
+    orchestrator, once with the native FMU of every component whose block has kernels and once
+    with the Python FMUs: results.csv identical byte for byte. Components without kernels stay on
+    their Python FMU in both runs (covered automatically once they are ported)."""
+    from ftc_fmu.fmi.build import ensure_built, has_kernels
+    from orchestrator import load_scenario, run_scenario
+
+    def run(backend: str) -> Tuple[bytes, Dict[str, np.ndarray], List[str]]:
+        system = load_scenario(SCENARIOS / f"{scenario}.toml")
+        switched = []
+        for name, component in system.components.items():
+            native = backend == "native" and has_kernels(component.fmu)
+            if native:
+                switched.append(name)
+            component.fmu = str(ensure_built([component.fmu], backend="native" if native else "python")[0])
+        folder = tmp_path / backend
+        result = run_scenario(system, out=folder, stop=stop, plots=False)
+        return (folder / "results.csv").read_bytes(), {s: result[s] for s in result.signals}, switched
+
+    python_csv, python_signals, _ = run("python")
+    native_csv, native_signals, switched = run("native")
+    hosys = {name for name, component in load_scenario(SCENARIOS / f"{scenario}.toml").components.items()
+             if component.fmu in HOSYS_FMUS}
+    assert hosys and hosys <= set(switched)
+    assert native_signals.keys() == python_signals.keys()
+    for signal, values in python_signals.items():
+        assert values.tobytes() == native_signals[signal].tobytes(), signal
+    assert native_csv == python_csv
+    assert np.ptp(python_signals["ctrl.u" if "ctrl" in hosys else "ctrl1.u"]) > 1.0  # the loop moves
