@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from ftc_fmu.controllers.agv_funnel import funnel, map_error, sat, sig, unmap_error, xi_rate
+from ftc_fmu.core.kernels import FLOAT_OPS as OPS
 from ftc_fmu.controllers.agv_path_controller import B_NOMINAL, AgvPathController
 from ftc_fmu.controllers.agv_velocity_controller import MR_NOMINAL, AgvVelocityController
 from ftc_fmu.core.errors import ParameterError
@@ -29,7 +30,7 @@ def derivatives(block: AgvVehicle, state, u: float = 0.0, torque: float = 0.0) -
     block.state = tuple(float(v) for v in state)
     block.set_inputs(steer_column_angle=u, wheel_torque_total=torque)
     block.update_outputs()
-    return np.array(block._derivatives(block.state, block._steer(u), torque))
+    return np.array(block._derivatives(OPS, block.state, block._steer(OPS, u), torque))
 
 
 def test_vehicle_linearisation_is_the_papers_lateral_model_eq6():
@@ -72,11 +73,11 @@ def test_vehicle_linearisation_is_the_papers_lateral_model_eq6():
 def test_vehicle_tanh_tyre_keeps_the_cornering_slope_and_saturates_at_mu_fz():
     plant = AgvVehicle(mu=0.5)
     fz_front = 1412.0 * 9.81 * 1.85 / (1.06 + 1.85)
-    small = plant._lateral_forces(1e-5, 15.0, 0.0, 0.0)
+    small = plant._lateral_forces(OPS, 1e-5, 15.0, 0.0, 0.0)
     assert small[2] == pytest.approx(128916.0 * 1e-5, rel=1e-6)
-    large = plant._lateral_forces(0.6, 15.0, 0.0, 0.0)
+    large = plant._lateral_forces(OPS, 0.6, 15.0, 0.0, 0.0)
     assert large[2] == pytest.approx(0.5 * fz_front, rel=1e-6)
-    linear = AgvVehicle(tyre_model=0)._lateral_forces(0.6, 15.0, 0.0, 0.0)
+    linear = AgvVehicle(tyre_model=0)._lateral_forces(OPS, 0.6, 15.0, 0.0, 0.0)
     assert linear[2] == pytest.approx(128916.0 * 0.6)
 
 
@@ -178,16 +179,16 @@ def test_scurve_speed_plan_of_eq_53():
     v0 = 60.0 * KMH
     assert abs(scurve_minimum_speed(v0, 250.0, 0.02) - 11.024) < 1e-4
     for s in (125.0, 375.0):
-        assert scurve_speed_plan(s, v0, 250.0, 0.02)[0] == pytest.approx(scurve_minimum_speed(v0, 250.0, 0.02))
+        assert scurve_speed_plan(OPS, s, v0, 250.0, 0.02)[0] == pytest.approx(scurve_minimum_speed(v0, 250.0, 0.02))
     for s in (0.0, 250.0, 500.0, 800.0):
-        assert scurve_speed_plan(s, v0, 250.0, 0.02) == (pytest.approx(v0), 0.0)
-    rates = [scurve_speed_plan(s, v0, 250.0, 0.02)[1] for s in np.linspace(0, 500, 2001)]
+        assert scurve_speed_plan(OPS, s, v0, 250.0, 0.02) == (pytest.approx(v0), 0.0)
+    rates = [scurve_speed_plan(OPS, s, v0, 250.0, 0.02)[1] for s in np.linspace(0, 500, 2001)]
     assert max(np.abs(rates)) == pytest.approx(1.25)  # 0.25 alpha_s l
     for s in np.linspace(1.0, 499.0, 97):
-        v, rate = scurve_speed_plan(s, v0, 250.0, 0.02)
-        slope = (scurve_speed_plan(s + 1e-4, v0, 250.0, 0.02)[0] - scurve_speed_plan(s - 1e-4, v0, 250.0, 0.02)[0]) / 2e-4
+        v, rate = scurve_speed_plan(OPS, s, v0, 250.0, 0.02)
+        slope = (scurve_speed_plan(OPS, s + 1e-4, v0, 250.0, 0.02)[0] - scurve_speed_plan(OPS, s - 1e-4, v0, 250.0, 0.02)[0]) / 2e-4
         assert rate == pytest.approx(v * slope, abs=1e-6)
-    lateral = max(scurve_speed_plan(s, v0, 250.0, 0.02)[0] ** 2 * k
+    lateral = max(scurve_speed_plan(OPS, s, v0, 250.0, 0.02)[0] ** 2 * k
                   for s, k in zip(scurve_path().s, scurve_path().kappa) if s < 500.0)
     assert lateral == pytest.approx(1.22, abs=0.01)
 
@@ -260,7 +261,7 @@ def test_descent_search_equals_the_windowed_nearest_sample():
         lo, hi = max(start - 400, 0), min(start + 800, path.count - 1)
         window = np.arange(lo, hi + 1)
         expected = window[np.argmin((xs[window] - px) ** 2 + (ys[window] - py) ** 2)]
-        assert nearest_sample(path, px, py, start, 400, 800) == expected
+        assert nearest_sample(OPS, path, px, py, start, 400, 800) == expected
 
 
 def test_path_reference_state_and_speed_plan():
@@ -306,45 +307,45 @@ def test_funnel_constants_of_spec_5_1(name):
     """rho(0) and the t = 0 bounds to 1e-4 (spec §7.3 criterion 6, the table's rounding: half a unit
     of its last digit), later bounds to the table's digits, the limit alpha rho_inf."""
     (alo, aup, r1, r2, rho_inf), rho0, bounds0, later = FUNNELS[name]
-    rho = funnel(0.0, r1, r2, rho_inf)[0]
+    rho = funnel(OPS, 0.0, r1, r2, rho_inf)[0]
     assert abs(rho - rho0) < 1e-4 / 2 + 1e-12
     digits = 1e-4 if abs(bounds0[0]) < 10 else 1e-3
     assert abs(-alo * rho - bounds0[0]) <= digits / 2 + 1e-12 and abs(aup * rho - bounds0[1]) <= digits / 2 + 1e-12
     for t, (lo, hi) in later.items():
-        rho_t = funnel(float(t), r1, r2, rho_inf)[0]
+        rho_t = funnel(OPS, float(t), r1, r2, rho_inf)[0]
         step = 1e-3 if name.endswith("_p") or name == "dlc_v" else 1e-2
         assert abs(-alo * rho_t - lo) <= step / 2 + 1e-9 and abs(aup * rho_t - hi) <= step / 2 + 1e-9, t
-    assert funnel(1e5, r1, r2, rho_inf) == (rho_inf, 0.0, 0.0)
+    assert funnel(OPS, 1e5, r1, r2, rho_inf) == (rho_inf, 0.0, 0.0)
 
 
 def test_funnel_derivatives_and_mapping():
     r1, r2, rho_inf, alo, aup = 0.05, 0.6, 0.01, 3.0, 4.0
     for t in (0.0, 3.0, 20.0):
-        rho, rho_dot, rho_ddot = funnel(t, r1, r2, rho_inf)
+        rho, rho_dot, rho_ddot = funnel(OPS, t, r1, r2, rho_inf)
         d = 1e-5
-        assert rho_dot == pytest.approx((funnel(t + d, r1, r2, rho_inf)[0] - funnel(t - d, r1, r2, rho_inf)[0]) / (2 * d),
+        assert rho_dot == pytest.approx((funnel(OPS, t + d, r1, r2, rho_inf)[0] - funnel(OPS, t - d, r1, r2, rho_inf)[0]) / (2 * d),
                                         rel=1e-7)
-        assert rho_ddot == pytest.approx((funnel(t + d, r1, r2, rho_inf)[1] - funnel(t - d, r1, r2, rho_inf)[1]) / (2 * d),
+        assert rho_ddot == pytest.approx((funnel(OPS, t + d, r1, r2, rho_inf)[1] - funnel(OPS, t - d, r1, r2, rho_inf)[1]) / (2 * d),
                                          rel=1e-6)
-    assert map_error(0.0, 0.5, alo, aup).z == pytest.approx(0.0, abs=1e-15)
+    assert map_error(OPS, 0.0, 0.5, alo, aup).z == pytest.approx(0.0, abs=1e-15)
     for e in np.linspace(-1.4, 1.9, 23):
-        mapped = map_error(e, 0.5, alo, aup)
+        mapped = map_error(OPS, e, 0.5, alo, aup)
         assert not mapped.outside and mapped.xi > 0.0
-        assert unmap_error(mapped.z, 0.5, alo, aup) == pytest.approx(e, abs=1e-12)
-    assert map_error(2.0, 0.5, alo, aup).outside and map_error(-1.5, 0.5, alo, aup).outside
-    assert math.isfinite(map_error(50.0, 0.5, alo, aup).z)  # guarded
+        assert unmap_error(OPS, mapped.z, 0.5, alo, aup) == pytest.approx(e, abs=1e-12)
+    assert map_error(OPS, 2.0, 0.5, alo, aup).outside and map_error(OPS, -1.5, 0.5, alo, aup).outside
+    assert math.isfinite(map_error(OPS, 50.0, 0.5, alo, aup).z)  # guarded
     # dz/dt and dxi/dt along e(t) = 0.3 + 0.2 t inside a moving funnel, against central differences
     def at(t):
-        rho, rho_dot, _ = funnel(t, r1, r2, rho_inf)
+        rho, rho_dot, _ = funnel(OPS, t, r1, r2, rho_inf)
         e = 0.3 + 0.2 * t
-        mapped = map_error(e, rho, alo, aup)
-        return mapped, xi_rate(mapped.y, 0.2, e, rho, rho_dot, alo, aup)
+        mapped = map_error(OPS, e, rho, alo, aup)
+        return mapped, xi_rate(OPS, mapped.y, 0.2, e, rho, rho_dot, alo, aup)
     d = 1e-5
     mapped, (z_dot, xi_dot) = at(2.0)
     assert z_dot == pytest.approx((at(2.0 + d)[0].z - at(2.0 - d)[0].z) / (2 * d), rel=1e-7)
     assert xi_dot == pytest.approx((at(2.0 + d)[0].xi - at(2.0 - d)[0].xi) / (2 * d), rel=1e-6)
-    assert sig(-8.0, 1.0 / 3.0) == pytest.approx(-2.0) and sig(0.0, 1.0 / 3.0) == 0.0
-    assert (sat(3.0), sat(-3.0), sat(0.25)) == (1.0, -1.0, 0.25)
+    assert sig(OPS, -8.0, 1.0 / 3.0) == pytest.approx(-2.0) and sig(OPS, 0.0, 1.0 / 3.0) == 0.0
+    assert (sat(OPS, 3.0), sat(OPS, -3.0), sat(OPS, 0.25)) == (1.0, -1.0, 0.25)
 
 
 # ---------------------------------------------------------------------------------------------- steering controller

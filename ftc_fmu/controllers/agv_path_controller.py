@@ -39,10 +39,10 @@ of the experiment.
 
 from __future__ import annotations
 
-import math
-from typing import NamedTuple
+from typing import Any, List, NamedTuple, Sequence, Tuple
 
-from ..core import Block, Experiment, Input, Output, Parameter, State
+from ..core import Experiment, Input, Output, Parameter, State
+from ..core.kernels import FLOAT_OPS, KernelBlock
 from ..plants.agv_vehicle import nominal_input_gain, nominal_lateral_coefficients
 from .agv_funnel import funnel, map_error, sat, sig, xi_rate
 
@@ -79,7 +79,7 @@ class SteeringTerms(NamedTuple):
     beta: float
 
 
-class AgvPathController(Block):
+class AgvPathController(KernelBlock):
     """Steering (preview-error) controller: PPC-FTC, PPC, CBC-FTC or CBC selected by ``mode`` (spec §5.2-5.3)."""
 
     description = ("AGV steering controller on the preview error e_p = e_d + L e_psi: fixed-time "
@@ -166,29 +166,45 @@ class AgvPathController(Block):
     )
     default_experiment = Experiment(0.0, 60.0, 1e-3)
 
-    def check_parameters(self) -> None:
-        if not self.b_hat_min <= self.b_hat0 <= self.b_hat_max:
-            raise self.parameter_error(
-                f"b_hat0 = {self.b_hat0:g} must lie in [b_hat_min, b_hat_max] = [{self.b_hat_min:g}, {self.b_hat_max:g}]")
-        if self.d_m0 > self.d_m_max:
-            raise self.parameter_error(f"d_m0 = {self.d_m0:g} must not exceed d_m_max = {self.d_m_max:g}")
-        if self.lambda3_0 > self.lambda3_max:
-            raise self.parameter_error(
-                f"lambda3_0 = {self.lambda3_0:g} must not exceed lambda3_max = {self.lambda3_max:g}")
+    kernel_states = ("start_time", "b_hat_state", "a_hat_state_1", "a_hat_state_2", "a_hat_state_3", "a_hat_state_4",
+                     "d_m_state", "lambda3_state", "ax_held", "violated")
 
-    def initialize(self) -> None:
-        self._t0 = self.time
-        self._ftc = self.mode in (0, 2)
-        self._funnel_law = self.mode in (0, 1)
-        self.b_hat_state = float(self.b_hat0)
-        self.a_hat = [float(self.a_hat0_1), float(self.a_hat0_2), float(self.a_hat0_3), float(self.a_hat0_4)]
-        self.d_m_state = float(self.d_m0)
-        self.lambda3_state = float(self.lambda3_0) if self._ftc else 1.0
+    @property
+    def a_hat(self) -> List[float]:
+        """The four entries of A_hat, ``[a11, a21 L, a12, a22 L]`` (-)."""
+        return [self.a_hat_state_1, self.a_hat_state_2, self.a_hat_state_3, self.a_hat_state_4]
+
+    @a_hat.setter
+    def a_hat(self, values: Sequence[float]) -> None:
+        self.a_hat_state_1, self.a_hat_state_2, self.a_hat_state_3, self.a_hat_state_4 = (float(v) for v in values)
+
+    def kernel_check(self, ops: Any) -> None:
+        ops.require(ops.logical_and(self.b_hat_min <= self.b_hat0, self.b_hat0 <= self.b_hat_max),
+                    "b_hat0 = {:g} must lie in [b_hat_min, b_hat_max] = [{:g}, {:g}]",
+                    self.b_hat0, self.b_hat_min, self.b_hat_max)
+        ops.require(ops.logical_not(self.d_m0 > self.d_m_max),
+                    "d_m0 = {:g} must not exceed d_m_max = {:g}", self.d_m0, self.d_m_max)
+        ops.require(ops.logical_not(self.lambda3_0 > self.lambda3_max),
+                    "lambda3_0 = {:g} must not exceed lambda3_max = {:g}", self.lambda3_0, self.lambda3_max)
+
+    def _ftc(self, ops: Any) -> Any:
+        """True in the fault-tolerant modes (PPC-FTC, CBC-FTC)."""
+        return ops.logical_or(self.mode == 0, self.mode == 2)
+
+    def kernel_init(self, ops: Any) -> None:
+        self.start_time = self.time
+        self.b_hat_state = self.b_hat0
+        self.a_hat_state_1 = self.a_hat0_1
+        self.a_hat_state_2 = self.a_hat0_2
+        self.a_hat_state_3 = self.a_hat0_3
+        self.a_hat_state_4 = self.a_hat0_4
+        self.d_m_state = self.d_m0
+        self.lambda3_state = ops.where(self._ftc(ops), self.lambda3_0, 1.0)
         self.ax_held = 0.0
         self.violated = False
 
     # ------------------------------------------------------------------ the law
-    def terms(self) -> SteeringTerms:
+    def terms(self, ops: Any = FLOAT_OPS) -> SteeringTerms:
         """Everything the outputs and the adaptive laws need, from the current inputs, state and time."""
         L = self.preview_length
         vx = self.vx
@@ -197,59 +213,57 @@ class AgvPathController(Block):
         e_psi = self.e_psi
         kappa = self.kappa
         v_s = self.v_s
-        rho, rho_dot, rho_ddot = funnel(self.time - self._t0, self.r1_p, self.r2_p, self.rho_inf_p)
-        beta = math.atan2(vy, vx)
+        rho, rho_dot, rho_ddot = funnel(ops, self.time - self.start_time, self.r1_p, self.r2_p, self.rho_inf_p)
+        beta = ops.atan2(vy, vx)
         e_p = self.e_d + L * e_psi
-        e_p_dot = vx * math.sin(e_psi) + vy * math.cos(e_psi) + L * (gamma - kappa * v_s)
+        e_p_dot = vx * ops.sin(e_psi) + vy * ops.cos(e_psi) + L * (gamma - kappa * v_s)
         x1 = vx * beta
         x3 = vx * gamma
-        if self.ge_form == 0:
-            g_e = (self.ax_held * (e_psi + beta - L * kappa) + x3 - kappa * vx * v_s
-                   - L * self.dkappa_ds * v_s * vx)
-        else:
-            g_e = self.ax_held * e_psi - L * v_s * vx * self.dkappa_ds - kappa * vx * vx
-        mapped = map_error(e_p, rho, self.alpha_lo_p, self.alpha_up_p)
-        if self._funnel_law:
+        g_e_full = (self.ax_held * (e_psi + beta - L * kappa) + x3 - kappa * vx * v_s
+                    - L * self.dkappa_ds * v_s * vx)
+        g_e_printed = self.ax_held * e_psi - L * v_s * vx * self.dkappa_ds - kappa * vx * vx
+        g_e = ops.where(self.ge_form == 0, g_e_full, g_e_printed)
+        alpha_lo = self.alpha_lo_p
+        alpha_up = self.alpha_up_p
+        mapped = map_error(ops, e_p, rho, alpha_lo, alpha_up)
+
+        def funnel_stage() -> Tuple[Any, ...]:
             z = mapped.z
             xi = mapped.xi
-            z_dot, xi_dot = xi_rate(mapped.y, e_p_dot, e_p, rho, rho_dot, self.alpha_lo_p, self.alpha_up_p)
+            z_dot, xi_dot = xi_rate(ops, mapped.y, e_p_dot, e_p, rho, rho_dot, alpha_lo, alpha_up)
             k1 = self.k1
             z2 = z * z
             h = e_p_dot - e_p * rho_dot / rho + k1 * z2 * z / xi
             xi2 = (-(e_p_dot * rho_dot * rho + e_p * rho_ddot * rho - e_p * rho_dot * rho_dot) / (rho * rho)
                    + k1 * (3.0 * z2 * z_dot / xi - z2 * z * xi_dot / (xi * xi)))
-            first = z * xi
-        else:
+            return z, xi, h, xi2, z * xi
+
+        def cubic_stage() -> Tuple[Any, ...]:
             k1 = self.k1_cbc
-            z = e_p
             h = e_p_dot + k1 * e_p * e_p * e_p
-            xi = 1.0
             xi2 = 3.0 * k1 * e_p * e_p * e_p_dot
-            first = e_p
-        a = self.a_hat
-        u1 = (first + g_e + xi2 + a[0] * x1 + a[1] * beta + a[2] * x3 + a[3] * gamma
-              + self.k2 * h * h * h + self.k3 * sig(h, 1.0 / 3.0))
-        sigma = sat(h / self.k_sat)
+            return e_p, 1.0, h, xi2, e_p
+
+        z, xi, h, xi2, first = ops.cond(ops.logical_or(self.mode == 0, self.mode == 1), funnel_stage, cubic_stage)
+        u1 = (first + g_e + xi2 + self.a_hat_state_1 * x1 + self.a_hat_state_2 * beta + self.a_hat_state_3 * x3
+              + self.a_hat_state_4 * gamma + self.k2 * h * h * h + self.k3 * sig(ops, h, 1.0 / 3.0))
+        sigma = sat(ops, h / self.k_sat)
         d_m = self.d_m_state
-        lambda1 = abs(u1 + d_m * sigma) + self.lambda2
-        if self._ftc:
-            excess = self.lambda3_state - 1.0
-            if self.eta_clamp and excess < 0.0:
-                excess = 0.0
-            eta = excess * lambda1
-        else:
-            eta = 0.0
+        lambda1 = ops.abs(u1 + d_m * sigma) + self.lambda2
+        excess = self.lambda3_state - 1.0
+        excess = ops.where(ops.logical_and(self.eta_clamp, excess < 0.0), 0.0, excess)
+        eta = ops.where(self._ftc(ops), excess * lambda1, 0.0)
         u2 = (d_m + eta) * sigma
         u_raw = -self.b_hat_state * (u1 + u2)
         return SteeringTerms(e_p, e_p_dot, rho, rho_dot, rho_ddot, z, xi, h, xi2, g_e, u1, u2, lambda1, eta, u_raw,
                              mapped.outside, beta)
 
-    # ------------------------------------------------------------------ block interface
-    def update_outputs(self) -> None:
-        e_p, e_p_dot, rho, _, _, z, _, h, _, _, _, _, _, _, u_raw, outside, _ = self.terms()
+    # ------------------------------------------------------------------ kernels
+    def kernel_outputs(self, ops: Any) -> None:
+        e_p, e_p_dot, rho, _, _, z, _, h, _, _, _, _, _, _, u_raw, outside, _ = self.terms(ops)
         u_max = self.u_max
-        self.steer_column_cmd = u_max if u_raw > u_max else (-u_max if u_raw < -u_max else u_raw)
-        self.u_saturated = abs(u_raw) > u_max
+        self.steer_column_cmd = ops.where(u_raw > u_max, u_max, ops.where(u_raw < -u_max, -u_max, u_raw))
+        self.u_saturated = ops.abs(u_raw) > u_max
         self.e_p = e_p
         self.e_p_dot = e_p_dot
         self.rho_p = rho
@@ -260,11 +274,14 @@ class AgvPathController(Block):
         self.b_hat = self.b_hat_state
         self.lambda3_hat = self.lambda3_state
         self.d_m_hat = self.d_m_state
-        self.a_hat_1, self.a_hat_2, self.a_hat_3, self.a_hat_4 = self.a_hat
-        self.ppc_violation = self.violated or outside
+        self.a_hat_1 = self.a_hat_state_1
+        self.a_hat_2 = self.a_hat_state_2
+        self.a_hat_3 = self.a_hat_state_3
+        self.a_hat_4 = self.a_hat_state_4
+        self.ppc_violation = ops.logical_or(self.violated, outside)
 
-    def advance(self, t: float, h_step: float) -> None:
-        terms = self.terms()
+    def kernel_advance(self, ops: Any, t: Any, h_step: Any) -> None:
+        terms = self.terms(ops)
         h = terms.h
         u12 = terms.u1 + terms.u2
         beta = terms.beta
@@ -274,20 +291,24 @@ class AgvPathController(Block):
         x3 = vx * gamma
         b = self.b_hat_state
         b = b + h_step * (self.p_b * b * b * b * h * u12 + self.p_bb / b)
-        self.b_hat_state = self.b_hat_min if b < self.b_hat_min else (self.b_hat_max if b > self.b_hat_max else b)
+        self.b_hat_state = _project(ops, b, self.b_hat_min, self.b_hat_max)
         p_a = self.p_a
         p_aa = self.p_aa
-        a = self.a_hat
-        self.a_hat = [a[0] + h_step * (p_a * x1 * h - p_aa * a[0] * a[0] * a[0]),
-                      a[1] + h_step * (p_a * beta * h - p_aa * a[1] * a[1] * a[1]),
-                      a[2] + h_step * (p_a * x3 * h - p_aa * a[2] * a[2] * a[2]),
-                      a[3] + h_step * (p_a * gamma * h - p_aa * a[3] * a[3] * a[3])]
+        a1, a2, a3, a4 = self.a_hat_state_1, self.a_hat_state_2, self.a_hat_state_3, self.a_hat_state_4
+        self.a_hat_state_1 = a1 + h_step * (p_a * x1 * h - p_aa * a1 * a1 * a1)
+        self.a_hat_state_2 = a2 + h_step * (p_a * beta * h - p_aa * a2 * a2 * a2)
+        self.a_hat_state_3 = a3 + h_step * (p_a * x3 * h - p_aa * a3 * a3 * a3)
+        self.a_hat_state_4 = a4 + h_step * (p_a * gamma * h - p_aa * a4 * a4 * a4)
         d = self.d_m_state
-        d = d + h_step * (self.p_m * abs(h) - self.p_mm * d * d * d)
-        self.d_m_state = 0.0 if d < 0.0 else (self.d_m_max if d > self.d_m_max else d)
-        if self._ftc:
-            lam = self.lambda3_state
-            lam = lam + h_step * (self.p_l * terms.lambda1 * abs(h) - self.p_ll * lam * lam * lam)
-            self.lambda3_state = 0.0 if lam < 0.0 else (self.lambda3_max if lam > self.lambda3_max else lam)
+        d = d + h_step * (self.p_m * ops.abs(h) - self.p_mm * d * d * d)
+        self.d_m_state = _project(ops, d, 0.0, self.d_m_max)
+        lam = self.lambda3_state
+        lam = lam + h_step * (self.p_l * terms.lambda1 * ops.abs(h) - self.p_ll * lam * lam * lam)
+        self.lambda3_state = ops.where(self._ftc(ops), _project(ops, lam, 0.0, self.lambda3_max), self.lambda3_state)
         self.ax_held = self.ax
-        self.violated = self.violated or terms.outside
+        self.violated = ops.logical_or(self.violated, terms.outside)
+
+
+def _project(ops: Any, value: Any, lower: Any, upper: Any) -> Any:
+    """``value`` projected on ``[lower, upper]`` (the lower bound tested first)."""
+    return ops.where(value < lower, lower, ops.where(value > upper, upper, value))

@@ -20,9 +20,10 @@ Adaptive laws (52), explicit Euler over the communication step, then projected
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
-from ..core import Block, Experiment, Input, Output, Parameter, State
+from ..core import Experiment, Input, Output, Parameter, State
+from ..core.kernels import FLOAT_OPS, KernelBlock
 from .agv_funnel import funnel, map_error, sat, sig
 
 #: m R of the default vehicle (spec §2.5): the nominal inverse gain from torque to acceleration (kg m).
@@ -47,7 +48,7 @@ class SpeedTerms(NamedTuple):
     outside: bool
 
 
-class AgvVelocityController(Block):
+class AgvVelocityController(KernelBlock):
     """Speed controller with a prescribed-performance funnel on e_v and fault-tolerant adaptation (spec §5.4)."""
 
     description = ("AGV speed controller: fixed-time prescribed-performance fault-tolerant law on the speed "
@@ -109,48 +110,47 @@ class AgvVelocityController(Block):
     )
     default_experiment = Experiment(0.0, 60.0, 1e-3)
 
-    def check_parameters(self) -> None:
-        if not self.bv_hat_min <= self.bv_hat0 <= self.bv_hat_max:
-            raise self.parameter_error(
-                f"bv_hat0 = {self.bv_hat0:g} must lie in [bv_hat_min, bv_hat_max] = "
-                f"[{self.bv_hat_min:g}, {self.bv_hat_max:g}]")
-        if self.d_vm0 > self.d_vm_max:
-            raise self.parameter_error(f"d_vm0 = {self.d_vm0:g} must not exceed d_vm_max = {self.d_vm_max:g}")
-        if self.lambda_v3_0 > self.lambda_v3_max:
-            raise self.parameter_error(
-                f"lambda_v3_0 = {self.lambda_v3_0:g} must not exceed lambda_v3_max = {self.lambda_v3_max:g}")
+    kernel_states = ("start_time", "bv_state", "d_vm_state", "lambda_v3_state", "violated")
 
-    def initialize(self) -> None:
-        self._t0 = self.time
-        self.bv_state = float(self.bv_hat0)
-        self.d_vm_state = float(self.d_vm0)
-        self.lambda_v3_state = float(self.lambda_v3_0)
+    def kernel_check(self, ops: Any) -> None:
+        ops.require(ops.logical_and(self.bv_hat_min <= self.bv_hat0, self.bv_hat0 <= self.bv_hat_max),
+                    "bv_hat0 = {:g} must lie in [bv_hat_min, bv_hat_max] = [{:g}, {:g}]",
+                    self.bv_hat0, self.bv_hat_min, self.bv_hat_max)
+        ops.require(ops.logical_not(self.d_vm0 > self.d_vm_max),
+                    "d_vm0 = {:g} must not exceed d_vm_max = {:g}", self.d_vm0, self.d_vm_max)
+        ops.require(ops.logical_not(self.lambda_v3_0 > self.lambda_v3_max),
+                    "lambda_v3_0 = {:g} must not exceed lambda_v3_max = {:g}", self.lambda_v3_0, self.lambda_v3_max)
+
+    def kernel_init(self, ops: Any) -> None:
+        self.start_time = self.time
+        self.bv_state = self.bv_hat0
+        self.d_vm_state = self.d_vm0
+        self.lambda_v3_state = self.lambda_v3_0
         self.violated = False
 
-    def terms(self) -> SpeedTerms:
+    def terms(self, ops: Any = FLOAT_OPS) -> SpeedTerms:
         """Everything the outputs and the adaptive laws need, from the current inputs, state and time."""
-        rho, rho_dot, _ = funnel(self.time - self._t0, self.r1_v, self.r2_v, self.rho_inf_v)
+        rho, rho_dot, _ = funnel(ops, self.time - self.start_time, self.r1_v, self.r2_v, self.rho_inf_v)
         e_v = self.vx - self.v_d * (1.0 - self.e_d * self.kappa)
-        mapped = map_error(e_v, rho, self.alpha_lo_v, self.alpha_up_v)
+        mapped = map_error(ops, e_v, rho, self.alpha_lo_v, self.alpha_up_v)
         z = mapped.z
         xi = mapped.xi
-        t1 = self.kv1 * z * z * z / xi + self.kv2 * sig(z, 1.0 / 3.0) / xi - e_v * rho_dot / rho
+        t1 = self.kv1 * z * z * z / xi + self.kv2 * sig(ops, z, 1.0 / 3.0) / xi - e_v * rho_dot / rho
         zxi = z * xi
-        sigma = sat(zxi / self.k_sat_v)
+        sigma = sat(ops, zxi / self.k_sat_v)
         d = self.d_vm_state
-        lambda1 = abs(t1 + d * sigma) + self.lambda_v2
+        lambda1 = ops.abs(t1 + d * sigma) + self.lambda_v2
         excess = self.lambda_v3_state - 1.0
-        if self.eta_clamp and excess < 0.0:
-            excess = 0.0
+        excess = ops.where(ops.logical_and(self.eta_clamp, excess < 0.0), 0.0, excess)
         eta = excess * lambda1
         t2 = (d + eta) * sigma
         return SpeedTerms(e_v, rho, rho_dot, z, xi, t1, t2, lambda1, eta, -self.bv_state * (t1 + t2), mapped.outside)
 
-    def update_outputs(self) -> None:
-        e_v, rho, _, z, _, _, _, _, _, torque, outside = self.terms()
+    def kernel_outputs(self, ops: Any) -> None:
+        e_v, rho, _, z, _, _, _, _, _, torque, outside = self.terms(ops)
         limit = self.torque_max
-        self.wheel_torque_cmd = limit if torque > limit else (-limit if torque < -limit else torque)
-        self.torque_saturated = abs(torque) > limit
+        self.wheel_torque_cmd = ops.where(torque > limit, limit, ops.where(torque < -limit, -limit, torque))
+        self.torque_saturated = ops.abs(torque) > limit
         self.e_v = e_v
         self.z_v = z
         self.rho_v = rho
@@ -159,20 +159,25 @@ class AgvVelocityController(Block):
         self.bv_hat = self.bv_state
         self.d_vm_hat = self.d_vm_state
         self.lambda_v3_hat = self.lambda_v3_state
-        self.ppc_violation_v = self.violated or outside
+        self.ppc_violation_v = ops.logical_or(self.violated, outside)
 
-    def advance(self, t: float, h: float) -> None:
-        terms = self.terms()
+    def kernel_advance(self, ops: Any, t: Any, h: Any) -> None:
+        terms = self.terms(ops)
         zxi = terms.z * terms.xi
         t12 = terms.t1 + terms.t2
         lambda1 = terms.lambda1
         b = self.bv_state
         b = b + h * (self.p_vb * b * b * b * zxi * t12 + self.p_vbb / b)
-        self.bv_state = self.bv_hat_min if b < self.bv_hat_min else (self.bv_hat_max if b > self.bv_hat_max else b)
+        self.bv_state = _clip(ops, b, self.bv_hat_min, self.bv_hat_max)
         d = self.d_vm_state
-        d = d + h * (self.p_vm * abs(zxi) - self.p_vmm * d * d * d)
-        self.d_vm_state = 0.0 if d < 0.0 else (self.d_vm_max if d > self.d_vm_max else d)
+        d = d + h * (self.p_vm * ops.abs(zxi) - self.p_vmm * d * d * d)
+        self.d_vm_state = _clip(ops, d, 0.0, self.d_vm_max)
         lam = self.lambda_v3_state
-        lam = lam + h * (self.p_vl * lambda1 * abs(zxi) - self.p_vll * lam * lam * lam)
-        self.lambda_v3_state = 0.0 if lam < 0.0 else (self.lambda_v3_max if lam > self.lambda_v3_max else lam)
-        self.violated = self.violated or terms.outside
+        lam = lam + h * (self.p_vl * lambda1 * ops.abs(zxi) - self.p_vll * lam * lam * lam)
+        self.lambda_v3_state = _clip(ops, lam, 0.0, self.lambda_v3_max)
+        self.violated = ops.logical_or(self.violated, terms.outside)
+
+
+def _clip(ops: Any, value: Any, lower: Any, upper: Any) -> Any:
+    """``value`` projected on ``[lower, upper]`` (the lower bound tested first)."""
+    return ops.where(value < lower, lower, ops.where(value > upper, upper, value))

@@ -19,12 +19,12 @@ held over the step.
 
 from __future__ import annotations
 
-import math
-from typing import Tuple
+from typing import Any, Sequence, Tuple
 
-from ..core import Block, Experiment, Input, Output, Parameter, State
+from ..core import Experiment, Input, Output, Parameter, State
+from ..core.kernels import KernelBlock
 
-_State = Tuple[float, float, float, float, float, float]
+_State = Tuple[Any, Any, Any, Any, Any, Any]
 _STEER = ("steer_column_angle",)
 _STEER_AND_TORQUE = ("steer_column_angle", "wheel_torque_total")
 
@@ -45,7 +45,7 @@ def nominal_lateral_coefficients(m: float, iz: float, lf: float, lr: float, cf: 
     return a11, a21 * preview_length, a12, a22 * preview_length
 
 
-class AgvVehicle(Block):
+class AgvVehicle(KernelBlock):
     """Four-wheel in-wheel-motor passenger car as a planar 3-DOF single-track model (spec §2.3).
 
     The vehicle knows nothing of the path: it integrates its world pose and body velocities under
@@ -107,76 +107,95 @@ class AgvVehicle(Block):
     )
     default_experiment = Experiment(0.0, 10.0, 1e-3)
 
-    def check_parameters(self) -> None:
-        if self.vx0 < 0.0:
-            raise self.parameter_error(f"vx0 = {self.vx0:g} m/s must be >= 0")
+    kernel_states = ("state_x", "state_y", "state_psi", "state_vx", "state_vy", "state_gamma",
+                     "peak_front", "peak_rear", "rolling")
 
-    def initialize(self) -> None:
-        self.state: _State = (float(self.x0), float(self.y0), float(self.psi0), float(self.vx0), 0.0, 0.0)
+    @property
+    def state(self) -> _State:
+        """``(x, y, psi, vx, vy, gamma)`` (m, m, rad, m/s, m/s, rad/s)."""
+        return (self.state_x, self.state_y, self.state_psi, self.state_vx, self.state_vy, self.state_gamma)
+
+    @state.setter
+    def state(self, values: Sequence[float]) -> None:
+        (self.state_x, self.state_y, self.state_psi, self.state_vx, self.state_vy,
+         self.state_gamma) = (float(v) for v in values)
+
+    def kernel_check(self, ops: Any) -> None:
+        ops.require(ops.logical_not(self.vx0 < 0.0), "vx0 = {:g} m/s must be >= 0", self.vx0)
+
+    def kernel_init(self, ops: Any) -> None:
+        self.state_x = self.x0
+        self.state_y = self.y0
+        self.state_psi = self.psi0
+        self.state_vx = self.vx0
+        self.state_vy = 0.0
+        self.state_gamma = 0.0
         wheelbase = self.lf + self.lr
-        self._fz_front = self.m * self.g * self.lr / wheelbase
-        self._fz_rear = self.m * self.g * self.lf / wheelbase
-        self._peak_front = self.mu * self._fz_front
-        self._peak_rear = self.mu * self._fz_rear
-        self._rolling = self.m * self.g * self.f_roll
+        fz_front = self.m * self.g * self.lr / wheelbase
+        fz_rear = self.m * self.g * self.lf / wheelbase
+        self.peak_front = self.mu * fz_front
+        self.peak_rear = self.mu * fz_rear
+        self.rolling = self.m * self.g * self.f_roll
 
     # ------------------------------------------------------------------ model
-    def _steer(self, u: float) -> float:
+    def _steer(self, ops: Any, u: Any) -> Any:
+        """The road-wheel angle delta_f (rad) of the column angle ``u`` (rad), clipped at delta_max."""
         delta = self.steering_ratio * u
         limit = self.delta_max
-        return limit if delta > limit else (-limit if delta < -limit else delta)
+        return ops.where(delta > limit, limit, ops.where(delta < -limit, -limit, delta))
 
-    def _lateral_forces(self, delta: float, vx: float, vy: float, gamma: float) -> Tuple[float, float, float, float]:
+    def _lateral_forces(self, ops: Any, delta: Any, vx: Any, vy: Any, gamma: Any) -> Tuple[Any, Any, Any, Any]:
         """Slip angles (rad) and axle lateral forces (N): alpha_f, alpha_r, F_yf, F_yr."""
-        vxs = vx if vx > 1.0 else 1.0
-        alpha_f = delta - math.atan2(vy + self.lf * gamma, vxs)
-        alpha_r = -math.atan2(vy - self.lr * gamma, vxs)
-        if self.tyre_model == 1:
-            peak_f = self._peak_front
-            peak_r = self._peak_rear
-            fy_f = peak_f * math.tanh(self.cf * alpha_f / peak_f)
-            fy_r = peak_r * math.tanh(self.cr * alpha_r / peak_r)
-        else:
-            fy_f = self.cf * alpha_f
-            fy_r = self.cr * alpha_r
+        vxs = ops.where(vx > 1.0, vx, 1.0)
+        alpha_f = delta - ops.atan2(vy + self.lf * gamma, vxs)
+        alpha_r = -ops.atan2(vy - self.lr * gamma, vxs)
+
+        def saturated() -> Tuple[Any, Any]:
+            peak_f = self.peak_front
+            peak_r = self.peak_rear
+            return (peak_f * ops.tanh(self.cf * alpha_f / peak_f), peak_r * ops.tanh(self.cr * alpha_r / peak_r))
+
+        # a branch: the linear model must not divide by a zero peak force (g = 0)
+        fy_f, fy_r = ops.cond(self.tyre_model == 1, saturated, lambda: (self.cf * alpha_f, self.cr * alpha_r))
         return alpha_f, alpha_r, fy_f, fy_r
 
-    def _derivatives(self, s: _State, delta: float, torque: float) -> _State:
+    def _derivatives(self, ops: Any, s: _State, delta: Any, torque: Any) -> _State:
         """d(state)/dt at state ``s`` with road-wheel angle ``delta`` (rad) and wheel torque ``torque`` (N m)."""
         fx = torque / self.wheel_radius
         fx_f = self.front_drive_share * fx
-        return self._rhs(s, delta, math.cos(delta), math.sin(delta), fx_f, fx - fx_f)
+        return self._rhs(ops, s, delta, ops.cos(delta), ops.sin(delta), fx_f, fx - fx_f)
 
-    def _rhs(self, s: _State, delta: float, cos_d: float, sin_d: float, fx_f: float, fx_r: float) -> _State:
+    def _rhs(self, ops: Any, s: _State, delta: Any, cos_d: Any, sin_d: Any, fx_f: Any, fx_r: Any) -> _State:
         x, y, psi, vx, vy, gamma = s
-        _, _, fy_f, fy_r = self._lateral_forces(delta, vx, vy, gamma)
+        _, _, fy_f, fy_r = self._lateral_forces(ops, delta, vx, vy, gamma)
         front_lateral = fx_f * sin_d + fy_f * cos_d
-        resistance = self._rolling + self.c_aero * vx * abs(vx)
+        resistance = self.rolling + self.c_aero * vx * ops.abs(vx)
         m = self.m
         vx_dot = (fx_f * cos_d - fy_f * sin_d + fx_r - resistance) / m + vy * gamma
         vy_dot = (front_lateral + fy_r) / m - vx * gamma
         gamma_dot = (self.lf * front_lateral - self.lr * fy_r) / self.iz
-        return (vx * math.cos(psi) - vy * math.sin(psi), vx * math.sin(psi) + vy * math.cos(psi), gamma,
-                vx_dot, vy_dot, gamma_dot)
+        cos_psi = ops.cos(psi)
+        sin_psi = ops.sin(psi)
+        return (vx * cos_psi - vy * sin_psi, vx * sin_psi + vy * cos_psi, gamma, vx_dot, vy_dot, gamma_dot)
 
-    # ------------------------------------------------------------------ block interface
-    def update_outputs(self) -> None:
+    # ------------------------------------------------------------------ kernels
+    def kernel_outputs(self, ops: Any) -> None:
         x, y, psi, vx, vy, gamma = self.state
-        delta = self._steer(self.steer_column_angle)
-        alpha_f, alpha_r, fy_f, fy_r = self._lateral_forces(delta, vx, vy, gamma)
+        delta = self._steer(ops, self.steer_column_angle)
+        alpha_f, alpha_r, fy_f, fy_r = self._lateral_forces(ops, delta, vx, vy, gamma)
         fx = self.wheel_torque_total / self.wheel_radius
         fx_f = self.front_drive_share * fx
-        cos_d = math.cos(delta)
-        sin_d = math.sin(delta)
+        cos_d = ops.cos(delta)
+        sin_d = ops.sin(delta)
         m = self.m
-        resistance = self._rolling + self.c_aero * vx * abs(vx)
+        resistance = self.rolling + self.c_aero * vx * ops.abs(vx)
         self.x = x
         self.y = y
         self.psi = psi
         self.vx = vx
         self.vy = vy
         self.yaw_rate = gamma
-        self.beta = math.atan2(vy, vx)
+        self.beta = ops.atan2(vy, vx)
         self.ax = (fx_f * cos_d - fy_f * sin_d + (fx - fx_f) - resistance) / m + vy * gamma
         self.ay = (fx_f * sin_d + fy_f * cos_d + fy_r) / m
         self.delta_f = delta
@@ -185,29 +204,32 @@ class AgvVehicle(Block):
         self.fy_front = fy_f
         self.fy_rear = fy_r
 
-    def advance(self, t: float, h: float) -> None:
-        delta = self._steer(self.steer_column_angle)
+    def kernel_advance(self, ops: Any, t: Any, h: Any) -> None:
+        """Classical RK4, ``n_substeps`` sub-steps, the inputs held over the step."""
+        delta = self._steer(ops, self.steer_column_angle)
         fx = self.wheel_torque_total / self.wheel_radius
         fx_f = self.front_drive_share * fx
         fx_r = fx - fx_f
-        cos_d = math.cos(delta)
-        sin_d = math.sin(delta)
-        f = self._rhs
-        s = self.state
-        n = self.n_substeps
-        dt = h / n
+        cos_d = ops.cos(delta)
+        sin_d = ops.sin(delta)
+        dt = h / self.n_substeps
         half = 0.5 * dt
         sixth = dt / 6.0
-        for _ in range(n):
-            x, y, p, u, v, r = s
-            a1, b1, c1, d1, e1, f1 = f(s, delta, cos_d, sin_d, fx_f, fx_r)
+
+        def f(s: _State) -> _State:
+            return self._rhs(ops, s, delta, cos_d, sin_d, fx_f, fx_r)
+
+        def substep(j: Any, x: Any, y: Any, p: Any, u: Any, v: Any, r: Any) -> _State:
+            a1, b1, c1, d1, e1, f1 = f((x, y, p, u, v, r))
             a2, b2, c2, d2, e2, f2 = f((x + half * a1, y + half * b1, p + half * c1,
-                                        u + half * d1, v + half * e1, r + half * f1), delta, cos_d, sin_d, fx_f, fx_r)
+                                        u + half * d1, v + half * e1, r + half * f1))
             a3, b3, c3, d3, e3, f3 = f((x + half * a2, y + half * b2, p + half * c2,
-                                        u + half * d2, v + half * e2, r + half * f2), delta, cos_d, sin_d, fx_f, fx_r)
+                                        u + half * d2, v + half * e2, r + half * f2))
             a4, b4, c4, d4, e4, f4 = f((x + dt * a3, y + dt * b3, p + dt * c3,
-                                        u + dt * d3, v + dt * e3, r + dt * f3), delta, cos_d, sin_d, fx_f, fx_r)
-            s = (x + sixth * (a1 + 2.0 * a2 + 2.0 * a3 + a4), y + sixth * (b1 + 2.0 * b2 + 2.0 * b3 + b4),
-                 p + sixth * (c1 + 2.0 * c2 + 2.0 * c3 + c4), u + sixth * (d1 + 2.0 * d2 + 2.0 * d3 + d4),
-                 v + sixth * (e1 + 2.0 * e2 + 2.0 * e3 + e4), r + sixth * (f1 + 2.0 * f2 + 2.0 * f3 + f4))
-        self.state = s
+                                        u + dt * d3, v + dt * e3, r + dt * f3))
+            return (x + sixth * (a1 + 2.0 * a2 + 2.0 * a3 + a4), y + sixth * (b1 + 2.0 * b2 + 2.0 * b3 + b4),
+                    p + sixth * (c1 + 2.0 * c2 + 2.0 * c3 + c4), u + sixth * (d1 + 2.0 * d2 + 2.0 * d3 + d4),
+                    v + sixth * (e1 + 2.0 * e2 + 2.0 * e3 + e4), r + sixth * (f1 + 2.0 * f2 + 2.0 * f3 + f4))
+
+        (self.state_x, self.state_y, self.state_psi, self.state_vx, self.state_vy,
+         self.state_gamma) = ops.fold(self.n_substeps, substep, self.state)

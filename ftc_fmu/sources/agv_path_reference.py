@@ -16,62 +16,114 @@ Outputs: ``e_psi = wrap(psi - psi_s(s))``, ``v_s = vx / (1 - e_d kappa)``, the d
 ``v_d(s)`` and its rate ``dv_d/dt(s)``, and the foot point ``(x_ref, y_ref)`` of the projection
 with the path heading ``psi_ref``. Every output is a direct-feedthrough function of the inputs;
 the only state is the index of the last projection, which advances in :meth:`advance`.
+
+The math is written as kernels (:class:`~ftc_fmu.core.kernels.KernelBlock`). The kernels index the
+path table of the block's maneuver with ``ops.index``: a Python block holds the table built from its
+own geometry parameters; the native FMU holds the tables of the default geometries as constants
+and refuses other geometry parameters (:attr:`AgvPathReference.native_options`).
 """
 
 from __future__ import annotations
 
 import math
-from typing import Tuple
+from typing import Any, Callable, ClassVar, Dict, Sequence, Tuple
 
-from ..core import Block, Experiment, Input, Output, Parameter, State
+from ..core import Experiment, Input, Output, Parameter, State
+from ..core.kernels import KernelBlock
 from .agv_paths import PathTable, dlc_path, scurve_path, scurve_speed_plan
 
 MANEUVERS = {0: "S-curve (clothoid bends, variable speed)", 1: "double lane change (constant speed)"}
 _XY = ("x", "y")
 
 
-def wrap_angle(angle: float) -> float:
-    """``angle`` wrapped into [-pi, pi) (rad)."""
+#: The parameters that define the path geometry of each maneuver (in the order its builder takes them).
+GEOMETRY = {0: ("s_half_length", "s_kappa_max", "s_leadout", "ds"),
+            1: ("dlc_stretch", "dlc_dy1", "dlc_dy2", "dlc_dx1", "dlc_dx2", "dlc_xs1", "dlc_xs2", "dlc_x_end", "ds")}
+#: Steps of the nearest-sample descent written out before a loop over the rest of the window takes
+#: over: the vehicle crosses at most one sample (ds = 5 cm) per communication step in the usual runs.
+UNROLLED_MOVES = 2
+
+
+def wrap_angle(angle: Any) -> Any:
+    """``angle`` wrapped into [-pi, pi) (rad); plain arithmetic, so it works on traced values too."""
     return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
-def nearest_sample(path: PathTable, x: float, y: float, start: int, back: int, ahead: int) -> int:
+def path_of(maneuver: int, value: Callable[[str], float]) -> PathTable:
+    """The path table of ``maneuver`` (0 S-curve, 1 double lane change), ``value(name)`` giving each
+    geometry parameter of :data:`GEOMETRY`."""
+    builder = scurve_path if maneuver == 0 else dlc_path
+    return builder(*(float(value(name)) for name in GEOMETRY[maneuver]))
+
+
+def default_path_tables(parameters: Sequence[Parameter]) -> Tuple[Tuple[int, PathTable], ...]:
+    """``((maneuver, path table), ...)`` of every maneuver at the default values of ``parameters``."""
+    defaults = {p.name: p.default for p in parameters}
+    return tuple((maneuver, path_of(maneuver, defaults.__getitem__)) for maneuver in GEOMETRY)
+
+
+def floor_divide(ops: Any, a: Any, b: Any) -> Any:
+    """Python's float ``a // b`` from ``%`` and ``floor`` (CPython's rounding of the quotient of
+    ``a - a % b``; the same integer as CPython's ``a // b`` for quotients far below 2**52)."""
+    quotient = (a - a % b) / b
+    whole = ops.floor(quotient)
+    return ops.where(quotient - whole > 0.5, whole + 1.0, whole)
+
+
+def _descend(ops: Any, distance: Callable[[Any], Any], i: Any, best: Any, bound: Any, forward: bool,
+             budget: Any) -> Tuple[Any, Any]:
+    """Move from sample ``i`` (squared distance ``best``) one sample at a time towards ``bound``
+    while the squared distance decreases, at most ``budget`` moves; returns the end sample and its
+    squared distance. Each attempt runs only if the previous one moved (branches, then a loop)."""
+
+    def attempt(i: Any, best: Any) -> Tuple[Any, Any, Any]:
+        inside = i < bound if forward else i > bound
+        candidate = ops.where(inside, i + 1 if forward else i - 1, i)  # stays inside the table
+        d = distance(candidate)
+        move = ops.logical_and(inside, ops.logical_not(d >= best))
+        return ops.where(move, candidate, i), ops.where(move, d, best), move
+
+    def loop(i: Any, best: Any) -> Tuple[Any, Any]:
+        def body(j: Any, i: Any, best: Any, going: Any) -> Tuple[Any, Any, Any]:
+            return ops.cond(going, lambda: attempt(i, best), lambda: (i, best, going))
+
+        i, best, _ = ops.fold(budget - UNROLLED_MOVES, body, (i, best, True))
+        return i, best
+
+    def after(moves: int, i: Any, best: Any) -> Tuple[Any, Any]:
+        if moves == UNROLLED_MOVES:
+            return loop(i, best)
+        i, best, move = attempt(i, best)
+        return ops.cond(move, lambda: after(moves + 1, i, best), lambda: (i, best))
+
+    return after(0, i, best)
+
+
+def nearest_sample(ops: Any, path: PathTable, x: Any, y: Any, start: Any, back: Any, ahead: Any) -> Any:
     """Index of the path sample nearest to (x, y) found by descent from ``start``.
 
-    The search moves one sample at a time while the squared distance decreases, staying within
-    ``[start - back, start + ahead]`` and the table.
+    The search moves one sample at a time while the squared distance decreases, forward first and
+    backward only if it did not move forward, staying within ``[start - back, start + ahead]`` and
+    the table. A kernel helper: ``ops`` first (:data:`~ftc_fmu.core.kernels.FLOAT_OPS` for floats).
     """
     xs, ys = path.x, path.y
+
+    def distance(k: Any) -> Any:
+        dx = x - ops.index(xs, k)
+        dy = y - ops.index(ys, k)
+        return dx * dx + dy * dy
+
     last = path.count - 1
-    lo = start - back if start - back > 0 else 0
-    hi = start + ahead if start + ahead < last else last
-    i = start if start < hi else hi
-    dx = x - xs[i]
-    dy = y - ys[i]
-    best = dx * dx + dy * dy
-    moved = False
-    while i < hi:
-        dx = x - xs[i + 1]
-        dy = y - ys[i + 1]
-        d = dx * dx + dy * dy
-        if d >= best:
-            break
-        best = d
-        i += 1
-        moved = True
-    if not moved:
-        while i > lo:
-            dx = x - xs[i - 1]
-            dy = y - ys[i - 1]
-            d = dx * dx + dy * dy
-            if d >= best:
-                break
-            best = d
-            i -= 1
-    return i
+    lo = ops.where(start - back > 0, start - back, 0)
+    hi = ops.where(start + ahead < last, start + ahead, last)
+    i = ops.where(start < hi, start, hi)
+    best = distance(i)
+    forward, best_forward = _descend(ops, distance, i, best, hi, True, ahead)
+    return ops.cond(forward > i, lambda: forward,
+                    lambda: _descend(ops, distance, i, best, lo, False, back)[0])
 
 
-class AgvPathReference(Block):
+class AgvPathReference(KernelBlock):
     """Reference path, projection of the vehicle onto it, path-following errors and speed plan (spec §3, §6.2)."""
 
     description = ("AGV path reference: projects the vehicle CG onto the S-curve or double-lane-change "
@@ -122,26 +174,30 @@ class AgvPathReference(Block):
     states = (State("last_index", "", "path sample nearest to the vehicle at the previous communication point"),)
     default_experiment = Experiment(0.0, 60.0, 1e-3)
 
-    def check_parameters(self) -> None:
-        if self.maneuver == 0:
-            lowest = self.v_d0 ** 2 - self.s_alpha * self.s_half_length ** 2 / 8.0
-            if lowest <= 0.0:
-                raise self.parameter_error(
-                    f"the S-curve speed plan with v_d0 = {self.v_d0:g} m/s, s_alpha = {self.s_alpha:g} 1/s2 and "
-                    f"s_half_length = {self.s_half_length:g} m reaches v_d^2 = {lowest:g} <= 0; need "
-                    f"v_d0^2 > s_alpha s_half_length^2 / 8")
+    kernel_states = ("last_index", "window_back", "window_ahead")
+    #: Per maneuver, the path table the kernels index: the default geometries at class level (what
+    #: the native FMU holds as constants); a block holds the table of its own parameters.
+    path_tables: ClassVar[Tuple[Tuple[int, PathTable], ...]] = default_path_tables(parameters)
+    native_options: ClassVar[Dict[str, Tuple[tuple, str]]] = {
+        p.name: ((p.default,), "the native FMU holds the path tables of the default geometries as constants")
+        for p in parameters if any(p.name in names for names in GEOMETRY.values())}
+
+    def kernel_check(self, ops: Any) -> None:
+        lowest = self.v_d0 ** 2 - self.s_alpha * self.s_half_length ** 2 / 8.0
+        ops.require(ops.logical_or(self.maneuver != 0, ops.logical_not(lowest <= 0.0)),
+                    "the S-curve speed plan with v_d0 = {:g} m/s, s_alpha = {:g} 1/s2 and s_half_length = {:g} m "
+                    "reaches v_d^2 = {:g} <= 0; need v_d0^2 > s_alpha s_half_length^2 / 8",
+                    self.v_d0, self.s_alpha, self.s_half_length, lowest)
 
     def initialize(self) -> None:
-        if self.maneuver == 0:
-            self.path = scurve_path(float(self.s_half_length), float(self.s_kappa_max), float(self.s_leadout),
-                                    float(self.ds))
-        else:
-            self.path = dlc_path(float(self.dlc_stretch), float(self.dlc_dy1), float(self.dlc_dy2),
-                                 float(self.dlc_dx1), float(self.dlc_dx2), float(self.dlc_xs1), float(self.dlc_xs2),
-                                 float(self.dlc_x_end), float(self.ds))
+        self.path = path_of(self.maneuver, self.__getattribute__)
+        self.path_tables = ((self.maneuver, self.path),)
+        super().initialize()
+
+    def kernel_init(self, ops: Any) -> None:
         self.last_index = 0
-        self._back = int(math.floor(self.search_back / self.ds + 1e-9))
-        self._ahead = int(math.floor(self.search_ahead / self.ds + 1e-9))
+        self.window_back = ops.floor(self.search_back / self.ds + 1e-9)
+        self.window_ahead = ops.floor(self.search_ahead / self.ds + 1e-9)
 
     def start_pose(self, e_d0: float, e_psi0: float) -> Tuple[float, float, float]:
         """World pose (x0, y0, psi0) of a vehicle at path point s = 0 shifted by ``e_d0`` (m) along the
@@ -149,41 +205,62 @@ class AgvPathReference(Block):
         path = self.path
         return (path.x[0] - e_d0 * path.sin_psi[0], path.y[0] + e_d0 * path.cos_psi[0], path.psi[0] + e_psi0)
 
-    def _index(self) -> int:
-        return nearest_sample(self.path, self.x, self.y, self.last_index, self._back, self._ahead)
+    # ------------------------------------------------------------------ kernels
+    def _on_path(self, ops: Any, compute: Callable[[PathTable], Any]) -> Any:
+        """``compute(path)`` on the path table of the block's maneuver (a branch per table held)."""
+        tables = self.path_tables
 
-    def update_outputs(self) -> None:
-        path = self.path
-        i = self._index()
-        px = self.x - path.x[i]
-        py = self.y - path.y[i]
-        c = path.cos_psi[i]
-        sn = path.sin_psi[i]
+        def from_table(k: int) -> Any:
+            maneuver, path = tables[k]
+            if k == len(tables) - 1:
+                return compute(path)
+            return ops.cond(self.maneuver == maneuver, lambda: compute(path), lambda: from_table(k + 1))
+
+        return from_table(0)
+
+    def _nearest(self, ops: Any, path: PathTable) -> Any:
+        return nearest_sample(ops, path, self.x, self.y, self.last_index, self.window_back, self.window_ahead)
+
+    def _projection(self, ops: Any, path: PathTable) -> Tuple[Any, ...]:
+        """(s, e_d, psi_s, kappa, dkappa/ds, x_ref, y_ref) of the vehicle's projection on ``path``."""
+        i = self._nearest(ops, path)
+        x_i = ops.index(path.x, i)
+        y_i = ops.index(path.y, i)
+        px = self.x - x_i
+        py = self.y - y_i
+        c = ops.index(path.cos_psi, i)
+        sn = ops.index(path.sin_psi, i)
         along = px * c + py * sn
         e_d = py * c - px * sn
-        s = path.s[i] + along
-        j = int(s // path.ds)
+        ds = path.ds
+        s = i * ds + along
+        j = floor_divide(ops, s, ds)
         last = path.count - 2
-        j = 0 if j < 0 else (last if j > last else j)
-        w = (s - path.s[j]) / path.ds
-        psi_s = path.psi[j] + w * (path.psi[j + 1] - path.psi[j])
-        kappa = path.kappa[j] + w * (path.kappa[j + 1] - path.kappa[j])
-        dkappa = path.dkappa[j] + w * (path.dkappa[j + 1] - path.dkappa[j])
-        if self.maneuver == 0:
-            v_d, v_d_dot = scurve_speed_plan(s, self.v_d0, self.s_half_length, self.s_alpha)
-        else:
-            v_d, v_d_dot = self.v_d0, 0.0
+        j = ops.where(j < 0, 0, ops.where(j > last, last, j))
+        w = (s - j * ds) / ds
+
+        def interpolated(column: Sequence[float]) -> Any:
+            here = ops.index(column, j)
+            return here + w * (ops.index(column, j + 1) - here)
+
+        return (s, e_d, interpolated(path.psi), interpolated(path.kappa), interpolated(path.dkappa),
+                x_i + along * c, y_i + along * sn)
+
+    def kernel_outputs(self, ops: Any) -> None:
+        s, e_d, psi_s, kappa, dkappa, x_ref, y_ref = self._on_path(ops, lambda path: self._projection(ops, path))
+        v_plan, v_plan_dot = scurve_speed_plan(ops, s, self.v_d0, self.s_half_length, self.s_alpha)
+        scurve = self.maneuver == 0
         self.s_path = s
         self.e_d = e_d
         self.e_psi = wrap_angle(self.psi - psi_s)
         self.kappa = kappa
         self.dkappa_ds = dkappa
         self.v_s = self.vx / (1.0 - e_d * kappa)
-        self.v_d = v_d
-        self.v_d_dot = v_d_dot
-        self.x_ref = path.x[i] + along * c
-        self.y_ref = path.y[i] + along * sn
+        self.v_d = ops.where(scurve, v_plan, self.v_d0)
+        self.v_d_dot = ops.where(scurve, v_plan_dot, 0.0)
+        self.x_ref = x_ref
+        self.y_ref = y_ref
         self.psi_ref = psi_s
 
-    def advance(self, t: float, h: float) -> None:
-        self.last_index = self._index()
+    def kernel_advance(self, ops: Any, t: Any, h: Any) -> None:
+        self.last_index = self._on_path(ops, lambda path: self._nearest(ops, path))

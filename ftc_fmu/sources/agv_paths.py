@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 from functools import lru_cache
-from typing import Tuple
+from typing import Any, Tuple
 
 import numpy as np
 
@@ -30,11 +30,15 @@ class PathTable:
     ----------
     ds : float
         Sample spacing (m).
-    s, x, y, psi, kappa, dkappa : list of float
+    count : int
+        Number of samples.
+    s, x, y, psi, kappa, dkappa : tuple of float
         Arc length (m), world position (m), tangent heading, unwrapped (rad), curvature (1/m,
         positive for left turns) and its arc-length derivative (1/m^2), one entry per sample.
-    cos_psi, sin_psi : list of float
+    cos_psi, sin_psi : tuple of float
         The unit tangent of every sample.
+
+    The columns are tuples of constants, so kernels can index them with ``ops.index``.
 
     Being immutable, a table is shared, not copied, by ``copy.deepcopy`` (FMU state save/restore),
     and pickles as the call that builds it.
@@ -46,14 +50,14 @@ class PathTable:
         self._arguments = arguments
         self.ds = float(ds)
         self.count = len(x)
-        self.s = [i * self.ds for i in range(self.count)]
-        self.x = x.tolist()
-        self.y = y.tolist()
-        self.psi = psi.tolist()
-        self.kappa = kappa.tolist()
-        self.dkappa = dkappa.tolist()
-        self.cos_psi = np.cos(psi).tolist()
-        self.sin_psi = np.sin(psi).tolist()
+        self.s = tuple(i * self.ds for i in range(self.count))
+        self.x = tuple(x.tolist())
+        self.y = tuple(y.tolist())
+        self.psi = tuple(psi.tolist())
+        self.kappa = tuple(kappa.tolist())
+        self.dkappa = tuple(dkappa.tolist())
+        self.cos_psi = tuple(np.cos(psi).tolist())
+        self.sin_psi = tuple(np.sin(psi).tolist())
 
     @property
     def length(self) -> float:
@@ -141,38 +145,32 @@ def _scurve_path(half_length: float, kappa_max: float, leadout: float, ds: float
     return PathTable("scurve", (half_length, kappa_max, leadout, ds), ds, x, y, psi, kappa, dkappa)
 
 
-def _g_speed(sigma: float, half_length: float, alpha_s: float) -> float:
+def _g_speed(ops: Any, sigma: Any, half_length: Any, alpha_s: Any) -> Any:
+    """G(sigma) of the speed plan (m^2/s^2) on one bend, sigma in [0, l] (m)."""
     l = half_length
-    if sigma <= 0.25 * l:
-        return -alpha_s * sigma * sigma / 2.0
-    if sigma <= 0.75 * l:
-        return alpha_s * ((sigma - 0.5 * l) ** 2 / 2.0 - (0.25 * l) ** 2)
-    return -alpha_s * (l - sigma) ** 2 / 2.0
+    return ops.where(sigma <= 0.25 * l, -alpha_s * sigma * sigma / 2.0,
+                     ops.where(sigma <= 0.75 * l, alpha_s * ((sigma - 0.5 * l) ** 2 / 2.0 - (0.25 * l) ** 2),
+                               -alpha_s * (l - sigma) ** 2 / 2.0))
 
 
-def scurve_speed_plan(s: float, v_d0: float, half_length: float, alpha_s: float) -> Tuple[float, float]:
+def scurve_speed_plan(ops: Any, s: Any, v_d0: Any, half_length: Any, alpha_s: Any) -> Tuple[Any, Any]:
     """Desired speed v_d(s) (m/s) and its time derivative dv_d/dt (m/s^2) on the S-curve, eq. (53).
 
     dv_d/dt is piecewise linear in s with slopes -+alpha_s (1/s^2) over [0, 2l] and 0 elsewhere;
     since dv_d/dt = v_d dv_d/ds, v_d(s)^2 = v_d0^2 + 2 F(s), F(s) = G(s mod l) on [0, 2l], 0 elsewhere.
+    A kernel helper: ``ops`` first (:data:`~ftc_fmu.core.kernels.FLOAT_OPS` for floats).
     """
     l = half_length
-    if s <= 0.0 or s >= 2.0 * l:
-        return v_d0, 0.0
-    sigma = s - l if s > l else s
-    v_squared = v_d0 * v_d0 + 2.0 * _g_speed(sigma, l, alpha_s)
-    v_d = math.sqrt(v_squared) if v_squared > 0.0 else 0.0
-    if s <= 0.25 * l:
-        rate = -alpha_s * s
-    elif s <= 0.75 * l:
-        rate = -alpha_s * (0.5 * l - s)
-    elif s <= 1.25 * l:
-        rate = alpha_s * (l - s)
-    elif s <= 1.75 * l:
-        rate = -alpha_s * (1.5 * l - s)
-    else:
-        rate = alpha_s * (2.0 * l - s)
-    return v_d, rate
+    sigma = ops.where(s > l, s - l, s)
+    v_squared = v_d0 * v_d0 + 2.0 * _g_speed(ops, sigma, l, alpha_s)
+    v_d = ops.sqrt(ops.where(v_squared > 0.0, v_squared, 0.0))
+    rate = ops.where(s <= 0.25 * l, -alpha_s * s,
+                     ops.where(s <= 0.75 * l, -alpha_s * (0.5 * l - s),
+                               ops.where(s <= 1.25 * l, alpha_s * (l - s),
+                                         ops.where(s <= 1.75 * l, -alpha_s * (1.5 * l - s),
+                                                   alpha_s * (2.0 * l - s)))))
+    outside = ops.logical_or(s <= 0.0, s >= 2.0 * l)
+    return ops.where(outside, v_d0, v_d), ops.where(outside, 0.0, rate)
 
 
 def scurve_minimum_speed(v_d0: float, half_length: float, alpha_s: float) -> float:
