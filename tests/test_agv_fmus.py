@@ -232,3 +232,28 @@ def test_ppc_ftc_under_a_jacobi_master_keeps_the_funnel(orchestrator, fmu):
     assert np.all((e_v > np.asarray(result["speed.bound_lo_v"])) & (e_v < np.asarray(result["speed.bound_up_v"])))
     assert not np.array_equal(e_p, monolithic["steering.e_p"])  # the delays are really there
     assert np.sqrt(np.mean(e_p[10000:] ** 2)) < 2.0 * np.sqrt(np.mean(monolithic["steering.e_p"][10000:] ** 2))
+
+
+def test_native_fmus_reproduce_the_python_closed_loop_bit_for_bit(orchestrator, tmp_path):
+    """The DLC with PPC-FTC through the orchestrator, first 1 s (the torque saturation, the funnel's
+    fastest shrinking, some 280 projection-sample crossings): every component whose FMU has kernels
+    on its native FMU gives a results.csv (``%.17g``) identical to the run on the Python FMUs.
+    Components without kernels keep their Python FMU in both runs."""
+    from ftc_fmu.fmi.build import ensure_built, has_kernels
+
+    results = {}
+    switched = set()
+    for backend in ("python", "native"):
+        system = orchestrator.load_scenario(SCENARIO_DIR / "dlc_pos_ppc_ftc.toml")
+        system.metrics = {}  # windows such as t >= 10 s are empty in this short run
+        for name, spec in system.components.items():
+            native = backend == "native" and has_kernels(spec.fmu)
+            if native:
+                switched.add(name)
+            spec.fmu = str(ensure_built([spec.fmu], backend="native" if native else "python")[0])
+        orchestrator.run_scenario(system, out=tmp_path / backend, stop=1.0, plots=False)
+        results[backend] = (tmp_path / backend / "results.csv").read_text()
+    assert {"vehicle", "path", "steering", "speed"} <= switched
+    assert results["native"] == results["python"]
+    rows = np.loadtxt(tmp_path / "native" / "results.csv", delimiter=",", skiprows=1)
+    assert rows.shape[0] == 1001 and np.ptp(rows[:, 1:], axis=0).max() > 0.0
