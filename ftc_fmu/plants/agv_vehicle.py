@@ -13,8 +13,9 @@ actuator faults)::
     I_z gamma'         = l_f (F_xf sin delta_f + F_yf cos delta_f) - l_r F_yr
     x' = vx cos psi - vy sin psi,   y' = vx sin psi + vy cos psi,   psi' = gamma
 
-Integrated with classical RK4 (``n_substeps`` per communication step) in plain floats, the inputs
-held over the step.
+Integrated with classical RK4 (``n_substeps`` per communication step), the inputs held over the
+step. The math is written as kernels (:class:`~ftc_fmu.core.kernels.KernelBlock`): the Python block
+and the native FMU perform the same operations.
 """
 
 from __future__ import annotations

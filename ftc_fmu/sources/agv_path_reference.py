@@ -15,7 +15,7 @@ the path:
 Outputs: ``e_psi = wrap(psi - psi_s(s))``, ``v_s = vx / (1 - e_d kappa)``, the desired speed
 ``v_d(s)`` and its rate ``dv_d/dt(s)``, and the foot point ``(x_ref, y_ref)`` of the projection
 with the path heading ``psi_ref``. Every output is a direct-feedthrough function of the inputs;
-the only state is the index of the last projection, which advances in :meth:`advance`.
+the only state is the index of the last projection, which advances in :meth:`kernel_advance`.
 
 The math is written as kernels (:class:`~ftc_fmu.core.kernels.KernelBlock`). The kernels index the
 path table of the block's maneuver with ``ops.index``: a Python block holds the table built from its
@@ -118,7 +118,7 @@ def nearest_sample(ops: Any, path: PathTable, x: Any, y: Any, start: Any, back: 
     hi = ops.where(start + ahead < last, start + ahead, last)
     i = ops.where(start < hi, start, hi)
     best = distance(i)
-    forward, best_forward = _descend(ops, distance, i, best, hi, True, ahead)
+    forward, _ = _descend(ops, distance, i, best, hi, True, ahead)
     return ops.cond(forward > i, lambda: forward,
                     lambda: _descend(ops, distance, i, best, lo, False, back)[0])
 
