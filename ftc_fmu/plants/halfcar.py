@@ -256,7 +256,7 @@ class HalfCarPlant(KernelBlock):
 
     def advance(self, t: float, h: float) -> None:
         if self._integrator is None:
-            self.kernel_advance(FLOAT_OPS, t, h)
+            self.compiled_advance(t, h)
             return
         p = self._pack()
         u_f, u_r = self.u_f, self.u_r

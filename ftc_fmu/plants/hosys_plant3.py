@@ -99,6 +99,6 @@ class HighOrderPlant3(KernelBlock):
     def advance(self, t: float, h: float) -> None:
         before = self.state
         try:
-            self.kernel_advance(FLOAT_OPS, t, h)
+            self.compiled_advance(t, h)
         except (OverflowError, ValueError) as exc:  # math.sin(inf) in Python; a NaN in C, refused at the end
             check_escape(self.name, t, h, before, cause=exc)

@@ -29,7 +29,7 @@ import math
 from typing import Any, Callable, ClassVar, Dict, Sequence, Tuple
 
 from ..core import Experiment, Input, Output, Parameter, State
-from ..core.kernels import KernelBlock
+from ..core.kernels import FLOAT_OPS, KernelBlock
 from .agv_paths import PathTable, dlc_path, scurve_path, scurve_speed_plan
 
 MANEUVERS = {0: "S-curve (clothoid bends, variable speed)", 1: "double lane change (constant speed)"}
@@ -192,7 +192,25 @@ class AgvPathReference(KernelBlock):
     def initialize(self) -> None:
         self.path = path_of(self.maneuver, self.__getattribute__)
         self.path_tables = ((self.maneuver, self.path),)
-        super().initialize()
+        # The generated kernels hold the default geometries' tables (as the native FMU does); a block
+        # with another geometry runs its kernels interpreted, on its own table.
+        self._own_geometry = any(getattr(self, name) != option[0][0] for name, option in self.native_options.items())
+        if self._own_geometry:
+            self.kernel_init(FLOAT_OPS)
+        else:
+            super().initialize()
+
+    def update_outputs(self) -> None:
+        if self._own_geometry:
+            self.kernel_outputs(FLOAT_OPS)
+        else:
+            self.compiled_outputs()
+
+    def advance(self, t: float, h: float) -> None:
+        if self._own_geometry:
+            self.kernel_advance(FLOAT_OPS, t, h)
+        else:
+            self.compiled_advance(t, h)
 
     def kernel_init(self, ops: Any) -> None:
         self.last_index = 0

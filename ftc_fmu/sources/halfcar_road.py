@@ -142,7 +142,7 @@ class HalfCarRoad(KernelBlock):
     # ------------------------------------------------------------------ block interface
     def update_outputs(self) -> None:
         if self.road_case != 3:
-            self.kernel_outputs(FLOAT_OPS)
+            self.compiled_outputs()
             return
         t = self.time
         alpha, _ = self._random_coefficients()
