@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import linecache
 import math
-from typing import Any, Callable, Dict, List, Tuple
+from typing import Any, Callable, Dict, List, Optional, Tuple
 
 from .trace import (CondStatement, DelayPush, DelayReset, FoldStatement, Node, Region, Require, SeedRng, Store,
                     TraceError,
@@ -246,8 +246,11 @@ def _sign(x: float) -> float:
     return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
 
 
-def compile_kernels(block_class: type) -> Dict[str, Callable[..., None]]:
+def compile_kernels(block_class: type, constants: Optional[Dict[str, Any]] = None) -> Dict[str, Callable[..., None]]:
     """The four kernels of ``block_class`` as generated Python functions, by method name.
+
+    ``constants`` gives some parameters fixed values: the kernels are then generated for that
+    configuration (branches it decides are resolved).
 
     Raises
     ------
@@ -267,7 +270,7 @@ def compile_kernels(block_class: type) -> Dict[str, Callable[..., None]]:
     sources = []
     for method, arguments, writable in kernel_signatures(block_class):
         def stand_in(tracer, writable=writable):
-            return TraceNamespace(block_class, slots, rngs, writable, tracer)
+            return TraceNamespace(block_class, slots, rngs, writable, tracer, extra=constants)
         try:
             root, _ = trace_kernel(getattr(block_class, method), stand_in, *arguments)
         except TraceError as exc:
@@ -281,7 +284,8 @@ def compile_kernels(block_class: type) -> Dict[str, Callable[..., None]]:
         parameters = "".join(f", {a}" for a in arguments)
         sources.append(f"def {method}(self{parameters}):\n" + "\n".join(writer.lines) + "\n")
     source = "\n".join(sources)
-    filename = f"<kernels of {block_class.__module__}.{block_class.__qualname__}>"
+    filename = f"<kernels of {block_class.__module__}.{block_class.__qualname__}"
+    filename += f" for {constants}>" if constants else ">"
     linecache.cache[filename] = (len(source), None, source.splitlines(True), filename)
     exec(compile(source, filename, "exec"), namespace)
     return {method: namespace[method] for method, _, _ in kernel_signatures(block_class)}

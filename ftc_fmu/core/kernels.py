@@ -38,7 +38,7 @@ from __future__ import annotations
 
 import math
 import os
-from typing import Any, Callable, ClassVar, Sequence, Tuple
+from typing import Any, Callable, ClassVar, Dict, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -282,6 +282,55 @@ class KernelBlock(Block):
             _install_compiled_kernels(cls)
         super().__init__(**parameter_values)
 
+    # ------------------------------------------------------------------ specialisation
+    # A block's configuration (its fixed choice and Boolean parameters: effects, activations,
+    # solvers, shapes) does not change during a run. The kernels are therefore generated once per
+    # configuration with those parameters as constants: branches they decide are resolved when the
+    # Python is generated, so a block computes only what its configuration needs. The operations
+    # that remain are the ones the (generic) native FMU performs, in the same order.
+    @classmethod
+    def configuration_parameters(cls) -> Tuple[str, ...]:
+        """The parameters the generated Python is specialised on: fixed choices and Booleans."""
+        generic = cls.__dict__.get("_generic_class", cls)
+        return tuple(p.name for p in generic.parameters
+                     if not p.tunable and (p.kind is bool or (p.choices is not None and p.kind in (str, int))))
+
+    def _select_kernels(self) -> None:
+        """Switch this block to the class of its configuration's generated kernels."""
+        if INTERPRET:
+            return
+        generic = type(self).__dict__.get("_generic_class", type(self))
+        names = generic.configuration_parameters()
+        if not names:
+            return
+        key = tuple(getattr(self, n) for n in names)
+        cache = generic.__dict__.get("_specialized")
+        if cache is None:
+            cache = {}
+            generic._specialized = cache
+        specialized = cache.get(key)
+        if specialized is None:
+            specialized = type(generic.__name__, (generic,), {"__module__": generic.__module__,
+                                                              "__qualname__": generic.__qualname__,
+                                                              "_generic_class": generic, "name": generic.name})
+            _install_compiled_kernels(specialized, generic, dict(zip(names, key)))
+            cache[key] = specialized
+        self.__class__ = specialized
+
+    def reset(self, start_time: float = 0.0) -> None:
+        self._select_kernels()
+        super().reset(start_time)
+
+    def set_parameter(self, name: str, value: Any) -> None:
+        super().set_parameter(name, value)
+        if "_generic_class" in type(self).__dict__ and name in type(self).configuration_parameters():
+            self._select_kernels()
+
+    def set_state(self, state: Dict[str, Any]) -> None:
+        super().set_state(state)
+        if "_generic_class" in type(self).__dict__:
+            self._select_kernels()
+
     def kernel_check(self, ops: Any) -> None:
         """Relations between parameters: ``ops.require(condition, template, *values)``."""
 
@@ -324,18 +373,24 @@ class KernelBlock(Block):
         self.compiled_advance(t, h)
 
 
-def _install_compiled_kernels(cls: type) -> None:
-    """Generate ``cls``'s kernel functions and make them its methods (once per class)."""
+def _install_compiled_kernels(cls: type, traced: Optional[type] = None,
+                              constants: Optional[Dict[str, Any]] = None) -> None:
+    """Generate the kernel functions of ``traced`` (default ``cls``) with ``constants`` for some
+    parameters, and make them ``cls``'s methods."""
     if INTERPRET:
         functions = {name: getattr(KernelBlock, "compiled_" + name.split("_", 1)[1])
                      for name in ("kernel_check", "kernel_init", "kernel_outputs", "kernel_advance")}
     else:
         from .kernel_python import compile_kernels
 
-        functions = compile_kernels(cls)
+        functions = compile_kernels(traced or cls, constants)
     for method, function in functions.items():
         suffix = method.split("_", 1)[1]
         setattr(cls, "compiled_" + suffix, function)
         block_method = {"init": "initialize", "outputs": "update_outputs", "advance": "advance"}.get(suffix)
-        if block_method is not None and getattr(cls, block_method) is getattr(KernelBlock, block_method):
+        if block_method is None:
+            continue
+        current = getattr(traced or cls, block_method)
+        if current is getattr(KernelBlock, block_method) or getattr(current, "generated_kernel", False):
+            function.generated_kernel = True
             setattr(cls, block_method, function)

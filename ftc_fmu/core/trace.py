@@ -343,6 +343,17 @@ def _remove(body: List[Any], item: Any) -> None:
     raise ValueError("item not in body")
 
 
+#: Operations whose value is a bool in Python (and 0/1 in C).
+_BOOLEAN_OPS = ("<", "<=", ">", ">=", "==", "!=", "&&", "||", "!", "one_of")
+
+
+def _truth(value: Any) -> Any:
+    """``value`` as a Boolean: a comparison or logical node as it is, anything else compared with 0."""
+    if isinstance(value, Node) and value.op in _BOOLEAN_OPS:
+        return value
+    return _compare("!=", value, 0)
+
+
 def _is_constant(value: Any) -> bool:
     return not isinstance(value, Node)
 
@@ -399,11 +410,17 @@ class SymbolicOps:
     def logical_and(self, a, b):
         if _is_constant(a) and _is_constant(b):
             return bool(a) and bool(b)
+        for x, y in ((a, b), (b, a)):  # one side known: the result is known, or the other side
+            if _is_constant(x):
+                return _truth(y) if x else False
         return _binary("&&", a, b)
 
     def logical_or(self, a, b):
         if _is_constant(a) and _is_constant(b):
             return bool(a) or bool(b)
+        for x, y in ((a, b), (b, a)):
+            if _is_constant(x):
+                return True if x else _truth(y)
         return _binary("||", a, b)
 
     def logical_not(self, a):
@@ -645,7 +662,10 @@ class TraceNamespace:
                              f"at {_kernel_line()}")
         slot = self._slots[name]
         operand = _operand(value)
-        tracer.root.body.append(Store((slot.storage, slot.index), operand, name))
+        unchanged = (isinstance(operand, Node) and operand.op == "load" and operand.args[0] == (slot.storage, slot.index)
+                     and self._bound.get(name) is operand)
+        if not unchanged:  # self.x = self.x (what a resolved branch often leaves) writes nothing
+            tracer.root.body.append(Store((slot.storage, slot.index), operand, name))
         self._bound[name] = operand
 
 
