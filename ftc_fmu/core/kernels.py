@@ -108,6 +108,7 @@ class FloatOps:
     floor = staticmethod(math.floor)
     ceil = staticmethod(math.ceil)
     pow = staticmethod(math.pow)
+    copysign = staticmethod(math.copysign)
     abs = staticmethod(abs)
     #: Python's ``min(a, b)``/``max(a, b)``: ``b if b < a else a`` (C: the same comparison).
     min = staticmethod(min)

@@ -19,7 +19,7 @@ from .trace import CondStatement, FoldStatement, Node, Region, Require, SeedRng,
 _BINARY = {"+": "+", "-": "-", "*": "*", "/": "/"}
 _COMPARE = {"<": "<", "<=": "<=", ">": ">", ">=": ">=", "==": "==", "!=": "!="}
 _CALLS = {"sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sinh", "cosh", "tanh", "exp", "expm1", "log",
-          "log1p", "sqrt", "floor", "ceil", "pow", "fabs", "rint", "ftc_min", "ftc_max", "ftc_sign",
+          "log1p", "sqrt", "floor", "ceil", "pow", "copysign", "fabs", "rint", "ftc_min", "ftc_max", "ftc_sign",
           "ftc_isfinite"}
 _STORAGE = {"v": "inst->values", "s": "inst->states"}
 _FORMAT_SPEC = re.compile(r"^(\.(\d+))?([gef])?$")

@@ -335,6 +335,7 @@ class SymbolicOps:
     def floor(self, x): return self._math("floor", math.floor, x)
     def ceil(self, x): return self._math("ceil", math.ceil, x)
     def pow(self, x, y): return self._math("pow", math.pow, x, y)
+    def copysign(self, x, y): return self._math("copysign", math.copysign, x, y)
     def abs(self, x): return self._math("fabs", abs, x)
     def min(self, a, b): return self._math("ftc_min", min, a, b)
     def max(self, a, b): return self._math("ftc_max", max, a, b)
