@@ -15,6 +15,7 @@ from ftc_fmu.controllers.mimo_backstepping import saturation
 from ftc_fmu.controllers.mimo_pendulum_control import MimoPendulumAbAftc, MimoPendulumBsmc
 from ftc_fmu.controllers.mimo_quadrotor_control import MimoQuadrotorAbAftc, MimoQuadrotorBsmc
 from ftc_fmu.core import ParameterError
+from ftc_fmu.core.kernels import FLOAT_OPS
 from ftc_fmu.plants.mimo_pendulum import MimoPendulumPlant, pendulum_drift_and_gain
 from ftc_fmu.plants.mimo_quadrotor import (MimoQuadrotorAttitudePlant, quadrotor_coefficients,
                                            rotor_speed_disturbance)
@@ -45,7 +46,7 @@ def test_pendulum_derivative_matches_the_spec_equations_at_random_states():
         plant = MimoPendulumPlant(g_convention=convention)
         for _ in range(200):
             x1, x2, u, d = rng.uniform(-1.4, 1.4), rng.uniform(-5, 5), rng.uniform(-80, 80), rng.uniform(-1, 1)
-            got = plant.derivative(x1, x2, u, d)
+            got = plant.derivative(FLOAT_OPS, x1, x2, u, d)
             want = _textbook_pendulum(x1, x2, u, d, g_convention=convention)
             assert got[0] == want[0]
             assert abs(got[1] - want[1]) <= 1e-12 * max(1.0, abs(want[1]))
@@ -53,16 +54,16 @@ def test_pendulum_derivative_matches_the_spec_equations_at_random_states():
 
 def test_pendulum_useful_numbers_of_the_spec():
     """den(0) = -0.683333 kg m, g(0) = -1.463415 rad/(N s^2), df/dx1(0) = 15.7756 1/s^2."""
-    f0, g0 = pendulum_drift_and_gain(0.0, 0.0, **PEND, g_convention=0)
+    f0, g0 = pendulum_drift_and_gain(FLOAT_OPS, 0.0, 0.0, **PEND, g_convention=0)
     assert f0 == 0.0
     assert g0 == pytest.approx(-1.463415, abs=5e-7)
     assert g0 == pytest.approx(1.0 / (0.1 * 0.5 - 4.0 / 3.0 * 1.1 * 0.5), rel=1e-14)  # 1 / den(0)
-    assert pendulum_drift_and_gain(0.0, 0.0, **PEND, g_convention=1)[1] == -g0
+    assert pendulum_drift_and_gain(FLOAT_OPS, 0.0, 0.0, **PEND, g_convention=1)[1] == -g0
     eps = 1e-6
-    slope = (pendulum_drift_and_gain(eps, 0.0, **PEND, g_convention=0)[0]
-             - pendulum_drift_and_gain(-eps, 0.0, **PEND, g_convention=0)[0]) / (2 * eps)
+    slope = (pendulum_drift_and_gain(FLOAT_OPS, eps, 0.0, **PEND, g_convention=0)[0]
+             - pendulum_drift_and_gain(FLOAT_OPS, -eps, 0.0, **PEND, g_convention=0)[0]) / (2 * eps)
     assert slope == pytest.approx(15.7756, abs=5e-5)
-    assert pendulum_drift_and_gain(math.pi / 2, 0.0, **PEND, g_convention=0)[1] == pytest.approx(0.0, abs=1e-15)
+    assert pendulum_drift_and_gain(FLOAT_OPS, math.pi / 2, 0.0, **PEND, g_convention=0)[1] == pytest.approx(0.0, abs=1e-15)
 
 
 def test_pendulum_falls_with_the_linearised_growth_rate():
@@ -149,9 +150,9 @@ def test_quadrotor_derivative_matches_eq_52_at_random_states():
 def test_rotor_speed_disturbance_inverts_the_mixer():
     """Hover speed 181.4 rad/s; u_psi = 0.04 N m gives Omega_r ~ 420 rad/s (spec §2.3)."""
     b, kd, m, grav = 2.98e-5, 3.23e-7, 0.4, 9.81
-    assert rotor_speed_disturbance(0.0, 0.0, 0.0, b, kd, m, grav) == 0.0
+    assert rotor_speed_disturbance(FLOAT_OPS, 0.0, 0.0, 0.0, b, kd, m, grav) == 0.0
     assert math.sqrt(m * grav / b / 4.0) == pytest.approx(181.4, abs=0.05)
-    assert rotor_speed_disturbance(0.0, 0.0, 0.04, b, kd, m, grav) == pytest.approx(420.0, rel=0.01)
+    assert rotor_speed_disturbance(FLOAT_OPS, 0.0, 0.0, 0.04, b, kd, m, grav) == pytest.approx(420.0, rel=0.01)
     # forward mixer on the inverted speeds gives the commands back
     u_phi, u_theta, u_psi = 0.03, -0.05, 0.01
     s, p, q, r = m * grav / b, u_phi / b, u_theta / b, u_psi / kd
@@ -160,9 +161,9 @@ def test_rotor_speed_disturbance_inverts_the_mixer():
     assert b * (w[3] ** 2 - w[1] ** 2) == pytest.approx(u_phi, rel=1e-9)
     assert b * (w[2] ** 2 - w[0] ** 2) == pytest.approx(u_theta, rel=1e-9)
     assert kd * (w[0] ** 2 - w[1] ** 2 + w[2] ** 2 - w[3] ** 2) == pytest.approx(u_psi, rel=1e-9)
-    assert rotor_speed_disturbance(u_phi, u_theta, u_psi, b, kd, m, grav) == pytest.approx(w[0] - w[1] + w[2] - w[3], rel=1e-12)
+    assert rotor_speed_disturbance(FLOAT_OPS, u_phi, u_theta, u_psi, b, kd, m, grav) == pytest.approx(w[0] - w[1] + w[2] - w[3], rel=1e-12)
     # beyond the yaw authority kappa_d m g / b = 0.0425 N m two squared speeds clip at zero
-    assert math.isfinite(rotor_speed_disturbance(0.0, 0.0, 0.06, b, kd, m, grav))
+    assert math.isfinite(rotor_speed_disturbance(FLOAT_OPS, 0.0, 0.0, 0.06, b, kd, m, grav))
 
 
 def test_quadrotor_omega_r_output_is_the_value_applied_over_the_last_step():
@@ -273,16 +274,16 @@ def test_pendulum_aftc_law_and_estimators_follow_eqs_31_and_49():
 
 
 def test_bsmc_boundary_layer_and_saturation():
-    assert saturation(0.5) == 0.5 and saturation(-3.0) == -1.0 and saturation(2.0) == 1.0
+    assert saturation(FLOAT_OPS, 0.5) == 0.5 and saturation(FLOAT_OPS, -3.0) == -1.0 and saturation(FLOAT_OPS, 2.0) == 1.0
     inside = MimoPendulumBsmc()
     inside.set_inputs(y1_meas=0.0, y2_meas=0.004, y_ref=0.0, y_ref_dot=0.0, y_ref_ddot=0.0)
     inside.update_outputs()
-    f, g = pendulum_drift_and_gain(0.0, 0.004, **PEND, g_convention=0)
+    f, g = pendulum_drift_and_gain(FLOAT_OPS, 0.0, 0.004, **PEND, g_convention=0)
     e2 = 0.004
     assert inside.u == pytest.approx((-6 * e2 - 5 * e2 - f - 0.11 * e2 / 0.01) / g, rel=1e-12)
     inside.set_inputs(y2_meas=0.5)
     inside.update_outputs()
-    f, g = pendulum_drift_and_gain(0.0, 0.5, **PEND, g_convention=0)
+    f, g = pendulum_drift_and_gain(FLOAT_OPS, 0.0, 0.5, **PEND, g_convention=0)
     assert inside.u == pytest.approx((-6 * 0.5 - 5 * 0.5 - f - 0.11) / g, rel=1e-12)
 
 
@@ -328,9 +329,9 @@ def test_quadrotor_controllers_reproduce_the_reference_first_row():
 def test_quadrotor_nominal_model_uses_the_measured_rates_and_omega_r():
     ctrl = MimoQuadrotorAbAftc()
     a = quadrotor_coefficients(3.82e-3, 3.82e-3, 7.13e-3, 2.8e-5, 0.205, 5.56e-3, 5.56e-3, 6.35e-3)
-    f, g = ctrl.nominal_model([0.0] * 3, [0.1, -0.2, 0.3])
+    f, g = ctrl.nominal_model(FLOAT_OPS, [0.0] * 3, [0.1, -0.2, 0.3])
     ctrl.omega_r = 300.0
-    f2, _ = ctrl.nominal_model([0.0] * 3, [0.1, -0.2, 0.3])
+    f2, _ = ctrl.nominal_model(FLOAT_OPS, [0.0] * 3, [0.1, -0.2, 0.3])
     assert f[0] == pytest.approx(a[0] * -0.2 * 0.3 - a[2] * 0.1, abs=1e-15)
     assert f2[0] - f[0] == pytest.approx(-a[1] * 300.0 * -0.2, rel=1e-12)
     assert f2[1] - f[1] == pytest.approx(-a[4] * 300.0 * 0.1, rel=1e-12)

@@ -14,10 +14,11 @@ from contextlib import ExitStack
 import numpy as np
 import pytest
 
+from ftc_fmu.core.kernels import FLOAT_OPS
 from ftc_fmu.plants.mimo_quadrotor import rotor_speed_disturbance
 
 from .fmi_helpers import open_fmu
-from .test_mimo_scenarios import AXES, monolithic_run
+from .test_mimo_scenarios import AXES, SCENARIO_DIR, monolithic_run
 
 H = 1e-3
 
@@ -77,7 +78,7 @@ def test_quadrotor_plant_fmu_step_follows_eq_52(fmu):
         x0 = rng.uniform(-0.5, 0.5, 6)
         u = rng.uniform(-0.1, 0.1, 2).tolist() + [rng.uniform(-0.03, 0.03)]
         wind = rng.uniform(-1.0, 1.0, 3)
-        om = rotor_speed_disturbance(*u, 2.98e-5, 3.23e-7, 0.4, 9.81)
+        om = rotor_speed_disturbance(FLOAT_OPS, *u, 2.98e-5, 3.23e-7, 0.4, 9.81)
 
         def f(x):
             p, q, r = x[1], x[3], x[5]
@@ -230,3 +231,37 @@ def test_pendulum_loop_through_fmpy_equals_the_monolithic_diagram(fmu):
                                                   "aftc.fs_hat")])
     assert np.array_equal(trace, expected)
     assert trace[-1, 2] == 1.0 and trace[999, 2] == 0.0  # the bias is on from t = 1 s
+
+
+# ---------------------------------------------------------------------- native FMUs in the closed loop
+@pytest.mark.parametrize("name, stop", [("pend_loa", 3.0), ("quad_mixed", 1.0)])
+def test_closed_loop_with_the_native_fmus_equals_the_python_fmus_bit_for_bit(fmu, native_fmu, name, stop, tmp_path):
+    """The scenario through the orchestrator twice: every component whose block has kernels on its
+    native FMU, then on its Python FMU (the others on their Python FMU both times); results.csv
+    (written with 17 significant digits) and every recorded array are identical.
+
+    pend_loa over 3 s crosses the disturbance switch at 2.5 s; quad_mixed over 1 s has the three
+    axes, Omega_r and the gyro noise in the loop.
+    """
+    orchestrator = pytest.importorskip("orchestrator")
+    from ftc_fmu.fmi.build import has_kernels
+
+    results = {}
+    native_components = []
+    for backend in ("native", "python"):
+        system = orchestrator.load_scenario(SCENARIO_DIR / f"{name}.toml")
+        for component, spec in system.components.items():
+            native = backend == "native" and has_kernels(spec.fmu)
+            if native:
+                native_components.append(component)
+            spec.fmu = str(native_fmu(spec.fmu) if native else fmu(spec.fmu))
+        results[backend] = orchestrator.run_scenario(system, out=tmp_path / backend, stop=stop, plots=False)
+    assert any(c.startswith("plant_") for c in native_components)
+    assert any(c in ("aftc", "bsmc") for c in native_components)
+    native_csv = (tmp_path / "native" / "results.csv").read_bytes()
+    assert native_csv == (tmp_path / "python" / "results.csv").read_bytes()
+    native, python = results["native"], results["python"]
+    assert native.time.tobytes() == python.time.tobytes() and len(native.time) == round(stop / H) + 1
+    assert native.completed and python.completed and native.signals == python.signals
+    for signal in python.signals:
+        assert native[signal].tobytes() == python[signal].tobytes(), signal

@@ -29,10 +29,10 @@ This module holds the per-channel laws and two generic multi-channel blocks
 
 from __future__ import annotations
 
-import math
-from typing import ClassVar, List, NamedTuple, Sequence, Tuple
+from typing import Any, ClassVar, List, NamedTuple, Sequence, Tuple
 
-from ..core import Block, Input, Output, Parameter, State
+from ..core import Input, Output, Parameter, State
+from ..core.kernels import KernelBlock
 
 
 class ChannelNames(NamedTuple):
@@ -70,44 +70,44 @@ def channel_names(suffix: str) -> ChannelNames:
         "k_smc", "phi_bl", "u_limit")))
 
 
-def saturation(value: float) -> float:
-    """sat(v) = v for |v| <= 1, sign(v) otherwise."""
-    return value if -1.0 <= value <= 1.0 else math.copysign(1.0, value)
+def saturation(ops: Any, value: float) -> float:
+    """sat(v) = v for |v| <= 1, sign(v) otherwise (``ops``: the kernels' math backend)."""
+    return ops.where(ops.logical_and(-1.0 <= value, value <= 1.0), value, ops.copysign(1.0, value))
 
 
-def guarded_gain(g: float, g_min: float) -> float:
+def guarded_gain(ops: Any, g: float, g_min: float) -> float:
     """g, or sign(g) g_min when |g| < g_min (division guard of spec §5.2 step 4)."""
-    return g if abs(g) >= g_min else math.copysign(g_min, g)
+    return ops.where(ops.abs(g) >= g_min, g, ops.copysign(g_min, g))
 
 
-def bsmc_channel(y1: float, y2: float, y_d: float, y_d_dot: float, y_d_ddot: float, f: float, g: float,
-                 c1: float, c2: float, k_smc: float, phi_bl: float, u_limit: float
+def bsmc_channel(ops: Any, y1: float, y2: float, y_d: float, y_d_dot: float, y_d_ddot: float, f: float,
+                 g: float, c1: float, c2: float, k_smc: float, phi_bl: float, u_limit: float
                  ) -> Tuple[float, float, float, float]:
     """BSMC of one channel: (u, e1, e2, x2d); ``g`` already guarded."""
     e1 = y1 - y_d
     x2d = y_d_dot - c1 * e1
     e2 = y2 - x2d
-    v = y_d_ddot - e1 - c2 * e2 - c1 * (-c1 * e1 + e2) - f - k_smc * saturation(e2 / phi_bl)
-    u = min(max(v / g, -u_limit), u_limit)
+    v = y_d_ddot - e1 - c2 * e2 - c1 * (-c1 * e1 + e2) - f - k_smc * saturation(ops, e2 / phi_bl)
+    u = ops.min(ops.max(v / g, -u_limit), u_limit)
     return u, e1, e2, x2d
 
 
-def aftc_channel(y1: float, y2: float, y_d: float, y_d_dot: float, y_d_ddot: float, f: float, g: float,
-                 fs_hat: float, delta_hat: float, c1: float, c2: float, alpha1: float, u_limit: float
+def aftc_channel(ops: Any, y1: float, y2: float, y_d: float, y_d_dot: float, y_d_ddot: float, f: float,
+                 g: float, fs_hat: float, delta_hat: float, c1: float, c2: float, alpha1: float, u_limit: float
                  ) -> Tuple[float, float, float, float]:
     """AB-AFTC law (31) of one channel from the current estimates: (u, e1, e2, y2d)."""
     e1 = y1 - y_d
     y2d = y_d_dot + fs_hat - c1 * e1
     e2 = y2 - y2d
     v = (y_d_ddot - e1 - c2 * e2 - c1 * (-c1 * e1 + e2) - alpha1 * (e1 + c1 * e2) - f - delta_hat)
-    u = min(max(v / g, -u_limit), u_limit)
+    u = ops.min(ops.max(v / g, -u_limit), u_limit)
     return u, e1, e2, y2d
 
 
 def aftc_estimator_rates(y2: float, e1: float, e2: float, u: float, f: float, g: float, fs_hat: float,
                          delta_hat: float, c1: float, alpha1: float, beta1: float, alpha2: float,
                          beta2: float) -> Tuple[float, float]:
-    """The integrands (L1, L2) of the integrated estimators (49)."""
+    """The integrands (L1, L2) of the integrated estimators (49) (plain arithmetic, traceable)."""
     l1 = alpha1 * beta1 * (y2 - fs_hat) - alpha1 * (e1 + c1 * e2)
     l2 = -alpha2 * beta2 * (f + g * u + delta_hat) + alpha2 * e2
     return l1, l2
@@ -193,96 +193,159 @@ G_MIN_PARAMETER = Parameter("g_min", 1e-6, "", "division guard: |g| below g_min 
 
 
 # ---------------------------------------------------------------------- generic blocks
-class BacksteppingController(Block):
-    """Base of the q-channel controllers: channel names and the nominal-model hook."""
+class EstimatorStateNames(NamedTuple):
+    """The kernel-state names of one AB-AFTC channel (``suffix`` "" for a single-channel plant)."""
+
+    integral_1: str
+    integral_2: str
+    y1_start: str
+    y2_start: str
+
+
+def estimator_state_names(suffix: str) -> EstimatorStateNames:
+    """Kernel states of channel ``suffix``: ``estimator_integral_1_phi``, ..., ``estimator_y2_start_phi``."""
+    return EstimatorStateNames(*(f"estimator_{base}{suffix}" for base in ("integral_1", "integral_2", "y1_start",
+                                                                           "y2_start")))
+
+
+def aftc_kernel_states(estimator_states: Sequence[EstimatorStateNames]) -> Tuple[str, ...]:
+    """Every estimator kernel state of an AB-AFTC with these channels (for its ``kernel_states``)."""
+    return tuple(name for names in estimator_states for name in names) + ("estimates_started",)
+
+
+class BacksteppingController(KernelBlock):
+    """Base of the q-channel controllers: channel names and the nominal-model hooks.
+
+    Channels are a class constant: the loops over them below are unrolled when the kernels are
+    traced.
+    """
 
     #: The channels' names, in channel order (set by the concrete class).
     channels: ClassVar[Tuple[ChannelNames, ...]] = ()
 
-    def nominal_model(self, y1: Sequence[float], y2: Sequence[float]) -> Tuple[Sequence[float], Sequence[float]]:
+    def model_init(self, ops: Any) -> None:
+        """Set the nominal model's constant kernel states from the parameters (at reset)."""
+
+    def nominal_model(self, ops: Any, y1: Sequence[float], y2: Sequence[float]
+                      ) -> Tuple[Sequence[float], Sequence[float]]:
         """(f_i(y), g_i(y)) of every channel at the measurements (rad/s^2, rad/(s^2 unit of u))."""
         raise NotImplementedError
 
     def _measurements(self) -> Tuple[List[float], List[float]]:
-        values = self.__dict__
-        return [values[n.y1] for n in self.channels], [values[n.y2] for n in self.channels]
+        return [getattr(self, n.y1) for n in self.channels], [getattr(self, n.y2) for n in self.channels]
 
 
-# The laws below read ports and parameters through the instance ``__dict__`` (where Block keeps
-# them): the controllers are evaluated several times per communication step.
 class BsmcController(BacksteppingController):
     """Baseline backstepping sliding-mode controller (static: no internal state)."""
 
-    def update_outputs(self) -> None:
-        values = self.__dict__
+    def kernel_init(self, ops) -> None:
+        self.model_init(ops)
+
+    def kernel_outputs(self, ops) -> None:
         y1s, y2s = self._measurements()
-        fs, gs = self.nominal_model(y1s, y2s)
-        g_min = values["g_min"]
+        fs, gs = self.nominal_model(ops, y1s, y2s)
+        g_min = self.g_min
         for n, y1, y2, f, g in zip(self.channels, y1s, y2s, fs, gs):
-            u, e1, e2, x2d = bsmc_channel(y1, y2, values[n.ref], values[n.ref_dot], values[n.ref_ddot], f,
-                                          guarded_gain(g, g_min), values[n.c1], values[n.c2], values[n.k_smc],
-                                          values[n.phi_bl], values[n.u_limit])
-            values[n.u] = u
-            values[n.e1] = e1
-            values[n.e2] = e2
-            values[n.y2_des] = x2d
-            values[n.fs_hat] = 0.0
-            values[n.delta_hat] = 0.0
+            u, e1, e2, x2d = bsmc_channel(ops, y1, y2, getattr(self, n.ref), getattr(self, n.ref_dot),
+                                          getattr(self, n.ref_ddot), f, guarded_gain(ops, g, g_min),
+                                          getattr(self, n.c1), getattr(self, n.c2), getattr(self, n.k_smc),
+                                          getattr(self, n.phi_bl), getattr(self, n.u_limit))
+            setattr(self, n.u, u)
+            setattr(self, n.e1, e1)
+            setattr(self, n.e2, e2)
+            setattr(self, n.y2_des, x2d)
+            setattr(self, n.fs_hat, 0.0)
+            setattr(self, n.delta_hat, 0.0)
 
 
 class AbAftcController(BacksteppingController):
-    """Adaptive backstepping AFTC with integrated sensor-fault and lumped-uncertainty estimators."""
+    """Adaptive backstepping AFTC with integrated sensor-fault and lumped-uncertainty estimators.
+
+    Per channel the kernel states are the integrals I1, I2 and y1(0), y2(0) (names from
+    :func:`estimator_state_names`); ``estimates_started`` is False until the first step latches
+    y1(0), y2(0) (before it the measurements themselves stand for them).
+    """
 
     states = (State("integral_1", "rad/s", "I1 per channel: integral of L1"),
               State("integral_2", "rad/s2", "I2 per channel: integral of L2"),
               State("y1_start", "rad", "y1 latched at the first communication point"),
               State("y2_start", "rad/s", "y2 latched at the first communication point"))
 
-    def initialize(self) -> None:
-        q = len(self.channels)
-        self.integral_1 = [0.0] * q
-        self.integral_2 = [0.0] * q
-        self.y1_start: List[float] = []
-        self.y2_start: List[float] = []
+    #: The estimator states of each channel, in channel order (set by the concrete class).
+    estimator_states: ClassVar[Tuple[EstimatorStateNames, ...]] = ()
 
-    def _evaluate(self) -> List[Tuple[float, ...]]:
+    # Python views of the per-channel states (tests, plots): lists in channel order.
+    @property
+    def integral_1(self) -> List[float]:
+        """I1 per channel (rad/s)."""
+        return [getattr(self, s.integral_1) for s in self.estimator_states]
+
+    @property
+    def integral_2(self) -> List[float]:
+        """I2 per channel (rad/s^2)."""
+        return [getattr(self, s.integral_2) for s in self.estimator_states]
+
+    @property
+    def y1_start(self) -> List[float]:
+        """y1 latched at the first communication point per channel (rad); empty before it."""
+        return [getattr(self, s.y1_start) for s in self.estimator_states] if self.estimates_started else []
+
+    @property
+    def y2_start(self) -> List[float]:
+        """y2 latched at the first communication point per channel (rad/s); empty before it."""
+        return [getattr(self, s.y2_start) for s in self.estimator_states] if self.estimates_started else []
+
+    def kernel_init(self, ops) -> None:
+        self.model_init(ops)
+        for s in self.estimator_states:
+            setattr(self, s.integral_1, 0.0)
+            setattr(self, s.integral_2, 0.0)
+            setattr(self, s.y1_start, 0.0)
+            setattr(self, s.y2_start, 0.0)
+        self.estimates_started = False
+
+    def _evaluate(self, ops) -> List[Tuple[float, ...]]:
         """Per channel: (u, e1, e2, y2d, fs_hat, delta_hat, f, g, y2) at the current inputs."""
-        values = self.__dict__
         y1s, y2s = self._measurements()
-        fs, gs = self.nominal_model(y1s, y2s)
-        y1_start = self.y1_start or y1s
-        y2_start = self.y2_start or y2s
-        integral_1, integral_2 = self.integral_1, self.integral_2
-        g_min = values["g_min"]
+        fs, gs = self.nominal_model(ops, y1s, y2s)
+        started = self.estimates_started
+        g_min = self.g_min
         rows = []
-        for i, n in enumerate(self.channels):
+        for i, (n, s) in enumerate(zip(self.channels, self.estimator_states)):
             y1, y2, f = y1s[i], y2s[i], fs[i]
-            g = guarded_gain(gs[i], g_min)
-            fs_hat = values[n.fs_hat_0] - values[n.alpha1] * values[n.beta1] * (y1 - y1_start[i]) + integral_1[i]
-            delta_hat = values[n.delta_hat_0] + values[n.alpha2] * values[n.beta2] * (y2 - y2_start[i]) + integral_2[i]
-            u, e1, e2, y2d = aftc_channel(y1, y2, values[n.ref], values[n.ref_dot], values[n.ref_ddot], f, g,
-                                          fs_hat, delta_hat, values[n.c1], values[n.c2], values[n.alpha1],
-                                          values[n.u_limit])
+            g = guarded_gain(ops, gs[i], g_min)
+            y1_start = ops.where(started, getattr(self, s.y1_start), y1)
+            y2_start = ops.where(started, getattr(self, s.y2_start), y2)
+            fs_hat = (getattr(self, n.fs_hat_0) - getattr(self, n.alpha1) * getattr(self, n.beta1) * (y1 - y1_start)
+                      + getattr(self, s.integral_1))
+            delta_hat = (getattr(self, n.delta_hat_0) + getattr(self, n.alpha2) * getattr(self, n.beta2)
+                         * (y2 - y2_start) + getattr(self, s.integral_2))
+            u, e1, e2, y2d = aftc_channel(ops, y1, y2, getattr(self, n.ref), getattr(self, n.ref_dot),
+                                          getattr(self, n.ref_ddot), f, g, fs_hat, delta_hat, getattr(self, n.c1),
+                                          getattr(self, n.c2), getattr(self, n.alpha1), getattr(self, n.u_limit))
             rows.append((u, e1, e2, y2d, fs_hat, delta_hat, f, g, y2))
         return rows
 
-    def update_outputs(self) -> None:
-        values = self.__dict__
-        for n, (u, e1, e2, y2d, fs_hat, delta_hat, _f, _g, _y2) in zip(self.channels, self._evaluate()):
-            values[n.u] = u
-            values[n.e1] = e1
-            values[n.e2] = e2
-            values[n.y2_des] = y2d
-            values[n.fs_hat] = fs_hat
-            values[n.delta_hat] = delta_hat
+    def kernel_outputs(self, ops) -> None:
+        for n, (u, e1, e2, y2d, fs_hat, delta_hat, _f, _g, _y2) in zip(self.channels, self._evaluate(ops)):
+            setattr(self, n.u, u)
+            setattr(self, n.e1, e1)
+            setattr(self, n.e2, e2)
+            setattr(self, n.y2_des, y2d)
+            setattr(self, n.fs_hat, fs_hat)
+            setattr(self, n.delta_hat, delta_hat)
 
-    def advance(self, t: float, h: float) -> None:
-        values = self.__dict__
-        rows = self._evaluate()
-        if not self.y1_start:
-            self.y1_start, self.y2_start = self._measurements()
-        for i, (n, (u, e1, e2, _y2d, fs_hat, delta_hat, f, g, y2)) in enumerate(zip(self.channels, rows)):
-            l1, l2 = aftc_estimator_rates(y2, e1, e2, u, f, g, fs_hat, delta_hat, values[n.c1], values[n.alpha1],
-                                          values[n.beta1], values[n.alpha2], values[n.beta2])
-            self.integral_1[i] += h * l1
-            self.integral_2[i] += h * l2
+    def kernel_advance(self, ops, t: float, h: float) -> None:
+        rows = self._evaluate(ops)
+        y1s, y2s = self._measurements()
+        started = self.estimates_started
+        for n, s, y1, y2_now, (u, e1, e2, _y2d, fs_hat, delta_hat, f, g, y2) in zip(
+                self.channels, self.estimator_states, y1s, y2s, rows):
+            l1, l2 = aftc_estimator_rates(y2, e1, e2, u, f, g, fs_hat, delta_hat, getattr(self, n.c1),
+                                          getattr(self, n.alpha1), getattr(self, n.beta1), getattr(self, n.alpha2),
+                                          getattr(self, n.beta2))
+            setattr(self, s.y1_start, ops.where(started, getattr(self, s.y1_start), y1))
+            setattr(self, s.y2_start, ops.where(started, getattr(self, s.y2_start), y2_now))
+            setattr(self, s.integral_1, getattr(self, s.integral_1) + h * l1)
+            setattr(self, s.integral_2, getattr(self, s.integral_2) + h * l2)
+        self.estimates_started = True

@@ -6,12 +6,13 @@ have identical inputs and outputs, so one replaces the other by swapping the FMU
 
 from __future__ import annotations
 
-from typing import Sequence, Tuple
+from typing import Any, Sequence, Tuple
 
 from ..core import Experiment, Parameter
 from ..plants.mimo_pendulum import G_AS_PRINTED, G_TEXTBOOK, pendulum_drift_and_gain
-from .mimo_backstepping import (G_MIN_PARAMETER, AbAftcController, BsmcController, aftc_parameters,
-                                bsmc_parameters, channel_inputs, channel_names, channel_outputs)
+from .mimo_backstepping import (G_MIN_PARAMETER, AbAftcController, BsmcController, aftc_kernel_states,
+                                aftc_parameters, bsmc_parameters, channel_inputs, channel_names, channel_outputs,
+                                estimator_state_names)
 
 #: Nominal-model parameters, with the plant's names and values.
 PENDULUM_MODEL_PARAMETERS = (
@@ -27,13 +28,15 @@ PENDULUM_MODEL_PARAMETERS = (
 
 _CHANNEL = channel_names("")
 _INPUTS = channel_inputs("")
+_ESTIMATOR_STATES = (estimator_state_names(""),)
 
 
 class _PendulumModel:
     """Nominal model f(y), g(y) of eq. (50) on the measurements."""
 
-    def nominal_model(self, y1: Sequence[float], y2: Sequence[float]) -> Tuple[Sequence[float], Sequence[float]]:
-        f, g = pendulum_drift_and_gain(y1[0], y2[0], self.m_cart, self.m_pole, self.l_pole, self.g_acc,
+    def nominal_model(self, ops: Any, y1: Sequence[float], y2: Sequence[float]
+                      ) -> Tuple[Sequence[float], Sequence[float]]:
+        f, g = pendulum_drift_and_gain(ops, y1[0], y2[0], self.m_cart, self.m_pole, self.l_pole, self.g_acc,
                                        self.g_convention)
         return (f,), (g,)
 
@@ -46,6 +49,8 @@ class MimoPendulumAbAftc(_PendulumModel, AbAftcController):
                    "and the lumped uncertainty on line (integrated form of eq (49)) and compensates both; "
                    "u reads the measurements and the reference directly.")
     channels = (_CHANNEL,)
+    estimator_states = _ESTIMATOR_STATES
+    kernel_states = aftc_kernel_states(_ESTIMATOR_STATES)
     parameters = aftc_parameters("", 5.0, 6.0, 1.0, 8.0, 1.0, 6.0, -0.3, -0.2, "N") + PENDULUM_MODEL_PARAMETERS
     inputs = _INPUTS
     outputs = channel_outputs("", "N", (), adaptive=True)

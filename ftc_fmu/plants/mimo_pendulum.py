@@ -14,20 +14,23 @@ of the pendulum controllers (evaluated there on the measured state).
 from __future__ import annotations
 
 import math
-from typing import Tuple
+from typing import Any, Tuple
 
-from ..core import Block, Experiment, Input, Output, Parameter, State
+from ..core import Experiment, Input, Output, Parameter, State
+from ..core.kernels import KernelBlock
 
 #: Integer codes of the sign convention of the input gain g(x).
 G_AS_PRINTED, G_TEXTBOOK = 0, 1
 
 
-def pendulum_drift_and_gain(x1: float, x2: float, m_cart: float, m_pole: float, l_pole: float,
+def pendulum_drift_and_gain(ops: Any, x1: float, x2: float, m_cart: float, m_pole: float, l_pole: float,
                             g_acc: float, g_convention: int) -> Tuple[float, float]:
     """The drift f(x) (rad/s^2) and input gain g(x) (rad/(N s^2)) of eq. (50).
 
     Parameters
     ----------
+    ops : FloatOps or SymbolicOps
+        The kernels' math backend (``FLOAT_OPS`` in Python).
     x1, x2 : float
         Pole angle (rad) and angular rate (rad/s).
     m_cart, m_pole : float
@@ -39,16 +42,16 @@ def pendulum_drift_and_gain(x1: float, x2: float, m_cart: float, m_pole: float, 
     g_convention : int
         0: g as printed in the paper (g < 0 near upright); 1: textbook sign (g > 0).
     """
-    c = math.cos(x1)
-    s = math.sin(x1)
+    c = ops.cos(x1)
+    s = ops.sin(x1)
     m_total = m_cart + m_pole
     den = m_pole * l_pole * c * c - (4.0 / 3.0) * m_total * l_pole
     f = (m_pole * l_pole * x2 * x2 * c * s - m_total * g_acc * s) / den
     g = c / den
-    return f, (g if g_convention == G_AS_PRINTED else -g)
+    return f, ops.where(g_convention == G_AS_PRINTED, g, -g)
 
 
-class MimoPendulumPlant(Block):
+class MimoPendulumPlant(KernelBlock):
     """Cart-pole pendulum angle dynamics, eq. (50) of the paper, integrated by classic RK4.
 
     The force ``u`` and the disturbance ``d`` are held over each communication step; the step is
@@ -82,31 +85,33 @@ class MimoPendulumPlant(Block):
     states = (State("x1", "rad", "pole angle"), State("x2", "rad/s", "pole angular rate"))
     default_experiment = Experiment(0.0, 20.0, 1e-3)
 
-    def initialize(self) -> None:
-        self.x1 = float(self.theta_0)
-        self.x2 = float(self.theta_dot_0)
+    kernel_states = ("x1", "x2")
 
-    def derivative(self, x1: float, x2: float, u: float, d: float) -> Tuple[float, float]:
+    def kernel_init(self, ops) -> None:
+        self.x1 = self.theta_0
+        self.x2 = self.theta_dot_0
+
+    def derivative(self, ops, x1: float, x2: float, u: float, d: float) -> Tuple[float, float]:
         """(x1', x2') at state (x1, x2) (rad, rad/s) with force ``u`` (N) and disturbance ``d``."""
-        f, g = pendulum_drift_and_gain(x1, x2, self.m_cart, self.m_pole, self.l_pole, self.g_acc,
+        f, g = pendulum_drift_and_gain(ops, x1, x2, self.m_cart, self.m_pole, self.l_pole, self.g_acc,
                                        self.g_convention)
         return x2, f + g * u + d
 
-    def update_outputs(self) -> None:
+    def kernel_outputs(self, ops) -> None:
         self.theta = self.x1
         self.theta_dot = self.x2
 
-    def advance(self, t: float, h: float) -> None:
-        n_sub = max(1, math.ceil(h / self.max_substep - 1e-9))
+    def kernel_advance(self, ops, t: float, h: float) -> None:
+        n_sub = ops.max(1, ops.ceil(h / self.max_substep - 1e-9))
         dt = h / n_sub
         u, d = self.u, self.d
-        x1, x2 = self.x1, self.x2
-        rhs = self.derivative
-        for _ in range(n_sub):
-            k1a, k1b = rhs(x1, x2, u, d)
-            k2a, k2b = rhs(x1 + 0.5 * dt * k1a, x2 + 0.5 * dt * k1b, u, d)
-            k3a, k3b = rhs(x1 + 0.5 * dt * k2a, x2 + 0.5 * dt * k2b, u, d)
-            k4a, k4b = rhs(x1 + dt * k3a, x2 + dt * k3b, u, d)
-            x1 = x1 + (dt / 6.0) * (k1a + 2.0 * k2a + 2.0 * k3a + k4a)
-            x2 = x2 + (dt / 6.0) * (k1b + 2.0 * k2b + 2.0 * k3b + k4b)
-        self.x1, self.x2 = x1, x2
+
+        def substep(j, x1, x2):
+            k1a, k1b = self.derivative(ops, x1, x2, u, d)
+            k2a, k2b = self.derivative(ops, x1 + 0.5 * dt * k1a, x2 + 0.5 * dt * k1b, u, d)
+            k3a, k3b = self.derivative(ops, x1 + 0.5 * dt * k2a, x2 + 0.5 * dt * k2b, u, d)
+            k4a, k4b = self.derivative(ops, x1 + dt * k3a, x2 + dt * k3b, u, d)
+            return (x1 + (dt / 6.0) * (k1a + 2.0 * k2a + 2.0 * k3a + k4a),
+                    x2 + (dt / 6.0) * (k1b + 2.0 * k2b + 2.0 * k3b + k4b))
+
+        self.x1, self.x2 = ops.fold(n_sub, substep, (self.x1, self.x2))

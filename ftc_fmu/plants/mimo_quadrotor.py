@@ -15,20 +15,27 @@ with the hover thrust b sum(w_i^2) = mass g (see :func:`rotor_speed_disturbance`
 from __future__ import annotations
 
 import math
-from typing import Tuple
+from typing import Any, List, Tuple
 
-from ..core import Block, Experiment, Input, Output, Parameter, State
+from ..core import Experiment, Input, Output, Parameter, State
+from ..core.kernels import KernelBlock
 
 #: omega_r_mode codes: Omega_r from the mixer inversion, or Omega_r = 0.
 OMEGA_R_MIXER, OMEGA_R_ZERO = 0, 1
 
 AXES = ("phi", "theta", "psi")
 
+#: Names of the coefficients of eq. (52), in the order :func:`quadrotor_coefficients` returns them.
+COEFFICIENT_NAMES = ("a1", "a2", "a3", "a4", "a5", "a6", "a7", "a8", "b1", "b2", "b3")
+
 
 def quadrotor_coefficients(inertia_x: float, inertia_y: float, inertia_z: float, rotor_inertia: float,
                            arm_length: float, k_phi: float, k_theta: float, k_psi: float
                            ) -> Tuple[float, ...]:
-    """(a1, ..., a8, b1, b2, b3) of eq. (52): a_i in 1/s or dimensionless, b_i in rad/(s^2 N[.m])."""
+    """(a1, ..., a8, b1, b2, b3) of eq. (52): a_i in 1/s or dimensionless, b_i in rad/(s^2 N[.m]).
+
+    Plain arithmetic: called on floats or, in a kernel, on traced values.
+    """
     ix, iy, iz = inertia_x, inertia_y, inertia_z
     return ((iy - iz) / ix, rotor_inertia / ix, k_phi / ix,
             (iz - ix) / iy, rotor_inertia / iy, k_theta / iy,
@@ -36,12 +43,14 @@ def quadrotor_coefficients(inertia_x: float, inertia_y: float, inertia_z: float,
             arm_length / ix, arm_length / iy, 1.0 / iz)
 
 
-def rotor_speed_disturbance(u_phi: float, u_theta: float, u_psi: float, thrust_factor: float,
+def rotor_speed_disturbance(ops: Any, u_phi: float, u_theta: float, u_psi: float, thrust_factor: float,
                             drag_factor: float, mass: float, grav: float) -> float:
     """Omega_r = w1 - w2 + w3 - w4 (rad/s) of the rotor speeds that realise (u_phi, u_theta, u_psi).
 
     Inverts u_phi = b (w4^2 - w2^2), u_theta = b (w3^2 - w1^2), u_psi = kappa_d (w1^2 - w2^2 + w3^2
-    - w4^2) with b sum(w_i^2) = mass grav; squared speeds below zero are clipped to zero.
+    - w4^2) with b sum(w_i^2) = mass grav; squared speeds below zero are clipped to zero. ``ops`` is
+    the kernels' math backend (``FLOAT_OPS`` in Python); commands in N, N, N m, factors in
+    N s^2/rad^2 and N m s^2/rad^2, mass in kg, grav in m/s^2.
     """
     s = mass * grav / thrust_factor
     p = u_phi / thrust_factor
@@ -49,20 +58,37 @@ def rotor_speed_disturbance(u_phi: float, u_theta: float, u_psi: float, thrust_f
     r = u_psi / drag_factor
     a = 0.5 * (s + r)
     b = 0.5 * (s - r)
-    w1 = math.sqrt(max(0.5 * (a - q), 0.0))
-    w3 = math.sqrt(max(0.5 * (a + q), 0.0))
-    w2 = math.sqrt(max(0.5 * (b - p), 0.0))
-    w4 = math.sqrt(max(0.5 * (b + p), 0.0))
+    w1 = ops.sqrt(ops.max(0.5 * (a - q), 0.0))
+    w3 = ops.sqrt(ops.max(0.5 * (a + q), 0.0))
+    w2 = ops.sqrt(ops.max(0.5 * (b - p), 0.0))
+    w4 = ops.sqrt(ops.max(0.5 * (b + p), 0.0))
     return w1 - w2 + w3 - w4
 
 
 def quadrotor_drift(coefficients: Tuple[float, ...], phi_dot: float, theta_dot: float, psi_dot: float,
                     omega_r: float) -> Tuple[float, float, float]:
-    """The input-free part f_i of eq. (52) (rad/s^2), without disturbance, at the given rates."""
+    """The input-free part f_i of eq. (52) (rad/s^2), without disturbance, at the given rates (rad/s).
+
+    Plain arithmetic: called on floats or, in a kernel, on traced values.
+    """
     a1, a2, a3, a4, a5, a6, a7, a8 = coefficients[:8]
     return (a1 * theta_dot * psi_dot - a2 * omega_r * theta_dot - a3 * phi_dot,
             a4 * phi_dot * psi_dot - a5 * omega_r * phi_dot - a6 * theta_dot,
             a7 * phi_dot * theta_dot - a8 * psi_dot)
+
+
+def attitude_derivative(coefficients: Tuple[float, ...], x, u_phi: float, u_theta: float, u_psi: float,
+                        wind_phi: float, wind_theta: float, wind_psi: float, omega_r: float) -> Tuple[float, ...]:
+    """dx/dt of eq. (52) for x = (phi, phi_dot, theta, theta_dot, psi, psi_dot) (rad, rad/s).
+
+    ``coefficients`` from :func:`quadrotor_coefficients`; commands (N, N, N m), wind rates (rad/s)
+    and Omega_r (rad/s) held. Plain arithmetic: called on floats or, in a kernel, on traced values.
+    """
+    a1, a2, a3, a4, a5, a6, a7, a8, b1, b2, b3 = coefficients
+    p, q, r = x[1], x[3], x[5]
+    return (p, a1 * q * r - a2 * omega_r * q - a3 * p + b1 * u_phi + a3 * wind_phi,
+            q, a4 * p * r - a5 * omega_r * p - a6 * q + b2 * u_theta + a6 * wind_theta,
+            r, a7 * p * q - a8 * r + b3 * u_psi + a8 * wind_psi)
 
 
 #: Physical parameters shared by the plant and the nominal model of the quadrotor controllers.
@@ -78,7 +104,7 @@ QUADROTOR_MODEL_PARAMETERS = (
 )
 
 
-class MimoQuadrotorAttitudePlant(Block):
+class MimoQuadrotorAttitudePlant(KernelBlock):
     """Quadrotor roll/pitch/yaw dynamics of eq. (52) with wind and rotor-speed disturbances.
 
     Inputs are held over each communication step and integrated by classic RK4 with
@@ -135,50 +161,65 @@ class MimoQuadrotorAttitudePlant(Block):
               State("omega_r_last", "rad/s", "Omega_r applied over the last step"))
     default_experiment = Experiment(0.0, 50.0, 1e-3)
 
-    def initialize(self) -> None:
-        self.coefficients = quadrotor_coefficients(self.inertia_x, self.inertia_y, self.inertia_z,
-                                                   self.rotor_inertia, self.arm_length, self.k_phi,
-                                                   self.k_theta, self.k_psi)
-        self.x = [float(self.phi_0), float(self.phi_dot_0), float(self.theta_0), float(self.theta_dot_0),
-                  float(self.psi_0), float(self.psi_dot_0)]
+    #: The attitude state x = (phi, phi_dot, theta, theta_dot, psi, psi_dot), one kernel state each.
+    attitude_states = tuple(f"x_{name}" for name in ("phi", "phi_dot", "theta", "theta_dot", "psi", "psi_dot"))
+    kernel_states = COEFFICIENT_NAMES + attitude_states + ("omega_r_last",)
+
+    @property
+    def coefficients(self) -> Tuple[float, ...]:
+        """(a1, ..., a8, b1, b2, b3) of eq. (52), computed at reset (see :func:`quadrotor_coefficients`)."""
+        return tuple(getattr(self, name) for name in COEFFICIENT_NAMES)
+
+    @property
+    def x(self) -> List[float]:
+        """The attitude state (phi, phi_dot, theta, theta_dot, psi, psi_dot) (rad, rad/s)."""
+        return [getattr(self, name) for name in self.attitude_states]
+
+    def kernel_init(self, ops) -> None:
+        coefficients = quadrotor_coefficients(self.inertia_x, self.inertia_y, self.inertia_z,
+                                              self.rotor_inertia, self.arm_length, self.k_phi,
+                                              self.k_theta, self.k_psi)
+        for name, value in zip(COEFFICIENT_NAMES, coefficients):
+            setattr(self, name, value)
+        initial = (self.phi_0, self.phi_dot_0, self.theta_0, self.theta_dot_0, self.psi_0, self.psi_dot_0)
+        for name, value in zip(self.attitude_states, initial):
+            setattr(self, name, value)
         self.omega_r_last = 0.0
 
-    def _omega_r(self, u_phi: float, u_theta: float, u_psi: float) -> float:
-        if self.omega_r_mode == OMEGA_R_ZERO:
-            return 0.0
-        return rotor_speed_disturbance(u_phi, u_theta, u_psi, self.thrust_factor, self.drag_factor,
-                                       self.mass, self.grav)
+    def _omega_r(self, ops, u_phi: float, u_theta: float, u_psi: float) -> float:
+        return ops.where(self.omega_r_mode == OMEGA_R_ZERO, 0.0,
+                         rotor_speed_disturbance(ops, u_phi, u_theta, u_psi, self.thrust_factor, self.drag_factor,
+                                                 self.mass, self.grav))
 
     def derivative(self, x, u_phi: float, u_theta: float, u_psi: float, wind_phi: float,
                    wind_theta: float, wind_psi: float, omega_r: float) -> Tuple[float, ...]:
         """dx/dt for x = (phi, phi_dot, theta, theta_dot, psi, psi_dot), inputs and Omega_r held."""
-        a1, a2, a3, a4, a5, a6, a7, a8, b1, b2, b3 = self.coefficients
-        p, q, r = x[1], x[3], x[5]
-        return (p, a1 * q * r - a2 * omega_r * q - a3 * p + b1 * u_phi + a3 * wind_phi,
-                q, a4 * p * r - a5 * omega_r * p - a6 * q + b2 * u_theta + a6 * wind_theta,
-                r, a7 * p * q - a8 * r + b3 * u_psi + a8 * wind_psi)
+        return attitude_derivative(self.coefficients, x, u_phi, u_theta, u_psi, wind_phi, wind_theta, wind_psi,
+                                   omega_r)
 
-    def update_outputs(self) -> None:
-        x = self.x
-        self.phi, self.phi_dot, self.theta, self.theta_dot, self.psi, self.psi_dot = x
+    def kernel_outputs(self, ops) -> None:
+        self.phi, self.phi_dot, self.theta, self.theta_dot, self.psi, self.psi_dot = self.x
         self.omega_r = self.omega_r_last
-        self.omega_r_now = self._omega_r(self.u_phi, self.u_theta, self.u_psi)
+        self.omega_r_now = self._omega_r(ops, self.u_phi, self.u_theta, self.u_psi)
 
-    def advance(self, t: float, h: float) -> None:
-        n_sub = max(1, math.ceil(h / self.max_substep - 1e-9))
+    def kernel_advance(self, ops, t: float, h: float) -> None:
+        n_sub = ops.max(1, ops.ceil(h / self.max_substep - 1e-9))
         dt = h / n_sub
-        omega_r = self._omega_r(self.u_phi, self.u_theta, self.u_psi)
+        omega_r = self._omega_r(ops, self.u_phi, self.u_theta, self.u_psi)
         held = (self.u_phi, self.u_theta, self.u_psi, self.wind_rate_phi, self.wind_rate_theta,
                 self.wind_rate_psi, omega_r)
-        rhs = self.derivative
-        x = self.x
+        coefficients = self.coefficients
         half = 0.5 * dt
-        for _ in range(n_sub):
-            k1 = rhs(x, *held)
-            k2 = rhs([xi + half * ki for xi, ki in zip(x, k1)], *held)
-            k3 = rhs([xi + half * ki for xi, ki in zip(x, k2)], *held)
-            k4 = rhs([xi + dt * ki for xi, ki in zip(x, k3)], *held)
-            x = [xi + (dt / 6.0) * (a + 2.0 * b + 2.0 * c + d)
-                 for xi, a, b, c, d in zip(x, k1, k2, k3, k4)]
-        self.x = x
+
+        def substep(j, *x):
+            k1 = attitude_derivative(coefficients, x, *held)
+            k2 = attitude_derivative(coefficients, [xi + half * ki for xi, ki in zip(x, k1)], *held)
+            k3 = attitude_derivative(coefficients, [xi + half * ki for xi, ki in zip(x, k2)], *held)
+            k4 = attitude_derivative(coefficients, [xi + dt * ki for xi, ki in zip(x, k3)], *held)
+            return tuple(xi + (dt / 6.0) * (a + 2.0 * b + 2.0 * c + d)
+                         for xi, a, b, c, d in zip(x, k1, k2, k3, k4))
+
+        x = ops.fold(n_sub, substep, tuple(self.x))
+        for name, value in zip(self.attitude_states, x):
+            setattr(self, name, value)
         self.omega_r_last = omega_r

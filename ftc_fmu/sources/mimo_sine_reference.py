@@ -6,12 +6,11 @@
 
 from __future__ import annotations
 
-import math
+from ..core import Experiment, Output, Parameter
+from ..core.kernels import KernelBlock
 
-from ..core import Block, Experiment, Output, Parameter
 
-
-class MimoSineReference(Block):
+class MimoSineReference(KernelBlock):
     """A sine reference y_ref(t) and its analytic derivatives, evaluated at the communication point."""
 
     description = ("Sine reference y_ref = A sin(omega t + phase) with its first and second time "
@@ -28,9 +27,9 @@ class MimoSineReference(Block):
     )
     default_experiment = Experiment(0.0, 20.0, 1e-3)
 
-    def update_outputs(self) -> None:
+    def kernel_outputs(self, ops) -> None:
         angle = self.omega * self.time + self.phase
-        s = math.sin(angle)
+        s = ops.sin(angle)
         self.y_ref = self.amplitude * s
-        self.y_ref_dot = self.amplitude * self.omega * math.cos(angle)
+        self.y_ref_dot = self.amplitude * self.omega * ops.cos(angle)
         self.y_ref_ddot = -self.amplitude * self.omega * self.omega * s

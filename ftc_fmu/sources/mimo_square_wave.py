@@ -10,25 +10,27 @@ communication point that lands on a switch (t = 2.5 s computed as 2500 * 1e-3) t
 
 from __future__ import annotations
 
-import math
+from typing import Any
 
-from ..core import Block, Experiment, Output, Parameter
+from ..core import Experiment, Output, Parameter
+from ..core.kernels import KernelBlock
 
 #: Relative tolerance (in half periods) of the switching-instant comparison.
 SWITCH_TOLERANCE = 1e-9
 
 
-def square_wave(t: float, amplitude: float, frequency: float, initial_sign: int = 1,
+def square_wave(ops: Any, t: float, amplitude: float, frequency: float, initial_sign: int = 1,
                 t_start: float = 0.0) -> float:
-    """The square wave value at ``t`` (s): +-amplitude from ``t_start`` on, 0 before it."""
-    if t < t_start - SWITCH_TOLERANCE / max(frequency, 1e-300):
-        return 0.0
-    half_periods = math.floor(2.0 * frequency * (t - t_start) + SWITCH_TOLERANCE)
-    sign = initial_sign if half_periods % 2 == 0 else -initial_sign
-    return sign * amplitude
+    """The square wave value at ``t`` (s): +-amplitude from ``t_start`` on, 0 before it.
+
+    ``ops`` is the kernels' math backend (``FLOAT_OPS`` in Python).
+    """
+    half_periods = ops.floor(2.0 * frequency * (t - t_start) + SWITCH_TOLERANCE)
+    sign = ops.where(half_periods % 2 == 0, initial_sign, -initial_sign)
+    return ops.where(t < t_start - SWITCH_TOLERANCE / ops.max(frequency, 1e-300), 0.0, sign * amplitude)
 
 
-class MimoSquareWaveSource(Block):
+class MimoSquareWaveSource(KernelBlock):
     """A square wave (disturbance d(t) of the pendulum, wind rates of the quadrotor)."""
 
     description = ("Square wave source: initial_sign * amplitude over the first half period after "
@@ -44,6 +46,6 @@ class MimoSquareWaveSource(Block):
     outputs = (Output("value", "", "square wave value (unit of the amplitude)"),)
     default_experiment = Experiment(0.0, 20.0, 1e-3)
 
-    def update_outputs(self) -> None:
-        self.value = square_wave(self.time, self.amplitude, self.frequency, self.initial_sign,
+    def kernel_outputs(self, ops) -> None:
+        self.value = square_wave(ops, self.time, self.amplitude, self.frequency, self.initial_sign,
                                  self.t_start)
