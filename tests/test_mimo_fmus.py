@@ -250,6 +250,7 @@ def test_closed_loop_with_the_native_fmus_equals_the_python_fmus_bit_for_bit(fmu
     native_components = []
     for backend in ("native", "python"):
         system = orchestrator.load_scenario(SCENARIO_DIR / f"{name}.toml")
+        system.metrics = {}  # their windows (last 5 s, after the fault) are empty in a shortened run
         for component, spec in system.components.items():
             native = backend == "native" and has_kernels(spec.fmu)
             if native:
