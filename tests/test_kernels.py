@@ -111,3 +111,10 @@ def test_untraceable_kernels_are_refused_naming_the_line(body, message):
     block_class = type("Bad", (_Gain,), {"kernel_outputs": namespace["kernel_outputs"]})
     with pytest.raises(TraceError, match=message):
         block_class()
+
+
+def test_every_c_function_of_the_tracer_has_its_python_twin():
+    from ftc_fmu.core.kernel_python import _FUNCTIONS
+    from ftc_fmu.native.emit_c import _CALLS
+
+    assert set(_CALLS) == set(_FUNCTIONS)

@@ -28,7 +28,7 @@ _FUNCTIONS = {
     "sin": "_m.sin", "cos": "_m.cos", "tan": "_m.tan", "asin": "_m.asin", "acos": "_m.acos", "atan": "_m.atan",
     "atan2": "_m.atan2", "sinh": "_m.sinh", "cosh": "_m.cosh", "tanh": "_m.tanh", "exp": "_m.exp",
     "expm1": "_m.expm1", "log": "_m.log", "log1p": "_m.log1p", "sqrt": "_m.sqrt", "floor": "_m.floor",
-    "ceil": "_m.ceil", "pow": "_m.pow", "fabs": "abs", "rint": "round", "ftc_min": "min", "ftc_max": "max",
+    "ceil": "_m.ceil", "pow": "_m.pow", "copysign": "_m.copysign", "fabs": "abs", "rint": "round", "ftc_min": "min", "ftc_max": "max",
     "ftc_sign": "_sign", "ftc_isfinite": "_m.isfinite",
 }
 
