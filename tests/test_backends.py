@@ -1,0 +1,26 @@
+"""Every scenario of ``scenarios/`` gives the same results.csv, byte for byte, with the native FMUs
+as with the Python FMUs (horizons shortened here; ``ftc-fmu compare-backends scenarios/`` runs
+them in full)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from orchestrator.backends import compare_backends, scenario_files
+from orchestrator.scenario import load_scenario
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIOS = scenario_files([ROOT / "scenarios"])
+#: Communication steps each scenario runs for here.
+STEPS = 300
+
+
+@pytest.mark.parametrize("scenario", SCENARIOS, ids=[str(p.relative_to(ROOT / "scenarios")) for p in SCENARIOS])
+def test_native_and_python_fmus_give_the_same_results(scenario):
+    system = load_scenario(scenario)
+    stop = min(system.stop, system.start + STEPS * system.step)
+    comparison = compare_backends(scenario, stop)
+    assert comparison.identical, comparison.line()
+    assert comparison.rows > 0
