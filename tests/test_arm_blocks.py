@@ -17,6 +17,7 @@ from ftc_fmu.controllers.arm_ft_fuzzy_dsc import (ARM_CASE1_DEFAULTS, ArmFtFuzzy
                                                   FtFuzzyDscController, make_ft_fuzzy_dsc_controller)
 from ftc_fmu.controllers.arm_fuzzy_basis import DEFAULT_CENTERS, fuzzy_basis, fuzzy_basis_sts
 from ftc_fmu.core import Block, BlockDiagram, Input, Output, rk4_step
+from ftc_fmu.core.kernels import FLOAT_OPS
 from ftc_fmu.core.errors import ParameterError
 from ftc_fmu.plants.arm_one_link import ArmDivergedError, OneLinkArm
 from ftc_fmu.sources.arm_reference_sine import SineReference
@@ -70,7 +71,7 @@ def test_plant_rk4_agrees_with_a_tight_scipy_solution():
                       t_eval=trace[:, 0])
     assert np.max(np.abs(exact.y.T - trace[:, 1:])) <= 1e-8
     # the derivative and disturbance match the equations of §2.2
-    assert plant.disturbance(0.3, -1.0, 2.0) == pytest.approx(0.2 * 4.0 * math.sin(0.3) - 0.2)
+    assert plant.disturbance(FLOAT_OPS, 0.3, -1.0, 2.0) == pytest.approx(0.2 * 4.0 * math.sin(0.3) - 0.2)
     assert plant.gravity_torque_gain == 10.0
 
 
@@ -131,10 +132,10 @@ def test_u3_reference_values():
                                          ((10.0, 10.0, 10.0, 10.0), 1.0), ((0.0,) * 5, 0.747675)])
 def test_u4_fuzzy_basis_check_values(z, expected):
     """Spec §5.2 check values (given to 6 decimals)."""
-    assert fuzzy_basis_sts(z) == pytest.approx(expected, abs=5e-7)
-    basis = fuzzy_basis(z)
+    assert fuzzy_basis_sts(FLOAT_OPS, z) == pytest.approx(expected, abs=5e-7)
+    basis = fuzzy_basis(FLOAT_OPS, z)
     assert sum(basis) == pytest.approx(1.0, abs=1e-15)
-    assert sum(b * b for b in basis) == pytest.approx(fuzzy_basis_sts(z), rel=1e-14)
+    assert sum(b * b for b in basis) == pytest.approx(fuzzy_basis_sts(FLOAT_OPS, z), rel=1e-14)
 
 
 def test_fuzzy_basis_equals_the_naive_product_form_and_never_underflows():
@@ -143,15 +144,15 @@ def test_fuzzy_basis_equals_the_naive_product_form_and_never_underflows():
         z = rng.uniform(-3.0, 3.0, size=5)
         strengths = np.array([np.prod(np.exp(-(z - c) ** 2 / 2.0)) for c in DEFAULT_CENTERS])
         naive = strengths / strengths.sum()
-        assert np.allclose(fuzzy_basis(list(z)), naive, rtol=1e-12, atol=1e-15)
+        assert np.allclose(fuzzy_basis(FLOAT_OPS, list(z)), naive, rtol=1e-12, atol=1e-15)
     # alpha1_f_dot of a few hundred rad/s^2: the naive product is 0/0, the log-space form is finite
     z = (0.5, 1.0, -3.0, 400.0, 2.0)
     with np.errstate(invalid="ignore"):
         strengths = np.array([np.prod(np.exp(-(np.array(z) - c) ** 2 / 2.0)) for c in DEFAULT_CENTERS])
         assert np.isnan(strengths / strengths.sum()).all()
-    value = fuzzy_basis_sts(z)
+    value = fuzzy_basis_sts(FLOAT_OPS, z)
     assert 0.2 <= value <= 1.0 and value == pytest.approx(1.0, abs=1e-12)
-    assert fuzzy_basis_sts((1e200, -1e200, 3e200, 0.0)) == 1.0
+    assert fuzzy_basis_sts(FLOAT_OPS, (1e200, -1e200, 3e200, 0.0)) == 1.0
 
 
 def case_controller(case: int) -> ArmFtFuzzyController:
@@ -193,11 +194,11 @@ def test_controller_law_by_hand_at_an_arbitrary_state():
     af, th, ph, r = out["alpha1_f"], out["theta_hat"], out["phi_hat"], out["r_dyn"]
     sig = lambda v: abs(v) ** 0.6 * math.copysign(1.0, v)
     s1 = x1 - yd
-    sts1 = fuzzy_basis_sts((x1, yd, ydd, r))
+    sts1 = fuzzy_basis_sts(FLOAT_OPS, (x1, yd, ydd, r))
     alpha1 = -(4.5 * s1 + sig(s1) + th / 2.0 * s1 * sts1 + ph * math.tanh(s1 / 0.05))
     s2 = x2 - af
     af_dot = (alpha1 - af) / 0.01
-    sts2 = fuzzy_basis_sts((x1, x2, af, af_dot, r))
+    sts2 = fuzzy_basis_sts(FLOAT_OPS, (x1, x2, af, af_dot, r))
     ubar = 12.5 * s2 + sig(s2) + th / (2 * 0.25) * s2 * sts2 + ph * math.tanh(s2 / 0.05)
     for name, value in dict(s1=s1, s2=s2, alpha1=alpha1, sts1=sts1, sts2=sts2, u=-ubar / 0.5).items():
         assert out[name] == pytest.approx(value, rel=1e-12, abs=1e-15), name

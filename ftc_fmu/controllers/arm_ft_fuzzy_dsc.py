@@ -29,18 +29,19 @@ as defaults.
 
 Step semantics: ``u`` and the diagnostics are direct-feedthrough outputs evaluated from the current
 inputs and states; the states ``alpha_{i,f}``, ``theta_hat``, ``phi_hat``, ``r`` advance in
-:meth:`~FtFuzzyDscController.advance` by classical RK4 with the inputs held over the step, in
+:meth:`~FtFuzzyDscController.kernel_advance` by classical RK4 with the inputs held over the step, in
 ``max(n_substeps, ceil(5 h / tau))`` sub-steps (spec §6: the sub-step is at most ``tau / 5``).
 """
 
 from __future__ import annotations
 
-import math
-from typing import Any, ClassVar, Dict, List, Mapping, Optional, Sequence, Tuple
+from typing import Any, ClassVar, Dict, List, Mapping, NamedTuple, Optional, Sequence, Tuple
 
-from ..core import Block, Experiment, Input, Output, Parameter, State
+from ..core import Experiment, Input, Output, Parameter, State
 from ..core.errors import FtcFmuError
-from .arm_fuzzy_basis import DEFAULT_CENTERS, fuzzy_basis_sts
+from ..core.kernels import FLOAT_OPS, KernelBlock
+from .arm_fuzzy_basis import DEFAULT_CENTERS, fuzzy_basis_sts, sum_left_to_right
+
 
 class EstimatorEscapeError(FtcFmuError, ArithmeticError):
     """The controller's states became non-finite (finite escape of the adaptive laws)."""
@@ -50,13 +51,33 @@ class EstimatorEscapeError(FtcFmuError, ArithmeticError):
 _STEP_DEFAULTS = {"k": 1.0, "l": 1.0, "a": 1.0, "nu": 0.05}
 
 
-def _sig(v: float, p: float) -> float:
-    """``|v|^p sign(v)``, 0 at 0."""
-    if v > 0.0:
-        return v ** p
-    if v < 0.0:
-        return -((-v) ** p)
-    return 0.0
+def _sig(ops: Any, v: Any, p: Any) -> Any:
+    """``|v|^p sign(v)``, 0 at 0 (``sign(v) |v|^p``: the same value as ``v ** p`` or ``-((-v) ** p)``)."""
+    return ops.sign(v) * ops.pow(ops.abs(v), p)
+
+
+class _Gains(NamedTuple):
+    """Per-step constants of the law from the parameters: ``k_i + 1/2``, ``l_i``, ``1 / (2 a_i^2)``,
+    ``1 / nu_i`` (lists over the steps) and the power ``2 beta - 1``."""
+
+    kk: List[Any]
+    ll: List[Any]
+    fuzzy_gain: List[Any]
+    inv_nu: List[Any]
+    power: Any
+
+
+class _Law(NamedTuple):
+    """The law at one point: ``ubar_n``; per step ``s_i``, ``S_i^T S_i``, ``tanh(s_i / nu_i)``; per
+    filter (i < n) the virtual control ``alpha_i``, the filter value used and its rate."""
+
+    ubar: Any
+    s: List[Any]
+    sts: List[Any]
+    tanh_terms: List[Any]
+    alpha: List[Any]
+    used: List[Any]
+    rates: List[Any]
 
 
 def ft_fuzzy_dsc_declarations(order: int, state_inputs: Sequence[Tuple[str, str, str, float]],
@@ -186,59 +207,74 @@ def ft_fuzzy_dsc_declarations(order: int, state_inputs: Sequence[Tuple[str, str,
     return tuple(parameters), tuple(inputs), tuple(outputs), states
 
 
-class FtFuzzyDscController(Block):
+class FtFuzzyDscController(KernelBlock):
     """Order-``n`` finite-time adaptive fuzzy DSC fault-tolerant controller (see the module docstring).
 
     Subclasses set :attr:`order`, :attr:`state_input_names` and the declarations returned by
-    :func:`ft_fuzzy_dsc_declarations`.
+    :func:`ft_fuzzy_dsc_declarations`; the kernel states follow from the order: the filter states
+    ``_filter1.._filter{n-1}`` (alpha_{i,f}), ``_theta``, ``_phi``, ``_r`` and ``_filters_pending``
+    (true until the first step: the filters then start at the virtual controls of the first inputs).
     """
 
     order: ClassVar[int] = 0
     state_input_names: ClassVar[Tuple[str, ...]] = ()
 
-    # ------------------------------------------------------------------ parameters
-    def set_parameter(self, name: str, value: Any) -> None:
-        super().set_parameter(name, value)
-        self._cache_gains()
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        cls.kernel_states = (*(f"_filter{i}" for i in range(1, cls.order)), "_theta", "_phi", "_r",
+                             "_filters_pending")
 
-    def _cache_gains(self) -> None:
-        """Per-step constants in lists (tunable parameters refresh them when set)."""
-        n = self.order
-        self._kk = [getattr(self, f"k{i}") + 0.5 for i in range(1, n + 1)]
-        self._ll = [getattr(self, f"l{i}") for i in range(1, n + 1)]
-        self._fuzzy_gain = [0.5 / getattr(self, f"a{i}") ** 2 for i in range(1, n + 1)]
-        self._inv_nu = [1.0 / getattr(self, f"nu{i}") for i in range(1, n + 1)]
-        self._power = 2.0 * self.beta - 1.0
+    # ------------------------------------------------------------------ states
+    @property
+    def _filters(self) -> List[float]:
+        """The filter states ``alpha_{i,f}``, i = 1..n-1 (a Python convenience over ``_filter<i>``)."""
+        return [getattr(self, f"_filter{i}") for i in range(1, self.order)]
 
-    def initialize(self) -> None:
-        self._cache_gains()
-        n = self.order
-        #: filter states alpha_{i,f}, i = 1..n-1 (set from alpha_i at the first evaluation)
-        self._filters = [0.0] * (n - 1)
+    @_filters.setter
+    def _filters(self, values: Sequence[float]) -> None:
+        for i, value in enumerate(values, start=1):
+            setattr(self, f"_filter{i}", value)
+
+    def _filter_states(self) -> Tuple[Any, ...]:
+        return tuple(getattr(self, f"_filter{i}") for i in range(1, self.order))
+
+    def kernel_init(self, ops) -> None:
+        for i in range(1, self.order):
+            setattr(self, f"_filter{i}", 0.0)  # set from alpha_i at the first evaluation
         self._theta = self.theta_hat0
         self._phi = self.phi_hat0
         self._r = self.r0
         self._filters_pending = True
 
     # ------------------------------------------------------------------ the control law
-    def _measured(self) -> List[float]:
+    def _measured(self) -> List[Any]:
         return [getattr(self, name) for name in self.state_input_names]
 
-    def _law(self, x: Sequence[float], y_d: float, y_d_dot: float, filters: Sequence[float], theta: float,
-             phi: float, r: float, start_filters: bool):
+    def _gains(self, ops: Any) -> _Gains:
+        """The per-step constants from the (tunable) parameters, at every kernel call."""
+        n = self.order
+        return _Gains(kk=[getattr(self, f"k{i}") + 0.5 for i in range(1, n + 1)],
+                      ll=[getattr(self, f"l{i}") for i in range(1, n + 1)],
+                      fuzzy_gain=[0.5 / getattr(self, f"a{i}") ** 2 for i in range(1, n + 1)],
+                      inv_nu=[1.0 / getattr(self, f"nu{i}") for i in range(1, n + 1)],
+                      power=2.0 * self.beta - 1.0)
+
+    def _law(self, ops: Any, gains: _Gains, x: Sequence[Any], y_d: Any, y_d_dot: Any, filters: Sequence[Any],
+             theta: Any, phi: Any, r: Any, start_filters: Any) -> _Law:
         """Evaluate the law at the given inputs and states.
 
-        Returns ``(ubar_n, s, alpha, filters_used, filter_rates, sts)``; with ``start_filters`` the
-        filters are taken equal to the virtual controls (their values at the start).
+        With ``start_filters`` (a flag, possibly traced) the filters are taken equal to the virtual
+        controls (their values at the start).
         """
         n = self.order
         width = self.fuzzy_width
-        kk, ll, gain, inv_nu, power = self._kk, self._ll, self._fuzzy_gain, self._inv_nu, self._power
-        s: List[float] = [0.0] * n
-        sts: List[float] = [0.0] * n
-        alpha: List[float] = [0.0] * (n - 1)
-        used: List[float] = [0.0] * (n - 1)
-        rates: List[float] = [0.0] * (n - 1)
+        tau = self.tau
+        s: List[Any] = []
+        sts: List[Any] = []
+        tanh_terms: List[Any] = []
+        alpha: List[Any] = []
+        used: List[Any] = []
+        rates: List[Any] = []
         ubar = 0.0
         for i in range(n):
             if i == 0:
@@ -247,46 +283,52 @@ class FtFuzzyDscController(Block):
             else:
                 si = x[i] - used[i - 1]
                 z = (*x[:i + 1], used[i - 1], rates[i - 1], r)
-            stsi = fuzzy_basis_sts(z, DEFAULT_CENTERS, width)
-            ubar = (kk[i] * si + ll[i] * _sig(si, power) + theta * gain[i] * si * stsi
-                    + phi * math.tanh(si * inv_nu[i]))
-            s[i] = si
-            sts[i] = stsi
+            stsi = fuzzy_basis_sts(ops, z, DEFAULT_CENTERS, width)
+            tanh_i = ops.tanh(si * gains.inv_nu[i])
+            ubar = (gains.kk[i] * si + gains.ll[i] * _sig(ops, si, gains.power)
+                    + theta * gains.fuzzy_gain[i] * si * stsi + phi * tanh_i)
+            s.append(si)
+            sts.append(stsi)
+            tanh_terms.append(tanh_i)
             if i < n - 1:
-                alpha[i] = -ubar
-                used[i] = alpha[i] if start_filters else filters[i]
-                rates[i] = (alpha[i] - used[i]) / self.tau
-        return ubar, s, alpha, used, rates, sts
+                alpha_i = -ubar
+                used_i = ops.where(start_filters, alpha_i, filters[i])
+                alpha.append(alpha_i)
+                used.append(used_i)
+                rates.append((alpha_i - used_i) / tau)
+        return _Law(ubar, s, sts, tanh_terms, alpha, used, rates)
 
-    def _command(self, ubar: float) -> float:
+    def _command(self, ops: Any, ubar: Any) -> Any:
+        """``u = -ubar / rho_min``, clipped to ``[-u_limit, u_limit]`` when ``u_limit > 0``; refused if not finite."""
         u = -ubar / self.rho_min
         limit = self.u_limit
-        if limit > 0.0:
-            u = min(max(u, -limit), limit)
-        if not math.isfinite(u):
-            raise EstimatorEscapeError(
-                f"{self.name}: the command u is not finite at t = {self.time:.9g} s (theta_hat = {self._theta:.6g}, "
-                f"phi_hat = {self._phi:.6g}: finite escape of the adaptive laws, e.g. under an actuator fault "
-                f"outside the LOE + bias model; set the safeguards theta_hat_max, phi_hat_max and u_limit)")
+        u = ops.where(limit > 0.0, ops.min(ops.max(u, -limit), limit), u)
+        ops.require(ops.isfinite(u),
+                    self.name + ": the command u is not finite at t = {:.9g} s (theta_hat = {:.6g}, "
+                    "phi_hat = {:.6g}: finite escape of the adaptive laws, e.g. under an actuator fault "
+                    "outside the LOE + bias model; set the safeguards theta_hat_max, phi_hat_max and u_limit)",
+                    self.time, self._theta, self._phi, error=EstimatorEscapeError)
         return u
 
-    def _derivatives(self, x: Sequence[float], y_d: float, y_d_dot: float, filters: Sequence[float],
-                     theta: float, phi: float, r: float, start_filters: bool = False):
+    def _derivatives(self, ops: Any, gains: _Gains, x: Sequence[Any], y_d: Any, y_d_dot: Any,
+                     filters: Sequence[Any], theta: Any, phi: Any, r: Any,
+                     start_filters: Any = False) -> Tuple[Tuple[Any, ...], Any, Any, Any]:
         """``(filter_rates, theta_hat', phi_hat', r')`` at the given inputs and states."""
-        _, s, _, _, rates, sts = self._law(x, y_d, y_d_dot, filters, theta, phi, r, start_filters)
-        gain, inv_nu = self._fuzzy_gain, self._inv_nu
-        theta_rate = self.gamma_theta * sum(si * si * stsi * gi for si, stsi, gi in zip(s, sts, gain)) \
+        law = self._law(ops, gains, x, y_d, y_d_dot, filters, theta, phi, r, start_filters)
+        theta_rate = self.gamma_theta * sum_left_to_right(
+            [si * si * stsi * gi for si, stsi, gi in zip(law.s, law.sts, gains.fuzzy_gain)]) \
             - self.sigma_theta * theta
-        phi_rate = self.gamma_phi * sum(si * math.tanh(si * inv) for si, inv in zip(s, inv_nu)) \
+        phi_rate = self.gamma_phi * sum_left_to_right([si * ti for si, ti in zip(law.s, law.tanh_terms)]) \
             - self.sigma_phi * phi
-        if self.theta_hat_max > 0.0 and theta >= self.theta_hat_max and theta_rate > 0.0:
-            theta_rate = 0.0
-        if self.phi_hat_max > 0.0 and phi >= self.phi_hat_max and phi_rate > 0.0:
-            phi_rate = 0.0
+        theta_max, phi_max = self.theta_hat_max, self.phi_hat_max
+        theta_rate = ops.where(ops.logical_and(ops.logical_and(theta_max > 0.0, theta >= theta_max), theta_rate > 0.0),
+                               0.0, theta_rate)
+        phi_rate = ops.where(ops.logical_and(ops.logical_and(phi_max > 0.0, phi >= phi_max), phi_rate > 0.0),
+                             0.0, phi_rate)
         x1 = x[0]
         x1_sq = x1 * x1
         r_rate = -self.c_r * r + self.r_gain * x1_sq * x1_sq + self.r_offset
-        return rates, theta_rate, phi_rate, r_rate
+        return tuple(law.rates), theta_rate, phi_rate, r_rate
 
     def state_derivatives(self) -> Dict[str, float]:
         """The states' time derivatives at the current inputs and states, by state name.
@@ -295,73 +337,81 @@ class FtFuzzyDscController(Block):
         the filters are taken at their start value ``alpha_i``, so their rates are 0.
         """
         rates, theta_rate, phi_rate, r_rate = self._derivatives(
-            self._measured(), self.y_d, self.y_d_dot, self._filters, self._theta, self._phi, self._r,
-            self._filters_pending)
+            FLOAT_OPS, self._gains(FLOAT_OPS), self._measured(), self.y_d, self.y_d_dot, self._filter_states(),
+            self._theta, self._phi, self._r, self._filters_pending)
         result = {f"alpha{i + 1}_f": rate for i, rate in enumerate(rates)}
         result.update(theta_hat=theta_rate, phi_hat=phi_rate, r_dyn=r_rate)
         return result
 
-    # ------------------------------------------------------------------ block interface
-    def update_outputs(self) -> None:
-        ubar, s, alpha, used, _, sts = self._law(self._measured(), self.y_d, self.y_d_dot, self._filters,
-                                                 self._theta, self._phi, self._r, self._filters_pending)
-        self.u = self._command(ubar)
+    # ------------------------------------------------------------------ kernels
+    def kernel_outputs(self, ops) -> None:
+        law = self._law(ops, self._gains(ops), self._measured(), self.y_d, self.y_d_dot, self._filter_states(),
+                        self._theta, self._phi, self._r, self._filters_pending)
+        self.u = self._command(ops, law.ubar)
         for i in range(self.order):
-            setattr(self, f"s{i + 1}", s[i])
-            setattr(self, f"sts{i + 1}", sts[i])
+            setattr(self, f"s{i + 1}", law.s[i])
+            setattr(self, f"sts{i + 1}", law.sts[i])
         for i in range(self.order - 1):
-            setattr(self, f"alpha{i + 1}", alpha[i])
-            setattr(self, f"alpha{i + 1}_f", used[i])
+            setattr(self, f"alpha{i + 1}", law.alpha[i])
+            setattr(self, f"alpha{i + 1}_f", law.used[i])
         self.theta_hat = self._theta
         self.phi_hat = self._phi
         self.r_dyn = self._r
         self.band_upper = self.e_band
         self.band_lower = -self.e_band
 
-    def advance(self, t: float, h: float) -> None:
+    def kernel_advance(self, ops, t: float, h: float) -> None:
+        """Classical RK4 of the states in ``max(n_substeps, ceil(5 h / tau))`` sub-steps, inputs held."""
+        gains = self._gains(ops)
         x = self._measured()
         y_d, y_d_dot = self.y_d, self.y_d_dot
-        af = list(self._filters)
-        if self._filters_pending:  # the filters start at the virtual controls of the first inputs
-            _, _, _, af, _, _ = self._law(x, y_d, y_d_dot, af, self._theta, self._phi, self._r, True)
-        n_sub = max(self.n_substeps, math.ceil(5.0 * h / self.tau - 1e-9))
-        dt = h / n_sub
-        f = self._derivatives
-        th, ph, r = self._theta, self._phi, self._r
-        try:
-            af, th, ph, r = self._rk4(f, x, y_d, y_d_dot, af, th, ph, r, n_sub, dt)
-            finite = all(math.isfinite(v) for v in (*af, th, ph, r))
-        except (OverflowError, ValueError):
-            finite = False
-        if not finite:
-            raise EstimatorEscapeError(
-                f"{self.name}: the controller states became non-finite during the step [{t:.9g}, {t + h:.9g}] s "
-                f"from theta_hat = {self._theta:.6g}, phi_hat = {self._phi:.6g}, r = {self._r:.6g} (finite escape "
-                f"of the adaptive laws, e.g. under an actuator fault outside the LOE + bias model; set the "
-                f"safeguards theta_hat_max, phi_hat_max and u_limit); the states are kept at the start of the step")
-        self._filters, self._theta, self._phi, self._r = af, th, ph, r
-        self._filters_pending = False
+        stored = self._filter_states()
+        theta, phi, r = self._theta, self._phi, self._r
 
-    def _rk4(self, f, x, y_d, y_d_dot, af, th, ph, r, n_sub, dt):
+        def started_filters() -> Tuple[Any, ...]:  # the filters start at the virtual controls of the first inputs
+            return tuple(self._law(ops, gains, x, y_d, y_d_dot, stored, theta, phi, r, True).used)
+
+        filters = ops.cond(self._filters_pending, started_filters, lambda: stored)
+        n_sub = ops.max(self.n_substeps, ops.ceil(5.0 * h / self.tau - 1e-9))
+        dt = h / n_sub
         half = 0.5 * dt
         sixth = dt / 6.0
-        for _ in range(n_sub):
-            a1, t1, p1, r1 = f(x, y_d, y_d_dot, af, th, ph, r)
-            a2, t2, p2, r2 = f(x, y_d, y_d_dot, [v + half * d for v, d in zip(af, a1)],
-                               th + half * t1, ph + half * p1, r + half * r1)
-            a3, t3, p3, r3 = f(x, y_d, y_d_dot, [v + half * d for v, d in zip(af, a2)],
-                               th + half * t2, ph + half * p2, r + half * r2)
-            a4, t4, p4, r4 = f(x, y_d, y_d_dot, [v + dt * d for v, d in zip(af, a3)],
-                               th + dt * t3, ph + dt * p3, r + dt * r3)
+        n_filters = self.order - 1
+        theta_max, phi_max = self.theta_hat_max, self.phi_hat_max
+
+        def f(af, th, ph, rr):
+            return self._derivatives(ops, gains, x, y_d, y_d_dot, af, th, ph, rr)
+
+        def substep(j, *state):
+            af, th, ph, rr = state[:n_filters], state[n_filters], state[n_filters + 1], state[n_filters + 2]
+            a1, t1, p1, r1 = f(af, th, ph, rr)
+            a2, t2, p2, r2 = f([v + half * d for v, d in zip(af, a1)], th + half * t1, ph + half * p1, rr + half * r1)
+            a3, t3, p3, r3 = f([v + half * d for v, d in zip(af, a2)], th + half * t2, ph + half * p2, rr + half * r2)
+            a4, t4, p4, r4 = f([v + dt * d for v, d in zip(af, a3)], th + dt * t3, ph + dt * p3, rr + dt * r3)
             af = [v + sixth * (d1 + 2.0 * d2 + 2.0 * d3 + d4) for v, d1, d2, d3, d4 in zip(af, a1, a2, a3, a4)]
-            th += sixth * (t1 + 2.0 * t2 + 2.0 * t3 + t4)
-            ph += sixth * (p1 + 2.0 * p2 + 2.0 * p3 + p4)
-            r += sixth * (r1 + 2.0 * r2 + 2.0 * r3 + r4)
-            if self.theta_hat_max > 0.0 and th > self.theta_hat_max:
-                th = self.theta_hat_max
-            if self.phi_hat_max > 0.0 and ph > self.phi_hat_max:
-                ph = self.phi_hat_max
-        return af, th, ph, r
+            th = th + sixth * (t1 + 2.0 * t2 + 2.0 * t3 + t4)
+            ph = ph + sixth * (p1 + 2.0 * p2 + 2.0 * p3 + p4)
+            rr = rr + sixth * (r1 + 2.0 * r2 + 2.0 * r3 + r4)
+            th = ops.where(ops.logical_and(theta_max > 0.0, th > theta_max), theta_max, th)
+            ph = ops.where(ops.logical_and(phi_max > 0.0, ph > phi_max), phi_max, ph)
+            return (*af, th, ph, rr)
+
+        *filters, theta, phi, r = ops.fold(n_sub, substep, (*filters, theta, phi, r))
+        new_states = (*filters, theta, phi, r)
+        finite = ops.isfinite(new_states[0])
+        for value in new_states[1:]:
+            finite = ops.logical_and(finite, ops.isfinite(value))
+        ops.require(finite, self.name + ": the controller states became non-finite during the step "
+                    "[{:.9g}, {:.9g}] s from theta_hat = {:.6g}, phi_hat = {:.6g}, r = {:.6g} (finite escape "
+                    "of the adaptive laws, e.g. under an actuator fault outside the LOE + bias model; set the "
+                    "safeguards theta_hat_max, phi_hat_max and u_limit); the states are kept at the start of "
+                    "the step", t, t + h, self._theta, self._phi, self._r, error=EstimatorEscapeError)
+        for i, value in enumerate(filters, start=1):
+            setattr(self, f"_filter{i}", value)
+        self._theta = theta
+        self._phi = phi
+        self._r = r
+        self._filters_pending = False
 
 
 def make_ft_fuzzy_dsc_controller(order: int, state_inputs: Sequence[Tuple[str, str, str, float]],

@@ -11,32 +11,54 @@ Only the differences ``d_l - d_k`` matter, and the common term ``sum_j Z_j^2`` c
 they are formed as ``(m c_l^2 - 2 c_l sum_j Z_j) / (2 w^2)`` (``m`` inputs): exact cancellation, no
 overflow of ``Z_j^2`` for huge inputs, and one pass over ``Z``.
 The adaptive laws use only the scalar ``S^T S``, which lies in ``[1/g, 1]`` for ``g`` rules.
+
+The functions are kernels' helpers: they take the ``ops`` backend first (``FLOAT_OPS`` to call
+them from Python, see :mod:`ftc_fmu.core.kernels`), and the length of ``Z`` and the centers are
+Python constants (the loops over them are unrolled when traced to C).
 """
 
 from __future__ import annotations
 
-import math
-from typing import List, Sequence
+from typing import Any, List, Sequence
 
 #: Rule centers of the arm controller (spec §5.2): five rules at -2, -1, 0, 1, 2.
 DEFAULT_CENTERS = (-2.0, -1.0, 0.0, 1.0, 2.0)
 
 
-def _relative_distances(z: Sequence[float], centers: Sequence[float], width: float) -> List[float]:
-    """``d_l - min_k d_k`` for every rule (see the module docstring)."""
+def sum_left_to_right(values: Sequence[Any]) -> Any:
+    """``0.0 + v_0 + v_1 + ...`` in this order: what ``sum`` does on Python 3.11, written out so that
+    it stays so where ``sum`` of floats is compensated (Python >= 3.12) and so that C repeats it."""
+    total = 0.0
+    for value in values:
+        total = total + value
+    return total
+
+
+def _relative_distances(ops: Any, z: Sequence[float], centers: Sequence[float], width: float) -> List[float]:
+    """``d_l - min_k d_k`` for every rule (see the module docstring).
+
+    ``sum_j Z_j`` is summed left to right (C repeats that; ``math.fsum``, used before the kernels,
+    it cannot): its rounding error is below ``(m - 1) eps sum_j |Z_j|``, which moves ``S^T S`` by
+    rounding only.
+    """
     scale = 0.5 / (width * width)
-    total = math.fsum(z)
+    total = sum_left_to_right(z)
     m = len(z)
     d = [scale * c * (m * c - 2.0 * total) for c in centers]
-    d_min = min(d)
+    d_min = d[0]
+    for dl in d[1:]:
+        d_min = ops.min(d_min, dl)  # the comparisons of builtin min(d)
     return [dl - d_min for dl in d]
 
 
-def fuzzy_basis(z: Sequence[float], centers: Sequence[float] = DEFAULT_CENTERS, width: float = 1.0) -> List[float]:
+def fuzzy_basis(ops: Any, z: Sequence[float], centers: Sequence[float] = DEFAULT_CENTERS,
+                width: float = 1.0) -> List[float]:
     """The normalised basis vector ``S(Z)`` (one entry per rule, summing to 1).
 
     Parameters
     ----------
+    ops : FloatOps or SymbolicOps
+        The kernels' backend.
     z : sequence of float
         The fuzzy input vector ``Z`` (mixed units; each entry is compared with the same centers).
     centers : sequence of float
@@ -44,20 +66,22 @@ def fuzzy_basis(z: Sequence[float], centers: Sequence[float] = DEFAULT_CENTERS, 
     width : float
         Gaussian width ``w`` (> 0).
     """
-    e = [math.exp(-dl) for dl in _relative_distances(z, centers, width)]
-    total = sum(e)
+    e = [ops.exp(-dl) for dl in _relative_distances(ops, z, centers, width)]
+    total = sum_left_to_right(e)
     return [el / total for el in e]
 
 
-def fuzzy_basis_sts(z: Sequence[float], centers: Sequence[float] = DEFAULT_CENTERS, width: float = 1.0) -> float:
+def fuzzy_basis_sts(ops: Any, z: Sequence[float], centers: Sequence[float] = DEFAULT_CENTERS,
+                    width: float = 1.0) -> float:
     """``S(Z)^T S(Z)``, the squared norm of the normalised basis, in ``[1/len(centers), 1]``.
 
-    Computed in log space, so it stays finite for any finite ``Z`` (it tends to 1 far from the centers).
+    Computed in log space, so it stays finite for any finite ``Z`` whose sum is finite (it tends
+    to 1 far from the centers). Arguments as in :func:`fuzzy_basis`.
     """
     total = 0.0
     squares = 0.0
-    for dl in _relative_distances(z, centers, width):
-        el = math.exp(-dl)
+    for dl in _relative_distances(ops, z, centers, width):
+        el = ops.exp(-dl)
         total += el
         squares += el * el
     return squares / (total * total)

@@ -14,17 +14,18 @@ most ``h_internal``.
 from __future__ import annotations
 
 import math
-from typing import Tuple
+from typing import Any, Tuple
 
-from ..core import Block, Experiment, Input, Output, Parameter, State
+from ..core import Experiment, Input, Output, Parameter, State
 from ..core.errors import FtcFmuError
+from ..core.kernels import FLOAT_OPS, KernelBlock
 
 
 class ArmDivergedError(FtcFmuError, ArithmeticError):
     """The arm's state became non-finite (it ran away); the state before the step is kept."""
 
 
-class OneLinkArm(Block):
+class OneLinkArm(KernelBlock):
     """One rigid link under gravity and viscous friction, with an unmodeled state ``z``.
 
     Outputs are state outputs (no direct feedthrough): ``q``, ``q_dot``, ``y`` (= ``q``), the
@@ -66,61 +67,84 @@ class OneLinkArm(Block):
     states = (State("q", "rad", "link angle"), State("q_dot", "rad/s", "angular velocity"),
               State("z", "1", "unmodeled-dynamics state"))
     default_experiment = Experiment(0.0, 30.0, 1e-3)
+    kernel_states = ("angle", "rate", "unmod")
 
-    def initialize(self) -> None:
-        self._x = (self.q0, self.q_dot0, self.z0)
+    @property
+    def state(self) -> Tuple[float, float, float]:
+        """``(q, q', z)`` (rad, rad/s, 1)."""
+        return self.angle, self.rate, self.unmod
 
     @property
     def gravity_torque_gain(self) -> float:
         """R = m g L (N m)."""
         return self.mass * self.gravity * self.link_length
 
-    def disturbance(self, q: float, q_dot: float, z: float) -> float:
+    def disturbance(self, ops: Any, q: float, q_dot: float, z: float) -> float:
         """Delta(z, q, q') (N m)."""
-        return self.delta_c1 * z * z * math.sin(q) + self.delta_c2 * z * q_dot
+        return self.delta_c1 * z * z * ops.sin(q) + self.delta_c2 * z * q_dot
 
-    def derivatives(self, q: float, q_dot: float, z: float, u_f: float) -> Tuple[float, float, float]:
+    def derivatives(self, ops: Any, q: float, q_dot: float, z: float, u_f: float) -> Tuple[float, float, float]:
         """(q', q'', z') at the state (q, q', z) under the torque ``u_f`` (N m)."""
-        sin_q = math.sin(q)
+        sin_q = ops.sin(q)
         delta = self.delta_c1 * z * z * sin_q + self.delta_c2 * z * q_dot
         q_ddot = (u_f - self.viscous_friction * q_dot - self.mass * self.gravity * self.link_length * sin_q
                   + delta) / self.inertia
         z_dot = -self.unmod_decay * z + self.unmod_gain * q * q + self.unmod_offset
         return q_dot, q_ddot, z_dot
 
-    def update_outputs(self) -> None:
-        q, q_dot, z = self._x
+    def kernel_init(self, ops) -> None:
+        self.angle = self.q0
+        self.rate = self.q_dot0
+        self.unmod = self.z0
+
+    def kernel_outputs(self, ops) -> None:
+        q, q_dot, z = self.angle, self.rate, self.unmod
         self.q = q
         self.q_dot = q_dot
         self.y = q
         self.z_unmod = z
-        self.delta_torque = self.disturbance(q, q_dot, z)
+        self.delta_torque = self.disturbance(ops, q, q_dot, z)
 
-    def advance(self, t: float, h: float) -> None:
-        n = max(1, math.ceil(h / self.h_internal - 1e-9))
+    def integrate(self, ops: Any, h: float) -> Tuple[float, float, float]:
+        """The state at ``t + h``: classical RK4 in ``ceil(h / h_internal)`` equal sub-steps, ``u_f`` held."""
+        n = ops.max(1, ops.ceil(h / self.h_internal - 1e-9))
         dt = h / n
         half = 0.5 * dt
         sixth = dt / 6.0
         u_f = self.u_f
         f = self.derivatives
-        q, v, z = self._x
+
+        def substep(j, q, v, z):
+            a1, b1, c1 = f(ops, q, v, z, u_f)
+            a2, b2, c2 = f(ops, q + half * a1, v + half * b1, z + half * c1, u_f)
+            a3, b3, c3 = f(ops, q + half * a2, v + half * b2, z + half * c2, u_f)
+            a4, b4, c4 = f(ops, q + dt * a3, v + dt * b3, z + dt * c3, u_f)
+            return (q + sixth * (a1 + 2.0 * a2 + 2.0 * a3 + a4),
+                    v + sixth * (b1 + 2.0 * b2 + 2.0 * b3 + b4),
+                    z + sixth * (c1 + 2.0 * c2 + 2.0 * c3 + c4))
+
+        return ops.fold(n, substep, (self.angle, self.rate, self.unmod))
+
+    def accept(self, ops: Any, t: float, h: float, q: float, v: float, z: float) -> None:
+        """Keep the state ``(q, v, z)`` reached at ``t + h``, or refuse it (and keep the old) if not finite."""
+        finite = ops.logical_and(ops.logical_and(ops.isfinite(q), ops.isfinite(v)), ops.isfinite(z))
+        ops.require(finite, self.name + ": the state became non-finite during the step [{:.9g}, {:.9g}] s "
+                    "from q = {:.6g} rad, q_dot = {:.6g} rad/s, z = {:.6g} with u_f = {:.6g} N m "
+                    "(the arm ran away: with large |q| the unmodeled state z grows like q^2 and the term "
+                    "delta_c2 z q' out-weighs the friction); the state is kept at the start of the step",
+                    t, t + h, self.angle, self.rate, self.unmod, self.u_f, error=ArmDivergedError)
+        self.angle = q
+        self.rate = v
+        self.unmod = z
+
+    def kernel_advance(self, ops, t: float, h: float) -> None:
+        self.accept(ops, t, h, *self.integrate(ops, h))
+
+    def advance(self, t: float, h: float) -> None:
         try:
-            for _ in range(n):
-                a1, b1, c1 = f(q, v, z, u_f)
-                a2, b2, c2 = f(q + half * a1, v + half * b1, z + half * c1, u_f)
-                a3, b3, c3 = f(q + half * a2, v + half * b2, z + half * c2, u_f)
-                a4, b4, c4 = f(q + dt * a3, v + dt * b3, z + dt * c3, u_f)
-                q += sixth * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
-                v += sixth * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
-                z += sixth * (c1 + 2.0 * c2 + 2.0 * c3 + c4)
-            finite = math.isfinite(q) and math.isfinite(v) and math.isfinite(z)
-        except (ValueError, OverflowError):  # sin(inf), float overflow
-            finite = False
-        if not finite:
-            q0, v0, z0 = self._x
-            raise ArmDivergedError(
-                f"{self.name}: the state became non-finite during the step [{t:.9g}, {t + h:.9g}] s "
-                f"from q = {q0:.6g} rad, q_dot = {v0:.6g} rad/s, z = {z0:.6g} with u_f = {u_f:.6g} N m "
-                f"(the arm ran away: with large |q| the unmodeled state z grows like q^2 and the term "
-                f"delta_c2 z q' out-weighs the friction); the state is kept at the start of the step")
-        self._x = (q, v, z)
+            q, v, z = self.integrate(FLOAT_OPS, h)
+        except ValueError:
+            # math.sin(inf) raises where C's sin returns NaN; the NaN reaches the state through
+            # q'' and the update of q, so the native FMU refuses the step in accept() as well.
+            q = v = z = math.nan
+        self.accept(FLOAT_OPS, t, h, q, v, z)

@@ -7,12 +7,11 @@
 
 from __future__ import annotations
 
-import math
+from ..core import Experiment, Output, Parameter
+from ..core.kernels import KernelBlock
 
-from ..core import Block, Experiment, Output, Parameter
 
-
-class SineReference(Block):
+class SineReference(KernelBlock):
     """A sine reference trajectory and its analytic derivatives, evaluated at the block's time.
 
     All outputs are state outputs (functions of time only); the block has no internal state.
@@ -33,9 +32,9 @@ class SineReference(Block):
     )
     default_experiment = Experiment(0.0, 30.0, 1e-3)
 
-    def update_outputs(self) -> None:
+    def kernel_outputs(self, ops) -> None:
         angle = self.omega * self.time + self.phase
-        sine = math.sin(angle)
+        sine = ops.sin(angle)
         self.y_d = self.amplitude * sine + self.offset
-        self.y_d_dot = self.amplitude * self.omega * math.cos(angle)
+        self.y_d_dot = self.amplitude * self.omega * ops.cos(angle)
         self.y_d_ddot = -self.amplitude * self.omega * self.omega * sine
