@@ -8,6 +8,7 @@ and state save/restore of the controller's hidden states.
 
 from __future__ import annotations
 
+import csv
 import math
 
 import fmpy
@@ -268,3 +269,50 @@ def test_orchestrator_runs_case1_with_the_fmus_and_meets_the_criteria(tmp_path):
     for figure in ("states", "tracking_error", "control", "estimates"):
         assert (tmp_path / f"{figure}.png").stat().st_size > 10_000
     assert (tmp_path / "summary.json").exists()
+
+
+# ------------------------------------------------------------------------ native FMUs = Python FMUs
+#: The arm's FMUs written as kernels (their native FMUs are built from the same source).
+ARM_KERNEL_FMUS = {PLANT, REFERENCE, CONTROLLER}
+
+
+def scenario_on_backend(name: str, backend: str):
+    """Scenario ``name`` as an orchestrator ``System`` whose components with kernels run their
+    ``backend`` FMU; the others (e.g. fault blocks not yet ported) run their Python FMU."""
+    from orchestrator.scenario import load_scenario
+
+    from ftc_fmu.fmi.build import ensure_built, has_kernels
+    from .test_arm_closed_loop import SCENARIOS
+
+    system = load_scenario(SCENARIOS / f"{name}.toml")
+    for spec in system.components.values():
+        spec.fmu = str(ensure_built([spec.fmu], backend=backend if has_kernels(spec.fmu) else "python")[0])
+    system.metrics = {}  # their windows lie beyond the shortened horizon; results.csv is what is compared
+    return system
+
+
+def test_orchestrator_case1_with_the_native_fmus_equals_the_python_fmus_bit_for_bit(tmp_path):
+    """Case 1 (paper case: actuator fault from 5 s) through the orchestrator for 5.5 s, once with
+    the native FMUs of every component that has kernels and once with the Python FMUs: the two
+    results.csv files (every recorded signal as %.17g) are identical."""
+    orchestrator = pytest.importorskip("orchestrator")
+    from ftc_fmu.fmi.build import has_kernels
+
+    from .test_arm_closed_loop import read_scenario
+
+    names = {component["fmu"] for component in read_scenario("case1")["components"].values()}
+    assert ARM_KERNEL_FMUS <= names and all(has_kernels(name) for name in ARM_KERNEL_FMUS)
+    tables = {}
+    for backend in ("python", "native"):
+        result = orchestrator.run_scenario(scenario_on_backend("case1", backend), out=tmp_path / backend, stop=5.5,
+                                           plots=False)
+        assert result.completed, result.info
+        tables[backend] = (tmp_path / backend / "results.csv").read_bytes()
+    if tables["native"] != tables["python"]:
+        python, native = (tables[b].decode().splitlines() for b in ("python", "native"))
+        names = next(csv.reader(python[:1]))
+        python, native = (np.loadtxt(lines[1:], delimiter=",", ndmin=2) for lines in (python, native))
+        differing = [n for k, n in enumerate(names) if python.shape != native.shape
+                     or not np.array_equal(python[:, k], native[:, k])]
+        pytest.fail(f"native and Python FMUs differ in {differing or 'the CSV text'}")
+    assert tables["python"].count(b"\n") == 5501 + 1  # header and t = 0, 0.001, ..., 5.5 s
