@@ -316,3 +316,20 @@ def test_orchestrator_case1_with_the_native_fmus_equals_the_python_fmus_bit_for_
                      or not np.array_equal(python[:, k], native[:, k])]
         pytest.fail(f"native and Python FMUs differ in {differing or 'the CSV text'}")
     assert tables["python"].count(b"\n") == 5501 + 1  # header and t = 0, 0.001, ..., 5.5 s
+
+
+@pytest.mark.parametrize("u_f", [1e100, 1e200])
+def test_native_plant_refuses_a_runaway_like_the_python_plant(u_f):
+    """The same refusal, message and kept state in both FMUs; with u_f = 1e100 the Python step
+    meets math.sin(inf) (a ValueError, where C's sin gives NaN), with 1e200 only NaN."""
+    from ftc_fmu.fmi.build import ensure_built
+
+    seen = {}
+    for backend in ("python", "native"):
+        with open_fmu(ensure_built([PLANT], backend=backend)[0], "arm") as plant:
+            plant.initialize(u_f=u_f)
+            with pytest.raises(FMICallException):
+                plant.fmu.doStep(0.0, 1e-3)
+            seen[backend] = (list(plant.log), plant.get("q", "q_dot", "z_unmod"))
+    assert seen["native"] == seen["python"]
+    assert seen["native"][1] == [0.5, 0.0, 0.5] and "ArmDivergedError" in seen["native"][0][-1]

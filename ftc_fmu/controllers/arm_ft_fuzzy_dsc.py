@@ -67,6 +67,29 @@ class _Gains(NamedTuple):
     power: Any
 
 
+class _Names(NamedTuple):
+    """Attribute names of an order-``n`` controller, per step (i = 1..n) or per filter (i = 1..n-1)."""
+
+    k: Tuple[str, ...]
+    l: Tuple[str, ...]
+    a: Tuple[str, ...]
+    nu: Tuple[str, ...]
+    s: Tuple[str, ...]
+    sts: Tuple[str, ...]
+    alpha: Tuple[str, ...]
+    alpha_f: Tuple[str, ...]
+    filters: Tuple[str, ...]
+
+    @classmethod
+    def of_order(cls, n: int) -> "_Names":
+        steps, filters = range(1, n + 1), range(1, n)
+        return cls(k=tuple(f"k{i}" for i in steps), l=tuple(f"l{i}" for i in steps),
+                   a=tuple(f"a{i}" for i in steps), nu=tuple(f"nu{i}" for i in steps),
+                   s=tuple(f"s{i}" for i in steps), sts=tuple(f"sts{i}" for i in steps),
+                   alpha=tuple(f"alpha{i}" for i in filters), alpha_f=tuple(f"alpha{i}_f" for i in filters),
+                   filters=tuple(f"_filter{i}" for i in filters))
+
+
 class _Law(NamedTuple):
     """The law at one point: ``ubar_n``; per step ``s_i``, ``S_i^T S_i``, ``tanh(s_i / nu_i)``; per
     filter (i < n) the virtual control ``alpha_i``, the filter value used and its rate."""
@@ -218,29 +241,31 @@ class FtFuzzyDscController(KernelBlock):
 
     order: ClassVar[int] = 0
     state_input_names: ClassVar[Tuple[str, ...]] = ()
+    #: attribute names of the order's ports and filter states (built once per class)
+    _names: ClassVar[_Names] = _Names.of_order(0)
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
-        cls.kernel_states = (*(f"_filter{i}" for i in range(1, cls.order)), "_theta", "_phi", "_r",
-                             "_filters_pending")
+        cls._names = _Names.of_order(cls.order)
+        cls.kernel_states = (*cls._names.filters, "_theta", "_phi", "_r", "_filters_pending")
 
     # ------------------------------------------------------------------ states
     @property
     def _filters(self) -> List[float]:
         """The filter states ``alpha_{i,f}``, i = 1..n-1 (a Python convenience over ``_filter<i>``)."""
-        return [getattr(self, f"_filter{i}") for i in range(1, self.order)]
+        return list(self._filter_states())
 
     @_filters.setter
     def _filters(self, values: Sequence[float]) -> None:
-        for i, value in enumerate(values, start=1):
-            setattr(self, f"_filter{i}", value)
+        for name, value in zip(self._names.filters, values):
+            setattr(self, name, value)
 
     def _filter_states(self) -> Tuple[Any, ...]:
-        return tuple(getattr(self, f"_filter{i}") for i in range(1, self.order))
+        return tuple(getattr(self, name) for name in self._names.filters)
 
     def kernel_init(self, ops) -> None:
-        for i in range(1, self.order):
-            setattr(self, f"_filter{i}", 0.0)  # set from alpha_i at the first evaluation
+        for name in self._names.filters:
+            setattr(self, name, 0.0)  # set from alpha_i at the first evaluation
         self._theta = self.theta_hat0
         self._phi = self.phi_hat0
         self._r = self.r0
@@ -252,12 +277,12 @@ class FtFuzzyDscController(KernelBlock):
 
     def _gains(self, ops: Any) -> _Gains:
         """The per-step constants from the (tunable) parameters, at every kernel call."""
-        n = self.order
-        return _Gains(kk=[getattr(self, f"k{i}") + 0.5 for i in range(1, n + 1)],
-                      ll=[getattr(self, f"l{i}") for i in range(1, n + 1)],
-                      fuzzy_gain=[0.5 / getattr(self, f"a{i}") ** 2 for i in range(1, n + 1)],
-                      inv_nu=[1.0 / getattr(self, f"nu{i}") for i in range(1, n + 1)],
-                      power=2.0 * self.beta - 1.0)
+        names = self._names
+        return _Gains([getattr(self, name) + 0.5 for name in names.k],
+                      [getattr(self, name) for name in names.l],
+                      [0.5 / getattr(self, name) ** 2 for name in names.a],
+                      [1.0 / getattr(self, name) for name in names.nu],
+                      2.0 * self.beta - 1.0)
 
     def _law(self, ops: Any, gains: _Gains, x: Sequence[Any], y_d: Any, y_d_dot: Any, filters: Sequence[Any],
              theta: Any, phi: Any, r: Any, start_filters: Any) -> _Law:
@@ -348,12 +373,13 @@ class FtFuzzyDscController(KernelBlock):
         law = self._law(ops, self._gains(ops), self._measured(), self.y_d, self.y_d_dot, self._filter_states(),
                         self._theta, self._phi, self._r, self._filters_pending)
         self.u = self._command(ops, law.ubar)
+        names = self._names
         for i in range(self.order):
-            setattr(self, f"s{i + 1}", law.s[i])
-            setattr(self, f"sts{i + 1}", law.sts[i])
+            setattr(self, names.s[i], law.s[i])
+            setattr(self, names.sts[i], law.sts[i])
         for i in range(self.order - 1):
-            setattr(self, f"alpha{i + 1}", law.alpha[i])
-            setattr(self, f"alpha{i + 1}_f", law.used[i])
+            setattr(self, names.alpha[i], law.alpha[i])
+            setattr(self, names.alpha_f[i], law.used[i])
         self.theta_hat = self._theta
         self.phi_hat = self._phi
         self.r_dyn = self._r
@@ -406,8 +432,8 @@ class FtFuzzyDscController(KernelBlock):
                     "of the adaptive laws, e.g. under an actuator fault outside the LOE + bias model; set the "
                     "safeguards theta_hat_max, phi_hat_max and u_limit); the states are kept at the start of "
                     "the step", t, t + h, self._theta, self._phi, self._r, error=EstimatorEscapeError)
-        for i, value in enumerate(filters, start=1):
-            setattr(self, f"_filter{i}", value)
+        for name, value in zip(self._names.filters, filters):
+            setattr(self, name, value)
         self._theta = theta
         self._phi = phi
         self._r = r
