@@ -275,7 +275,7 @@ class FtFuzzyDscController(KernelBlock):
     def _measured(self) -> List[Any]:
         return [getattr(self, name) for name in self.state_input_names]
 
-    def _gains(self, ops: Any) -> _Gains:
+    def _gains(self) -> _Gains:
         """The per-step constants from the (tunable) parameters, at every kernel call."""
         names = self._names
         return _Gains([getattr(self, name) + 0.5 for name in names.k],
@@ -362,7 +362,7 @@ class FtFuzzyDscController(KernelBlock):
         the filters are taken at their start value ``alpha_i``, so their rates are 0.
         """
         rates, theta_rate, phi_rate, r_rate = self._derivatives(
-            FLOAT_OPS, self._gains(FLOAT_OPS), self._measured(), self.y_d, self.y_d_dot, self._filter_states(),
+            FLOAT_OPS, self._gains(), self._measured(), self.y_d, self.y_d_dot, self._filter_states(),
             self._theta, self._phi, self._r, self._filters_pending)
         result = {f"alpha{i + 1}_f": rate for i, rate in enumerate(rates)}
         result.update(theta_hat=theta_rate, phi_hat=phi_rate, r_dyn=r_rate)
@@ -370,7 +370,7 @@ class FtFuzzyDscController(KernelBlock):
 
     # ------------------------------------------------------------------ kernels
     def kernel_outputs(self, ops) -> None:
-        law = self._law(ops, self._gains(ops), self._measured(), self.y_d, self.y_d_dot, self._filter_states(),
+        law = self._law(ops, self._gains(), self._measured(), self.y_d, self.y_d_dot, self._filter_states(),
                         self._theta, self._phi, self._r, self._filters_pending)
         self.u = self._command(ops, law.ubar)
         names = self._names
@@ -388,7 +388,7 @@ class FtFuzzyDscController(KernelBlock):
 
     def kernel_advance(self, ops, t: float, h: float) -> None:
         """Classical RK4 of the states in ``max(n_substeps, ceil(5 h / tau))`` sub-steps, inputs held."""
-        gains = self._gains(ops)
+        gains = self._gains()
         x = self._measured()
         y_d, y_d_dot = self.y_d, self.y_d_dot
         stored = self._filter_states()
