@@ -182,11 +182,12 @@ def test_controller_and_random_road_fmu_state_restore_reproduces_the_run(fmu):
 
 def test_inconsistent_controller_parameters_are_refused_through_fmi(fmu):
     """A relation between parameters (m_hat0 within [m_min, m_max]) is checked at initialization: the
-    error is logged by name and the FMU refuses to step."""
+    error is logged by name, fmi2ExitInitializationMode returns fmi2Error and the FMU refuses to step."""
     with open_fmu(fmu("halfcar_ftc_controller")) as handle:
-        handle.initialize(m_hat0=950.0)
+        with pytest.raises(FMICallException, match="fmi2ExitInitializationMode.*error"):
+            handle.initialize(m_hat0=950.0)
         assert any("m_hat0 = 950 kg must lie in [m_min, m_max] = [500, 900] kg" in line for line in handle.log), handle.log
-        with pytest.raises(FMICallException, match="discard"):
+        with pytest.raises(FMICallException, match="error"):
             handle.fmu.doStep(0.0, DT)
     with open_fmu(fmu("halfcar_plant")) as handle:
         handle.fmu.setupExperiment(startTime=0.0)
