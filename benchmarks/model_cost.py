@@ -9,14 +9,18 @@ With ``--backend both`` the native FMU of each block is timed in the same run.
 ``git archive`` under another package name, in this process) and prints the ratio
 new / baseline: the check that writing a block's math as kernels did not slow it down.
 
+``--baseline-fmus`` (with ``--baseline``) also builds that revision's Python FMUs with its own
+builder (then pythonfmu's) and times their doStep beside today's Python FMUs (ratio py/old).
+
 Usage: python benchmarks/model_cost.py [--steps N] [--backend python|native|both]
-                                       [--baseline REV] [--blocks-only] [NAME ...]
+                                       [--baseline REV [--baseline-fmus]] [--blocks-only] [NAME ...]
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib.util
+import os
 import re
 import statistics
 import subprocess
@@ -26,7 +30,7 @@ import tempfile
 import time
 from io import BytesIO
 from pathlib import Path
-from typing import Optional
+from typing import Dict, Optional
 
 from ftc_fmu.fmi.build import available_scripts, ensure_built, has_kernels, load_slave_class, script_for
 from orchestrator.component import Component, FmuDescription
@@ -34,8 +38,8 @@ from orchestrator.component import Component, FmuDescription
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def fmu_cost(name: str, steps: int, backend: str = "python") -> tuple:
-    description = FmuDescription(ensure_built([name], backend=backend)[0])
+def fmu_cost(name: str, steps: int, backend: str = "python", path: Optional[Path] = None) -> tuple:
+    description = FmuDescription(path or ensure_built([name], backend=backend)[0])
     component = Component(name, description)
     try:
         component.initialize(0.0, 1e9, {})
@@ -74,6 +78,25 @@ def load_baseline(revision: str) -> str:
     return name
 
 
+def build_baseline_fmus(revision: str, names, out: Path) -> Dict[str, Path]:
+    """Python FMUs of ``names`` built by the project as it was at git ``revision`` (its own
+    builder, in a subprocess), for timing them beside today's FMUs."""
+    archive = subprocess.run(["git", "archive", "--format=tar", revision, "ftc_fmu", "fmus"], cwd=ROOT,
+                             capture_output=True, check=True).stdout
+    source = out / "source"
+    with tarfile.open(fileobj=BytesIO(archive)) as tar:
+        tar.extractall(source)
+    code = ("import sys; from pathlib import Path; from ftc_fmu.fmi.build import build_fmu; "
+            f"[build_fmu(n, Path({str(out)!r})) for n in {list(names)!r}]")
+    environment = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    environment["PYTHONPATH"] = str(source)
+    completed = subprocess.run([sys.executable, "-c", code], cwd=source, env=environment, capture_output=True,
+                               text=True)
+    if completed.returncode != 0:
+        raise SystemExit(f"building the baseline FMUs of {revision} failed:\n{completed.stderr[-2000:]}")
+    return {name: out / f"{name}.fmu" for name in names}
+
+
 def baseline_block_class(package: str, fmu_name: str) -> Optional[type]:
     """The block class FMU ``fmu_name``'s slave script names, from the baseline package."""
     imports = re.findall(r"^from ftc_fmu\.([\w.]+) import (\w+)", script_for(fmu_name).read_text(), re.MULTILINE)
@@ -95,16 +118,23 @@ def main() -> None:
     parser.add_argument("--baseline", help="git revision whose blocks are timed alongside (ratio new/baseline)")
     parser.add_argument("--blocks-only", action="store_true", help="time the blocks only, not the FMUs")
     parser.add_argument("--repeats", type=int, default=5, help="block timings per variant (median)")
+    parser.add_argument("--baseline-fmus", action="store_true",
+                        help="also build the Python FMUs of --baseline (with that revision's builder) and time them")
     parser.add_argument("names", nargs="*")
     args = parser.parse_args()
     names = args.names or list(available_scripts())
     baseline = load_baseline(args.baseline) if args.baseline else None
+    baseline_fmus: Dict[str, Path] = {}
+    if args.baseline and args.baseline_fmus:
+        baseline_fmus = build_baseline_fmus(args.baseline, names, Path(tempfile.mkdtemp(prefix="ftc_fmu_old_fmus_")))
     columns = [f"{'FMU':30s}", f"{'step s':>8s}"]
     if not args.blocks_only:
         if args.backend in ("python", "both"):
             columns.append(f"{'python us':>10s}")
         if args.backend in ("native", "both"):
             columns.append(f"{'native us':>10s}")
+        if baseline_fmus:
+            columns += [f"{'old FMU us':>10s}", f"{'py/old':>7s}"]
     columns.append(f"{'block us':>9s}")
     if baseline:
         columns += [f"{'baseline us':>11s}", f"{'new/base':>8s}"]
@@ -114,11 +144,16 @@ def main() -> None:
         h = block_class.default_experiment.step_size
         row = [f"{name:30s}", f"{h:8.2g}"]
         if not args.blocks_only:
+            python_cost = float("nan")
             if args.backend in ("python", "both"):
-                row.append(f"{fmu_cost(name, args.steps, 'python')[0]:10.1f}")
+                python_cost = fmu_cost(name, args.steps, "python")[0]
+                row.append(f"{python_cost:10.1f}")
             if args.backend in ("native", "both"):
                 cost = fmu_cost(name, args.steps, "native")[0] if has_kernels(name) else float("nan")
                 row.append(f"{cost:10.2f}")
+            if baseline_fmus:
+                old_cost = fmu_cost(name, args.steps, path=baseline_fmus[name])[0]
+                row += [f"{old_cost:10.1f}", f"{python_cost / old_cost:7.2f}"]
         old_class = baseline_block_class(baseline, name) if baseline else None
         new_costs, old_costs = [], []
         for _ in range(args.repeats):  # interleaved, so that machine load hits both alike

@@ -103,10 +103,10 @@ def _cmd_validate(args: argparse.Namespace) -> int:
 def _add_backend_option(parser: argparse.ArgumentParser) -> None:
     from .fmi.build import BACKEND_CHOICES
 
-    parser.add_argument("--backend", choices=BACKEND_CHOICES, default="python",
+    parser.add_argument("--backend", choices=BACKEND_CHOICES, default="auto",
                         help="python: pythonfmu FMUs (need Python in the importing tool); native: the blocks' "
                              "kernels compiled to C (need nothing; building needs a C compiler); both; auto: "
-                             "native where the block has kernels (default: %(default)s)")
+                             "native where the block has kernels, else python (default: %(default)s)")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -97,7 +97,7 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     from ftc_fmu.fmi.build import ensure_built
 
     print("building the FMUs that are missing or out of date ...")
-    ensure_built()
+    ensure_built(backend="auto")
     return run_command(DEMO_SCENARIO, args.out or Path("results/demo"), None, None, [], None)
 
 
@@ -110,7 +110,8 @@ def add_run_options(p, out_default: str = "the scenario's output.folder") -> Non
     p.add_argument("--timeout", type=float, default=None, help="wall-clock limit (s); stops cleanly between steps")
     p.add_argument("--no-plots", action="store_true", help="write no PNG figures")
     p.add_argument("--backend", choices=("python", "native", "auto"), default=None,
-                   help="which build of our FMUs to run (default: the scenario's experiment.backend, else python)")
+                   help="which build of our FMUs to run (default: the scenario's experiment.backend, else auto: "
+                        "native FMUs where the block has kernels)")
 
 
 def add_subcommands(sub) -> None:

@@ -31,7 +31,7 @@ from .errors import ScenarioError
 ALGORITHMS = ("gauss-seidel", "jacobi")
 #: Backends of our own FMUs a system may run (see ``ftc-fmu build --backend``).
 SYSTEM_BACKENDS = ("python", "native", "auto")
-DEFAULT_BACKEND = "python"
+DEFAULT_BACKEND = "auto"
 LOOP_SOLVERS = ("error", "fixed-point")
 _THROUGH = re.compile(r"^([A-Za-z_][\w]*)(?:\[(\d+)\])?$")
 
@@ -84,8 +84,9 @@ class System:
         ``"error"`` (default: an algebraic loop is reported) or ``"fixed-point"`` (iterate the
         loop's set/get at each communication point until it converges).
     backend : str
-        Which build of our own FMUs (components named by FMU name) to run: ``"python"``,
-        ``"native"`` or ``"auto"`` (native where the block has kernels); FMU paths are run as they are.
+        Which build of our own FMUs (components named by FMU name) to run: ``"auto"`` (default:
+        the native FMU where the block has kernels, which every block we ship has, else the Python
+        FMU), ``"native"`` or ``"python"``; FMU paths are run as they are.
     source : str
         Where the description came from, used in error messages (a file path or ``"<python>"``).
     base_dir : Path, optional

@@ -279,7 +279,8 @@ class KernelBlock(Block):
 
     def __init__(self, **parameter_values: Any) -> None:
         cls = type(self)
-        if "compiled_advance" not in cls.__dict__:
+        # a block with a configuration gets its kernels per configuration (at reset); the others once
+        if "compiled_advance" not in cls.__dict__ and (INTERPRET or not cls.configuration_parameters()):
             _install_compiled_kernels(cls)
         super().__init__(**parameter_values)
 
