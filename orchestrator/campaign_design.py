@@ -411,12 +411,14 @@ def parse_campaign(text: str, source: str = "<string>", base_dir: Optional[Path]
     for key, value in fixed.items():
         checker.value(key, value, f"design.fixed.{key}")
     apply_overrides(system, fixed)
-    original = system.source
+    original, base_metrics = system.source, system.metrics
     system.source = source  # what is wrong now comes from the campaign's experiment or fixed values
+    if isinstance(data.get("metrics"), dict):
+        system.metrics = {}  # the campaign's own metrics replace the base scenario's (checked below)
     try:
         system.validate()
     finally:
-        system.source = original
+        system.source, system.metrics = original, base_metrics
 
     owner: Dict[str, str] = {}
 

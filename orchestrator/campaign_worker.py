@@ -153,11 +153,14 @@ def _number(value: Any) -> Any:
 
 def compute_metrics(metrics: Dict[str, Dict[str, Any]], result, source: str) -> Dict[str, Any]:
     """The flat metric values of one completed run (``violations`` give three columns)."""
-    from .metrics import evaluate
+    from .metrics import MetricUndefined, evaluate
 
     values: Dict[str, Any] = {}
     for name, definition in metrics.items():
-        value = evaluate(definition, result, name, source)
+        try:
+            value = evaluate(definition, result, name, source)
+        except MetricUndefined:  # no value for this run (e.g. never settles): an empty cell
+            value = ({f: None for f in VIOLATION_FIELDS} if definition.get("kind") == "violations" else None)
         if isinstance(value, dict):
             for field_name in VIOLATION_FIELDS:
                 values[f"{name}.{field_name}"] = _number(value[field_name])

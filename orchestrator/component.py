@@ -254,6 +254,30 @@ class Component:
         if errors:
             raise ScenarioError(f"{self.name} failed to initialize: {errors[-1]}", source, f"components.{self.name}")
 
+    def asks_to_terminate(self) -> bool:
+        """After a doStep returned fmi2Discard: True if ``fmi2GetBooleanStatus(fmi2Terminated)``
+        returns fmi2OK with true, i.e. the FMU asks the master to end the simulation (FMI 2.0
+        co-simulation, 4.2.3). Any other answer (an error, false) means a plain Discard.
+
+        pythonfmu 0.7 answers true after *every* Discard of a failed Python ``do_step``, which
+        logs the failure as an error first; so a Discard whose last log message is an error or
+        fatal one is a failure, not a request to terminate.
+        """
+        if self.log and self.log[-1][0] >= ERROR:
+            return False
+        value = ctypes.c_int(0)
+        function = getattr(self.fmu.dll, "fmi2GetBooleanStatus", None)
+        if function is None:
+            return False
+        mark = len(self.log)
+        try:
+            status = function(self.handle, 3, ctypes.byref(value))  # fmi2Terminated = 3
+        except Exception:  # an FMU without a usable prototype: not a termination request
+            return False
+        if status != OK:
+            del self.log[mark:]  # "status not supported" would hide the doStep message
+        return status == OK and bool(value.value)
+
     def reset(self) -> None:
         """fmi2Reset: back to the instantiated state, ready for :meth:`initialize` again."""
         self.fmu.reset()

@@ -28,6 +28,8 @@ inputs gathered with one ``numpy.take``).
 from __future__ import annotations
 
 import ctypes
+import os
+import shutil
 import time as _time
 from pathlib import Path
 from typing import Any, Callable, Dict, List, Optional, Tuple
@@ -38,7 +40,7 @@ from ftc_fmu.core.schedule import Action, AlgebraicLoopError, Ports, gauss_seide
 
 from .component import DISCARD, STATUS_NAMES, Component
 from .errors import ScenarioError, SimulationError
-from .recorder import Recorder
+from .recorder import Recorder, RecordingError, csv_size_estimate, human_bytes, memory_estimate
 
 
 
@@ -56,6 +58,50 @@ def _type_groups(variables, names: List[str]) -> List[List[str]]:
               [n for n in names if variables[n].type in ("Integer", "Enumeration")],
               [n for n in names if variables[n].type == "Boolean"]]
     return [g for g in groups if g]
+
+
+def _available_memory() -> Optional[int]:
+    """Bytes of memory available to this process (Linux ``MemAvailable``), None if unknown."""
+    try:
+        with open("/proc/meminfo") as stream:
+            for line in stream:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    try:
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def check_storage(system, names: List[str], integer_columns: int, rows: int, stream_csv: Optional[Path]) -> None:
+    """Refuse, before anything runs, a run whose CSV would not fit on its disk (or, without a CSV,
+    whose rows would not fit in memory); the message gives the estimate.
+
+    Raises
+    ------
+    ScenarioError
+        Naming the file, the estimate (bytes, rows, columns) and what to change.
+    """
+    change = "shorten the run (--stop), raise the step or output.decimation, or record fewer signals (output.record)"
+    if stream_csv is not None:
+        estimate = csv_size_estimate(names, rows, integer_columns)
+        folder = Path(stream_csv).parent
+        while not folder.exists() and folder != folder.parent:
+            folder = folder.parent
+        free = shutil.disk_usage(folder).free
+        if estimate > free:
+            raise ScenarioError(f"the run would write about {human_bytes(estimate)} to {stream_csv} ({rows} rows "
+                                f"of {len(names) + 1} values), more than the {human_bytes(free)} free on its disk: "
+                                f"{change}", system.source, "output")
+        return
+    needed = memory_estimate(len(names), rows)
+    available = _available_memory()
+    if available is not None and needed > available:
+        raise ScenarioError(f"the run would keep about {human_bytes(needed)} of results in memory ({rows} rows of "
+                            f"{len(names) + 1} values), more than the {human_bytes(available)} available: stream it "
+                            f"to a CSV (run_scenario, ftc-fmu run) or {change}", system.source, "output")
 
 
 class _StepFailure(Exception):
@@ -254,14 +300,13 @@ class Master:
             component.initialize(system.start, system.stop, values, system.source)
 
     def run(self, progress: Any = None, timeout: Optional[float] = None,
-            stream_csv: Optional[Path] = None):
+            stream_csv: Optional[Path] = None, on_start: Optional[Callable[[], None]] = None):
         """Simulate the whole horizon; see the module docstring for the algorithms."""
         from .result import Result
 
         system = self.system
         wall_start = _time.perf_counter()
         self.loop_iterations = []
-        self.initialize()
         h = float(system.step)
         t0 = float(system.start)
         n_steps = int(round((system.stop - system.start) / h))
@@ -282,8 +327,13 @@ class Master:
         n_real = len(self.real_names)
         columns = [i for i in columns if i < n_real] + [i for i in columns if i >= n_real]
         real_values, int_values = self.real_values, self.int_values
-        recorder = Recorder([names[i] for i in columns], n_steps // system.decimation + 1,
-                            (real_values, int_values), columns, stream_csv)
+        rows = n_steps // system.decimation + 1
+        recorded_names = [names[i] for i in columns]
+        check_storage(system, recorded_names, sum(1 for i in columns if i >= n_real), rows, stream_csv)
+        if on_start is not None:
+            on_start()
+        self.initialize()
+        recorder = Recorder(recorded_names, (real_values, int_values), columns, stream_csv)
         append = recorder.append
         check_finite = not system.allow_nonfinite
         zeros = np.zeros_like(real_values)  # x . 0 is 0 for finite x and NaN otherwise: one call per step
@@ -322,24 +372,38 @@ class Master:
         except _StepFailure as failure:
             component = failure.component
             component.fatal = failure.status >= 4
-            stop_reason = "fmu_error"
             failed_component = component.name
-            message = (f"{component.name} failed {failure.what} at t = {t:.9g} s with status "
-                       f"{STATUS_NAMES[failure.status] if failure.status < len(STATUS_NAMES) else failure.status}"
-                       f"; FMU log: {component.last_messages() or '(empty)'}")
+            if failure.status == DISCARD and failure.what.startswith("doStep") and component.asks_to_terminate():
+                # fmi2Discard + fmi2Terminated: the FMU ends the simulation (FMI 2.0, 4.2.3); every
+                # row up to t is valid, the outputs after the refused step are not
+                stop_reason = "terminated"
+                message = (f"{component.name} ended the simulation at t = {t:.9g} s: {failure.what} returned "
+                           f"fmi2Discard with fmi2Terminated = true; FMU log: {component.last_messages() or '(empty)'}")
+            else:
+                stop_reason = "fmu_error"
+                message = (f"{component.name} failed {failure.what} at t = {t:.9g} s with status "
+                           f"{STATUS_NAMES[failure.status] if failure.status < len(STATUS_NAMES) else failure.status}"
+                           f"; FMU log: {component.last_messages() or '(empty)'}")
         except SimulationError as error:
             stop_reason = getattr(error, "reason", "error")
             failed_component = error.component
             message = str(error)
+        except RecordingError as error:
+            stop_reason = "failed"
+            message = str(error)
         finally:
-            recorder.close()
+            try:
+                recorder.close()
+            except RecordingError as error:
+                if stop_reason in ("completed", "terminated"):
+                    stop_reason, failed_component, message = "failed", None, str(error)
         if progress is not None:
             progress(n_steps if stop_reason == "completed" else int(round((t - t0) / h)), n_steps)
         units = {}
         for signal in recorder.names:
             component, variable = signal.split(".", 1)
             units[signal] = self.components[component].variables[variable].unit
-        result = Result(recorder.time, recorder.columns(), units=units, info={
+        info = {
             "algorithm": system.algorithm, "step": h, "start": t0, "stop": float(system.stop),
             "steps": int(round((t - t0) / h)) if stop_reason != "completed" else n_steps,
             "status": stop_reason, "message": message, "failed_component": failed_component,
@@ -347,8 +411,18 @@ class Master:
             "algebraic_loop": ("solved by fixed-point iteration: " + self.loop_description) if loop_mode else "none",
             "loop_iterations_max": max(self.loop_iterations) if self.loop_iterations else 0,
             "source": system.source,
-        })
-        if stop_reason != "completed":
+            "recorded_points": recorder.total_rows if recorder.failure is None else recorder.rows_written,
+            "in_memory_every": recorder.keep_every,
+        }
+        if stop_reason == "terminated":
+            info["terminated_at"] = t
+        if recorder.failure is not None:
+            info["reason"] = str(recorder.failure)
+            info["csv_rows"] = recorder.rows_written
+        result = Result(recorder.time, recorder.columns(), units=units, info=info)
+        if recorder.path is not None:
+            result.csv_path = recorder.path
+        if stop_reason not in ("completed", "terminated"):
             raise SimulationError(message, failed_component, t, result)
         return result
 

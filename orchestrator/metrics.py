@@ -149,52 +149,217 @@ def check_definition(name: str, definition: Any, source: str = "") -> List[Tuple
     return reads
 
 
+class MetricUndefined(Exception):
+    """A metric has no value for this run; ``reason`` says why (written with a null value)."""
+
+    def __init__(self, reason: str) -> None:
+        super().__init__(reason)
+        self.reason = reason
+
+
+def check_window(name: str, definition: Dict[str, Any], start: float, stop: float, source: str = "") -> None:
+    """Check a metric's ``after``/``before`` window against the experiment ``[start, stop]`` (s).
+
+    Raises :class:`ScenarioError` naming ``metrics.<name>`` if the window is empty or lies
+    outside the experiment (the metric could have no value).
+    """
+    entry = f"metrics.{name}"
+    after, before = definition.get("after"), definition.get("before")
+    if after is not None and after > stop + 1e-12:
+        raise ScenarioError(f"after = {after!r} s lies past the stop time {stop:g} s: the metric would have no "
+                            f"recorded point; allowed: after <= {stop:g} s (or a later stop time, --stop)", source,
+                            f"{entry}.after")
+    if before is not None and before < start - 1e-12:
+        raise ScenarioError(f"before = {before!r} s lies before the start time {start:g} s: the metric would have "
+                            f"no recorded point; allowed: before >= {start:g} s", source, f"{entry}.before")
+    if after is not None and before is not None and after > before:
+        raise ScenarioError(f"after = {after!r} s is later than before = {before!r} s: the window is empty",
+                            source, entry)
+
+
+#: Rows read at once when a metric is computed from a CSV file.
+CSV_CHUNK_ROWS = 65536
+
+
+def _csv_chunks(path, names: List[str]):
+    """``(time, {name: values})`` blocks of the CSV ``path`` (only the columns ``names``), in order;
+    a last line without newline (a killed writer) is left out."""
+    with open(path) as stream:
+        header = [h.strip().strip('"') for h in stream.readline().strip().split(",")]
+        missing = [n for n in names if n not in header]
+        if missing:
+            raise MetricUndefined(f"{', '.join(missing)} not in {path}")
+        columns = [0] + [header.index(n) for n in names]
+        lines: List[str] = []
+        for line in stream:
+            if not line.endswith("\n"):
+                break
+            lines.append(line)
+            if len(lines) >= CSV_CHUNK_ROWS:
+                yield _parse_chunk(lines, columns, names)
+                lines = []
+        if lines:
+            yield _parse_chunk(lines, columns, names)
+
+
+def _parse_chunk(lines: List[str], columns: List[int], names: List[str]):
+    data = np.loadtxt(lines, delimiter=",", usecols=columns, ndmin=2)
+    return data[:, 0], {name: data[:, i + 1] for i, name in enumerate(names)}
+
+
+def _reads(definition: Dict[str, Any]) -> List[str]:
+    return [definition[k] for k in ("signal", "reference", "lower", "upper")
+            if isinstance(definition.get(k), str)]
+
+
+def _chunks(result, names: List[str]):
+    """The data a metric reads: the result in memory (one block) when it holds every recorded
+    row, else the run's CSV file read block by block (exact: the CSV holds every row)."""
+    every = int(result.info.get("in_memory_every", 1) or 1)
+    path = getattr(result, "csv_path", None)
+    if every > 1:
+        if path is None:
+            raise MetricUndefined("the result in memory holds every "
+                                  f"{every}th row only and no CSV file of the run is known")
+        yield from _csv_chunks(path, names)
+        return
+    for name in names:
+        if name not in result.signals:
+            raise MetricUndefined(f"{name} is not a recorded signal")
+    yield result.time, {name: result[name] for name in names}
+
+
+def _no_points(after, before, result) -> MetricUndefined:
+    window = f"[{'start' if after is None else f'{after:g}'}, {'stop' if before is None else f'{before:g}'}] s"
+    status = result.info.get("status", "completed")
+    why = "" if status == "completed" else f" (the run ended early, status {status})"
+    return MetricUndefined(f"no recorded point in {window}{why}")
+
+
 def evaluate(definition: Dict[str, Any], result, name: str = "", source: str = "") -> Any:
-    """Compute the metric ``definition`` (a scenario's ``[metrics]`` entry) on ``result``."""
+    """Compute the metric ``definition`` (a scenario's ``[metrics]`` entry) on ``result``.
+
+    Every recorded row counts: when the result in memory is thinned out (a long streamed run,
+    ``result.info["in_memory_every"] > 1``), the run's CSV file is read block by block.
+
+    Raises
+    ------
+    MetricUndefined
+        The metric has no value for this run (no recorded point in its window, a settling
+        time that is never reached, a non-finite value); ``reason`` says why.
+    ScenarioError
+        The definition itself is invalid.
+    """
     entry = f"metrics.{name}"
     kind = definition.get("kind")
     if kind not in KINDS:
         raise ScenarioError(f"kind = {kind!r} is not allowed: expected one of {', '.join(KINDS)}", source, entry)
-
-    def signal(key: str, required: bool = True):
-        value = definition.get(key)
-        if value is None:
-            if required:
-                raise ScenarioError(f"the metric needs {key} = 'component.variable'", source, entry)
-            return None
-        if isinstance(value, (int, float)):
-            return float(value)
-        if value not in result.signals:
-            raise ScenarioError(f"{key} = {value!r} is not a recorded signal", source, entry)
-        return result[value]
-
-    time = result.time
+    if "signal" not in definition:
+        raise ScenarioError("the metric needs signal = 'component.variable'", source, entry)
+    if kind in ("rms_error", "max_error", "mean_abs_error") and "reference" not in definition:
+        raise ScenarioError("the metric needs reference = 'component.variable'", source, entry)
+    names = list(dict.fromkeys(_reads(definition)))
     after, before = definition.get("after"), definition.get("before")
-    if kind == "rms":
-        return rms(time, signal("signal"), after, before)
-    if kind == "max_abs":
-        return max_abs(time, signal("signal"), after, before)
-    if kind == "mean":
-        return mean(time, signal("signal"), after, before)
-    if kind == "mean_abs":
-        return mean_abs(time, signal("signal"), after, before)
-    if kind == "mean_abs_error":
-        return mean_abs(time, np.asarray(signal("signal")) - np.asarray(signal("reference")), after, before)
-    if kind in ("rms_error", "max_error"):
-        function = rms_error if kind == "rms_error" else max_error
-        return function(time, signal("signal"), signal("reference"), after, before)
+
+    def values(time, data, key):
+        bound = definition.get(key)
+        return data[bound] if isinstance(bound, str) else (None if bound is None else float(bound))
+
     if kind == "settling_time":
-        values, target = signal("signal"), float(definition.get("target", 0.0))
-        if "band" in definition:
-            band = float(definition["band"])
-        elif "band_fraction" in definition:  # a band relative to the run's own peak deviation
-            band = max(float(definition["band_fraction"]) * float(np.max(np.abs(values - target))),
-                       float(definition.get("band_floor", 0.0)))
-        else:
+        if "band" not in definition and "band_fraction" not in definition:
             raise ScenarioError("a settling_time metric needs band = <number> or band_fraction = <number> "
                                 "(of the peak |signal - target|, optionally with band_floor)", source, entry)
-        return settling_time(time, values, band, target)
-    mask = _window(time, after, before)
-    lower, upper = signal("lower", False), signal("upper", False)
-    pick = lambda b: b[mask] if isinstance(b, np.ndarray) else b
-    return violations(time[mask], signal("signal")[mask], pick(lower), pick(upper))
+        value = _settling(definition, lambda: _chunks(result, names))
+    elif kind == "violations":
+        count, first, worst = 0, None, 0.0
+        for time, data in _chunks(result, names):
+            mask = _window(time, after, before)
+            pick = lambda b: b[mask] if isinstance(b, np.ndarray) else b
+            part = violations(time[mask], data[definition["signal"]][mask], pick(values(time, data, "lower")),
+                              pick(values(time, data, "upper")))
+            if part["count"]:
+                if first is None:
+                    first = part["first_time"]
+                worst = max(worst, part["worst_excess"])
+            count += part["count"]
+        return {"count": count, "first_time": first, "worst_excess": worst}
+    else:
+        total, points, peak = 0.0, 0, None
+        for time, data in _chunks(result, names):
+            mask = _window(time, after, before)
+            x = np.asarray(data[definition["signal"]])[mask]
+            if kind in ("rms_error", "max_error", "mean_abs_error"):
+                x = x - np.asarray(data[definition["reference"]])[mask]
+            if not x.size:
+                continue
+            points += x.size
+            if kind in ("rms", "rms_error"):
+                total += float(np.sum(np.square(x)))
+            elif kind in ("max_abs", "max_error"):
+                part = float(np.max(np.abs(x)))
+                peak = part if peak is None or part > peak or np.isnan(part) else peak
+            elif kind == "mean":
+                total += float(np.sum(x))
+            else:  # mean_abs, mean_abs_error
+                total += float(np.sum(np.abs(x)))
+        if not points:
+            raise _no_points(after, before, result)
+        if kind in ("rms", "rms_error"):
+            value = float(np.sqrt(total / points))
+        elif kind in ("max_abs", "max_error"):
+            value = peak
+        else:
+            value = total / points
+    if isinstance(value, float) and not np.isfinite(value):
+        raise MetricUndefined(f"the value is {value} (the signal has non-finite values)")
+    return value
+
+
+def _settling(definition: Dict[str, Any], chunks) -> float:
+    """Settling time over every recorded row (one pass; two with ``band_fraction``)."""
+    signal, target = definition["signal"], float(definition.get("target", 0.0))
+    if "band" in definition:
+        band = float(definition["band"])
+    else:  # a band relative to the run's own peak deviation
+        peak = None
+        for _, data in chunks():
+            if len(data[signal]):
+                part = float(np.max(np.abs(data[signal] - target)))
+                peak = part if peak is None else max(peak, part)
+        if peak is None:
+            raise MetricUndefined("no recorded point")
+        band = max(float(definition["band_fraction"]) * peak, float(definition.get("band_floor", 0.0)))
+    first_time, candidate, pending = None, None, False
+    for time, data in chunks():
+        if not len(time):
+            continue
+        if first_time is None:
+            first_time = float(time[0])
+        if pending:
+            candidate, pending = float(time[0]), False
+        outside = np.flatnonzero(np.abs(np.asarray(data[signal]) - target) > band)
+        if outside.size:
+            if outside[-1] == len(time) - 1:
+                candidate, pending = None, True
+            else:
+                candidate = float(time[outside[-1] + 1])
+    if first_time is None:
+        raise MetricUndefined("no recorded point")
+    if pending:
+        raise MetricUndefined(f"the signal is still outside the band of {band:g} around {target:g} at the last "
+                              f"recorded point: it never settles in this run")
+    return first_time if candidate is None else candidate
+
+
+def evaluate_all(definitions: Dict[str, Dict[str, Any]], result, source: str = "") -> Tuple[Dict[str, Any],
+                                                                                           Dict[str, str]]:
+    """Every metric of ``definitions`` on ``result``: ``(values, reasons)``, where a metric without
+    a value is None in ``values`` and its reason is in ``reasons``."""
+    values: Dict[str, Any] = {}
+    reasons: Dict[str, str] = {}
+    for name, definition in definitions.items():
+        try:
+            values[name] = evaluate(definition, result, name, source)
+        except MetricUndefined as exc:
+            values[name], reasons[name] = None, exc.reason
+    return values, reasons

@@ -26,6 +26,10 @@ class Result:
         self.units = dict(units or {})
         self.info = dict(info or {})
         self.metrics: Dict[str, Any] = {}
+        #: why a metric has no value (None in ``metrics``), by metric name
+        self.metric_reasons: Dict[str, str] = {}
+        #: the CSV file the run streamed into, if any (metrics read it when rows were thinned out in memory)
+        self.csv_path: Optional[Path] = None
 
     @property
     def signals(self) -> List[str]:
@@ -67,33 +71,84 @@ class Result:
 
     @classmethod
     def from_csv(cls, path: Path) -> "Result":
-        """Read a CSV written by :meth:`to_csv` (or streamed by a run)."""
+        """Read a CSV written by :meth:`to_csv` (or streamed by a run).
+
+        A last line without its newline (a writer killed in the middle of a row) is left out:
+        every returned row is complete.
+        """
         path = Path(path)
         with open(path) as stream:
             header = [h.strip().strip('"') for h in stream.readline().strip().split(",")]
-            rows = [line for line in stream.read().splitlines() if line.strip()]
-        if rows and len(rows[-1].split(",")) != len(header):
-            rows = rows[:-1]  # a line cut short by a killed writer
+            text = stream.read()
+        rows = text.split("\n")
+        rows.pop()  # after the last newline: empty, or a row cut short by a killed writer
+        rows = [line for line in rows if line.strip()]
         data = np.loadtxt(rows, delimiter=",", ndmin=2) if rows else np.empty((0, len(header)))
         return cls(data[:, 0], {name: data[:, i] for i, name in enumerate(header) if i > 0})
 
     def summary(self) -> Dict[str, Any]:
-        """Run information and metrics, JSON-serialisable."""
-        return {**self.info, "metrics": self.metrics, "recorded_points": len(self.time),
-                "signals": self.signals}
+        """Run information and metrics, JSON-serialisable (strict JSON: no NaN or Infinity)."""
+        return _strict({**self.info, "metrics": self.metrics, "metric_reasons": self.metric_reasons,
+                        "recorded_points": self.info.get("recorded_points", len(self.time)),
+                        "signals": self.signals})
 
     def write_summary(self, path: Path) -> Path:
-        """Write :meth:`summary` as JSON."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(self.summary(), indent=2, default=_jsonable))
-        return path
+        """Write :meth:`summary` as strict JSON.
+
+        An existing file is overwritten in place (its disk blocks are reused), so a summary
+        reserved at the start of a run (:func:`reserve_summary`) can still be written when the
+        disk has filled up since.
+        """
+        return write_json(Path(path), self.summary())
 
     def plot(self, path: Path, signals: Optional[List[str]] = None, title: str = "") -> Path:
         """PNG with one panel per component (signal group), units in the axis labels."""
         from .plotting import plot_groups
 
         return plot_groups(self, Path(path), signals or self.signals, title)
+
+
+def _strict(value: Any) -> Any:
+    """``value`` with every non-finite float replaced by None (JSON has no NaN or Infinity)."""
+    if isinstance(value, dict):
+        return {k: _strict(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_strict(v) for v in value]
+    if isinstance(value, (float, np.floating)):
+        return float(value) if np.isfinite(value) else None
+    if isinstance(value, np.integer):
+        return int(value)
+    if isinstance(value, np.ndarray):
+        return _strict(value.tolist())
+    return value
+
+
+#: Size (bytes) reserved for summary.json at the start of a run.
+SUMMARY_RESERVE = 64 * 1024
+
+
+def write_json(path: Path, data: Dict[str, Any], reserve: int = 0) -> Path:
+    """Write ``data`` as strict JSON into ``path``, in place if the file exists.
+
+    Parameters
+    ----------
+    path : Path
+        The JSON file.
+    data : dict
+        JSON-serialisable data (non-finite floats are written as null).
+    reserve : int
+        Pad the file with trailing blanks to this many bytes (valid JSON), reserving its disk
+        blocks for a later in-place rewrite.
+    """
+    path.parent.mkdir(parents=True, exist_ok=True)
+    text = json.dumps(_strict(data), indent=2, default=_jsonable, allow_nan=False).encode() + b"\n"
+    if len(text) < reserve:
+        text += b" " * (reserve - len(text))
+    mode = "r+b" if path.is_file() else "wb"
+    with open(path, mode) as stream:
+        stream.write(text)
+        stream.truncate(len(text))
+    return path
 
 
 def _jsonable(value: Any) -> Any:

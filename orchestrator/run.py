@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import os
+import time
 from pathlib import Path
 from typing import Any, Callable, Dict, Optional, Union
 
 from .errors import ScenarioError, SimulationError
-from .metrics import evaluate
-from .result import Result
+from .metrics import evaluate_all
+from .outputs import OutputLock, check_folder
+from .result import SUMMARY_RESERVE, Result, write_json
 from .scenario import load_scenario
 from .system import System
 
@@ -28,28 +31,48 @@ def apply_overrides(system: System, overrides: Dict[str, Any]) -> None:
             spec.parameters[name] = value
 
 
-def write_outputs(system: System, result: Result, folder: Path, plots: bool = True) -> None:
-    """CSV, figures and summary of ``result`` into ``folder`` (also for a partial result)."""
+def write_outputs(system: System, result: Result, folder: Path, plots: bool = True) -> Optional[str]:
+    """CSV (unless streamed), metrics, figures and summary.json of ``result`` into ``folder``
+    (also for a partial result).
+
+    Returns
+    -------
+    str or None
+        None, or why ``summary.json`` could not be written (e.g. the disk is full).
+    """
     folder.mkdir(parents=True, exist_ok=True)
     csv = folder / "results.csv"
-    if not csv.exists() or not result.info.get("streamed"):
+    if not result.info.get("streamed"):
         result.to_csv(csv)
-    for name, definition in system.metrics.items():
-        try:
-            result.metrics[name] = evaluate(definition, result, name, system.source)
-        except ScenarioError:
-            raise
-        except Exception as exc:  # a metric on a partial run may have nothing to work on
-            result.metrics[name] = f"not computed: {exc}"
-    if plots and len(result.time) > 1:
+    values, reasons = evaluate_all(system.metrics, result, system.source)
+    result.metrics.update(values)
+    result.metric_reasons.update(reasons)
+    if plots and len(result.time) > 1 and result.info.get("status") != "failed":
         from .plotting import plot_panels
 
-        if system.figures:
-            for figure in system.figures:
-                plot_panels(result, folder / f"{figure.name}.png", figure.panels, figure.title)
-        else:
-            result.plot(folder / "results.png", title=Path(system.source).stem)
-    result.write_summary(folder / "summary.json")
+        figures = ([(folder / f"{figure.name}.png", figure) for figure in system.figures] if system.figures
+                   else [(folder / "results.png", None)])
+        for path, figure in figures:
+            try:
+                if figure is None:
+                    result.plot(path, title=Path(system.source).stem)
+                else:
+                    plot_panels(result, path, figure.panels, figure.title)
+            except OSError as exc:
+                result.info["figure_error"] = f"writing {path} failed: {exc.strerror or exc}"
+                break
+    try:
+        result.write_summary(folder / "summary.json")
+    except OSError as exc:
+        return f"{folder / 'summary.json'} could not be written: {exc.strerror or exc}"
+    return None
+
+
+def _reserve_summary(folder: Path, system: System) -> None:
+    """summary.json of a run that has started: status "running" (what a killed run leaves), padded
+    so that the final summary can be written into the same disk blocks even on a full disk."""
+    write_json(folder / "summary.json", {"status": "running", "pid": os.getpid(), "source": system.source,
+                                         "started": time.strftime("%Y-%m-%dT%H:%M:%S")}, reserve=SUMMARY_RESERVE)
 
 
 def run_scenario(scenario: Union[str, Path, System], out: Optional[Path] = None, stop: Optional[float] = None,
@@ -64,6 +87,7 @@ def run_scenario(scenario: Union[str, Path, System], out: Optional[Path] = None,
         Path of a TOML scenario or a System.
     out : Path, optional
         Output folder (default: the scenario's ``output.folder``, else ``results/<scenario name>``).
+        It is locked for the run: a second run into the same folder fails at once.
     stop, step : float, optional
         Override the experiment's stop time and base step (s).
     overrides : dict, optional
@@ -73,12 +97,22 @@ def run_scenario(scenario: Union[str, Path, System], out: Optional[Path] = None,
     timeout : float, optional
         Wall-clock limit (s); the run stops cleanly between steps.
 
+    Returns
+    -------
+    Result
+        ``info["status"]`` is ``"completed"``, or ``"terminated"`` when an FMU ended the
+        simulation early (fmi2Discard with fmi2Terminated; ``info["terminated_at"]``, s).
+        ``info["summary_error"]`` says why summary.json could not be written, if so.
+
     Raises
     ------
     ScenarioError
         The scenario is invalid (nothing ran).
+    OutputError
+        The output folder cannot be written or is in use by another process (nothing ran).
     SimulationError
-        The run stopped early; its outputs up to the failure are written before raising.
+        The run stopped early; its outputs up to the failure are written before raising
+        (``error.result.info["summary_error"]``: why summary.json could not be, if so).
     """
     system = scenario if isinstance(scenario, System) else load_scenario(Path(scenario))
     if stop is not None:
@@ -87,19 +121,26 @@ def run_scenario(scenario: Union[str, Path, System], out: Optional[Path] = None,
         system.step = step
     if overrides:
         apply_overrides(system, overrides)
-    folder = None
-    if write:
-        folder = Path(out) if out else (system.output_folder or Path("results") / Path(system.source).stem)
-    stream = folder / "results.csv" if folder else None
-    try:
-        result = system.run(progress=progress, timeout=timeout, stream_csv=stream)
-    except SimulationError as error:
-        if folder is not None and error.result is not None:
-            error.result.info["streamed"] = True
-            write_outputs(system, error.result, folder, plots)
-        raise
-    if folder is not None:
+    if not write:
+        return system.run(progress=progress, timeout=timeout)
+    folder = Path(out) if out else (system.output_folder or Path("results") / Path(system.source).stem)
+    system.validate()
+    check_folder(folder, "--out" if out else "--out (or output.folder)")
+    with OutputLock(folder, option="--out"):
+        try:
+            result = system.run(progress=progress, timeout=timeout, stream_csv=folder / "results.csv",
+                                on_start=lambda: _reserve_summary(folder, system))
+        except SimulationError as error:
+            if error.result is not None:
+                error.result.info["streamed"] = True
+                error.result.info["output_folder"] = str(folder)
+                problem = write_outputs(system, error.result, folder, plots)
+                if problem:
+                    error.result.info["summary_error"] = problem
+            raise
         result.info["streamed"] = True
         result.info["output_folder"] = str(folder)
-        write_outputs(system, result, folder, plots)
+        problem = write_outputs(system, result, folder, plots)
+        if problem:
+            result.info["summary_error"] = problem
     return result

@@ -235,16 +235,34 @@ class System:
         for signal in self.record or []:
             component, _, variable = signal.partition(".")
             self._check_signal((component, variable), None, "output.record")
-        from .metrics import check_definition
+        from .metrics import check_definition, check_window
+        from .outputs import plain_file_name
 
         for name, definition in self.metrics.items():
-            for entry, signal in check_definition(name, definition, src):
+            reads = check_definition(name, definition, src)
+            check_window(name, definition, float(self.start), float(self.stop), src)
+            for entry, signal in reads:
                 component, _, variable = signal.partition(".")
                 self._check_signal((component, variable), "output", entry)
                 if self.record is not None and signal not in self.record:
                     raise ScenarioError(f"the metric reads {signal}, which is not in output.record", src, entry)
-        for figure in self.figures:
+        names_seen: Dict[str, int] = {}
+        for index, figure in enumerate(self.figures):
+            if not plain_file_name(figure.name):
+                raise ScenarioError(f"name = {figure.name!r} is not allowed: a figure name is a plain file name "
+                                    f"(letters, digits, _ . + -, not starting with . or -, no / or \\), written as "
+                                    f"<name>.png inside the output folder", src, f"figures[{index}].name")
+            if figure.name in names_seen:
+                raise ScenarioError(f"figure name {figure.name!r} is used twice (also figures[{names_seen[figure.name]}])",
+                                    src, f"figures[{index}].name")
+            names_seen[figure.name] = index
+            if not isinstance(figure.panels, list) or not all(isinstance(p, dict) for p in figure.panels):
+                raise ScenarioError("panels must be a list of tables { signals = [...] }", src,
+                                    f"figures.{figure.name}.panels")
             for panel in figure.panels:
+                if not isinstance(panel.get("signals", []), list):
+                    raise ScenarioError("signals must be a list of 'component.variable' names", src,
+                                        f"figures.{figure.name}.signals")
                 xs = panel.get("x", [])
                 xs = [xs] if isinstance(xs, str) else list(xs)
                 if xs and len(xs) not in (1, len(panel.get("signals", []))):
@@ -302,13 +320,18 @@ class System:
                                     f"{unit}", self.source, entry)
 
     # ------------------------------------------------------------------ running
-    def run(self, progress: Any = None, timeout: Optional[float] = None, stream_csv: Optional[Path] = None):
+    def run(self, progress: Any = None, timeout: Optional[float] = None, stream_csv: Optional[Path] = None,
+            on_start: Any = None):
         """Validate, instantiate, simulate and return a :class:`~orchestrator.result.Result`.
+
+        ``stream_csv``: the CSV file to stream every recorded row into; ``on_start``: called once
+        the run is accepted (storage checked), just before the FMUs are initialized.
 
         Raises
         ------
         ScenarioError
-            Before anything runs, if the system is invalid.
+            Before anything runs, if the system is invalid or its results would not fit on the
+            disk (or, without ``stream_csv``, in memory).
         SimulationError
             If an FMU fails or the run times out; ``error.result`` holds what was recorded.
         """
@@ -317,7 +340,7 @@ class System:
         self.validate()
         master = Master(self)
         try:
-            return master.run(progress=progress, timeout=timeout, stream_csv=stream_csv)
+            return master.run(progress=progress, timeout=timeout, stream_csv=stream_csv, on_start=on_start)
         finally:
             master.close()
 
