@@ -52,6 +52,14 @@ def _cmd_info(args: argparse.Namespace) -> int:
 def _cmd_build(args: argparse.Namespace) -> int:
     from .fmi.build import ensure_built
 
+    if args.out is not None:
+        try:
+            from orchestrator.outputs import check_folder
+        except ImportError:  # the orchestrator is not installed: OSErrors are still reported by main
+            pass
+        else:
+            check_folder(args.out)
+
     for path in ensure_built(args.names or None, args.out, force=args.force):
         print(path)
     return 0
@@ -112,6 +120,11 @@ def main(argv: Optional[List[str]] = None) -> int:
         return int(args.handler(args) or 0)
     except FtcFmuError as exc:
         print(f"ftc-fmu {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # a file the command reads or writes: one line naming it, never a traceback
+        where = " -> ".join(str(f) for f in (exc.filename, exc.filename2) if f)
+        print(f"ftc-fmu {args.command}: error: {where + ': ' if where else ''}{exc.strerror or exc}; check the "
+              f"path and its permissions", file=sys.stderr)
         return 2
 
 

@@ -42,6 +42,7 @@ from .campaign_results import (RunLog, count_by_status, latest_records, parquet_
                                summary_text, table_rows, write_csv, write_parquet)
 from .campaign_worker import WorkerContext, base_record, clear_cache, run_one, watch_parent
 from .errors import ScenarioError
+from .outputs import OutputLock, check_folder
 
 __all__ = ["Campaign", "CampaignReport", "load_campaign", "parse_campaign", "run_campaign", "worker_context"]
 
@@ -153,12 +154,23 @@ def run_campaign(campaign: Union[str, Path, Campaign], out: Optional[Path] = Non
     ------
     ScenarioError
         The campaign or its base scenario is invalid (nothing ran).
+    OutputError
+        The output folder cannot be written, or another process runs a campaign into it.
     KeyboardInterrupt
         After writing the table of the runs finished so far; rerun to resume.
     """
     if not isinstance(campaign, Campaign):
         campaign = load_campaign(Path(campaign))
     out = Path(out) if out is not None else _default_out(campaign)
+    check_folder(out)
+    with OutputLock(out):  # one campaign process per output folder
+        return _run_locked(campaign, out, workers, scheduler, client, progress, retry_failed, plot, on_record)
+
+
+def _run_locked(campaign: Campaign, out: Path, workers: Optional[int], scheduler: Optional[str], client: Any,
+                progress: bool, retry_failed: bool, plot: bool,
+                on_record: Optional[Callable[[Dict[str, Any]], None]]) -> CampaignReport:
+    """:func:`run_campaign` once its output folder is checked and locked."""
     runs = campaign.runs()
     keys = {run.run_id: run.key for run in runs}
     log = RunLog(out / "runs.jsonl")

@@ -62,7 +62,8 @@ class _Progress:
 def run_command(scenario, out: Optional[Path], stop: Optional[float], step: Optional[float],
                 sets, timeout: Optional[float], plots: bool = True, label: Optional[Path] = None) -> int:
     """Run one scenario (a TOML path or a System, e.g. an imported SSP) from the command line;
-    returns the exit code. ``label`` names it in the messages (default: the scenario path)."""
+    returns the exit code (0: completed or terminated by an FMU, 1: stopped early). ``label``
+    names it in the messages (default: the scenario path)."""
     from .errors import SimulationError
     from .run import run_scenario
 
@@ -73,17 +74,34 @@ def run_command(scenario, out: Optional[Path], stop: Optional[float], step: Opti
                               timeout=timeout, progress=progress, plots=plots)
     except SimulationError as error:
         progress.close()
-        print(f"ftc-fmu run: the run stopped early: {error}", file=sys.stderr)
-        if error.result is not None:
-            print(f"ftc-fmu run: {len(error.result.time)} recorded points up to t = {error.time:.9g} s were "
-                  f"written", file=sys.stderr)
+        partial = error.result
+        info = partial.info if partial is not None else {}
+        folder = info.get("output_folder")
+        if info.get("status") == "failed":  # the results could not be written (e.g. disk full)
+            print(f"ftc-fmu run: error: {info.get('reason') or error}; free space (or choose another --out) and "
+                  f"run again", file=sys.stderr)
+        else:
+            print(f"ftc-fmu run: the run stopped early: {error}", file=sys.stderr)
+            if partial is not None:
+                print(f"ftc-fmu run: {info.get('recorded_points', len(partial.time))} recorded points up to t = "
+                      f"{error.time:.9g} s were written to {folder}", file=sys.stderr)
+        if info.get("summary_error"):
+            print(f"ftc-fmu run: {info['summary_error']}", file=sys.stderr)
         return 1
     progress.close()
     info = result.info
-    print(f"{label}: {info['steps']} steps of {info['step']:g} s ({info['algorithm']}) in "
-          f"{info['wall_time']:.2f} s -> {info.get('output_folder')}")
+    how = f"{info['steps']} steps of {info['step']:g} s ({info['algorithm']}) in {info['wall_time']:.2f} s"
+    if info.get("status") == "terminated":
+        print(f"{label}: terminated by {info.get('failed_component')} at t = {info['terminated_at']:.9g} s "
+              f"(fmi2Terminated) after {how} -> {info.get('output_folder')}")
+    else:
+        print(f"{label}: {how} -> {info.get('output_folder')}")
     for name, value in result.metrics.items():
-        print(f"  {name} = {value}")
+        reason = result.metric_reasons.get(name)
+        print(f"  {name} = {value}" + (f" ({reason})" if reason else ""))
+    if info.get("summary_error"):
+        print(f"ftc-fmu run: {info['summary_error']}", file=sys.stderr)
+        return 1
     return 0
 
 

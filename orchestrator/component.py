@@ -180,6 +180,8 @@ class Component:
         self.raw_set_boolean = getattr(dll, "fmi2SetBoolean")
         self.raw_do_step = getattr(dll, "fmi2DoStep")
         self.terminated = False
+        #: set once exitInitializationMode returned: fmi2Terminate is only allowed from then on
+        self.initialized = False
         #: set when the FMU returned fmi2Fatal: it may not be called again, not even to free it
         self.fatal = False
 
@@ -247,6 +249,7 @@ class Component:
                     raise ScenarioError(f"{self.name}.{name} = {value!r} was refused by the FMU: {errors[-1]}",
                                         source, f"components.{self.name}")
             self.fmu.exitInitializationMode()
+            self.initialized = True
         except FMICallException as exc:
             raise ScenarioError(f"{self.name} failed to initialize ({exc}): {self.last_messages()}", source,
                                 f"components.{self.name}") from None
@@ -281,6 +284,7 @@ class Component:
     def reset(self) -> None:
         """fmi2Reset: back to the instantiated state, ready for :meth:`initialize` again."""
         self.fmu.reset()
+        self.initialized = False
         self.log.clear()
 
     def close(self) -> None:
@@ -288,10 +292,11 @@ class Component:
         if self.terminated or self.fatal:
             return
         self.terminated = True
-        try:
-            self.fmu.terminate()
-        except Exception:
-            pass
+        if self.initialized:  # FMI 2.0: no fmi2Terminate in the Instantiated state
+            try:
+                self.fmu.terminate()
+            except Exception:
+                pass
         try:
             # FMPy's freeInstance also unloads the library. Keep it so: a pythonfmu library still
             # loaded when the interpreter exits runs its native teardown during Python's own

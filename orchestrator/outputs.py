@@ -140,6 +140,7 @@ class OutputLock:
             return self
         for _ in range(20):
             try:
+                self.path.parent.mkdir(parents=True, exist_ok=True)
                 handle = open(self.path, "a+b")
             except OSError as exc:
                 raise OutputError(f"cannot create the lock file {self.path} ({exc.strerror or exc}): choose "

@@ -148,8 +148,8 @@ class Recorder:
             self.path.parent.mkdir(parents=True, exist_ok=True)
             self._file = _open_stream(self.path)
             self._write((csv_header(self.names) + "\n").encode())
-            self._deadline = _time.perf_counter() + self._flush_interval
             self._last_flush = _time.perf_counter()
+            self._deadline = self._last_flush + 0.75 * self._flush_interval
             self._next_check = 1
 
     # ------------------------------------------------------------------ hot path
@@ -166,8 +166,14 @@ class Recorder:
             self._check()
 
     def _check(self) -> None:
-        """Write the pending rows if the block is full or the flush interval has passed; else
-        decide after how many more rows to look at the clock again (about every 50 ms)."""
+        """Write the pending rows if the block is full or the write is due; else decide after how
+        many more rows to look at the clock again.
+
+        The clock is read about every ``flush_interval / 8`` of wall time (the count of rows in
+        between is estimated from the rows so far, at most doubling each time), and a write is
+        due ``3/4 flush_interval`` after the last one, so rows reach the file at most about
+        ``flush_interval`` apart whatever a step costs.
+        """
         n = self._n
         if n >= self._block_rows or self._file is None:
             self._flush()
@@ -177,8 +183,8 @@ class Recorder:
             self._flush()
             return
         per_row = (now - self._last_flush) / n
-        ahead = int(0.05 / per_row) if per_row > 0 else self._block_rows
-        self._next_check = min(self._block_rows, n + max(1, ahead))
+        ahead = int(self._flush_interval / 8 / per_row) if per_row > 0 else n
+        self._next_check = min(self._block_rows, n + max(1, min(ahead, n)))
 
     # ------------------------------------------------------------------ writing
     def _write(self, data: bytes, times: Optional[np.ndarray] = None) -> None:
@@ -231,7 +237,7 @@ class Recorder:
         if self._file is not None:
             now = _time.perf_counter()
             self._last_flush = now
-            self._deadline = now + self._flush_interval
+            self._deadline = now + 0.75 * self._flush_interval
             self._next_check = 1
 
     def _keep(self, block: np.ndarray) -> None:

@@ -39,6 +39,7 @@ from __future__ import annotations
 import atexit
 import json
 import math
+import os
 import re
 import shutil
 import tempfile
@@ -47,6 +48,7 @@ from pathlib import Path
 from typing import Any, Dict, Iterable, List, Optional, Tuple, Union
 
 from .errors import ScenarioError
+from .outputs import OutputLock, check_file_target
 from .system import FigureSpec, System
 
 NS = {
@@ -310,14 +312,22 @@ def export_ssp(scenario: Union[str, Path, System], out: Union[str, Path], parame
     if problems:  # a bug of ours, never the user's: say so
         raise RuntimeError("the SSD written for the SSP export does not validate against the SSP 1.0 schema: "
                            + "; ".join(problems))
-    out.parent.mkdir(parents=True, exist_ok=True)
-    with zipfile.ZipFile(out, "w", compression=zipfile.ZIP_DEFLATED) as archive:
-        archive.writestr("SystemStructure.ssd", etree.tostring(tree, xml_declaration=True, encoding="UTF-8",
-                                                               pretty_print=True))
-        for name, ssv in ssv_files.items():
-            archive.writestr(name, etree.tostring(ssv, xml_declaration=True, encoding="UTF-8", pretty_print=True))
-        for path, name in archive_names.items():
-            archive.write(path, name)
+    check_file_target(out)
+    with OutputLock(out, file=True, option="OUT"):
+        partial = out.parent / f".{out.name}.part"
+        try:  # written beside the target and moved into place: never a half-written archive at out
+            with zipfile.ZipFile(partial, "w", compression=zipfile.ZIP_DEFLATED) as archive:
+                archive.writestr("SystemStructure.ssd", etree.tostring(tree, xml_declaration=True, encoding="UTF-8",
+                                                                       pretty_print=True))
+                for name, ssv in ssv_files.items():
+                    archive.writestr(name, etree.tostring(ssv, xml_declaration=True, encoding="UTF-8",
+                                                          pretty_print=True))
+                for path, name in archive_names.items():
+                    archive.write(path, name)
+            os.replace(partial, out)
+        finally:
+            if partial.exists():
+                partial.unlink()
     return out
 
 

@@ -319,6 +319,21 @@ class System:
                                     f"[{'-inf' if low is None else f'{low:g}'}, {'inf' if high is None else f'{high:g}'}]"
                                     f"{unit}", self.source, entry)
 
+    def recorded_signals(self) -> Tuple[List[str], int]:
+        """The signals a run records (``output.record``, else every non-String output) and how
+        many of them are Integer/Enumeration/Boolean."""
+        if self.record is not None:
+            signals = list(self.record)
+        else:
+            signals = [f"{name}.{v.name}" for name in self.components
+                       for v in self.description(name).variables.values()
+                       if v.causality == "output" and v.type != "String"]
+        integers = 0
+        for signal in signals:
+            component, _, variable = signal.partition(".")
+            integers += self.description(component).variables[variable].type != "Real"
+        return signals, integers
+
     # ------------------------------------------------------------------ running
     def run(self, progress: Any = None, timeout: Optional[float] = None, stream_csv: Optional[Path] = None,
             on_start: Any = None):
@@ -335,9 +350,13 @@ class System:
         SimulationError
             If an FMU fails or the run times out; ``error.result`` holds what was recorded.
         """
-        from .master import Master
+        from .master import Master, check_storage
 
         self.validate()
+        names, integers = self.recorded_signals()
+        # before any FMU is instantiated: a refused run loads no FMU library
+        check_storage(self, names, integers, int(round((self.stop - self.start) / self.step)) // self.decimation + 1,
+                      stream_csv)
         master = Master(self)
         try:
             return master.run(progress=progress, timeout=timeout, stream_csv=stream_csv, on_start=on_start)

@@ -14,6 +14,8 @@
     <ScalarVariable name="nan_at" valueReference="5" causality="parameter" variability="fixed"><Real start="1e300" unit="s"/></ScalarVariable>
     <ScalarVariable name="y0" valueReference="6" causality="parameter" variability="fixed"><Real start="0"/></ScalarVariable>
     <ScalarVariable name="fail_status" valueReference="7" causality="parameter" variability="fixed"><Integer start="3" min="2" max="4"/></ScalarVariable>
+    <ScalarVariable name="terminate_at" valueReference="8" causality="parameter" variability="fixed"><Real start="1e300" unit="s"/></ScalarVariable>
+    <ScalarVariable name="busy" valueReference="9" causality="parameter" variability="fixed"><Real start="0" min="0" max="1" unit="s"/></ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs><Unknown index="2" dependencies=""/></Outputs>
