@@ -50,14 +50,14 @@ def _extract(path: Path) -> str:
 
     The folders are removed when the process exits, so repeated runs leave no temporary folders.
     """
-    import fmpy
+    from .archives import extract
 
     key = (str(path.resolve()), path.stat().st_mtime)
     with _EXTRACT_LOCK:
         if key not in _EXTRACTED:
             if not _EXTRACTED:
                 atexit.register(remove_extracted)
-            _EXTRACTED[key] = fmpy.extract(str(path))
+            _EXTRACTED[key] = extract(path, "FMU", "ftc_fmu_fmu_")  # paths and CRCs checked; nothing left on failure
         return _EXTRACTED[key]
 
 
@@ -82,9 +82,11 @@ class FmuDescription:
             raise FmuLoadError(f"FMU file {self.path} does not exist", **where)
         if not zipfile.is_zipfile(self.path):
             raise FmuLoadError(f"{self.path} is not an FMU: it is not a zip archive", **where)
+        from .archives import check_members
+
         try:
             with zipfile.ZipFile(self.path) as archive:
-                names = archive.namelist()
+                names = check_members(archive, self.path, "FMU", **where)
         except zipfile.BadZipFile as exc:
             raise FmuLoadError(f"{self.path} is a corrupt zip archive: {exc}", **where) from None
         if "modelDescription.xml" not in names:

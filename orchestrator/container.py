@@ -41,6 +41,7 @@ FMI 3 names (``Float64``/``Int32``) the runtime expects.
 
 from __future__ import annotations
 
+import os
 import shutil
 import tempfile
 import uuid
@@ -49,7 +50,10 @@ from typing import Any, Dict, List, Optional, Tuple, Union
 
 from ftc_fmu.core.schedule import AlgebraicLoopError, Ports, gauss_seidel_schedule
 
+from ftc_fmu.core.errors import FtcFmuError
+
 from .errors import ScenarioError
+from .outputs import OutputLock, check_file_target
 from .system import System
 
 _RUNTIME_TYPES = {"Real": "Float64", "Integer": "Int32", "Enumeration": "Int32"}
@@ -96,8 +100,11 @@ def _literal(value: Any, fmi_type: str) -> Optional[str]:
 
 
 def export_container(scenario: Union[str, Path, System], out: Union[str, Path],
-                     algorithm: Optional[str] = None, name: Optional[str] = None) -> Path:
+                     algorithm: Optional[str] = None, name: Optional[str] = None, validate: bool = False) -> Path:
     """Pack a scenario (TOML path or System) into one co-simulation FMU ``out``; returns its path.
+
+    The FMU is made (and validated) in a temporary folder and moved to ``out`` in one rename:
+    on any failure nothing is left at ``out``. ``out`` is locked while it is written.
 
     Parameters
     ----------
@@ -105,6 +112,18 @@ def export_container(scenario: Union[str, Path, System], out: Union[str, Path],
         ``"gauss-seidel"`` or ``"jacobi"`` (default: the scenario's); see the module docstring.
     name : str, optional
         The container's model name (default: the scenario file's stem).
+    validate : bool
+        Check the container with FMPy's validator and a simulation of its default experiment
+        (:func:`ftc_fmu.fmi.validation.validate`) before it is moved to ``out``.
+
+    Raises
+    ------
+    ScenarioError
+        The scenario cannot be packed (multi-rate, algebraic loop, an Enumeration without type).
+    ContainerValidationError
+        ``validate`` and the container does not validate (nothing written).
+    OutputError
+        ``out`` cannot be written or is being written by another process.
     """
     import attrs
     from fmpy import read_model_description
@@ -146,6 +165,7 @@ def export_container(scenario: Union[str, Path, System], out: Union[str, Path],
                                   description="container time (value reference 0 is the container's time)")
     model_variables = [time_variable]
     mappings: Dict[Any, List[Tuple[Any, Any]]] = {}
+    declared_types: Dict[Tuple[str, str], Any] = {}
     exposed: Dict[Tuple[str, str], Any] = {}
     for comp_name, spec in system.components.items():
         for variable in descriptions[comp_name].modelVariables:
@@ -170,6 +190,13 @@ def export_container(scenario: Union[str, Path, System], out: Union[str, Path],
                                   causality=causality, variability=variable.variability, initial=initial,
                                   start=_literal(start, variable.type), description=text)
             outer.unit, outer.min, outer.max = variable.unit, variable.min, variable.max
+            if variable.declaredType is not None:  # an Enumeration needs its type (FMI 2.0 schema)
+                outer.declaredType = declared_types.setdefault(
+                    (comp_name, variable.declaredType.name), _declared_type(comp_name, variable.declaredType))
+            elif variable.type == "Enumeration":
+                raise ScenarioError(f"{comp_name}.{variable.name} is an Enumeration without declaredType, which FMI "
+                                    f"2.0 requires: the container FMU cannot declare it; fix the FMU "
+                                    f"{system.fmu_path(spec)}", system.source, f"components.{comp_name}")
             model_variables.append(outer)
             mappings[outer] = [(components[comp_name], variable)]
             exposed[(comp_name, variable.name)] = outer
@@ -200,20 +227,47 @@ def export_container(scenario: Union[str, Path, System], out: Union[str, Path],
                                             stepSize=repr(float(system.step))),
         modelVariables=model_variables)
     model_description.unitDefinitions = list(units.values())
+    model_description.typeDefinitions = list(declared_types.values())
     model_description.outputs = outputs
     model_description.initialUnknowns = [Unknown(variable=u.variable) for u in outputs]
     configuration = Configuration(parallelDoStep=False, modelDescription=model_description,
                                   components=list(components.values()), connections=connections,
                                   variableMappings=mappings)
-    out = Path(out).resolve()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    work = Path(tempfile.mkdtemp(prefix="ftc_fmu_container_"))
-    try:
-        (work / "unzipped").mkdir()
-        create_container_fmu(configuration, work / "unzipped", work / "container.fmu")
-        if out.exists():
-            out.unlink()
-        shutil.move(str(work / "container.fmu"), str(out))
-    finally:
-        shutil.rmtree(work, ignore_errors=True)
+    out = check_file_target(Path(out)).resolve()
+    with OutputLock(out, file=True, option="OUT"):
+        work = Path(tempfile.mkdtemp(prefix="ftc_fmu_container_"))
+        partial = out.parent / f".{out.name}.part"
+        try:
+            (work / "unzipped").mkdir()
+            create_container_fmu(configuration, work / "unzipped", work / "container.fmu")
+            if validate:
+                from ftc_fmu.fmi.validation import validate as validate_fmu
+
+                verdict = validate_fmu(work / "container.fmu")
+                if not verdict.ok:
+                    raise ContainerValidationError(
+                        f"the container FMU of {system.source} does not validate, so nothing was written to {out}: "
+                        + "; ".join(verdict.problems), verdict.problems)
+            shutil.copyfile(work / "container.fmu", partial)  # beside out, then one rename: out is whole or absent
+            os.replace(partial, out)
+        finally:
+            shutil.rmtree(work, ignore_errors=True)
+            if partial.exists():
+                partial.unlink()
     return out
+
+
+class ContainerValidationError(FtcFmuError):
+    """The container FMU made for a scenario fails FMPy's validator or its default experiment;
+    nothing was written to the output path. ``problems``: the validator's findings."""
+
+    def __init__(self, message: str, problems: List[str]) -> None:
+        super().__init__(message)
+        self.problems = list(problems)
+
+
+def _declared_type(component: str, declared):
+    """A copy of a component's SimpleType (e.g. an Enumeration's items) under a container-wide name."""
+    import attrs
+
+    return attrs.evolve(declared, name=f"{component}.{declared.name}")

@@ -24,17 +24,15 @@ def _cmd_export_ssp(args: argparse.Namespace) -> int:
 
 
 def _cmd_export_container(args: argparse.Namespace) -> int:
-    from .container import export_container
+    from .container import ContainerValidationError, export_container
 
-    path = export_container(args.scenario, args.out, algorithm=args.algorithm)
-    if args.validate:
-        from ftc_fmu.fmi.validation import validate
-
-        verdict = validate(path)
-        print(verdict.line())
-        if not verdict.ok:
-            return 1
-    print(f"{args.scenario} -> {path} (one FMI 2.0 co-simulation FMU, FMPy container)")
+    try:
+        path = export_container(args.scenario, args.out, algorithm=args.algorithm, validate=args.validate)
+    except ContainerValidationError as error:
+        print(f"ftc-fmu export-container: error: {error}", file=sys.stderr)
+        return 1
+    checked = ", validated by FMPy and its default experiment" if args.validate else ""
+    print(f"{args.scenario} -> {path} (one FMI 2.0 co-simulation FMU, FMPy container{checked})")
     return 0
 
 

@@ -75,6 +75,7 @@ def clone_system(system: System) -> System:
                   loop_solver=system.loop_solver, source=system.source, base_dir=system.base_dir)
     copy.loop_tolerance, copy.loop_max_iterations = system.loop_tolerance, system.loop_max_iterations
     copy.allow_nonfinite = system.allow_nonfinite
+    copy.metrics_stop = system.metrics_stop
     for name, spec in system.components.items():
         copy.add(name, spec.fmu, dict(spec.parameters), dict(spec.start), spec.rate, spec.entry)
     copy.connections = [ConnectionSpec(c.source, c.target, c.entry) for c in system.connections]
@@ -102,6 +103,7 @@ def with_consistent_inputs(system: System) -> System:
     for spec in probe.components.values():
         spec.rate = 1
     probe.record, probe.decimation = None, 1
+    probe.metrics, probe.figures = {}, []  # one step: the metric windows do not apply
     first = probe.run()
     consistent = clone_system(system)
     for connection in system.connections:
@@ -284,7 +286,9 @@ def main(argv: Optional[List[str]] = None) -> int:
     The process ends with ``os._exit`` right after the CSV is written: libcosim's teardown of
     Python FMUs at interpreter exit is skipped (one run in ~60 here ended with glibc's
     "corrupted double-linked list" at exit), so a caller that only needs the CSV is never
-    exposed to it.
+    exposed to it. ``os._exit`` skips the ``atexit`` handlers, so the FMUs and SSPs this
+    process extracted are removed explicitly first (success or failure): no temporary folder
+    outlives the command.
     """
     import argparse
     import os
@@ -315,11 +319,26 @@ def main(argv: Optional[List[str]] = None) -> int:
         result.to_csv(args.out)
     except Exception as exc:  # report and exit non-zero, never a hang
         print(f"libcosim run failed: {type(exc).__name__}: {exc}", file=sys.stderr)
-        sys.stderr.flush()
-        os._exit(1)
+        _exit(1)
+    _exit(0)
+
+
+def _exit(code: int) -> None:
+    """Remove what this process extracted (atexit handlers do not run), flush, ``os._exit``."""
+    import os
+    import sys
+
+    from .component import remove_extracted
+    from .ssp import remove_extracted_ssps
+
+    for cleanup in (remove_extracted, remove_extracted_ssps):
+        try:
+            cleanup()
+        except Exception:  # pragma: no cover - best effort before a hard exit
+            pass
     sys.stdout.flush()
     sys.stderr.flush()
-    os._exit(0)
+    os._exit(code)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -167,8 +167,7 @@ def check_window(name: str, definition: Dict[str, Any], start: float, stop: floa
     after, before = definition.get("after"), definition.get("before")
     if after is not None and after > stop + 1e-12:
         raise ScenarioError(f"after = {after!r} s lies past the stop time {stop:g} s: the metric would have no "
-                            f"recorded point; allowed: after <= {stop:g} s (or a later stop time, --stop)", source,
-                            f"{entry}.after")
+                            f"recorded point; allowed: after <= {stop:g} s", source, f"{entry}.after")
     if before is not None and before < start - 1e-12:
         raise ScenarioError(f"before = {before!r} s lies before the start time {start:g} s: the metric would have "
                             f"no recorded point; allowed: before >= {start:g} s", source, f"{entry}.before")
@@ -231,6 +230,10 @@ def _chunks(result, names: List[str]):
 
 def _no_points(after, before, result) -> MetricUndefined:
     window = f"[{'start' if after is None else f'{after:g}'}, {'stop' if before is None else f'{before:g}'}] s"
+    stop = result.info.get("stop")
+    if after is not None and stop is not None and after > stop + 1e-12:
+        return MetricUndefined(f"no recorded point in {window}: this run stops at {stop:g} s (e.g. a shorter "
+                               f"--stop than the scenario's)")
     status = result.info.get("status", "completed")
     why = "" if status == "completed" else f" (the run ended early, status {status})"
     return MetricUndefined(f"no recorded point in {window}{why}")

@@ -86,6 +86,7 @@ def parse_scenario(text: str, source: str = "<string>", base_dir: Optional[Path]
     system = System(start=experiment.get("start", 0.0), stop=experiment["stop"], step=experiment["step"],
                     algorithm=experiment.get("algorithm", "gauss-seidel"),
                     loop_solver=experiment.get("loop_solver", "error"), source=source, base_dir=base_dir)
+    system.metrics_stop = experiment["stop"] if isinstance(experiment["stop"], (int, float)) else None
     system.loop_tolerance = experiment.get("loop_tolerance", system.loop_tolerance)
     system.loop_max_iterations = experiment.get("loop_max_iterations", system.loop_max_iterations)
     system.allow_nonfinite = bool(experiment.get("allow_nonfinite", False))

@@ -276,6 +276,9 @@ def build_ssd(system: System, fmu_sources: Dict[str, str], parameter_files: bool
         "step": repr(float(system.step)), "algorithm": system.algorithm, "loopSolver": system.loop_solver,
         "loopTolerance": repr(float(system.loop_tolerance)), "loopMaxIterations": str(system.loop_max_iterations),
         "allowNonfinite": "true" if system.allow_nonfinite else "false"})
+    if system.metrics_stop is not None and system.metrics_stop != system.stop:
+        # the stop time the metric windows were written for (the run is shorter): kept on the round trip
+        scenario.set("metricsStop", repr(float(system.metrics_stop)))
     extras = {"output": {"record": system.record, "decimation": system.decimation,
                          "folder": str(system.output_folder) if system.output_folder else None},
               "figures": [{"name": f.name, "title": f.title, "panels": f.panels} for f in system.figures],
@@ -335,12 +338,13 @@ def export_ssp(scenario: Union[str, Path, System], out: Union[str, Path], parame
 _EXTRACTED_SSPS: List[str] = []
 
 
-def _cleanup() -> None:
-    for folder in _EXTRACTED_SSPS:
-        shutil.rmtree(folder, ignore_errors=True)
+def remove_extracted_ssps() -> None:
+    """Delete every folder this process extracted SSP archives into (also run at exit)."""
+    while _EXTRACTED_SSPS:
+        shutil.rmtree(_EXTRACTED_SSPS.pop(), ignore_errors=True)
 
 
-atexit.register(_cleanup)
+atexit.register(remove_extracted_ssps)
 
 
 def _open_ssd(path: Path) -> Tuple[Path, Path]:
@@ -356,12 +360,17 @@ def _open_ssd(path: Path) -> Tuple[Path, Path]:
         return path.parent, path
     if not zipfile.is_zipfile(path):
         raise ScenarioError(f"{path} is not an SSP: it is not a zip archive", str(path))
-    with zipfile.ZipFile(path) as archive:
-        if "SystemStructure.ssd" not in archive.namelist():
-            raise ScenarioError(f"{path} is not an SSP: it has no SystemStructure.ssd at its root", str(path))
-        folder = tempfile.mkdtemp(prefix="ftc_fmu_ssp_")
-        _EXTRACTED_SSPS.append(folder)
-        archive.extractall(folder)
+    from .archives import check_members, extract
+
+    try:
+        with zipfile.ZipFile(path) as archive:
+            names = check_members(archive, path, "SSP", str(path))
+    except zipfile.BadZipFile as exc:
+        raise ScenarioError(f"{path} is a corrupt SSP archive: {exc}", str(path)) from None
+    if "SystemStructure.ssd" not in names:
+        raise ScenarioError(f"{path} is not an SSP: it has no SystemStructure.ssd at its root", str(path))
+    folder = extract(path, "SSP", "ftc_fmu_ssp_", str(path))
+    _EXTRACTED_SSPS.append(folder)
     return Path(folder), Path(folder) / "SystemStructure.ssd"
 
 
@@ -492,22 +501,26 @@ def import_ssp(path: Union[str, Path], stop: Optional[float] = None, step: Optio
 
     # ---- experiment
     experiment = root.find(_q("ssd", "DefaultExperiment"))
-    start = float(experiment.get("startTime", 0.0)) if experiment is not None else 0.0
-    stop_time = float(experiment.get("stopTime")) if experiment is not None and experiment.get("stopTime") else None
+    start, stop_time = 0.0, None
+    if experiment is not None:
+        start = _number(experiment.get("startTime", "0"), source, "ssd:DefaultExperiment@startTime", "a time (s)")
+        if experiment.get("stopTime"):
+            stop_time = _number(experiment.get("stopTime"), source, "ssd:DefaultExperiment@stopTime", "a time (s)")
     settings: Dict[str, Any] = {}
     extras: Dict[str, Any] = {}
     for annotation in _annotations(root, FTC_ANNOTATION):
         scenario = _child(annotation, "ftc", "Scenario")
         if scenario is not None:
-            settings = dict(scenario.attrib)
-            extras = json.loads(scenario.text) if scenario.text and scenario.text.strip() else {}
-    base_step = float(settings["step"]) if "step" in settings else None
+            settings, extras = _scenario_annotation(scenario, source)
+    base_step = settings.get("step")
     if base_step is None and experiment is not None:
         for annotation in _annotations(experiment, OSP_ANNOTATION):
             algorithm = _child(annotation, "osp", "Algorithm")
             fixed = _child(algorithm, "osp", "FixedStepAlgorithm") if algorithm is not None else None
             if fixed is not None and fixed.get("baseStepSize"):
-                base_step = float(fixed.get("baseStepSize"))
+                base_step = _number(fixed.get("baseStepSize"), source,
+                                    f"ssd:DefaultExperiment/{OSP_ANNOTATION}/osp:FixedStepAlgorithm@baseStepSize",
+                                    "a step (s)", positive=True)
 
     # ---- structure
     elements = ssd_system.find(_q("ssd", "Elements"))
@@ -537,12 +550,14 @@ def import_ssp(path: Union[str, Path], stop: Optional[float] = None, step: Optio
         for annotation in _annotations(element, FTC_ANNOTATION):
             ours = _child(annotation, "ftc", "Component")
             if ours is not None and ours.get("rate"):
-                rate = int(ours.get("rate"))
+                rate = _integer(ours.get("rate"), source, f"{entry}/{FTC_ANNOTATION}/ftc:Component@rate",
+                                "an integer >= 1 (base steps per step of this component)", minimum=1)
         hint = None
         for annotation in _annotations(element, OSP_ANNOTATION):
             hint_element = _child(annotation, "osp", "StepSizeHint")
             if hint_element is not None:
-                hint = float(hint_element.get("value"))
+                hint = _number(hint_element.get("value"), source, f"{entry}/{OSP_ANNOTATION}/osp:StepSizeHint@value",
+                               "a step (s)", positive=True)
         connectors = {}
         for connector in element.iterfind(f"{_q('ssd', 'Connectors')}/{_q('ssd', 'Connector')}"):
             connectors[connector.get("name")] = (connector.get("kind"),) + _connector_type(connector)
@@ -562,6 +577,7 @@ def import_ssp(path: Union[str, Path], stop: Optional[float] = None, step: Optio
                                     f"components {', '.join(components)}", source, entry)
             components[component]["bindings"].append((variable, kind, value, unit))
 
+    declared_stop = stop_time
     if stop is not None:
         stop_time = stop
     if stop_time is None:
@@ -571,10 +587,11 @@ def import_ssp(path: Union[str, Path], stop: Optional[float] = None, step: Optio
                     algorithm=settings.get("algorithm", "gauss-seidel"),
                     loop_solver=settings.get("loopSolver", "error"), source=source, base_dir=path.parent)
     if "loopTolerance" in settings:
-        system.loop_tolerance = float(settings["loopTolerance"])
+        system.loop_tolerance = settings["loopTolerance"]
     if "loopMaxIterations" in settings:
-        system.loop_max_iterations = int(settings["loopMaxIterations"])
-    system.allow_nonfinite = settings.get("allowNonfinite") == "true"
+        system.loop_max_iterations = settings["loopMaxIterations"]
+    system.allow_nonfinite = settings.get("allowNonfinite", False)
+    system.metrics_stop = settings.get("metricsStop", declared_stop)
     for name, info in components.items():
         system.add(name, str(info["fmu"].resolve()), entry=info["entry"], rate=info["rate"])
     if step is not None:
@@ -664,13 +681,138 @@ def import_ssp(path: Union[str, Path], stop: Optional[float] = None, step: Optio
     output = extras.get("output") or {}
     if output.get("record"):
         system.record = list(output["record"])
-    system.decimation = int(output.get("decimation") or 1)
+    system.decimation = output.get("decimation") or 1
     if output.get("folder"):
-        system.output_folder = Path(output["folder"])
+        system.output_folder = _output_folder(output["folder"], source)
     system.figures = [FigureSpec(f["name"], f.get("title", ""), list(f.get("panels", [])))
                       for f in extras.get("figures", [])]
     system.metrics = dict(extras.get("metrics") or {})
     return system
+
+
+def _output_folder(text: str, source: str) -> Path:
+    """The output folder an imported SSP asks for, resolved inside the working directory (a
+    foreign file may not choose where this process writes)."""
+    folder = Path(text)
+    cwd = Path.cwd().resolve()
+    resolved = (cwd / folder).resolve()
+    if folder.is_absolute() or resolved != cwd and cwd not in resolved.parents:
+        raise ScenarioError(f"output folder {text!r} is not allowed: the output folder of an imported SSP must be "
+                            f"a relative path inside the working directory {cwd} (no absolute path, no '..' out "
+                            f"of it); give the folder with --out", source,
+                            f"{FTC_ANNOTATION}/ftc:Scenario output.folder")
+    return resolved.relative_to(cwd) if resolved != cwd else Path(".")
+
+
+def _number(text: Any, source: str, entry: str, what: str, positive: bool = False) -> float:
+    """A finite number read from an SSD attribute; :class:`ScenarioError` naming ``entry`` otherwise."""
+    try:
+        value = float(text)
+    except (TypeError, ValueError):
+        value = math.nan
+    if not math.isfinite(value) or (positive and value <= 0):
+        raise ScenarioError(f"{text!r} is not allowed: expected {what}, a finite number{' > 0' if positive else ''}",
+                            source, entry)
+    return value
+
+
+def _integer(text: Any, source: str, entry: str, what: str, minimum: int = 0) -> int:
+    """An integer read from an SSD attribute; :class:`ScenarioError` naming ``entry`` otherwise."""
+    try:
+        value = int(str(text).strip())
+    except (TypeError, ValueError):
+        value = None
+    if value is None or value < minimum:
+        raise ScenarioError(f"{text!r} is not allowed: expected {what}", source, entry)
+    return value
+
+
+def _scenario_annotation(scenario, source: str) -> Tuple[Dict[str, Any], Dict[str, Any]]:
+    """Checked settings (step, algorithm, loop solver ...) and extras (output, figures, metrics)
+    of our ``org.ftc-fmu.scenario`` annotation; every bad value is a :class:`ScenarioError`
+    naming the attribute or key and what is allowed."""
+    from .system import ALGORITHMS, LOOP_SOLVERS
+
+    where = f"{FTC_ANNOTATION}/ftc:Scenario"
+    attributes = dict(scenario.attrib)
+    settings: Dict[str, Any] = {}
+    if "step" in attributes:
+        settings["step"] = _number(attributes["step"], source, f"{where}@step", "the base step (s)", positive=True)
+    for key, allowed in (("algorithm", ALGORITHMS), ("loopSolver", LOOP_SOLVERS)):
+        if key in attributes:
+            if attributes[key] not in allowed:
+                raise ScenarioError(f"{attributes[key]!r} is not allowed: expected one of {', '.join(allowed)}",
+                                    source, f"{where}@{key}")
+            settings[key] = attributes[key]
+    if "metricsStop" in attributes:
+        settings["metricsStop"] = _number(attributes["metricsStop"], source, f"{where}@metricsStop", "a time (s)")
+    if "loopTolerance" in attributes:
+        settings["loopTolerance"] = _number(attributes["loopTolerance"], source, f"{where}@loopTolerance",
+                                            "a tolerance", positive=True)
+    if "loopMaxIterations" in attributes:
+        settings["loopMaxIterations"] = _integer(attributes["loopMaxIterations"], source,
+                                                 f"{where}@loopMaxIterations", "an integer >= 1", minimum=1)
+    if "allowNonfinite" in attributes:
+        if attributes["allowNonfinite"] not in ("true", "false", "1", "0"):
+            raise ScenarioError(f"{attributes['allowNonfinite']!r} is not allowed: expected true or false", source,
+                                f"{where}@allowNonfinite")
+        settings["allowNonfinite"] = attributes["allowNonfinite"] in ("true", "1")
+    text = scenario.text if scenario.text and scenario.text.strip() else "{}"
+    try:
+        extras = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise ScenarioError(f"the annotation's text is not valid JSON ({exc}): expected an object with output, "
+                            f"figures and metrics", source, where) from None
+    if not isinstance(extras, dict):
+        raise ScenarioError(f"the annotation's text is a JSON {type(extras).__name__}: expected an object with "
+                            f"output, figures and metrics", source, where)
+    output = extras.get("output") or {}
+    if not isinstance(output, dict):
+        raise ScenarioError("output must be an object { record, decimation, folder }", source, f"{where} output")
+    record = output.get("record")
+    if record is not None and (not isinstance(record, list) or not all(isinstance(r, str) for r in record)):
+        raise ScenarioError("output.record must be a list of 'component.variable' strings", source,
+                            f"{where} output.record")
+    decimation = output.get("decimation")
+    if decimation is not None and (isinstance(decimation, bool) or not isinstance(decimation, int) or decimation < 1):
+        raise ScenarioError(f"output.decimation = {decimation!r} is not allowed: expected an integer >= 1", source,
+                            f"{where} output.decimation")
+    if output.get("folder") is not None and not isinstance(output["folder"], str):
+        raise ScenarioError("output.folder must be a string (a relative folder)", source, f"{where} output.folder")
+    figures = extras.get("figures") or []
+    if not isinstance(figures, list):
+        raise ScenarioError("figures must be a list of { name, title, panels }", source, f"{where} figures")
+    for index, figure in enumerate(figures):
+        entry = f"{where} figures[{index}]"
+        if not isinstance(figure, dict) or not isinstance(figure.get("name"), str):
+            raise ScenarioError("a figure must be an object with a name (string), title and panels", source, entry)
+        if not isinstance(figure.get("title", ""), str):
+            raise ScenarioError("title must be a string", source, f"{entry}.title")
+        panels = figure.get("panels", [])
+        if not isinstance(panels, list) or not all(isinstance(p, dict) for p in panels):
+            raise ScenarioError("panels must be a list of objects { signals: [...] }", source, f"{entry}.panels")
+        for p_index, panel in enumerate(panels):
+            signals = panel.get("signals", [])
+            if not isinstance(signals, list) or not all(isinstance(x, str) for x in signals):
+                raise ScenarioError("signals must be a list of 'component.variable' strings", source,
+                                    f"{entry}.panels[{p_index}].signals")
+            xs = panel.get("x", [])
+            if not isinstance(xs, (str, list)) or (isinstance(xs, list) and not all(isinstance(x, str) for x in xs)):
+                raise ScenarioError("x must be a 'component.variable' string or a list of them", source,
+                                    f"{entry}.panels[{p_index}].x")
+            for key in ("xlim",):
+                if key in panel and (not isinstance(panel[key], list) or len(panel[key]) != 2
+                                     or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                                for v in panel[key])):
+                    raise ScenarioError(f"{key} must be [low, high] numbers", source, f"{entry}.panels[{p_index}].{key}")
+            if "vlines" in panel and (not isinstance(panel["vlines"], list) or not all(
+                    isinstance(v, (int, float)) and not isinstance(v, bool) for v in panel["vlines"])):
+                raise ScenarioError("vlines must be a list of numbers (s)", source, f"{entry}.panels[{p_index}].vlines")
+    metrics = extras.get("metrics") or {}
+    if not isinstance(metrics, dict):
+        raise ScenarioError("metrics must be an object of name: { kind, signal, ... }", source, f"{where} metrics")
+    extras = {"output": output, "figures": figures, "metrics": metrics}
+    return settings, extras
 
 
 def _unit_of(system: System, components, element: str, connector: str) -> str:

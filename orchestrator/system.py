@@ -106,6 +106,10 @@ class System:
         self.figures: List[FigureSpec] = []
         self.metrics: Dict[str, Dict[str, Any]] = {}
         self.allow_nonfinite = False
+        #: stop time (s) the metric windows are checked against: the scenario file's own stop time
+        #: (a shorter run, e.g. ``--stop``, leaves a metric past it without a value, null with a
+        #: reason); None: the system's stop time
+        self.metrics_stop: Optional[float] = None
         self._descriptions: Dict[str, FmuDescription] = {}
 
     # ------------------------------------------------------------------ building
@@ -240,7 +244,8 @@ class System:
 
         for name, definition in self.metrics.items():
             reads = check_definition(name, definition, src)
-            check_window(name, definition, float(self.start), float(self.stop), src)
+            check_window(name, definition, float(self.start),
+                         float(self.stop if self.metrics_stop is None else self.metrics_stop), src)
             for entry, signal in reads:
                 component, _, variable = signal.partition(".")
                 self._check_signal((component, variable), "output", entry)
@@ -263,6 +268,16 @@ class System:
                 if not isinstance(panel.get("signals", []), list):
                     raise ScenarioError("signals must be a list of 'component.variable' names", src,
                                         f"figures.{figure.name}.signals")
+                xlim = panel.get("xlim")
+                if xlim is not None and (not isinstance(xlim, list) or len(xlim) != 2 or not all(
+                        isinstance(v, (int, float)) and not isinstance(v, bool) for v in xlim)):
+                    raise ScenarioError(f"xlim = {xlim!r} is not allowed: expected [low, high] in s", src,
+                                        f"figures.{figure.name}.xlim")
+                vlines = panel.get("vlines", [])
+                if not isinstance(vlines, list) or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                                           for v in vlines):
+                    raise ScenarioError(f"vlines = {vlines!r} is not allowed: expected a list of times (s)", src,
+                                        f"figures.{figure.name}.vlines")
                 xs = panel.get("x", [])
                 xs = [xs] if isinstance(xs, str) else list(xs)
                 if xs and len(xs) not in (1, len(panel.get("signals", []))):

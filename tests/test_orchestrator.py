@@ -212,13 +212,13 @@ def test_csv_has_time_first_and_quoted_names(tmp_path):
 
 def test_cli_run_writes_csv_figures_and_summary(tmp_path):
     completed = subprocess.run([sys.executable, "-m", "ftc_fmu.cli", "run", str(DEMO), "--out", str(tmp_path),
-                                "--stop", "6", "--set", "controller.kp=30"], capture_output=True, text=True)
+                                "--stop", "2", "--set", "controller.kp=30"], capture_output=True, text=True)
     assert completed.returncode == 0, completed.stderr
     summary = json.loads((tmp_path / "summary.json").read_text())
-    assert summary["steps"] == 6000 and summary["status"] == "completed"
+    assert summary["steps"] == 2000 and summary["status"] == "completed"
     assert set(summary["metrics"]) == {"rms_error_after_step", "settling_time_2cm", "peak_force", "rms_error_after_fault"}
     assert (tmp_path / "tracking.png").stat().st_size > 10000
-    assert len(Result.from_csv(tmp_path / "results.csv").time) == 6001
+    assert len(Result.from_csv(tmp_path / "results.csv").time) == 2001
 
 
 def test_cli_reports_a_bad_override_without_a_traceback(tmp_path):
