@@ -94,7 +94,8 @@ class FmuDescription:
         try:
             md = fmpy.read_model_description(str(self.path))
         except Exception as exc:
-            raise FmuLoadError(f"{self.path}: modelDescription.xml cannot be read: {exc}", **where) from None
+            reason = " ".join(str(exc).split())  # FMPy's schema findings come on several lines
+            raise FmuLoadError(f"{self.path}: modelDescription.xml cannot be read: {reason}", **where) from None
         if not str(md.fmiVersion).startswith("2."):
             raise FmuLoadError(f"{self.path} is an FMI {md.fmiVersion} FMU; only FMI 2.0 co-simulation FMUs "
                                f"can be orchestrated", **where)

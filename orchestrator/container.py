@@ -198,7 +198,10 @@ def export_container(scenario: Union[str, Path, System], out: Union[str, Path],
                                     f"2.0 requires: the container FMU cannot declare it; fix the FMU "
                                     f"{system.fmu_path(spec)}", system.source, f"components.{comp_name}")
             model_variables.append(outer)
-            mappings[outer] = [(components[comp_name], variable)]
+            # the runtime's configuration knows FMI 3 type names only (Float64, Int32): an Enumeration
+            # is mapped as Int32 (same fmi2GetInteger/fmi2SetInteger calls), declared as itself above
+            key = attrs.evolve(outer, type="Int32") if variable.type == "Enumeration" else outer
+            mappings[key] = [(components[comp_name], variable)]
             exposed[(comp_name, variable.name)] = outer
     units = {}
     for md in descriptions.values():

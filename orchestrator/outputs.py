@@ -91,7 +91,17 @@ def check_file_target(path: Union[str, Path], option: str = "OUT") -> Path:
     path = Path(path)
     if path.is_dir():
         raise OutputError(f"output file {path} is an existing folder: give a file path as {option}")
-    check_folder(path.parent if str(path.parent) else Path("."), f"the folder of {option}")
+    folder = path.parent
+    for part in (folder, *folder.parents):
+        if part.exists():
+            if not part.is_dir():
+                raise OutputError(f"output file {path} cannot be created: {part} is an existing file, not a folder; "
+                                  f"give another {option}")
+            break
+    try:
+        check_folder(folder, option)
+    except OutputError as error:
+        raise OutputError(f"output file {path} cannot be written: {error}") from None
     return path
 
 

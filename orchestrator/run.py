@@ -123,6 +123,8 @@ def run_scenario(scenario: Union[str, Path, System], out: Optional[Path] = None,
         apply_overrides(system, overrides)
     if not write:
         return system.run(progress=progress, timeout=timeout)
+    if not out and system.output_folder_error is not None:
+        raise system.output_folder_error
     folder = Path(out) if out else (system.output_folder or Path("results") / Path(system.source).stem)
     system.validate()
     check_folder(folder, "--out" if out else "--out (or output.folder)")

@@ -683,7 +683,10 @@ def import_ssp(path: Union[str, Path], stop: Optional[float] = None, step: Optio
         system.record = list(output["record"])
     system.decimation = output.get("decimation") or 1
     if output.get("folder"):
-        system.output_folder = _output_folder(output["folder"], source)
+        try:
+            system.output_folder = _output_folder(output["folder"], source)
+        except ScenarioError as error:  # only an error if the run would write there (no --out)
+            system.output_folder_error = error
     system.figures = [FigureSpec(f["name"], f.get("title", ""), list(f.get("panels", [])))
                       for f in extras.get("figures", [])]
     system.metrics = dict(extras.get("metrics") or {})
@@ -699,7 +702,7 @@ def _output_folder(text: str, source: str) -> Path:
     if folder.is_absolute() or resolved != cwd and cwd not in resolved.parents:
         raise ScenarioError(f"output folder {text!r} is not allowed: the output folder of an imported SSP must be "
                             f"a relative path inside the working directory {cwd} (no absolute path, no '..' out "
-                            f"of it); give the folder with --out", source,
+                            f"of it); give an output folder with --out", source,
                             f"{FTC_ANNOTATION}/ftc:Scenario output.folder")
     return resolved.relative_to(cwd) if resolved != cwd else Path(".")
 

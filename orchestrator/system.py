@@ -103,6 +103,9 @@ class System:
         self.record: Optional[List[str]] = None
         self.decimation = 1
         self.output_folder: Optional[Path] = None
+        #: why ``output_folder`` may not be used (an imported SSP's folder outside the working
+        #: directory): raised when a run would write there, i.e. no other folder is given
+        self.output_folder_error: Optional[ScenarioError] = None
         self.figures: List[FigureSpec] = []
         self.metrics: Dict[str, Dict[str, Any]] = {}
         self.allow_nonfinite = False

@@ -25,3 +25,20 @@ def build_native_lag(out_dir: Path) -> Path:
         archive.write(HERE / "modelDescription.xml", "modelDescription.xml")
         archive.write(library, "binaries/linux64/native_lag.so")
     return fmu
+
+
+def with_enumeration(lag: Path, out: Path, declared_type: bool = True) -> Path:
+    """A copy of ``native_lag.fmu`` whose ``fail_status`` is an Enumeration (2 discard, 3 error,
+    4 fatal), with its ``declaredType`` (valid FMI 2.0) or without it (what some tools write)."""
+    text = (HERE / "modelDescription.xml").read_text()
+    types = ('  <TypeDefinitions><SimpleType name="FailStatus"><Enumeration><Item name="discard" value="2"/>'
+             '<Item name="error" value="3"/><Item name="fatal" value="4"/></Enumeration></SimpleType>'
+             '</TypeDefinitions>\n')
+    text = text.replace("  <DefaultExperiment", types + "  <DefaultExperiment")
+    declared = ' declaredType="FailStatus"' if declared_type else ""
+    text = text.replace('<Integer start="3" min="2" max="4"/>', f'<Enumeration{declared} start="3"/>')
+    with zipfile.ZipFile(lag) as source, zipfile.ZipFile(out, "w") as archive:
+        for info in source.infolist():
+            data = text.encode() if info.filename == "modelDescription.xml" else source.read(info)
+            archive.writestr(info.filename, data)
+    return out
