@@ -284,6 +284,22 @@ class Component:
             del self.log[mark:]  # "status not supported" would hide the doStep message
         return status == OK and bool(value.value)
 
+    def last_successful_time(self) -> Optional[float]:
+        """``fmi2GetRealStatus(fmi2LastSuccessfulTime)`` (s), or None if the FMU does not say."""
+        value = ctypes.c_double(0.0)
+        function = getattr(self.fmu.dll, "fmi2GetRealStatus", None)
+        if function is None:
+            return None
+        mark = len(self.log)
+        try:
+            status = function(self.handle, 2, ctypes.byref(value))  # fmi2LastSuccessfulTime = 2
+        except Exception:
+            return None
+        if status != OK:
+            del self.log[mark:]
+            return None
+        return float(value.value) if math.isfinite(value.value) else None
+
     def reset(self) -> None:
         """fmi2Reset: back to the instantiated state, ready for :meth:`initialize` again."""
         self.fmu.reset()

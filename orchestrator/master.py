@@ -341,6 +341,7 @@ class Master:
         decimation = system.decimation
         loop_mode = self.loop_mode
         stop_reason, message, failed_component, t = "completed", "", None, t0
+        last_successful: Optional[float] = None
         deadline = None if timeout is None else wall_start + timeout
         try:
             for k in range(n_steps + 1):
@@ -377,6 +378,7 @@ class Master:
                 # fmi2Discard + fmi2Terminated: the FMU ends the simulation (FMI 2.0, 4.2.3); every
                 # row up to t is valid, the outputs after the refused step are not
                 stop_reason = "terminated"
+                last_successful = component.last_successful_time()
                 message = (f"{component.name} ended the simulation at t = {t:.9g} s: {failure.what} returned "
                            f"fmi2Discard with fmi2Terminated = true; FMU log: {component.last_messages() or '(empty)'}")
             else:
@@ -415,7 +417,10 @@ class Master:
             "in_memory_every": recorder.keep_every,
         }
         if stop_reason == "terminated":
+            # rows are whole-system communication points: the last one is t; the FMU may have
+            # computed further on its own (fmi2LastSuccessfulTime, FMPy records a row there)
             info["terminated_at"] = t
+            info["last_successful_time"] = last_successful
         if recorder.failure is not None:
             info["reason"] = str(recorder.failure)
             info["csv_rows"] = recorder.rows_written

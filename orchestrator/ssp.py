@@ -65,6 +65,11 @@ FTC_ANNOTATION = "org.ftc-fmu.scenario"
 #: The annotation type libcosim reads (fixed-step algorithm and step size hints).
 OSP_ANNOTATION = "com.opensimulationplatform"
 FMU_TYPE = "application/x-fmu-sharedlibrary"
+#: The name of every component's parameter set: one named set for the whole system. SSP 1.0 lets
+#: a tool pick parameter sets by name; ecos and the OSP tools apply *one* name across all the
+#: components (their examples use "initialValues"), so sets named per component would leave all
+#: but one component at its FMU defaults there. Our importer and libcosim apply every binding.
+PARAMETER_SET = "initialValues"
 _KINDS = {"input": "input", "output": "output", "parameter": "parameter", "calculatedParameter": "calculatedParameter"}
 _SSC_TYPES = ("Real", "Integer", "Boolean", "String", "Enumeration", "Binary")
 
@@ -239,7 +244,7 @@ def build_ssd(system: System, fmu_sources: Dict[str, str], parameter_files: bool
         values.update(spec.start)
         if values:
             bindings = etree.SubElement(component, _q("ssd", "ParameterBindings"))
-            parameter_set = _parameter_set(f"{comp_name}_parameters", values, description)
+            parameter_set = _parameter_set(PARAMETER_SET, values, description)
             if parameter_files:
                 path = f"resources/{comp_name}.ssv"
                 ssv_files[path] = etree.ElementTree(parameter_set)

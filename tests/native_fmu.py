@@ -13,13 +13,17 @@ import fmpy
 HERE = Path(__file__).resolve().parent / "native"
 
 
-def build_native_lag(out_dir: Path) -> Path:
-    """Build ``native_lag.fmu`` into ``out_dir`` and return its path (linux64 binary)."""
+def build_native_lag(out_dir: Path, terminate_at: float = 1e300) -> Path:
+    """Build ``native_lag.fmu`` into ``out_dir`` and return its path (linux64 binary).
+
+    ``terminate_at`` (s): the default of the parameter of that name compiled into the binary (an
+    FMU whose own default experiment ends early, with fmi2Discard + fmi2Terminated).
+    """
     out_dir.mkdir(parents=True, exist_ok=True)
     headers = Path(fmpy.__file__).resolve().parent / "c-code"
     library = out_dir / "native_lag.so"
-    subprocess.run(["gcc", "-shared", "-fPIC", "-O2", f"-I{headers}", str(HERE / "native_lag.c"),
-                    "-o", str(library), "-lm"], check=True, capture_output=True)
+    subprocess.run(["gcc", "-shared", "-fPIC", "-O2", f"-I{headers}", f"-DTERMINATE_AT={terminate_at!r}",
+                    str(HERE / "native_lag.c"), "-o", str(library), "-lm"], check=True, capture_output=True)
     fmu = out_dir / "native_lag.fmu"
     with zipfile.ZipFile(fmu, "w") as archive:
         archive.write(HERE / "modelDescription.xml", "modelDescription.xml")

@@ -389,7 +389,7 @@ ARM_CASE1_DEFAULTS = dict(k1=4.0, k2=12.0, l1=1.0, l2=1.0, beta=0.8, a1=1.0, a2=
                           c_r=0.8, rho_min=0.5, theta_hat0=0.5, phi_hat0=0.1, r0=0.5)
 
 _ARM_PARAMETERS, _ARM_INPUTS, _ARM_OUTPUTS, _ARM_STATES = ft_fuzzy_dsc_declarations(
-    2, (("q_meas", "rad", "measured link angle q", 0.5),
+    2, (("q_meas", "rad", "measured link angle q", 0.0),
         ("q_dot_meas", "rad/s", "measured angular velocity q'", 0.0)),
     control_unit="N.m", defaults=ARM_CASE1_DEFAULTS)
 

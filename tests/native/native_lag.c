@@ -16,6 +16,10 @@
 #include <time.h>
 #include "fmi2Functions.h"
 
+#ifndef TERMINATE_AT
+#define TERMINATE_AT 1e300  /* the default of terminate_at (tests compile FMUs that end early) */
+#endif
+
 typedef struct {
     fmi2Real u, y, K, T, fail_at, nan_at, y0, time, terminate_at, busy;
     fmi2Integer fail_status;
@@ -39,7 +43,7 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, f
     m->cb = *cb;
     strncpy(m->name, name, sizeof(m->name) - 1);
     m->K = 2.0; m->T = 0.5; m->fail_at = 1e300; m->nan_at = 1e300; m->y0 = 0.0; m->fail_status = 3;
-    m->terminate_at = 1e300; m->busy = 0.0;
+    m->terminate_at = TERMINATE_AT; m->busy = 0.0;
     return m;
 }
 void fmi2FreeInstance(fmi2Component c) { free(c); }
