@@ -4,7 +4,9 @@ One loop -- reference -> PID controller -> actuator fault (LOE 0.8) -> mass-spri
 at 1 ms -- run by:
 
   (a) the same blocks called directly in Python, no FMI (ftc_fmu.core.BlockDiagram): the floor
-  (b) our orchestrator (Gauss-Seidel, batched ctypes calls)
+  (b) our orchestrator (Gauss-Seidel, batched ctypes calls); (b2) and (b3) the same streaming
+      every recorded row to results.csv, written at least every 0.2 s of wall time / in 4096-row
+      blocks only (their ratio is the cost of the time-based writes)
   (c) a hand-written FMPy loop with one setReal/getReal per variable (what users write today)
   (d) libcosim through libcosimpy (if installed)
   (e) a container FMU of the same loop run by FMPy simulate_fmu (if the container export exists)
@@ -51,7 +53,7 @@ def floor(stop: float) -> None:
     diagram.run(0.0, stop, STEP)
 
 
-def orchestrator(stop: float, record_all: bool = False) -> None:
+def orchestrator(stop: float, record_all: bool = False, stream: Optional[Path] = None) -> None:
     system = System(stop=stop, step=STEP)
     if not record_all:  # record what the hand-written loop reads
         system.record = [source for source, _ in LINKS]
@@ -59,7 +61,29 @@ def orchestrator(stop: float, record_all: bool = False) -> None:
         system.add(name, fmu, parameters=parameters)
     for source, target in LINKS:
         system.connect(source, target)
-    system.run()
+    system.run(stream_csv=stream)
+
+
+def streaming(flush_interval: float) -> Callable[[float], None]:
+    """(b) streaming every recorded row to a CSV file, rows written at least every
+    ``flush_interval`` s of wall time (``inf``: in 4096-row blocks only, the clock never decides)."""
+    import tempfile
+
+    from orchestrator import recorder
+
+    folder = Path(tempfile.mkdtemp(prefix="overhead_csv_"))
+
+    def run(stop: float) -> None:
+        saved, recorder.FLUSH_INTERVAL = recorder.FLUSH_INTERVAL, flush_interval
+        try:
+            orchestrator(stop, stream=folder / "results.csv")
+        finally:
+            recorder.FLUSH_INTERVAL = saved
+    return run
+
+
+TIMED = "(b2) (b) + results.csv, rows out <= 0.2 s"
+BLOCKS = "(b3) (b) + results.csv, 4096-row blocks"
 
 
 def fmpy_loop(stop: float) -> None:
@@ -233,6 +257,8 @@ def main() -> None:
         "(a) blocks in Python, no FMI (floor)": floor,
         "(b) ftc-fmu orchestrator": orchestrator,
         "(b') orchestrator recording every output": lambda stop: orchestrator(stop, record_all=True),
+        TIMED: streaming(0.2),
+        BLOCKS: streaming(float("inf")),
         "(c) hand-written FMPy loop": fmpy_loop,
         "(d) libcosim (libcosimpy)": libcosim_runner(),
         "(e) container FMU + simulate_fmu": container_runner(),
@@ -252,6 +278,7 @@ def main() -> None:
             print(f"{label:40s} {'n/a':>10s} {'(not available here)':>13s}")
         else:
             print(f"{label:40s} {value:10.1f} {value / base:13.2f}")
+    print(f"(b2) / (b3), the cost of writing rows at least every 0.2 s: {results[TIMED] / results[BLOCKS]:.3f}")
     print("\nthe same comparison on a chain of 4 native C FMUs (no Python inside the FMUs):")
     for label, value in native.items():
         print(f"{label:40s} {value:10.1f} us/step")

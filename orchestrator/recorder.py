@@ -33,6 +33,8 @@ REAL_BYTES = 24
 INTEGER_BYTES = 4
 #: Default in-memory budget of a streaming recorder (bytes of kept rows).
 MEMORY_BUDGET = 128 * 2**20
+#: Default longest wall time (s) between two writes of a streaming recorder.
+FLUSH_INTERVAL = 0.2
 
 
 def csv_header(names: Sequence[str]) -> str:
@@ -108,14 +110,15 @@ class Recorder:
         CSV file to stream rows into during the run (created, truncated).
     block_rows : int
         Rows of the pending block: the most rows written at once.
-    flush_interval : float
-        Longest wall time (s) between writes of pending rows while the run goes on.
+    flush_interval : float, optional
+        Longest wall time (s) between writes of pending rows while the run goes on (default
+        :data:`FLUSH_INTERVAL`; ``inf``: write whole blocks only).
     memory_rows : int, optional
         With ``stream_csv``: most rows kept in memory (default: :data:`MEMORY_BUDGET` bytes).
     """
 
     def __init__(self, names: Sequence[str], sources: Sequence[np.ndarray], columns: Sequence[int],
-                 stream_csv: Optional[Path] = None, block_rows: int = 4096, flush_interval: float = 0.2,
+                 stream_csv: Optional[Path] = None, block_rows: int = 4096, flush_interval: Optional[float] = None,
                  memory_rows: Optional[int] = None) -> None:
         self.names = list(names)
         self._sources = list(sources)
@@ -135,7 +138,7 @@ class Recorder:
         width = len(self._columns)
         self._memory_rows = (max(2, int(memory_rows)) if memory_rows is not None
                              else max(1024, MEMORY_BUDGET // (8 * width)))
-        self._flush_interval = float(flush_interval)
+        self._flush_interval = float(FLUSH_INTERVAL if flush_interval is None else flush_interval)
         self._format = ",".join(["%.17g"] * width) + "\n"
         self.path = Path(stream_csv) if stream_csv is not None else None
         self._file: Optional[BinaryIO] = None
