@@ -170,6 +170,14 @@ def measure(function: Callable[[float], None], stop: float, repeats: int) -> flo
     return statistics.median(costs)
 
 
+def paired_ratio(first: Callable[[float], None], second: Callable[[float], None], stop: float,
+                 repeats: int) -> float:
+    """Median over ``repeats`` of cost(first) / cost(second), the two measured alternately (one
+    pair after the other), so that a drift of the machine's load cancels in each ratio."""
+    ratios = [measure(first, stop, 1) / measure(second, stop, 1) for _ in range(repeats)]
+    return statistics.median(ratios)
+
+
 def native_chain(stop: float, count: int = 4):
     """Runners for a chain of ``count`` native C FMUs (the test suite's first-order lag):
     the framework's own cost, without pythonfmu's per-call cost on the FMU side."""
@@ -278,7 +286,9 @@ def main() -> None:
             print(f"{label:40s} {'n/a':>10s} {'(not available here)':>13s}")
         else:
             print(f"{label:40s} {value:10.1f} {value / base:13.2f}")
-    print(f"(b2) / (b3), the cost of writing rows at least every 0.2 s: {results[TIMED] / results[BLOCKS]:.3f}")
+    paired = paired_ratio(streaming(0.2), streaming(float("inf")), args.stop, 2 * args.repeats + 1)
+    print(f"(b2) / (b3), the cost of writing rows at least every 0.2 s (measured in alternating pairs, median of "
+          f"{2 * args.repeats + 1}): {paired:.3f}")
     print("\nthe same comparison on a chain of 4 native C FMUs (no Python inside the FMUs):")
     for label, value in native.items():
         print(f"{label:40s} {value:10.1f} us/step")

@@ -224,7 +224,9 @@ def run_one(context: WorkerContext, run: RunSpec) -> Dict[str, Any]:
             keep = True
             try:
                 record["metrics"] = compute_metrics(context.metrics, result, context.scenario_source)
-                record["status"] = "completed"
+                record["status"] = result.info.get("status", "completed")  # or "terminated" (by an FMU)
+                if record["status"] == "terminated":
+                    record["error"] = result.info.get("message")
             except Exception as exc:
                 record.update(status="metric_error", error=f"{type(exc).__name__}: {exc}")
             if context.timeseries:

@@ -186,7 +186,7 @@ class Recorder:
             self._flush()
             return
         per_row = (now - self._last_flush) / n
-        ahead = int(self._flush_interval / 8 / per_row) if per_row > 0 else n
+        ahead = int(min(self._flush_interval / 8 / per_row, self._block_rows)) if per_row > 0 else n
         self._next_check = min(self._block_rows, n + max(1, min(ahead, n)))
 
     # ------------------------------------------------------------------ writing
