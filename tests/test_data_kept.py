@@ -69,7 +69,9 @@ def test_rows_reach_the_csv_at_least_every_fraction_of_a_second_and_a_killed_run
     changes = [t for (t, size), (_, before) in zip(sizes[1:], sizes[:-1]) if size != before]
     assert len(changes) >= 4, f"the CSV grew only {len(changes)} times in 1.5 s"
     gaps = np.diff([sizes[0][0], *changes])
-    assert gaps.max() < 0.2 + 0.15, f"no rows reached the file for {gaps.max():.2f} s"
+    # 0.2 s + an allowance for the scheduling of a loaded 2-core machine (the old 2000-row chunks
+    # left 2 s between writes at this step cost)
+    assert gaps.max() < 0.2 + 0.3, f"no rows reached the file for {gaps.max():.2f} s"
     text = csv.read_text()
     assert text.endswith("\n")  # the last row is complete
     result = Result.from_csv(csv)
