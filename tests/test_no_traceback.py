@@ -254,19 +254,22 @@ def test_a_figure_name_must_be_a_plain_file_name(tmp_path, name):
 
 
 @pytest.mark.parametrize("folder", ["../escaped", "/tmp/ftc_fmu_absolute_out", "results/../../escaped"])
-def test_an_imported_ssp_output_folder_must_stay_inside_the_working_directory(tmp_path, demo_ssp, folder):
+def test_an_imported_ssp_output_folder_must_stay_inside_the_working_directory(tmp_path, demo_ssp, folder,
+                                                                              monkeypatch):
     ssp = _edited_ssp(demo_ssp, tmp_path / "folder.ssp", _json_edit(lambda e: e["output"].update(folder=folder)))
     work = tmp_path / "work"
     work.mkdir()
-    completed = run_cli("run", str(ssp), "--stop", "0.05", "--no-plots", cwd=work)
+    completed = run_cli("run", str(ssp), "--stop", "0.05", "--no-plots", cwd=work)  # refused before any FMU loads
     one_line_error(completed, f"output folder {folder!r} is not allowed", "inside the working directory",
                    "--out")
     assert not (tmp_path / "escaped").exists() and not Path("/tmp/ftc_fmu_absolute_out").exists()
-    completed = run_cli("run", str(ssp), "--stop", "0.05", "--no-plots", "--out", str(work / "chosen"), cwd=work)
-    assert completed.returncode == 0, completed.stderr  # with --out the SSP's folder is not used
+    # the runs that do load FMUs run in this process (a pythonfmu library in a short-lived child can
+    # abort at interpreter exit, see the README)
+    monkeypatch.chdir(work)
+    result = run_scenario(import_ssp(ssp, stop=0.05), out=work / "chosen", plots=False)
+    assert result.info["status"] == "completed"  # with --out the SSP's folder is not used
     inside = _edited_ssp(demo_ssp, tmp_path / "inside.ssp", _json_edit(lambda e: e["output"].update(folder="a/../b")))
-    completed = run_cli("run", str(inside), "--stop", "0.05", "--no-plots", cwd=work)
-    assert completed.returncode == 0, completed.stderr
+    run_scenario(import_ssp(inside, stop=0.05), plots=False)
     assert (work / "b" / "results.csv").is_file()
 
 
