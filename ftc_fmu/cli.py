@@ -65,6 +65,13 @@ def _is_script(text: str) -> bool:
 def _cmd_build(args: argparse.Namespace) -> int:
     from .fmi.build import build_script, ensure_built
 
+    if args.out is not None:
+        try:
+            from orchestrator.outputs import check_folder
+        except ImportError:  # the orchestrator is not installed: OSErrors are still reported by main
+            pass
+        else:
+            check_folder(args.out)
     scripts = [n for n in args.names if _is_script(n)]
     names = [n for n in args.names if not _is_script(n)]
     if names or not scripts:
@@ -152,6 +159,11 @@ def main(argv: Optional[List[str]] = None) -> int:
         return int(args.handler(args) or 0)
     except FtcFmuError as exc:
         print(f"ftc-fmu {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # a file the command reads or writes: one line naming it, never a traceback
+        where = " -> ".join(str(f) for f in (exc.filename, exc.filename2) if f)
+        print(f"ftc-fmu {args.command}: error: {where + ': ' if where else ''}{exc.strerror or exc}; check the "
+              f"path and its permissions", file=sys.stderr)
         return 2
 
 

@@ -153,11 +153,14 @@ def _number(value: Any) -> Any:
 
 def compute_metrics(metrics: Dict[str, Dict[str, Any]], result, source: str) -> Dict[str, Any]:
     """The flat metric values of one completed run (``violations`` give three columns)."""
-    from .metrics import evaluate
+    from .metrics import MetricUndefined, evaluate
 
     values: Dict[str, Any] = {}
     for name, definition in metrics.items():
-        value = evaluate(definition, result, name, source)
+        try:
+            value = evaluate(definition, result, name, source)
+        except MetricUndefined:  # no value for this run (e.g. never settles): an empty cell
+            value = ({f: None for f in VIOLATION_FIELDS} if definition.get("kind") == "violations" else None)
         if isinstance(value, dict):
             for field_name in VIOLATION_FIELDS:
                 values[f"{name}.{field_name}"] = _number(value[field_name])
@@ -221,7 +224,9 @@ def run_one(context: WorkerContext, run: RunSpec) -> Dict[str, Any]:
             keep = True
             try:
                 record["metrics"] = compute_metrics(context.metrics, result, context.scenario_source)
-                record["status"] = "completed"
+                record["status"] = result.info.get("status", "completed")  # or "terminated" (by an FMU)
+                if record["status"] == "terminated":
+                    record["error"] = result.info.get("message")
             except Exception as exc:
                 record.update(status="metric_error", error=f"{type(exc).__name__}: {exc}")
             if context.timeseries:

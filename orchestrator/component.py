@@ -50,14 +50,14 @@ def _extract(path: Path) -> str:
 
     The folders are removed when the process exits, so repeated runs leave no temporary folders.
     """
-    import fmpy
+    from .archives import extract
 
     key = (str(path.resolve()), path.stat().st_mtime)
     with _EXTRACT_LOCK:
         if key not in _EXTRACTED:
             if not _EXTRACTED:
                 atexit.register(remove_extracted)
-            _EXTRACTED[key] = fmpy.extract(str(path))
+            _EXTRACTED[key] = extract(path, "FMU", "ftc_fmu_fmu_")  # paths and CRCs checked; nothing left on failure
         return _EXTRACTED[key]
 
 
@@ -82,9 +82,11 @@ class FmuDescription:
             raise FmuLoadError(f"FMU file {self.path} does not exist", **where)
         if not zipfile.is_zipfile(self.path):
             raise FmuLoadError(f"{self.path} is not an FMU: it is not a zip archive", **where)
+        from .archives import check_members
+
         try:
             with zipfile.ZipFile(self.path) as archive:
-                names = archive.namelist()
+                names = check_members(archive, self.path, "FMU", **where)
         except zipfile.BadZipFile as exc:
             raise FmuLoadError(f"{self.path} is a corrupt zip archive: {exc}", **where) from None
         if "modelDescription.xml" not in names:
@@ -92,7 +94,8 @@ class FmuDescription:
         try:
             md = fmpy.read_model_description(str(self.path))
         except Exception as exc:
-            raise FmuLoadError(f"{self.path}: modelDescription.xml cannot be read: {exc}", **where) from None
+            reason = " ".join(str(exc).split())  # FMPy's schema findings come on several lines
+            raise FmuLoadError(f"{self.path}: modelDescription.xml cannot be read: {reason}", **where) from None
         if not str(md.fmiVersion).startswith("2."):
             raise FmuLoadError(f"{self.path} is an FMI {md.fmiVersion} FMU; only FMI 2.0 co-simulation FMUs "
                                f"can be orchestrated", **where)
@@ -200,6 +203,8 @@ class Component:
         self.raw_set_boolean = getattr(dll, "fmi2SetBoolean")
         self.raw_do_step = getattr(dll, "fmi2DoStep")
         self.terminated = False
+        #: set once exitInitializationMode returned: fmi2Terminate is only allowed from then on
+        self.initialized = False
         #: set when the FMU returned fmi2Fatal: it may not be called again, not even to free it
         self.fatal = False
 
@@ -271,6 +276,7 @@ class Component:
                     raise ScenarioError(f"{self.name}.{name} = {value!r} was refused by the FMU: {errors[-1]}",
                                         source, f"components.{self.name}")
             self.fmu.exitInitializationMode()
+            self.initialized = True
         except FMICallException as exc:
             errors = self.errors_since(mark)
             reason = errors[-1] if errors else f"{exc}: {self.last_messages()}"
@@ -280,9 +286,50 @@ class Component:
         if errors:
             raise ScenarioError(f"{self.name} failed to initialize: {errors[-1]}", source, f"components.{self.name}")
 
+    def asks_to_terminate(self) -> bool:
+        """After a doStep returned fmi2Discard: True if ``fmi2GetBooleanStatus(fmi2Terminated)``
+        returns fmi2OK with true, i.e. the FMU asks the master to end the simulation (FMI 2.0
+        co-simulation, 4.2.3). Any other answer (an error, false) means a plain Discard.
+
+        pythonfmu 0.7 answers true after *every* Discard of a failed Python ``do_step``, which
+        logs the failure as an error first; so a Discard whose last log message is an error or
+        fatal one is a failure, not a request to terminate.
+        """
+        if self.log and self.log[-1][0] >= ERROR:
+            return False
+        value = ctypes.c_int(0)
+        function = getattr(self.fmu.dll, "fmi2GetBooleanStatus", None)
+        if function is None:
+            return False
+        mark = len(self.log)
+        try:
+            status = function(self.handle, 3, ctypes.byref(value))  # fmi2Terminated = 3
+        except Exception:  # an FMU without a usable prototype: not a termination request
+            return False
+        if status != OK:
+            del self.log[mark:]  # "status not supported" would hide the doStep message
+        return status == OK and bool(value.value)
+
+    def last_successful_time(self) -> Optional[float]:
+        """``fmi2GetRealStatus(fmi2LastSuccessfulTime)`` (s), or None if the FMU does not say."""
+        value = ctypes.c_double(0.0)
+        function = getattr(self.fmu.dll, "fmi2GetRealStatus", None)
+        if function is None:
+            return None
+        mark = len(self.log)
+        try:
+            status = function(self.handle, 2, ctypes.byref(value))  # fmi2LastSuccessfulTime = 2
+        except Exception:
+            return None
+        if status != OK:
+            del self.log[mark:]
+            return None
+        return float(value.value) if math.isfinite(value.value) else None
+
     def reset(self) -> None:
         """fmi2Reset: back to the instantiated state, ready for :meth:`initialize` again."""
         self.fmu.reset()
+        self.initialized = False
         self.log.clear()
 
     def close(self) -> None:
@@ -290,10 +337,11 @@ class Component:
         if self.terminated or self.fatal:
             return
         self.terminated = True
-        try:
-            self.fmu.terminate()
-        except Exception:
-            pass
+        if self.initialized:  # FMI 2.0: no fmi2Terminate in the Instantiated state
+            try:
+                self.fmu.terminate()
+            except Exception:
+                pass
         try:
             # FMPy's freeInstance also unloads the library (harmless for our own fmi2_python binary,
             # which has no teardown; pythonfmu's corrupted the heap at exit when left loaded).
