@@ -1,5 +1,9 @@
 """One FMI 2.0 co-simulation FMU instance, loaded with FMPy, with batched typed access.
 
+(:class:`FmuDescription` reads FMI 2.0 and 3.0 FMUs, co-simulation or Model Exchange; the
+components of the other kinds are in ``component_fmi3.py`` and ``model_exchange.py``, chosen by
+``interfaces.make_component``.)
+
 ``Component`` resolves value references once and calls the FMU's C functions directly through
 ctypes with preallocated arrays, so the master's hot loop does no per-step lookups or
 allocations. Log messages of the FMU are captured and attached to errors.
@@ -43,6 +47,8 @@ class Variable:
     description: str
     #: for outputs: names of the inputs it depends on directly (None: depends on every input)
     dependencies: Optional[Tuple[str, ...]] = None
+    #: the type as the FMU declares it (FMI 2.0: as ``type``; FMI 3.0: Float64, Int8, ...)
+    fmi_type: str = ""
 
 
 def _extract(path: Path) -> str:
@@ -70,11 +76,18 @@ def remove_extracted() -> None:
 
 
 class FmuDescription:
-    """The model description of an FMU file, checked for FMI 2.0 co-simulation on this platform."""
+    """The model description of an FMU file, checked for FMI 2.0 or 3.0 on this platform.
 
-    def __init__(self, path: Path, source: Optional[str] = None, entry: Optional[str] = None) -> None:
+    ``interface``: ``"co-simulation"`` or ``"model-exchange"`` (None: co-simulation if the FMU has
+    it, else Model Exchange); see :func:`orchestrator.interfaces.select_interface`.
+    """
+
+    def __init__(self, path: Path, source: Optional[str] = None, entry: Optional[str] = None,
+                 interface: Optional[str] = None) -> None:
         import fmpy
         from fmpy import platform as this_platform
+
+        from .interfaces import select_interface
 
         self.path = Path(path)
         where = dict(source=source, entry=entry)
@@ -96,19 +109,28 @@ class FmuDescription:
         except Exception as exc:
             reason = " ".join(str(exc).split())  # FMPy's schema findings come on several lines
             raise FmuLoadError(f"{self.path}: modelDescription.xml cannot be read: {reason}", **where) from None
-        if not str(md.fmiVersion).startswith("2."):
-            raise FmuLoadError(f"{self.path} is an FMI {md.fmiVersion} FMU; only FMI 2.0 co-simulation FMUs "
-                               f"can be orchestrated", **where)
-        if md.coSimulation is None:
-            raise FmuLoadError(f"{self.path} is a Model Exchange-only FMU; a co-simulation FMU is needed", **where)
+        if not str(md.fmiVersion).startswith(("2.", "3.")):
+            raise FmuLoadError(f"{self.path} is an FMI {md.fmiVersion} FMU; FMI 2.0 and 3.0 FMUs (co-simulation or "
+                               f"Model Exchange) can be orchestrated", **where)
+        #: 2 or 3
+        self.fmi_major = int(str(md.fmiVersion)[0])
+        #: "co-simulation" or "model-exchange": the interface the orchestrator runs
+        self.interface = select_interface(md, interface, self.path, source, entry)
+        kind = md.coSimulation if self.interface == "co-simulation" else md.modelExchange
         self.model_description = md
-        self.model_identifier = md.coSimulation.modelIdentifier
+        self.model_identifier = kind.modelIdentifier
         platforms = fmpy.supported_platforms(str(self.path))
         if this_platform not in platforms:
             raise FmuLoadError(f"{self.path} has binaries for {', '.join(platforms) or 'no platform'} only; "
                                f"this machine needs {this_platform}", **where)
-        self.can_get_set_state = bool(md.coSimulation.canGetAndSetFMUstate)
+        self.can_get_set_state = bool(kind.canGetAndSetFMUstate)
         self.variables: Dict[str, Variable] = {}
+        #: variables the orchestrator cannot exchange (FMI 3.0 Binary, Clock, arrays), with the reason
+        self.unsupported: Dict[str, str] = {}
+        if self.fmi_major == 3:
+            from .component_fmi3 import fmi3_variables
+
+            self.variables, self.unsupported = fmi3_variables(md)
         inputs = [v.name for v in md.modelVariables if v.causality == "input"]
         deps: Dict[str, Optional[Tuple[str, ...]]] = {}
         for unknown in md.outputs:
@@ -116,7 +138,7 @@ class FmuDescription:
                 deps[unknown.variable.name] = None
             else:
                 deps[unknown.variable.name] = tuple(d.name for d in unknown.dependencies if d.causality == "input")
-        for v in md.modelVariables:
+        for v in md.modelVariables if self.fmi_major == 2 else ():
             dependencies = None
             if v.causality == "output":
                 dependencies = deps.get(v.name)
@@ -126,7 +148,7 @@ class FmuDescription:
                 name=v.name, value_reference=v.valueReference, type=v.type, causality=v.causality,
                 variability=v.variability, unit=(v.unit or (v.declaredType.unit if v.declaredType else None) or ""),
                 start=v.start, min=_number(v.min), max=_number(v.max), description=v.description or "",
-                dependencies=dependencies)
+                dependencies=dependencies, fmi_type=v.type)
         experiment = md.defaultExperiment
         self.default_step = _number(experiment.stepSize) if experiment else None
         self.default_stop = _number(experiment.stopTime) if experiment else None
