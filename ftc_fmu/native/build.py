@@ -6,6 +6,12 @@ model structure) with ``needsExecutionTool="false"`` and the list of its C sourc
 carries in ``sources/`` so that an importer on another platform can compile it (FMPy:
 ``fmpy.util.compile_platform_binary``).
 
+The same kernels and the same generic runtime (``runtime/ftc_instance.c``) make FMI 2.0 and
+FMI 3.0 co-simulation FMUs (``fmi_version``); only the thin API layer differs
+(``runtime/fmi2_cosim.c``, ``runtime/fmi3_cosim.c``). An FMI 3.0 FMU has its own modelDescription
+(:mod:`ftc_fmu.fmi.model_description3`), lists its sources in ``sources/buildDescription.xml``
+and keeps its binary in ``binaries/<platform tuple>/`` (``x86_64-linux``, ...).
+
 Building needs a C compiler (``$CC``, else ``cc``/``gcc``/``clang`` on ``PATH``); running does not.
 """
 
@@ -24,10 +30,18 @@ from ..core.errors import FtcFmuError
 from .model import NativeModelError, generate_model
 
 RUNTIME_DIR = Path(__file__).resolve().parent / "runtime"
-#: Runtime sources every native FMU compiles, besides its generated model.c.
-RUNTIME_SOURCES = ("fmi2_cosim.c", "ftc_format.c", "ftc_strings.c", "ftc_rng.c")
+#: Runtime sources every native FMU compiles, whatever its FMI version, besides its generated model.c.
+COMMON_SOURCES = ("ftc_instance.c", "ftc_format.c", "ftc_strings.c", "ftc_rng.c")
+#: The API layer of each FMI version.
+FMI_SOURCES = {2: "fmi2_cosim.c", 3: "fmi3_cosim.c"}
+#: Runtime sources of an FMI 2.0 native FMU.
+RUNTIME_SOURCES = (FMI_SOURCES[2], *COMMON_SOURCES)
 RUNTIME_HEADERS = ("ftc_runtime.h", "ftc_rng.h")
 FMI2_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
+FMI3_HEADERS = ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h")
+#: The FMI headers of each version (in ``runtime/fmi2/``, ``runtime/fmi3/``).
+FMI_HEADERS = {2: FMI2_HEADERS, 3: FMI3_HEADERS}
+FMI_VERSIONS = (2, 3)
 #: Flags without which C would not repeat Python's arithmetic exactly: no fused multiply-add,
 #: and no replacement of libm calls by inline approximations (pow(x, 2.0) -> x*x and the like).
 EXACT_FLAGS = ("-std=c99", "-O2", "-ffp-contract=off", "-fno-builtin", "-fno-fast-math")
@@ -71,10 +85,39 @@ def _shared_suffix(platform: str) -> str:
     return {"linux64": ".so", "darwin64": ".dylib", "win64": ".dll"}[platform]
 
 
-def _compile(compiler: str, sources_dir: Path, output: Path, extra: List[str]) -> None:
+#: FMI 3.0's platform tuple of each FMI 2.0 binary folder (64-bit x86; ARM macOS below).
+_PLATFORM_TUPLES = {"linux64": "x86_64-linux", "darwin64": "x86_64-darwin", "win64": "x86_64-windows"}
+
+
+def _binary_folder(platform: str, fmi_version: int) -> str:
+    """The folder under ``binaries/`` of FMI ``fmi_version`` for FMI 2.0 platform ``platform``."""
+    if fmi_version == 2:
+        return platform
+    import platform as host
+
+    if platform == "darwin64" and host.machine().lower() in ("arm64", "aarch64"):
+        return "aarch64-darwin"
+    if platform == "linux64" and host.machine().lower() in ("arm64", "aarch64"):
+        return "aarch64-linux"
+    return _PLATFORM_TUPLES[platform]
+
+
+def runtime_sources(fmi_version: int = 2) -> Tuple[str, ...]:
+    """The runtime sources an FMI ``fmi_version`` native FMU compiles besides its model.c."""
+    _check_version(fmi_version)
+    return (FMI_SOURCES[fmi_version], *COMMON_SOURCES)
+
+
+def _check_version(fmi_version: int) -> None:
+    if fmi_version not in FMI_VERSIONS:
+        raise NativeBuildError(f"FMI version {fmi_version!r} is not supported: expected one of "
+                               f"{', '.join(map(str, FMI_VERSIONS))}")
+
+
+def _compile(compiler: str, sources_dir: Path, output: Path, extra: List[str], fmi_version: int = 2) -> None:
     # relative file names, compiled in the sources folder: nothing of the build machine's paths
     # ends up in the binary, so the same sources give the same bytes
-    sources = ["model.c", *RUNTIME_SOURCES]
+    sources = ["model.c", *runtime_sources(fmi_version)]
     command = [compiler, "-shared", *EXACT_FLAGS, "-fvisibility=hidden", "-I.", *extra, *sources,
                "-o", str(output), "-lm"]
     completed = subprocess.run(command, capture_output=True, text=True, cwd=sources_dir)
@@ -104,16 +147,28 @@ def native_model_description_bytes(name: str) -> Tuple[bytes, str]:
     return signed_model_description(lambda guid: native_model_description(model_description(slave_class, guid)))
 
 
-def write_sources(name: str, folder: Path, description: Optional[bytes] = None) -> Path:
+def native_model_description3_bytes(name: str) -> Tuple[bytes, str]:
+    """``(modelDescription.xml, instantiation token)`` of the FMI 3.0 native FMU ``name``."""
+    from ..fmi.build import load_slave_class
+    from ..fmi.model_description3 import model_description3_bytes
+
+    return model_description3_bytes(load_slave_class(name))
+
+
+def write_sources(name: str, folder: Path, description: Optional[bytes] = None, fmi_version: int = 2) -> Path:
     """Write the complete C sources of native FMU ``name`` into ``folder``; returns the folder.
 
-    ``description`` is the FMU's modelDescription.xml (default: :func:`native_model_description_bytes`).
+    ``description`` is the FMU's modelDescription.xml (default: :func:`native_model_description_bytes`,
+    or :func:`native_model_description3_bytes` for ``fmi_version=3``, which also writes
+    ``buildDescription.xml``).
     """
     from ..fmi.build import load_slave_class
 
+    _check_version(fmi_version)
     block_class = load_slave_class(name).block_class
     if description is None:
-        description, _ = native_model_description_bytes(name)
+        description, _ = (native_model_description_bytes(name) if fmi_version == 2
+                          else native_model_description3_bytes(name))
     try:
         generated = generate_model(block_class, name, fromstring(description))
     except NativeModelError as exc:
@@ -121,46 +176,54 @@ def write_sources(name: str, folder: Path, description: Optional[bytes] = None) 
     folder.mkdir(parents=True, exist_ok=True)
     for file_name, text in generated.items():
         (folder / file_name).write_text(text)
-    for file_name in (*RUNTIME_SOURCES, *RUNTIME_HEADERS, "LICENSE-numpy.txt"):
+    for file_name in (*runtime_sources(fmi_version), *RUNTIME_HEADERS, "LICENSE-numpy.txt"):
         shutil.copyfile(RUNTIME_DIR / file_name, folder / file_name)
-    for file_name in FMI2_HEADERS:
-        shutil.copyfile(RUNTIME_DIR / "fmi2" / file_name, folder / file_name)
+    for file_name in FMI_HEADERS[fmi_version]:
+        shutil.copyfile(RUNTIME_DIR / f"fmi{fmi_version}" / file_name, folder / file_name)
+    if fmi_version == 3:
+        from ..fmi.model_description3 import build_description_bytes
+
+        (folder / "buildDescription.xml").write_bytes(build_description_bytes(
+            name, ("model.c", *runtime_sources(3)), " ".join(EXACT_FLAGS)))
     return folder
 
 
-def build_native_fmu(name: str, out_dir: Path) -> Path:
-    """Build the native FMU ``name`` into ``out_dir/<name>.fmu`` and return its path.
+def build_native_fmu(name: str, out_dir: Path, fmi_version: int = 2) -> Path:
+    """Build the native FMI ``fmi_version`` (2 or 3) FMU ``name`` into ``out_dir/<name>.fmu``; returns its path.
 
-    The binary for this platform is always built; ``binaries/win64`` too when the MinGW-w64
-    cross compiler (``x86_64-w64-mingw32-gcc``) is on ``PATH``. The same sources give the same
-    bytes (reproducible).
+    The binary for this platform is always built; the Windows one too when the MinGW-w64 cross
+    compiler (``x86_64-w64-mingw32-gcc``) is on ``PATH``. The same sources give the same bytes
+    (reproducible).
 
     Raises
     ------
     NativeBuildError
-        If the block has no kernels, a kernel cannot be traced, or there is no C compiler.
+        If the block has no kernels, a kernel cannot be traced, there is no C compiler, or the
+        FMI version is not 2 or 3.
     """
     from ..fmi.archive import write_archive
     from ..fmi.build import load_slave_class
     from ..fmi.documentation import write_documentation_files
 
+    _check_version(fmi_version)
     compiler = find_compiler()
     block_class = load_slave_class(name).block_class
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    description, _ = native_model_description_bytes(name)
+    description, _ = (native_model_description_bytes(name) if fmi_version == 2
+                      else native_model_description3_bytes(name))
     files: Dict[str, bytes] = {"modelDescription.xml": description}
     with tempfile.TemporaryDirectory(prefix=f"ftc_fmu_native_{name}_") as temp:
-        sources = write_sources(name, Path(temp) / "sources", description)
+        sources = write_sources(name, Path(temp) / "sources", description, fmi_version)
         platform = _platform_folder()
         binary = Path(temp) / f"{name}{_shared_suffix(platform)}"
-        _compile(compiler, sources, binary, ["-fPIC"] if platform != "win64" else [])
-        files[f"binaries/{platform}/{binary.name}"] = binary.read_bytes()
+        _compile(compiler, sources, binary, ["-fPIC"] if platform != "win64" else [], fmi_version)
+        files[f"binaries/{_binary_folder(platform, fmi_version)}/{binary.name}"] = binary.read_bytes()
         mingw = shutil.which(MINGW_COMPILER)
         if platform != "win64" and mingw:
             windows = Path(temp) / f"{name}.dll"
-            _compile(mingw, sources, windows, ["-static-libgcc"])
-            files[f"binaries/win64/{windows.name}"] = windows.read_bytes()
+            _compile(mingw, sources, windows, ["-static-libgcc"], fmi_version)
+            files[f"binaries/{_binary_folder('win64', fmi_version)}/{windows.name}"] = windows.read_bytes()
         for path in sorted(sources.iterdir()):
             files[f"sources/{path.name}"] = path.read_bytes()
     for relative, data in write_documentation_files(block_class, name).items():

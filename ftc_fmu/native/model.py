@@ -8,7 +8,7 @@ in its refusals), the default values, and the four kernels traced to C.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Dict, List, Sequence, Tuple
+from typing import Dict, FrozenSet, List, Sequence, Tuple
 from xml.etree.ElementTree import Element
 
 from ..core import Block
@@ -16,7 +16,7 @@ from ..core.kernels import KernelBlock
 from ..core.formats import NumberRows, StageSet
 from ..core.ports import Input, Output, Parameter
 from .emit_c import c_double, c_string, write_kernel, write_tables
-from ..core.trace import Slot, TraceError, TraceNamespace, trace_kernel, trace_numbers_check
+from ..core.trace import Node, Slot, TraceError, TraceNamespace, trace_kernel, trace_numbers_check
 
 _TYPE_CODES = {"Real": "FTC_REAL", "Integer": "FTC_INTEGER", "Boolean": "FTC_BOOLEAN", "String": "FTC_STRING"}
 _CAUSALITY_CODES = {"parameter": "FTC_PARAMETER", "input": "FTC_INPUT", "output": "FTC_OUTPUT"}
@@ -37,14 +37,25 @@ class Variable:
     declaration: object
 
 
+#: FMI 3.0's variable elements by the FMI 2.0 type name the runtime uses.
+_FMI3_TYPES = {"Float64": "Real", "Int32": "Integer", "Boolean": "Boolean", "String": "String"}
+
+
 def variables_from_model_description(root: Element, block_class: type[Block]) -> List[Variable]:
-    """The variables of ``root`` (a modelDescription) in value-reference order, checked to be 0..N-1."""
+    """The variables of ``root`` (an FMI 2.0 or 3.0 modelDescription) in value-reference order.
+
+    Their value references are checked to be 0..N-1; FMI 3.0's independent variable (the time,
+    which the runtime keeps apart) is left out.
+    """
     declarations: Dict[str, object] = {p.name: p for p in (*block_class.parameters, *block_class.inputs,
                                                             *block_class.outputs)}
     variables = []
     for scalar in root.find("ModelVariables"):
         name = scalar.get("name")
-        variables.append(Variable(int(scalar.get("valueReference")), name, scalar[0].tag, scalar.get("causality"),
+        if scalar.get("causality") == "independent":
+            continue
+        type_name = scalar[0].tag if scalar.tag == "ScalarVariable" else _FMI3_TYPES[scalar.tag]
+        variables.append(Variable(int(scalar.get("valueReference")), name, type_name, scalar.get("causality"),
                                   declarations[name]))
     variables.sort(key=lambda v: v.value_reference)
     if [v.value_reference for v in variables] != list(range(len(variables))):
@@ -213,6 +224,46 @@ def _native_option_checks(block_class: type[KernelBlock], slots: Dict[str, Slot]
     return "\n".join(lines)
 
 
+def _kernels(block_class: type[KernelBlock]) -> Tuple[Tuple[str, object, Tuple[str, ...], Tuple[str, ...]], ...]:
+    """``(C name, kernel, C arguments, attributes it may write)`` of the four kernels."""
+    states = tuple(block_class.kernel_states)
+    return (
+        ("ftc_model_check", block_class.kernel_check, (), ()),
+        ("ftc_model_init", block_class.kernel_init, (), (*states, *block_class.kernel_rngs,
+                                                         *block_class.kernel_delay_lines)),
+        ("ftc_model_outputs", block_class.kernel_outputs, (), tuple(o.name for o in block_class.outputs)),
+        ("ftc_model_advance", block_class.kernel_advance, ("t", "h"), states),
+    )
+
+
+def kernel_reads(block_class: type[KernelBlock], variables: Sequence[Variable]) -> Dict[str, FrozenSet[str]]:
+    """What each kernel reads before writing it: ``{C kernel name: names}``.
+
+    The names are those of ``variables`` (parameters, inputs, outputs), of kernel states, and
+    ``"time"`` for the block's time. The kernels are traced as for the C model; a value read on a
+    branch that a configuration never takes still counts (the sets may be larger than needed,
+    never smaller).
+
+    Raises
+    ------
+    NativeModelError
+        If a kernel cannot be traced.
+    """
+    slots = _slots(block_class, variables)
+    rngs = {name: k for k, name in enumerate(block_class.kernel_rngs)}
+    reads: Dict[str, FrozenSet[str]] = {}
+    for c_name, function, arguments, writable in _kernels(block_class):
+        def namespace(tracer, writable=writable):
+            return TraceNamespace(block_class, slots, rngs, writable, tracer)
+        try:
+            root, _ = trace_kernel(function, namespace, *arguments)
+        except TraceError as exc:
+            raise NativeModelError(f"{block_class.__name__}.{function.__name__}: {exc}") from None
+        reads[c_name] = frozenset(node.name for node in root.body
+                                  if isinstance(node, Node) and node.op == "load" and node.name)
+    return reads
+
+
 def generate_model(block_class: type[Block], fmu_name: str, model_description: Element) -> Dict[str, str]:
     """``{"model.h": ..., "model.c": ...}`` for ``block_class``, whose modelDescription is given.
 
@@ -227,15 +278,8 @@ def generate_model(block_class: type[Block], fmu_name: str, model_description: E
     variables = variables_from_model_description(model_description, block_class)
     slots = _slots(block_class, variables)
     rngs = {name: k for k, name in enumerate(block_class.kernel_rngs)}
-    outputs = [o.name for o in block_class.outputs]
     states = list(block_class.kernel_states)
-    kernels = (
-        ("ftc_model_check", block_class.kernel_check, (), ()),
-        ("ftc_model_init", block_class.kernel_init, (), (*states, *block_class.kernel_rngs,
-                                                         *block_class.kernel_delay_lines)),
-        ("ftc_model_outputs", block_class.kernel_outputs, (), outputs),
-        ("ftc_model_advance", block_class.kernel_advance, ("t", "h"), states),
-    )
+    kernels = _kernels(block_class)
     tables: List[Tuple[float, ...]] = []
     formats = FormatTables()
     table_entries = []
@@ -259,7 +303,7 @@ def generate_model(block_class: type[Block], fmu_name: str, model_description: E
             text = text.replace("    return 0;\n}\n", extra + "\n    return 0;\n}\n")
         functions.append(text)
     experiment = block_class.default_experiment
-    guid = model_description.get("guid")
+    guid = model_description.get("guid") or model_description.get("instantiationToken")  # FMI 2.0 or 3.0
     header = "\n".join([
         f"/* {fmu_name}: generated by ftc-fmu from {block_class.__module__}.{block_class.__qualname__}; do not edit. */",
         "#ifndef FTC_MODEL_H", "#define FTC_MODEL_H",

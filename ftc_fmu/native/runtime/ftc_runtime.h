@@ -4,7 +4,11 @@
  * A model is described by the generated "model.h" (sizes, identifier, GUID) and "model.c"
  * (the variable table, default values and the four kernels traced from the Python block).
  * Everything an FMU instance holds between calls lives in one ftc_state struct, so that
- * fmi2GetFMUstate/fmi2SetFMUstate are copies and serialization is the struct's bytes.
+ * getting and setting the FMU state are copies and serialization is the struct's bytes.
+ *
+ * The instance logic (checks of values, reports, reset, evaluation, stepping, FMU states) is
+ * written once in ftc_instance.c; fmi2_cosim.c and fmi3_cosim.c only map an FMI version's API
+ * onto it. Nothing here depends on an FMI version's headers.
  *
  * Numbers: every value (Real, Integer, Boolean, the index of a String choice) is a double.
  */
@@ -17,7 +21,6 @@
 
 #include "model.h"
 #include "ftc_rng.h"
-#include "fmi2Functions.h"
 
 #ifndef FTC_MESSAGE_SIZE
 #define FTC_MESSAGE_SIZE 2048
@@ -40,7 +43,12 @@
 #endif
 
 typedef enum { FTC_REAL = 0, FTC_INTEGER = 1, FTC_BOOLEAN = 2, FTC_STRING = 3 } ftc_type;
+/* The status of a call: the values of fmi2Status and of fmi3Status alike. */
+typedef enum { FTC_OK = 0, FTC_WARNING = 1, FTC_DISCARD = 2, FTC_ERROR = 3, FTC_FATAL = 4 } ftc_status;
 struct ftc_instance;
+/* Hands one message to the host, the way an FMI version's logger takes it. */
+typedef void (*ftc_log_function)(struct ftc_instance *inst, ftc_status status, const char *category,
+                                 const char *message);
 
 /* A transport delay line: the last FTC_DELAY_CAPACITY pushed values (kernels.DelayLine). */
 typedef struct {
@@ -95,7 +103,7 @@ typedef struct {
 
 typedef struct {
     double time;                  /* s: outputs refer to it                                */
-    double start_time;            /* s: from fmi2SetupExperiment                           */
+    double start_time;            /* s: fmi2SetupExperiment, fmi3EnterInitializationMode  */
     int initialized;
     int needs_reset;              /* parameters changed before initialization              */
     int outputs_stale;
@@ -113,7 +121,8 @@ typedef struct ftc_instance {
     double *values;               /* == state.values (the kernels' names)                  */
     double *states;
     ftc_rng *rngs;
-    const fmi2CallbackFunctions *functions;
+    ftc_log_function log;             /* the FMI version's logger (NULL: no logging)       */
+    const char *const *type_names;    /* the FMI version's names of Real, Integer, ...     */
     char *instance_name;
     int logging_on;
     char message[FTC_MESSAGE_SIZE];   /* a kernel's failure message being written          */
@@ -128,6 +137,46 @@ int ftc_model_check(ftc_instance *inst);
 int ftc_model_init(ftc_instance *inst);
 int ftc_model_outputs(ftc_instance *inst);
 int ftc_model_advance(ftc_instance *inst, double t, double h);
+
+/* ---- the instance (ftc_instance.c): what every FMI version's API does ------------------ */
+/* Sets up a zeroed instance: its name, logger, type names, and the state of a new block.
+   Returns 1 if memory ran out. */
+int ftc_instance_init(ftc_instance *inst, const char *instance_name, ftc_log_function log,
+                      const char *const *type_names, int logging_on);
+void ftc_instance_release(ftc_instance *inst);      /* frees what ftc_instance_init allocated */
+void ftc_log(ftc_instance *inst, ftc_status status, const char *category, const char *message);
+/* Logs "<Block> (instance '<name>') refused <what>" as an error. */
+void ftc_refuse(ftc_instance *inst, const char *what);
+/* The state of a new instance: defaults, inputs at their start values, reset at t = 0. */
+void ftc_new_block(ftc_instance *inst);
+void ftc_enter_initialization(ftc_instance *inst);
+/* Checks the parameter relations and resets the block at the start time. */
+ftc_status ftc_exit_initialization(ftc_instance *inst);
+/* Sets one value (value reference = index); a refused value keeps the old one. */
+ftc_status ftc_set_value(ftc_instance *inst, unsigned int vr, ftc_type type, double value, const char *string_value);
+/* Stores value i (read at value reference vr) into an FMI version's array. */
+typedef void (*ftc_store)(ftc_instance *inst, unsigned int vr, double value, void *values, size_t i);
+/* Reads vr[0..nvr) of one type (outputs evaluated first if stale) and stores each with store.
+   time_vr: a value reference that reads the time as a Real (FMI 3.0's independent variable),
+   or -1. */
+ftc_status ftc_get(ftc_instance *inst, const unsigned int vr[], size_t nvr, ftc_type type, long time_vr,
+                   void *values, ftc_store store);
+/* Value i of an FMI version's array of values to set. */
+typedef double (*ftc_load)(const void *values, size_t i);
+/* Sets vr[0..nvr): numbers through load, strings (type FTC_STRING) from a const char * array. */
+ftc_status ftc_set(ftc_instance *inst, const unsigned int vr[], size_t nvr, ftc_type type, const void *values,
+                   ftc_load load);
+/* The text of String variable vr whose stored code is value. */
+const char *ftc_string_value(const ftc_instance *inst, unsigned int vr, double value);
+/* One communication step from t to t + h (outputs then refer to t + h). */
+ftc_status ftc_do_step(ftc_instance *inst, double t, double h);
+/* FMU states: copies of the instance's ftc_state (*state reused when not NULL). */
+ftc_status ftc_get_state(ftc_instance *inst, void **state);
+ftc_status ftc_set_state(ftc_instance *inst, const void *state);
+void ftc_free_state(void **state);
+size_t ftc_serialized_state_size(void);
+ftc_status ftc_serialize_state(const void *state, unsigned char *serialized, size_t size);
+ftc_status ftc_deserialize_state(ftc_instance *inst, const unsigned char *serialized, size_t size, void **state);
 
 /* ---- messages (ftc_format.c) ---------------------------------------------------------- */
 /* Python's repr() of a float (shortest round-trip digits); of an int when integer != 0. */
