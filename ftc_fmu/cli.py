@@ -62,13 +62,30 @@ def _is_script(text: str) -> bool:
 
 
 
+def _backend(args: argparse.Namespace) -> str:
+    """The backend asked for, else python (native for FMI 3.0, which is native-only)."""
+    return args.backend or ("native" if args.fmi == 3 else "python")
+
+
+def _check_fmi(args: argparse.Namespace, scripts: List[str]) -> None:
+    """Refuse what FMI 3.0 cannot build: a Python backend, a slave script (it builds a Python FMU)."""
+    from .fmi.build import FmiVersionError, check_fmi_version
+
+    check_fmi_version(args.fmi, _backend(args))
+    if args.fmi == 3 and scripts:
+        raise FmiVersionError(f"FMI 3.0 FMUs are native-only: a slave script ({scripts[0]}) builds a Python FMU; "
+                              f"give the name of an FMU whose block has kernels instead")
+
+
 def _cmd_build(args: argparse.Namespace) -> int:
     from .fmi.build import build_script, ensure_built
 
     scripts = [n for n in args.names if _is_script(n)]
     names = [n for n in args.names if not _is_script(n)]
+    _check_fmi(args, scripts)
     if names or not scripts:
-        for path in ensure_built(names or None, args.out, force=args.force, backend=args.backend):
+        for path in ensure_built(names or None, args.out, force=args.force, backend=_backend(args),
+                                 fmi_version=args.fmi):
             print(path)
     for script in scripts:
         print(build_script(Path(script), args.out))
@@ -79,6 +96,7 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     from .fmi.build import ensure_built
     from .fmi.validation import validate
 
+    _check_fmi(args, [item for item in args.fmus if _is_script(item) and not item.endswith(".fmu")])
     if args.fmus:
         from .fmi.build import build_script
 
@@ -89,9 +107,9 @@ def _cmd_validate(args: argparse.Namespace) -> int:
             elif _is_script(item):
                 paths.append(build_script(Path(item), args.out))
             else:
-                paths += ensure_built([item], backend=args.backend)
+                paths += ensure_built([item], backend=_backend(args), fmi_version=args.fmi)
     else:
-        paths = ensure_built(backend=args.backend)
+        paths = ensure_built(backend=_backend(args), fmi_version=args.fmi)
     failures = 0
     for path in paths:
         verdict = validate(path, simulate=not args.no_simulate)
@@ -103,10 +121,13 @@ def _cmd_validate(args: argparse.Namespace) -> int:
 def _add_backend_option(parser: argparse.ArgumentParser) -> None:
     from .fmi.build import BACKEND_CHOICES
 
-    parser.add_argument("--backend", choices=BACKEND_CHOICES, default="python",
+    parser.add_argument("--backend", choices=BACKEND_CHOICES, default=None,
                         help="python: pythonfmu FMUs (need Python in the importing tool); native: the blocks' "
                              "kernels compiled to C (need nothing; building needs a C compiler); both; auto: "
-                             "native where the block has kernels (default: %(default)s)")
+                             "native where the block has kernels (default: python; native with --fmi 3)")
+    parser.add_argument("--fmi", type=int, choices=(2, 3), default=2,
+                        help="FMI version: 2 (default) or 3 (FMI 3.0 co-simulation, native only, into "
+                             "<out>/fmi3/; without names: every FMU whose block has kernels)")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -16,7 +16,7 @@ import sysconfig
 from pathlib import Path
 from typing import Dict, Iterator, List, Optional, Sequence
 
-from ..core.errors import UnknownNameError
+from ..core.errors import FtcFmuError, UnknownNameError
 from . import wrapper
 from .archive import write_archive
 from .binary import platform_folder, library_suffix, wrapper_library
@@ -89,9 +89,20 @@ BACKENDS = ("python", "native")
 BACKEND_CHOICES = ("python", "native", "both", "auto")
 
 
-def fmu_path(name: str, out_dir: Optional[Path] = None, backend: str = "python") -> Path:
-    """Where FMU ``name`` is (or will be) built: ``<out>/<name>.fmu``, native ones in ``<out>/native/``."""
+#: The FMI versions an FMU can be built for: 2.0 (both backends) and 3.0 (native only).
+FMI_VERSIONS = (2, 3)
+
+
+class FmiVersionError(FtcFmuError, ValueError):
+    """An FMI version that is not supported, or not with the backend asked for."""
+
+
+def fmu_path(name: str, out_dir: Optional[Path] = None, backend: str = "python", fmi_version: int = 2) -> Path:
+    """Where FMU ``name`` is (or will be) built: ``<out>/<name>.fmu``, native ones in ``<out>/native/``,
+    FMI 3.0 ones (native) in ``<out>/fmi3/``."""
     base = Path(out_dir or default_build_dir())
+    if fmi_version == 3:
+        return base / "fmi3" / f"{name}.fmu"
     return base / f"{name}.fmu" if backend == "python" else base / "native" / f"{name}.fmu"
 
 
@@ -100,6 +111,21 @@ def has_kernels(name: str) -> bool:
     from ..core.kernels import KernelBlock
 
     return issubclass(load_slave_class(name).block_class, KernelBlock)
+
+
+def check_fmi_version(fmi_version: int, backend: str = "native") -> None:
+    """Refuse an FMI version other than 2 or 3, and FMI 3.0 with a backend other than native (or auto).
+
+    Raises
+    ------
+    FmiVersionError
+        With one line saying what is allowed.
+    """
+    if fmi_version not in FMI_VERSIONS:
+        raise FmiVersionError(f"FMI version {fmi_version!r} is not allowed: expected 2 or 3")
+    if fmi_version == 3 and backend not in ("native", "auto"):
+        raise FmiVersionError(f"FMI 3.0 FMUs are native-only (the block's kernels compiled to C): use --backend "
+                               f"native with --fmi 3, not --backend {backend}")
 
 
 def backends_for(name: str, backend: str) -> List[str]:
@@ -118,9 +144,9 @@ def _native_sources_mtime() -> float:
     return max(p.stat().st_mtime for p in runtime.rglob("*") if p.is_file())
 
 
-def is_up_to_date(name: str, out_dir: Optional[Path] = None, backend: str = "python") -> bool:
+def is_up_to_date(name: str, out_dir: Optional[Path] = None, backend: str = "python", fmi_version: int = 2) -> bool:
     """True if the FMU exists and is newer than its script and the ``ftc_fmu`` sources."""
-    path = fmu_path(name, out_dir, backend)
+    path = fmu_path(name, out_dir, backend, fmi_version)
     if not path.exists():
         return False
     newest = _source_mtime(script_for(name))
@@ -232,26 +258,31 @@ def build_fmu(name: str, out_dir: Optional[Path] = None) -> Path:
 
 
 def ensure_built(names: Optional[Sequence[str]] = None, out_dir: Optional[Path] = None,
-                 force: bool = False, backend: str = "python") -> List[Path]:
+                 force: bool = False, backend: str = "python", fmi_version: int = 2) -> List[Path]:
     """Build the FMUs in ``names`` (default: all) that are missing or out of date; return all paths.
 
     ``backend`` is one of :data:`BACKEND_CHOICES`; with ``both`` each name gives two paths (Python,
     then native). Building a native FMU of a block without kernels raises ``NativeBuildError``.
+    ``fmi_version=3`` builds FMI 3.0 FMUs (native only: ``backend`` must be ``native`` or ``auto``)
+    into ``<out>/fmi3/``; without ``names``, of every FMU whose block has kernels.
     """
     out_dir = Path(out_dir or default_build_dir())
-    names = list(names) if names else list(available_scripts())
+    check_fmi_version(fmi_version, backend)
+    if fmi_version == 3:
+        backend = "native"
+    names = list(names) if names else [n for n in available_scripts() if fmi_version == 2 or has_kernels(n)]
     for name in names:
         script_for(name)  # fail early on an unknown name
     plan = [(name, b) for name in names for b in backends_for(name, backend)]
     paths = []
     with _build_lock(out_dir):
         for name, concrete in plan:
-            if force or not is_up_to_date(name, out_dir, concrete):
+            if force or not is_up_to_date(name, out_dir, concrete, fmi_version):
                 if concrete == "native":
                     from ..native.build import build_native_fmu
 
-                    build_native_fmu(name, fmu_path(name, out_dir, "native").parent)
+                    build_native_fmu(name, fmu_path(name, out_dir, "native", fmi_version).parent, fmi_version)
                 else:
                     build_fmu(name, out_dir)
-            paths.append(fmu_path(name, out_dir, concrete))
+            paths.append(fmu_path(name, out_dir, concrete, fmi_version))
     return paths
