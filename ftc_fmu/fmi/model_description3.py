@@ -13,10 +13,11 @@ besides:
 * ``ModelStructure`` as flat ``Output`` and ``InitialUnknown`` elements naming variables by
   value reference (FMI 2.0: by 1-based index in ``ModelVariables``). FMI 3.0 counts parameters
   and the independent variable among the knowns an unknown depends on, so ``dependencies`` lists
-  the inputs an output reads (its ``depends_on``, as in FMI 2.0), the parameters the block's
-  output kernel reads and ``time`` if it reads it; an ``InitialUnknown`` also lists what the
-  initialization kernel reads (its parameters and inputs). The kernels are traced to find this
-  (:func:`ftc_fmu.native.model.kernel_reads`): a superset of the true dependencies, never less;
+  the inputs an output reads (its ``depends_on``, as in FMI 2.0) and the parameters and ``time``
+  its value is computed from; an ``InitialUnknown`` computed from a kernel state also lists what
+  the initialization kernel reads. The kernels are traced to find this
+  (:func:`ftc_fmu.native.model.output_sources`, :func:`~ftc_fmu.native.model.kernel_reads`): a
+  superset of the true dependencies, never less;
 * the C sources are not listed in ``CoSimulation`` but in ``sources/buildDescription.xml``
   (:func:`build_description_bytes`).
 
@@ -53,15 +54,22 @@ def time_value_reference(block_class: type[Block]) -> int:
 
 
 def _dependencies(block_class: type[Block], variables: Sequence[FmiVariable]) -> Dict[str, Dict[str, List[int]]]:
-    """``{"Output" | "InitialUnknown": {output name: sorted value references of its knowns}}``."""
-    from ..native.model import Variable, kernel_reads
+    """``{"Output" | "InitialUnknown": {output name: sorted value references of its knowns}}``.
+
+    An output depends on the inputs it declares (``depends_on``) and on the parameters, inputs
+    and time its value is computed from in ``kernel_outputs`` (traced backwards from its store).
+    At initialization, an output computed from a kernel state also depends on what
+    ``kernel_init`` reads (parameters, inputs, time).
+    """
+    from ..native.model import Variable, kernel_reads, output_sources
 
     by_name = {v.name: v for v in variables}
     time_vr = len(variables)
-    reads = kernel_reads(block_class, [Variable(v.value_reference, v.name, v.type_name, v.causality, v.port)
-                                       for v in variables])
+    traced = [Variable(v.value_reference, v.name, v.type_name, v.causality, v.port) for v in variables]
+    sources = output_sources(block_class, traced)
+    read_by_init = kernel_reads(block_class, traced)["ftc_model_init"]
 
-    def knowns(names: Iterable[str], causalities: Set[str]) -> Set[int]:
+    def knowns(names: Iterable[str], causalities: Set[str] = frozenset({"parameter", "input"})) -> Set[int]:
         found = set()
         for name in names:
             if name == TIME:
@@ -70,13 +78,13 @@ def _dependencies(block_class: type[Block], variables: Sequence[FmiVariable]) ->
                 found.add(by_name[name].value_reference)
         return found
 
-    read_by_outputs = knowns(reads["ftc_model_outputs"], {"parameter"})
-    read_by_init = knowns(reads["ftc_model_init"], {"parameter", "input"})
+    initializing = knowns(read_by_init)
     result: Dict[str, Dict[str, List[int]]] = {"Output": {}, "InitialUnknown": {}}
     for output in block_class.outputs:
-        direct = knowns(output.depends_on, {"input"}) | read_by_outputs
+        names, from_state = sources[output.name]
+        direct = knowns(output.depends_on, {"input"}) | knowns(names)
         result["Output"][output.name] = sorted(direct)
-        result["InitialUnknown"][output.name] = sorted(direct | read_by_init)
+        result["InitialUnknown"][output.name] = sorted(direct | initializing if from_state else direct)
     return result
 
 

@@ -8,7 +8,7 @@ in its refusals), the default values, and the four kernels traced to C.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Dict, FrozenSet, List, Sequence, Tuple
+from typing import Dict, FrozenSet, Iterator, List, Sequence, Tuple
 from xml.etree.ElementTree import Element
 
 from ..core import Block
@@ -16,7 +16,8 @@ from ..core.kernels import KernelBlock
 from ..core.formats import NumberRows, StageSet
 from ..core.ports import Input, Output, Parameter
 from .emit_c import c_double, c_string, write_kernel, write_tables
-from ..core.trace import Node, Slot, TraceError, TraceNamespace, trace_kernel, trace_numbers_check
+from ..core.trace import (CondStatement, FoldStatement, Node, Region, Slot, Store, TraceError, TraceNamespace,
+                          trace_kernel, trace_numbers_check)
 
 _TYPE_CODES = {"Real": "FTC_REAL", "Integer": "FTC_INTEGER", "Boolean": "FTC_BOOLEAN", "String": "FTC_STRING"}
 _CAUSALITY_CODES = {"parameter": "FTC_PARAMETER", "input": "FTC_INPUT", "output": "FTC_OUTPUT"}
@@ -262,6 +263,84 @@ def kernel_reads(block_class: type[KernelBlock], variables: Sequence[Variable]) 
         reads[c_name] = frozenset(node.name for node in root.body
                                   if isinstance(node, Node) and node.op == "load" and node.name)
     return reads
+
+
+def _walk_sources(values: Sequence[object]) -> Tuple[FrozenSet[str], bool]:
+    """``(names of the variables and "time" the traced values come from, whether a kernel state does)``.
+
+    Kernel states, generators and delay lines count as state. Result k of a branch comes from
+    the condition and the k-th value of each side; a value of a loop from everything the loop
+    uses (more than it needs, never less).
+    """
+    names, uses_state, seen, stack = set(), False, set(), list(values)
+    while stack:
+        item = stack.pop()
+        if id(item) in seen:
+            continue
+        seen.add(id(item))
+        if isinstance(item, Node):
+            if item.op == "load":
+                storage = item.args[0][0]
+                if storage == "s":
+                    uses_state = True
+                else:
+                    names.add(item.name)
+                continue
+            if item.op == "numbers":
+                names.add(item.args[1])
+                continue
+            if item.op in ("draw", "delay_read", "delay_count"):
+                uses_state = True
+            if item.op == "phi":  # result k of a branch: the condition and the k-th value of each side
+                statement, k = item.args
+                stack.extend((statement.condition, statement.then_values[k], statement.otherwise_values[k]))
+                continue
+            stack.extend(item.args)
+        elif isinstance(item, CondStatement):
+            stack.extend((item.condition, *item.then_values, *item.otherwise_values))
+        elif isinstance(item, FoldStatement):
+            stack.extend((item.count, *item.initial, *item.next_values))
+        elif isinstance(item, (tuple, list)):
+            stack.extend(item)
+    return frozenset(names), uses_state
+
+
+def _stores(region: Region) -> Iterator[Store]:
+    for item in region.body:
+        if isinstance(item, Store):
+            yield item
+        elif isinstance(item, CondStatement):
+            yield from _stores(item.then)
+            yield from _stores(item.otherwise)
+        elif isinstance(item, FoldStatement):
+            yield from _stores(item.body)
+
+
+def output_sources(block_class: type[KernelBlock], variables: Sequence[Variable]) -> Dict[str, Tuple[FrozenSet[str], bool]]:
+    """Where each output's value comes from: ``{output: (names read, whether a kernel state is read)}``.
+
+    Traced from ``kernel_outputs`` backwards from the output's stores: the names are those of
+    ``variables`` and ``"time"``; a kernel state (or generator, or delay line) read counts as the
+    flag. An output the kernel does not store comes from everything the kernel reads.
+
+    Raises
+    ------
+    NativeModelError
+        If the kernel cannot be traced.
+    """
+    slots = _slots(block_class, variables)
+    rngs = {name: k for k, name in enumerate(block_class.kernel_rngs)}
+    (_, function, arguments, writable), = [k for k in _kernels(block_class) if k[0] == "ftc_model_outputs"]
+    try:
+        root, _ = trace_kernel(function, lambda tracer: TraceNamespace(block_class, slots, rngs, writable, tracer),
+                               *arguments)
+    except TraceError as exc:
+        raise NativeModelError(f"{block_class.__name__}.{function.__name__}: {exc}") from None
+    stores: Dict[str, List[object]] = {}
+    for store in _stores(root):
+        stores.setdefault(store.name, []).append(store.value)
+    everything = _walk_sources([item for item in root.body])
+    return {o.name: (_walk_sources(stores[o.name]) if o.name in stores else everything) for o in block_class.outputs}
 
 
 def generate_model(block_class: type[Block], fmu_name: str, model_description: Element) -> Dict[str, str]:
