@@ -5,13 +5,18 @@ Every FMU whose block is a :class:`~ftc_fmu.core.kernels.KernelBlock` is built a
 buildDescription against the FMI 3.0 schemas, model structure, units); declare the same
 variables, units and ranges as the FMI 2.0 modelDescription; give the same outputs bit for bit
 over its default experiment as the FMI 2.0 native FMU; reproduce the rest of a run bit for bit
-from a saved, a copied or a serialized and deserialized FMU state; and refuse what the FMI 2.0
-FMU refuses, with fmi3Error and the same messages.
+from a saved, a copied or a serialized and deserialized FMU state; refuse what the FMI 2.0 FMU
+refuses, with fmi3Error and the same messages; and print in a plain C host (``tests/native/c_host3.c``)
+what the FMI 2.0 FMU prints in ``tests/native/c_host.c``.
 """
 
 from __future__ import annotations
 
 import math
+import os
+import shutil
+import subprocess
+import sys
 import zipfile
 from contextlib import contextmanager
 from pathlib import Path
@@ -32,6 +37,7 @@ from tests.fmi_helpers import open_fmu
 from tests.test_native_fmus import ALLOWED_LIBRARIES, _needed_libraries, _refused_values
 
 KERNEL_FMUS = [name for name in available_scripts() if has_kernels(name)]
+NATIVE = Path(__file__).resolve().parent / "native"
 #: Most steps a default experiment is run for here (as in tests/test_native_fmus.py).
 MAX_STEPS = 3000
 #: Steps of the FMU-state test: run half, save the state, run the rest (repeated from the state).
@@ -343,3 +349,47 @@ def test_fmi3_refuses_what_fmi2_refuses_with_fmi3_error_and_the_same_message(nat
             assert status == [FMI3_ERROR], f"{name}.{variable} = {value!r}"
             refused += 1
     assert refused or not probes
+
+
+# ------------------------------------------------------------------------------ a C host
+C_HOST_STEPS = 300
+
+
+@pytest.fixture(scope="module")
+def c_hosts(tmp_path_factory) -> Dict[int, Path]:
+    """The test suite's C hosts, FMI 2.0 (``tests/native/c_host.c``) and FMI 3.0 (``c_host3.c``), compiled."""
+    if sys.platform != "linux" or shutil.which("gcc") is None:
+        pytest.skip("the C hosts use dlopen and gcc")
+    folder = tmp_path_factory.mktemp("c_hosts")
+    headers = Path(fmpy.__file__).resolve().parent / "c-code"
+    hosts = {}
+    for version, source in ((2, "c_host.c"), (3, "c_host3.c")):
+        hosts[version] = folder / source[:-2]
+        subprocess.run(["gcc", "-O2", "-Wall", "-Werror", f"-I{headers}", str(NATIVE / source), "-o",
+                        str(hosts[version]), "-ldl"], check=True, capture_output=True, text=True)
+    return hosts
+
+
+def _host_run(host: Path, path: Path, unzip_dir: str) -> subprocess.CompletedProcess:
+    description = fmpy.read_model_description(str(path))
+    floats = {"Real", "Float64"}
+    inputs = [v for v in description.modelVariables if v.causality == "input" and v.type in floats]
+    outputs = [v for v in description.modelVariables if v.causality == "output" and v.type in floats]
+    step = float(description.defaultExperiment.stepSize)
+    arguments = [str(host), unzip_dir, description.coSimulation.modelIdentifier, description.guid, repr(step),
+                 str(C_HOST_STEPS), str(inputs[0].valueReference) if inputs else "-",
+                 ",".join(str(v.valueReference) for v in outputs) or "-"]
+    t = np.arange(C_HOST_STEPS + 1) * step
+    stdin = "\n".join(repr(float(u)) for u in 0.05 * np.sin(3.0 * t) + 0.02 * t) + "\n"
+    environment = {k: v for k, v in os.environ.items() if not k.startswith("PYTHON") and k != "LD_PRELOAD"}
+    return subprocess.run(arguments, input=stdin, capture_output=True, text=True, env=environment, timeout=120)
+
+
+@pytest.mark.parametrize("name", KERNEL_FMUS)
+def test_fmi3_fmu_in_a_c_host_prints_what_the_fmi2_fmu_prints(c_hosts, native_fmu, fmi3_fmu, unzipped, name):
+    run3 = _host_run(c_hosts[3], fmi3_fmu(name), unzipped(fmi3_fmu(name)))
+    run2 = _host_run(c_hosts[2], native_fmu(name), unzipped(native_fmu(name)))
+    assert run3.returncode == 0, run3.stderr
+    assert run2.returncode == 0, run2.stderr
+    assert len(run3.stdout.splitlines()) == C_HOST_STEPS + 1
+    assert run3.stdout == run2.stdout  # %.17g: every double exactly
