@@ -78,7 +78,9 @@ def _cmd_build(args: argparse.Namespace) -> int:
         for path in ensure_built(names or None, args.out, force=args.force, backend=args.backend):
             print(path)
     for script in scripts:
-        print(build_script(Path(script), args.out))
+        print(build_script(Path(script), args.out, "python" if args.backend == "both" else args.backend))
+        if args.backend == "both":
+            print(build_script(Path(script), args.out, "native"))
     return 0
 
 

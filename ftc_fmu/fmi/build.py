@@ -205,14 +205,24 @@ def _hash_of_members(files: Dict[str, bytes], roots: Sequence[str]) -> str:
     return digest.hexdigest()
 
 
-def build_script(script_path: Path, out_dir: Optional[Path] = None) -> Path:
+def build_script(script_path: Path, out_dir: Optional[Path] = None, backend: str = "python") -> Path:
     """Build the FMU of slave script ``script_path`` (ours or a user's) into ``out_dir``.
 
-    ``out_dir`` defaults to the script's folder. Raises :class:`FmuScriptError` for a script that
-    cannot be used.
+    ``out_dir`` defaults to the script's folder; a native FMU (``backend`` ``native``, or ``auto``
+    for a block with kernels) goes to ``<out_dir>/native/``. Raises :class:`FmuScriptError` for a
+    script that cannot be used, ``NativeBuildError`` for a native build of a block without kernels.
     """
+    from ..core.kernels import KernelBlock
+
     script = load_script(Path(script_path))
     out_dir = Path(out_dir) if out_dir else script.path.parent
+    if backend not in ("python", "native", "auto"):
+        raise UnknownNameError(f"backend {backend!r} is not allowed for a script: expected python, native or auto")
+    native = backend == "native" or (backend == "auto" and issubclass(script.slave_class.block_class, KernelBlock))
+    if native:
+        from ..native.build import build_native_fmu
+
+        return build_native_fmu(script.name, out_dir / "native", slave_class=script.slave_class)
     return _write(script, out_dir)
 
 

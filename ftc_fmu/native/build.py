@@ -95,25 +95,30 @@ def native_model_description(python_description: Element) -> Element:
     return root
 
 
-def native_model_description_bytes(name: str) -> Tuple[bytes, str]:
-    """``(modelDescription.xml, GUID)`` of native FMU ``name``: the Python FMU's declarations."""
+def native_model_description_bytes(name: str, slave_class: Optional[type] = None) -> Tuple[bytes, str]:
+    """``(modelDescription.xml, GUID)`` of native FMU ``name``: the Python FMU's declarations.
+
+    ``slave_class`` is the FMU's slave class (default: the one of our script ``fmus/<name>.py``).
+    """
     from ..fmi.build import load_slave_class
     from ..fmi.model_description import model_description, signed_model_description
 
-    slave_class = load_slave_class(name)
+    slave_class = slave_class or load_slave_class(name)
     return signed_model_description(lambda guid: native_model_description(model_description(slave_class, guid)))
 
 
-def write_sources(name: str, folder: Path, description: Optional[bytes] = None) -> Path:
+def write_sources(name: str, folder: Path, description: Optional[bytes] = None,
+                  slave_class: Optional[type] = None) -> Path:
     """Write the complete C sources of native FMU ``name`` into ``folder``; returns the folder.
 
     ``description`` is the FMU's modelDescription.xml (default: :func:`native_model_description_bytes`).
     """
     from ..fmi.build import load_slave_class
 
-    block_class = load_slave_class(name).block_class
+    slave_class = slave_class or load_slave_class(name)
+    block_class = slave_class.block_class
     if description is None:
-        description, _ = native_model_description_bytes(name)
+        description, _ = native_model_description_bytes(name, slave_class)
     try:
         generated = generate_model(block_class, name, fromstring(description))
     except NativeModelError as exc:
@@ -128,7 +133,7 @@ def write_sources(name: str, folder: Path, description: Optional[bytes] = None) 
     return folder
 
 
-def build_native_fmu(name: str, out_dir: Path) -> Path:
+def build_native_fmu(name: str, out_dir: Path, slave_class: Optional[type] = None) -> Path:
     """Build the native FMU ``name`` into ``out_dir/<name>.fmu`` and return its path.
 
     The binary for this platform is always built; ``binaries/win64`` too when the MinGW-w64
@@ -145,13 +150,14 @@ def build_native_fmu(name: str, out_dir: Path) -> Path:
     from ..fmi.documentation import write_documentation_files
 
     compiler = find_compiler()
-    block_class = load_slave_class(name).block_class
+    slave_class = slave_class or load_slave_class(name)
+    block_class = slave_class.block_class
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    description, _ = native_model_description_bytes(name)
+    description, _ = native_model_description_bytes(name, slave_class)
     files: Dict[str, bytes] = {"modelDescription.xml": description}
     with tempfile.TemporaryDirectory(prefix=f"ftc_fmu_native_{name}_") as temp:
-        sources = write_sources(name, Path(temp) / "sources", description)
+        sources = write_sources(name, Path(temp) / "sources", description, slave_class)
         platform = _platform_folder()
         binary = Path(temp) / f"{name}{_shared_suffix(platform)}"
         _compile(compiler, sources, binary, ["-fPIC"] if platform != "win64" else [])
