@@ -9,6 +9,7 @@ experiment, and the same refusals with the same messages.
 from __future__ import annotations
 
 import math
+import shutil
 import subprocess
 import zipfile
 from pathlib import Path
@@ -164,3 +165,14 @@ def test_native_refuses_what_the_python_fmu_refuses_with_the_same_message(fmu, n
             assert python_log[0] and _refusal_log(native_fmu(name), port.name, math.nan) == python_log
             checked += 1
     assert checked or not (block_class.parameters or block_class.inputs)
+
+
+@pytest.mark.skipif(shutil.which("x86_64-w64-mingw32-gcc") is None,
+                    reason="the MinGW-w64 cross compiler (Debian: gcc-mingw-w64-x86-64-win32) is not installed")
+def test_native_fmu_carries_a_win64_binary_when_the_cross_compiler_is_installed(native_fmu):
+    with zipfile.ZipFile(native_fmu("pid_controller")) as archive:
+        names = archive.namelist()
+        dll = archive.read("binaries/win64/pid_controller.dll")
+    assert "binaries/linux64/pid_controller.so" in names
+    assert dll[:2] == b"MZ"  # a PE file
+    assert b"fmi2DoStep" in dll and b"python" not in dll.lower()
