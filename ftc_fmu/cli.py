@@ -61,10 +61,9 @@ def _is_script(text: str) -> bool:
     return text.endswith(".py") or "/" in text or "\\" in text
 
 
-
 def _backend(args: argparse.Namespace) -> str:
-    """The backend asked for, else python (native for FMI 3.0, which is native-only)."""
-    return args.backend or ("native" if args.fmi == 3 else "python")
+    """The backend asked for, else auto (native for FMI 3.0, which is native-only)."""
+    return args.backend or ("native" if args.fmi == 3 else "auto")
 
 
 def _check_fmi(args: argparse.Namespace, scripts: List[str]) -> None:
@@ -80,6 +79,13 @@ def _check_fmi(args: argparse.Namespace, scripts: List[str]) -> None:
 def _cmd_build(args: argparse.Namespace) -> int:
     from .fmi.build import build_script, ensure_built
 
+    if args.out is not None:
+        try:
+            from orchestrator.outputs import check_folder
+        except ImportError:  # the orchestrator is not installed: OSErrors are still reported by main
+            pass
+        else:
+            check_folder(args.out)
     scripts = [n for n in args.names if _is_script(n)]
     names = [n for n in args.names if not _is_script(n)]
     _check_fmi(args, scripts)
@@ -88,7 +94,9 @@ def _cmd_build(args: argparse.Namespace) -> int:
                                  fmi_version=args.fmi):
             print(path)
     for script in scripts:
-        print(build_script(Path(script), args.out))
+        print(build_script(Path(script), args.out, "python" if args.backend == "both" else _backend(args)))
+        if args.backend == "both":
+            print(build_script(Path(script), args.out, "native"))
     return 0
 
 
@@ -122,9 +130,9 @@ def _add_backend_option(parser: argparse.ArgumentParser) -> None:
     from .fmi.build import BACKEND_CHOICES
 
     parser.add_argument("--backend", choices=BACKEND_CHOICES, default=None,
-                        help="python: pythonfmu FMUs (need Python in the importing tool); native: the blocks' "
+                        help="python: Python FMUs (need Python in the importing tool); native: the blocks' "
                              "kernels compiled to C (need nothing; building needs a C compiler); both; auto: "
-                             "native where the block has kernels (default: python; native with --fmi 3)")
+                             "native where the block has kernels, else python (default: auto; native with --fmi 3)")
     parser.add_argument("--fmi", type=int, choices=(2, 3), default=2,
                         help="FMI version: 2 (default) or 3 (FMI 3.0 co-simulation, native only, into "
                              "<out>/fmi3/; without names: every FMU whose block has kernels)")
@@ -173,6 +181,11 @@ def main(argv: Optional[List[str]] = None) -> int:
         return int(args.handler(args) or 0)
     except FtcFmuError as exc:
         print(f"ftc-fmu {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # a file the command reads or writes: one line naming it, never a traceback
+        where = " -> ".join(str(f) for f in (exc.filename, exc.filename2) if f)
+        print(f"ftc-fmu {args.command}: error: {where + ': ' if where else ''}{exc.strerror or exc}; check the "
+              f"path and its permissions", file=sys.stderr)
         return 2
 
 

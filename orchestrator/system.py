@@ -31,7 +31,7 @@ from .errors import ScenarioError
 ALGORITHMS = ("gauss-seidel", "jacobi")
 #: Backends of our own FMUs a system may run (see ``ftc-fmu build --backend``).
 SYSTEM_BACKENDS = ("python", "native", "auto")
-DEFAULT_BACKEND = "python"
+DEFAULT_BACKEND = "auto"
 LOOP_SOLVERS = ("error", "fixed-point")
 _THROUGH = re.compile(r"^([A-Za-z_][\w]*)(?:\[(\d+)\])?$")
 
@@ -84,8 +84,9 @@ class System:
         ``"error"`` (default: an algebraic loop is reported) or ``"fixed-point"`` (iterate the
         loop's set/get at each communication point until it converges).
     backend : str
-        Which build of our own FMUs (components named by FMU name) to run: ``"python"``,
-        ``"native"`` or ``"auto"`` (native where the block has kernels); FMU paths are run as they are.
+        Which build of our own FMUs (components named by FMU name) to run: ``"auto"`` (default:
+        the native FMU where the block has kernels, which every block we ship has, else the Python
+        FMU), ``"native"`` or ``"python"``; FMU paths are run as they are.
     source : str
         Where the description came from, used in error messages (a file path or ``"<python>"``).
     base_dir : Path, optional
@@ -110,9 +111,16 @@ class System:
         self.record: Optional[List[str]] = None
         self.decimation = 1
         self.output_folder: Optional[Path] = None
+        #: why ``output_folder`` may not be used (an imported SSP's folder outside the working
+        #: directory): raised when a run would write there, i.e. no other folder is given
+        self.output_folder_error: Optional[ScenarioError] = None
         self.figures: List[FigureSpec] = []
         self.metrics: Dict[str, Dict[str, Any]] = {}
         self.allow_nonfinite = False
+        #: stop time (s) the metric windows are checked against: the scenario file's own stop time
+        #: (a shorter run, e.g. ``--stop``, leaves a metric past it without a value, null with a
+        #: reason); None: the system's stop time
+        self.metrics_stop: Optional[float] = None
         self._descriptions: Dict[str, FmuDescription] = {}
 
     # ------------------------------------------------------------------ building
@@ -245,16 +253,45 @@ class System:
         for signal in self.record or []:
             component, _, variable = signal.partition(".")
             self._check_signal((component, variable), None, "output.record")
-        from .metrics import check_definition
+        from .metrics import check_definition, check_window
+        from .outputs import plain_file_name
 
         for name, definition in self.metrics.items():
-            for entry, signal in check_definition(name, definition, src):
+            reads = check_definition(name, definition, src)
+            check_window(name, definition, float(self.start),
+                         float(self.stop if self.metrics_stop is None else self.metrics_stop), src)
+            for entry, signal in reads:
                 component, _, variable = signal.partition(".")
                 self._check_signal((component, variable), "output", entry)
                 if self.record is not None and signal not in self.record:
                     raise ScenarioError(f"the metric reads {signal}, which is not in output.record", src, entry)
-        for figure in self.figures:
+        names_seen: Dict[str, int] = {}
+        for index, figure in enumerate(self.figures):
+            if not plain_file_name(figure.name):
+                raise ScenarioError(f"name = {figure.name!r} is not allowed: a figure name is a plain file name "
+                                    f"(letters, digits, _ . + -, not starting with . or -, no / or \\), written as "
+                                    f"<name>.png inside the output folder", src, f"figures[{index}].name")
+            if figure.name in names_seen:
+                raise ScenarioError(f"figure name {figure.name!r} is used twice (also figures[{names_seen[figure.name]}])",
+                                    src, f"figures[{index}].name")
+            names_seen[figure.name] = index
+            if not isinstance(figure.panels, list) or not all(isinstance(p, dict) for p in figure.panels):
+                raise ScenarioError("panels must be a list of tables { signals = [...] }", src,
+                                    f"figures.{figure.name}.panels")
             for panel in figure.panels:
+                if not isinstance(panel.get("signals", []), list):
+                    raise ScenarioError("signals must be a list of 'component.variable' names", src,
+                                        f"figures.{figure.name}.signals")
+                xlim = panel.get("xlim")
+                if xlim is not None and (not isinstance(xlim, list) or len(xlim) != 2 or not all(
+                        isinstance(v, (int, float)) and not isinstance(v, bool) for v in xlim)):
+                    raise ScenarioError(f"xlim = {xlim!r} is not allowed: expected [low, high] in s", src,
+                                        f"figures.{figure.name}.xlim")
+                vlines = panel.get("vlines", [])
+                if not isinstance(vlines, list) or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                                           for v in vlines):
+                    raise ScenarioError(f"vlines = {vlines!r} is not allowed: expected a list of times (s)", src,
+                                        f"figures.{figure.name}.vlines")
                 xs = panel.get("x", [])
                 xs = [xs] if isinstance(xs, str) else list(xs)
                 if xs and len(xs) not in (1, len(panel.get("signals", []))):
@@ -311,23 +348,47 @@ class System:
                                     f"[{'-inf' if low is None else f'{low:g}'}, {'inf' if high is None else f'{high:g}'}]"
                                     f"{unit}", self.source, entry)
 
+    def recorded_signals(self) -> Tuple[List[str], int]:
+        """The signals a run records (``output.record``, else every non-String output) and how
+        many of them are Integer/Enumeration/Boolean."""
+        if self.record is not None:
+            signals = list(self.record)
+        else:
+            signals = [f"{name}.{v.name}" for name in self.components
+                       for v in self.description(name).variables.values()
+                       if v.causality == "output" and v.type != "String"]
+        integers = 0
+        for signal in signals:
+            component, _, variable = signal.partition(".")
+            integers += self.description(component).variables[variable].type != "Real"
+        return signals, integers
+
     # ------------------------------------------------------------------ running
-    def run(self, progress: Any = None, timeout: Optional[float] = None, stream_csv: Optional[Path] = None):
+    def run(self, progress: Any = None, timeout: Optional[float] = None, stream_csv: Optional[Path] = None,
+            on_start: Any = None):
         """Validate, instantiate, simulate and return a :class:`~orchestrator.result.Result`.
+
+        ``stream_csv``: the CSV file to stream every recorded row into; ``on_start``: called once
+        the run is accepted (storage checked), just before the FMUs are initialized.
 
         Raises
         ------
         ScenarioError
-            Before anything runs, if the system is invalid.
+            Before anything runs, if the system is invalid or its results would not fit on the
+            disk (or, without ``stream_csv``, in memory).
         SimulationError
             If an FMU fails or the run times out; ``error.result`` holds what was recorded.
         """
-        from .master import Master
+        from .master import Master, check_storage
 
         self.validate()
+        names, integers = self.recorded_signals()
+        # before any FMU is instantiated: a refused run loads no FMU library
+        check_storage(self, names, integers, int(round((self.stop - self.start) / self.step)) // self.decimation + 1,
+                      stream_csv)
         master = Master(self)
         try:
-            return master.run(progress=progress, timeout=timeout, stream_csv=stream_csv)
+            return master.run(progress=progress, timeout=timeout, stream_csv=stream_csv, on_start=on_start)
         finally:
             master.close()
 

@@ -13,15 +13,36 @@ import fmpy
 HERE = Path(__file__).resolve().parent / "native"
 
 
-def build_native_lag(out_dir: Path) -> Path:
-    """Build ``native_lag.fmu`` into ``out_dir`` and return its path (linux64 binary)."""
+def build_native_lag(out_dir: Path, terminate_at: float = 1e300) -> Path:
+    """Build ``native_lag.fmu`` into ``out_dir`` and return its path (linux64 binary).
+
+    ``terminate_at`` (s): the default of the parameter of that name compiled into the binary (an
+    FMU whose own default experiment ends early, with fmi2Discard + fmi2Terminated).
+    """
     out_dir.mkdir(parents=True, exist_ok=True)
     headers = Path(fmpy.__file__).resolve().parent / "c-code"
     library = out_dir / "native_lag.so"
-    subprocess.run(["gcc", "-shared", "-fPIC", "-O2", f"-I{headers}", str(HERE / "native_lag.c"),
-                    "-o", str(library), "-lm"], check=True, capture_output=True)
+    subprocess.run(["gcc", "-shared", "-fPIC", "-O2", f"-I{headers}", f"-DTERMINATE_AT={terminate_at!r}",
+                    str(HERE / "native_lag.c"), "-o", str(library), "-lm"], check=True, capture_output=True)
     fmu = out_dir / "native_lag.fmu"
     with zipfile.ZipFile(fmu, "w") as archive:
         archive.write(HERE / "modelDescription.xml", "modelDescription.xml")
         archive.write(library, "binaries/linux64/native_lag.so")
     return fmu
+
+
+def with_enumeration(lag: Path, out: Path, declared_type: bool = True) -> Path:
+    """A copy of ``native_lag.fmu`` whose ``fail_status`` is an Enumeration (2 discard, 3 error,
+    4 fatal), with its ``declaredType`` (valid FMI 2.0) or without it (what some tools write)."""
+    text = (HERE / "modelDescription.xml").read_text()
+    types = ('  <TypeDefinitions><SimpleType name="FailStatus"><Enumeration><Item name="discard" value="2"/>'
+             '<Item name="error" value="3"/><Item name="fatal" value="4"/></Enumeration></SimpleType>'
+             '</TypeDefinitions>\n')
+    text = text.replace("  <DefaultExperiment", types + "  <DefaultExperiment")
+    declared = ' declaredType="FailStatus"' if declared_type else ""
+    text = text.replace('<Integer start="3" min="2" max="4"/>', f'<Enumeration{declared} start="3"/>')
+    with zipfile.ZipFile(lag) as source, zipfile.ZipFile(out, "w") as archive:
+        for info in source.infolist():
+            data = text.encode() if info.filename == "modelDescription.xml" else source.read(info)
+            archive.writestr(info.filename, data)
+    return out

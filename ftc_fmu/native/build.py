@@ -138,24 +138,28 @@ def native_model_description(python_description: Element) -> Element:
     return root
 
 
-def native_model_description_bytes(name: str) -> Tuple[bytes, str]:
-    """``(modelDescription.xml, GUID)`` of native FMU ``name``: the Python FMU's declarations."""
+def native_model_description_bytes(name: str, slave_class: Optional[type] = None) -> Tuple[bytes, str]:
+    """``(modelDescription.xml, GUID)`` of native FMU ``name``: the Python FMU's declarations.
+
+    ``slave_class`` is the FMU's slave class (default: the one of our script ``fmus/<name>.py``).
+    """
     from ..fmi.build import load_slave_class
     from ..fmi.model_description import model_description, signed_model_description
 
-    slave_class = load_slave_class(name)
+    slave_class = slave_class or load_slave_class(name)
     return signed_model_description(lambda guid: native_model_description(model_description(slave_class, guid)))
 
 
-def native_model_description3_bytes(name: str) -> Tuple[bytes, str]:
+def native_model_description3_bytes(name: str, slave_class: Optional[type] = None) -> Tuple[bytes, str]:
     """``(modelDescription.xml, instantiation token)`` of the FMI 3.0 native FMU ``name``."""
     from ..fmi.build import load_slave_class
     from ..fmi.model_description3 import model_description3_bytes
 
-    return model_description3_bytes(load_slave_class(name))
+    return model_description3_bytes(slave_class or load_slave_class(name))
 
 
-def write_sources(name: str, folder: Path, description: Optional[bytes] = None, fmi_version: int = 2) -> Path:
+def write_sources(name: str, folder: Path, description: Optional[bytes] = None, fmi_version: int = 2,
+                  slave_class: Optional[type] = None) -> Path:
     """Write the complete C sources of native FMU ``name`` into ``folder``; returns the folder.
 
     ``description`` is the FMU's modelDescription.xml (default: :func:`native_model_description_bytes`,
@@ -165,10 +169,11 @@ def write_sources(name: str, folder: Path, description: Optional[bytes] = None, 
     from ..fmi.build import load_slave_class
 
     _check_version(fmi_version)
-    block_class = load_slave_class(name).block_class
+    slave_class = slave_class or load_slave_class(name)
+    block_class = slave_class.block_class
     if description is None:
-        description, _ = (native_model_description_bytes(name) if fmi_version == 2
-                          else native_model_description3_bytes(name))
+        description, _ = (native_model_description_bytes(name, slave_class) if fmi_version == 2
+                          else native_model_description3_bytes(name, slave_class))
     try:
         generated = generate_model(block_class, name, fromstring(description))
     except NativeModelError as exc:
@@ -188,8 +193,10 @@ def write_sources(name: str, folder: Path, description: Optional[bytes] = None, 
     return folder
 
 
-def build_native_fmu(name: str, out_dir: Path, fmi_version: int = 2) -> Path:
+def build_native_fmu(name: str, out_dir: Path, fmi_version: int = 2, slave_class: Optional[type] = None) -> Path:
     """Build the native FMI ``fmi_version`` (2 or 3) FMU ``name`` into ``out_dir/<name>.fmu``; returns its path.
+
+    ``slave_class`` is the FMU's slave class (default: the one of our script ``fmus/<name>.py``).
 
     The binary for this platform is always built; the Windows one too when the MinGW-w64 cross
     compiler (``x86_64-w64-mingw32-gcc``) is on ``PATH``. The same sources give the same bytes
@@ -207,14 +214,15 @@ def build_native_fmu(name: str, out_dir: Path, fmi_version: int = 2) -> Path:
 
     _check_version(fmi_version)
     compiler = find_compiler()
-    block_class = load_slave_class(name).block_class
+    slave_class = slave_class or load_slave_class(name)
+    block_class = slave_class.block_class
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    description, _ = (native_model_description_bytes(name) if fmi_version == 2
-                      else native_model_description3_bytes(name))
+    description, _ = (native_model_description_bytes(name, slave_class) if fmi_version == 2
+                      else native_model_description3_bytes(name, slave_class))
     files: Dict[str, bytes] = {"modelDescription.xml": description}
     with tempfile.TemporaryDirectory(prefix=f"ftc_fmu_native_{name}_") as temp:
-        sources = write_sources(name, Path(temp) / "sources", description, fmi_version)
+        sources = write_sources(name, Path(temp) / "sources", description, fmi_version, slave_class)
         platform = _platform_folder()
         binary = Path(temp) / f"{name}{_shared_suffix(platform)}"
         _compile(compiler, sources, binary, ["-fPIC"] if platform != "win64" else [], fmi_version)
@@ -222,7 +230,7 @@ def build_native_fmu(name: str, out_dir: Path, fmi_version: int = 2) -> Path:
         mingw = shutil.which(MINGW_COMPILER)
         if platform != "win64" and mingw:
             windows = Path(temp) / f"{name}.dll"
-            _compile(mingw, sources, windows, ["-static-libgcc"], fmi_version)
+            _compile(mingw, sources, windows, ["-static-libgcc", "-Wl,--no-insert-timestamp"], fmi_version)
             files[f"binaries/{_binary_folder('win64', fmi_version)}/{windows.name}"] = windows.read_bytes()
         for path in sorted(sources.iterdir()):
             files[f"sources/{path.name}"] = path.read_bytes()
