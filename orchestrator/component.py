@@ -25,6 +25,12 @@ from .errors import FmuLoadError, ScenarioError
 
 #: FMI 2.0 status codes
 OK, WARNING, DISCARD, ERROR, FATAL = range(5)
+_UNTYPED_PROTOTYPE = ctypes.CFUNCTYPE(ctypes.c_int)
+
+
+def _UNTYPED_STEP(function):
+    """The C function without ``argtypes`` (called with ctypes objects, no conversion per call)."""
+    return ctypes.cast(function, _UNTYPED_PROTOTYPE)
 STATUS_NAMES = ("ok", "warning", "discard", "error", "fatal")
 
 _EXTRACTED: Dict[Tuple[str, float], str] = {}
@@ -211,9 +217,9 @@ class Component:
         self._callbacks.logger = fmi2CallbackLoggerTYPE(self._on_log)
         self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        self.fmu = FMU2Slave(guid=description.model_description.guid,
-                             unzipDirectory=_extract(description.path),
-                             modelIdentifier=description.model_identifier, instanceName=name)
+        self.fmu = self._fmpy_class(FMU2Slave)(guid=description.model_description.guid,
+                                               unzipDirectory=_extract(description.path),
+                                               modelIdentifier=description.model_identifier, instanceName=name)
         self.fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
         self.handle = self.fmu.component
         dll = self.fmu.dll
@@ -223,12 +229,34 @@ class Component:
         self.raw_set_integer = getattr(dll, "fmi2SetInteger")
         self.raw_get_boolean = getattr(dll, "fmi2GetBoolean")
         self.raw_set_boolean = getattr(dll, "fmi2SetBoolean")
-        self.raw_do_step = getattr(dll, "fmi2DoStep")
+        self.raw_do_step = getattr(dll, "fmi2DoStep", None)  # absent from a Model Exchange-only FMU
         self.terminated = False
         #: set once exitInitializationMode returned: fmi2Terminate is only allowed from then on
         self.initialized = False
         #: set when the FMU returned fmi2Fatal: it may not be called again, not even to free it
         self.fatal = False
+
+    def _fmpy_class(self, default):
+        """The FMPy class to instantiate (``default``: FMPy's co-simulation class; the Model
+        Exchange components return FMPy's model class)."""
+        return default
+
+    # ------------------------------------------------------------------ the master's generated code
+    def adapt_access(self, index: int, kind: str, group: List[str], call: List[str],
+                     bindings: Dict[str, Any]) -> List[str]:
+        """The master's lines reading (``kind = "get"``) or setting ``group``: for an FMI 2.0 FMU
+        the master's own ``call`` (FMI 3.0 components adapt them, see ``component_fmi3.py``)."""
+        return call
+
+    def step_lines(self, index: int, bindings: Dict[str, Any], step: float) -> List[str]:
+        """The master's lines for ``fmi2DoStep(t, step)`` (``ct``: the communication point as a
+        ``c_double``), leaving the status in ``s``."""
+        i = index
+        bindings[f"f{i}"] = _UNTYPED_STEP(self.raw_do_step)
+        bindings[f"h{i}"] = ctypes.c_void_p(self.handle)
+        bindings[f"dt{i}"] = ctypes.c_double(step)
+        bindings[f"nsp{i}"] = ctypes.c_int(1)
+        return [f"s = f{i}(h{i}, ct, dt{i}, nsp{i})"]
 
     # ------------------------------------------------------------------ log
     def _on_log(self, component, instance, status, category, message) -> None:

@@ -46,6 +46,7 @@ import numpy as np
 
 from .component import ERROR, Component, FmuDescription, Variable, _extract, _number, code_copy
 from .errors import FmuLoadError
+from .model_exchange import _ModelExchange
 
 #: FMI 3.0 type -> (orchestrator type, ctypes type of one value, FMI function suffix)
 FMI3_TYPES: Dict[str, Tuple[str, Any, str]] = {
@@ -183,7 +184,7 @@ class Fmi3Component(Component):
         self.raw_set_integer = getattr(dll, "fmi3SetInt32")
         self.raw_get_boolean = getattr(dll, "fmi3GetBoolean")
         self.raw_set_boolean = getattr(dll, "fmi3SetBoolean")
-        self.raw_do_step = getattr(dll, "fmi3DoStep")
+        self.raw_do_step = getattr(dll, "fmi3DoStep", None)  # absent from a Model Exchange-only FMU
         # doStep's output arguments, preallocated (read after a step by asks_to_terminate and
         # last_successful_time)
         self._event_needed = ctypes.c_bool(False)
@@ -349,3 +350,28 @@ class Fmi3Component(Component):
         bindings[f"tv{i}"] = self._terminate
         return [f"s = f{i}(h{i}, ct, dt{i}, nsp{i}, ev{i}, te{i}, er{i}, ls{i})",
                 f"if tv{i}.value and s < 2: s = 2"]
+
+
+class ModelExchange3Component(_ModelExchange, Fmi3Component):
+    """An FMI 3.0 Model Exchange FMU run as a component (FMPy's ``FMU3Model``), integrated by the
+    orchestrator (:mod:`orchestrator.model_exchange`)."""
+
+    fmi_major = 3
+
+    def __init__(self, name: str, description: FmuDescription, spec: Any = None) -> None:
+        super().__init__(name, description)
+        self._setup_solver(spec)
+
+    def _instantiate(self):
+        from fmpy.fmi3 import FMU3Model
+
+        fmu = _with_fmi2_names(FMU3Model)(guid=self.description.model_description.guid,
+                                          unzipDirectory=_extract(self.description.path),
+                                          modelIdentifier=self.description.model_identifier, instanceName=self.name)
+        try:
+            fmu.instantiate(loggingOn=True, logMessage=self._on_log3)
+        except Exception:
+            fmu.freeLibrary()
+            raise FmuLoadError(f"{self.description.path}: fmi3InstantiateModelExchange failed for component "
+                               f"{self.name}: {self.last_messages() or 'the FMU logged nothing'}") from None
+        return fmu

@@ -40,6 +40,7 @@ from ftc_fmu.core.schedule import Action, AlgebraicLoopError, Ports, gauss_seide
 
 from .component import DISCARD, STATUS_NAMES, Component
 from .errors import ScenarioError, SimulationError
+from .interfaces import make_component
 from .recorder import Recorder, RecordingError, csv_size_estimate, human_bytes, memory_estimate
 
 
@@ -125,7 +126,7 @@ class Master:
         self._runs = 0
         try:
             for name in system.components:
-                self.components[name] = Component(name, system.description(name))
+                self.components[name] = make_component(name, system.description(name), system.components[name])
         except Exception:
             self.close()
             raise
@@ -240,6 +241,7 @@ class Master:
                                              else component.raw_set_integer)
                     call = [f"take{i}(src{i}, out=dst{i})", f"s = f{i}(h{i}, vr{i}, n{i}, p{i})"]
                 bindings[f"f{i}"] = _untyped(bindings[f"f{i}"])
+                call = component.adapt_access(i, action.kind, group, call, bindings)  # FMI 3.0: its calls
                 call.append(f"if s > 1: _fail({i}, s)")
                 indent = "    "
                 if rate != 1:
@@ -256,10 +258,8 @@ class Master:
             i = len(self._failures)
             rate = rates[name]
             self._failures.append((component, "doStep"))
-            bindings[f"f{i}"] = _untyped(component.raw_do_step)
-            bindings[f"h{i}"] = ctypes.c_void_p(component.handle)
-            bindings[f"dt{i}"] = ctypes.c_double(h * rate)
-            call = [f"s = f{i}(h{i}, ct, dt{i}, true)", f"if s > 1: _fail({i}, s, t, {h * rate!r})"]
+            # FMI 2.0/3.0 doStep, or a Model Exchange component's integration over the step
+            call = component.step_lines(i, bindings, h * rate) + [f"if s > 1: _fail({i}, s, t, {h * rate!r})"]
             if rate != 1:
                 lines.append(f"    if k % {rate} == 0:")
                 lines.extend("        " + line for line in call)

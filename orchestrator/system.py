@@ -27,6 +27,7 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 
 from .component import FmuDescription
 from .errors import ScenarioError
+from .model_exchange import check_solver_settings
 
 ALGORITHMS = ("gauss-seidel", "jacobi")
 #: Backends of our own FMUs a system may run (see ``ftc-fmu build --backend``).
@@ -51,6 +52,13 @@ class ComponentSpec:
     start: Dict[str, Any] = field(default_factory=dict)
     rate: int = 1
     entry: str = ""
+    #: "co-simulation" or "model-exchange" (None: co-simulation if the FMU has it, else Model Exchange)
+    interface: Optional[str] = None
+    #: Model Exchange only: "rk4" or "cvode" (None: "cvode"), RK4 sub-steps per step, CVode's
+    #: relative tolerance (see :mod:`orchestrator.model_exchange`)
+    solver: Optional[str] = None
+    substeps: Optional[int] = None
+    tolerance: Optional[float] = None
 
 
 @dataclass
@@ -125,15 +133,24 @@ class System:
 
     # ------------------------------------------------------------------ building
     def add(self, name: str, fmu: Union[str, Path], parameters: Optional[Dict[str, Any]] = None,
-            start: Optional[Dict[str, Any]] = None, rate: int = 1, entry: str = "") -> ComponentSpec:
-        """Add a component from an FMU path or the name of one of our FMUs (``ftc-fmu list``)."""
+            start: Optional[Dict[str, Any]] = None, rate: int = 1, entry: str = "",
+            interface: Optional[str] = None, solver: Optional[str] = None, substeps: Optional[int] = None,
+            tolerance: Optional[float] = None) -> ComponentSpec:
+        """Add a component from an FMU path or the name of one of our FMUs (``ftc-fmu list``).
+
+        FMI 2.0 and 3.0 FMUs, co-simulation or Model Exchange. ``interface``: which interface of an
+        FMU that has both to run (default co-simulation); a Model Exchange component is integrated
+        over each communication step by ``solver`` (``"rk4"`` with ``substeps``, default 10, or
+        ``"cvode"`` with relative ``tolerance``, default 1e-6; default ``"cvode"``).
+        """
         entry = entry or f"components.{name}"
         if not isinstance(name, str) or not re.match(r"^[A-Za-z_][\w]*$", name):
             raise ScenarioError(f"component name {name!r} is not allowed: use letters, digits and _",
                                 self.source, entry)
         if name in self.components:
             raise ScenarioError(f"component {name!r} is defined twice", self.source, entry)
-        spec = ComponentSpec(name, str(fmu), dict(parameters or {}), dict(start or {}), rate, entry)
+        spec = ComponentSpec(name, str(fmu), dict(parameters or {}), dict(start or {}), rate, entry,
+                             interface, solver, substeps, tolerance)
         self.components[name] = spec
         return spec
 
@@ -187,7 +204,8 @@ class System:
         """The (cached) model description of component ``name``."""
         if name not in self._descriptions:
             spec = self.components[name]
-            self._descriptions[name] = FmuDescription(self.fmu_path(spec), self.source, f"{spec.entry}.fmu")
+            self._descriptions[name] = FmuDescription(self.fmu_path(spec), self.source, f"{spec.entry}.fmu",
+                                                      interface=spec.interface)
         return self._descriptions[name]
 
     def validate(self) -> None:
@@ -226,6 +244,7 @@ class System:
                 raise ScenarioError(f"rate = {spec.rate} does not divide the {n_steps} base steps of the "
                                     f"horizon", src, f"{spec.entry}.rate")
             description = self.description(name)
+            check_solver_settings(spec, description.interface, src)
             for key, value in spec.parameters.items():
                 self._check_value(name, key, value, ("parameter",), f"{spec.entry}.parameters.{key}")
             for key, value in spec.start.items():

@@ -46,3 +46,24 @@ def with_enumeration(lag: Path, out: Path, declared_type: bool = True) -> Path:
             data = text.encode() if info.filename == "modelDescription.xml" else source.read(info)
             archive.writestr(info.filename, data)
     return out
+
+
+#: The test suite's own FMI 3.0 and Model Exchange FMUs (tests/native/<name>.c + <name>.xml).
+TEST_FMUS = {"lag3": 3, "msd_me2": 2, "msd_me3": 3}
+
+
+def build_test_fmu(name: str, out_dir: Path) -> Path:
+    """Compile ``tests/native/<name>.c`` with gcc and zip it with ``<name>.xml`` into
+    ``out_dir/<name>.fmu`` (linux64 binary; FMI 3.0: ``binaries/x86_64-linux``); see TEST_FMUS."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    fmi = TEST_FMUS[name]
+    runtime = Path(__file__).resolve().parent.parent / "ftc_fmu" / "native" / "runtime"
+    library = out_dir / f"{name}.so"
+    subprocess.run(["gcc", "-shared", "-fPIC", "-O2", f"-I{runtime / f'fmi{fmi}'}", f"-I{HERE}",
+                    str(HERE / f"{name}.c"), "-o", str(library), "-lm"], check=True, capture_output=True, text=True)
+    fmu = out_dir / f"{name}.fmu"
+    platform = "linux64" if fmi == 2 else "x86_64-linux"
+    with zipfile.ZipFile(fmu, "w") as archive:
+        archive.write(HERE / f"{name}.xml", "modelDescription.xml")
+        archive.write(library, f"binaries/{platform}/{name}.so")
+    return fmu
