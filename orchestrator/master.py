@@ -379,8 +379,12 @@ class Master:
                 # row up to t is valid, the outputs after the refused step are not
                 stop_reason = "terminated"
                 last_successful = component.last_successful_time()
+                how = {2: "fmi2Discard with fmi2Terminated = true", 3: "fmi3Discard with terminateSimulation = true"}[
+                    component.description.fmi_major]
+                if component.description.interface == "model-exchange":
+                    how = "terminateSimulation = true (Model Exchange)"
                 message = (f"{component.name} ended the simulation at t = {t:.9g} s: {failure.what} returned "
-                           f"fmi2Discard with fmi2Terminated = true; FMU log: {component.last_messages() or '(empty)'}")
+                           f"{how}; FMU log: {component.last_messages() or '(empty)'}")
             else:
                 stop_reason = "fmu_error"
                 message = (f"{component.name} failed {failure.what} at t = {t:.9g} s with status "

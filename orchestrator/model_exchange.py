@@ -58,7 +58,7 @@ from typing import Any, Dict, List, Optional
 
 import numpy as np
 
-from .component import DISCARD, ERROR, OK, Component, FmuDescription, _UNTYPED_STEP
+from .component import DISCARD, ERROR, OK, STATUS_NAMES, Component, FmuDescription, _UNTYPED_STEP
 from .errors import ScenarioError
 
 #: The values of an ME component's ``solver`` key.
@@ -229,16 +229,16 @@ class _ModelExchange:
             return ERROR
         return DISCARD if self._terminate_requested else OK
 
-    def _check(self, status: int, what: str) -> None:
+    def _check(self, status: int, what: str, time: Optional[float] = None) -> None:
         if status > 1:
-            raise _Failure(f"{what} returned status {status} at t = {self.time:.9g} s"
-                           + (f" ({self.last_messages(1)})" if self.log else ""))
+            name = STATUS_NAMES[status] if status < len(STATUS_NAMES) else str(status)
+            raise _Failure(f"{self.solver}: {what} returned {name} at t = {self.time if time is None else time:.9g} s")
 
     def _derivatives(self, t: float, x: np.ndarray) -> np.ndarray:
-        self._check(self._set_time(self._h, ctypes.c_double(t)), "setTime")
+        self._check(self._set_time(self._h, ctypes.c_double(t)), "setTime", t)
         self.x[:] = x
-        self._check(self._set_x(self._h, self._x, self._nx), "setContinuousStates")
-        self._check(self._get_dx(self._h, self._dx, self._nx), "getDerivatives")
+        self._check(self._set_x(self._h, self._x, self._nx), "setContinuousStates", t)
+        self._check(self._get_dx(self._h, self._dx, self._nx), "getDerivatives", t)
         return self.dx.copy()
 
     def _rk4(self, t: float, h: float) -> None:

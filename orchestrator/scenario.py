@@ -18,6 +18,7 @@ fmu = "mass_spring_damper"   # one of our FMUs, or a path to an .fmu relative to
 parameters = { k = 4.0 }
 start = { f = 0.0 }          # input start values
 rate = 1                     # steps every `rate` base steps
+fmi = 3                      # optional, our FMUs only: run the FMI 3.0 build (default 2)
 # FMI 2.0 and 3.0 FMUs, co-simulation or Model Exchange; for Model Exchange FMUs (integrated by
 # the orchestrator over each communication step, see orchestrator/model_exchange.py):
 # interface = "model-exchange"   # only for an FMU with both interfaces (default: co-simulation)
@@ -58,7 +59,7 @@ _TOP = {"experiment", "output", "components", "connections", "figures", "metrics
 _EXPERIMENT = {"start", "stop", "step", "algorithm", "loop_solver", "backend", "loop_tolerance", "loop_max_iterations",
                "allow_nonfinite"}
 _OUTPUT = {"folder", "record", "decimation"}
-_COMPONENT = {"fmu", "parameters", "start", "rate", "interface", "solver", "substeps", "tolerance"}
+_COMPONENT = {"fmu", "parameters", "start", "rate", "interface", "solver", "substeps", "tolerance", "fmi"}
 _CONNECTION = {"from", "to", "through"}
 _FIGURE = {"name", "title", "panels"}
 _PANEL = {"signals", "ylabel", "title", "x", "xlabel", "equal_aspect", "xlim", "vlines"}
@@ -120,7 +121,7 @@ def parse_scenario(text: str, source: str = "<string>", base_dir: Optional[Path]
                 raise ScenarioError(f"{key} must be a table of name = value", source, f"{entry}.{key}")
         system.add(name, table["fmu"], table.get("parameters"), table.get("start"), table.get("rate", 1), entry,
                    interface=table.get("interface"), solver=table.get("solver"), substeps=table.get("substeps"),
-                   tolerance=table.get("tolerance"))
+                   tolerance=table.get("tolerance"), fmi=table.get("fmi"))
 
     connections = data.get("connections", [])
     if not isinstance(connections, list):

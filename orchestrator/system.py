@@ -59,6 +59,8 @@ class ComponentSpec:
     solver: Optional[str] = None
     substeps: Optional[int] = None
     tolerance: Optional[float] = None
+    #: for our FMUs (named, not a path): build and run the FMI 2 (default) or FMI 3 FMU
+    fmi: Optional[int] = None
 
 
 @dataclass
@@ -135,13 +137,14 @@ class System:
     def add(self, name: str, fmu: Union[str, Path], parameters: Optional[Dict[str, Any]] = None,
             start: Optional[Dict[str, Any]] = None, rate: int = 1, entry: str = "",
             interface: Optional[str] = None, solver: Optional[str] = None, substeps: Optional[int] = None,
-            tolerance: Optional[float] = None) -> ComponentSpec:
+            tolerance: Optional[float] = None, fmi: Optional[int] = None) -> ComponentSpec:
         """Add a component from an FMU path or the name of one of our FMUs (``ftc-fmu list``).
 
         FMI 2.0 and 3.0 FMUs, co-simulation or Model Exchange. ``interface``: which interface of an
         FMU that has both to run (default co-simulation); a Model Exchange component is integrated
         over each communication step by ``solver`` (``"rk4"`` with ``substeps``, default 10, or
-        ``"cvode"`` with relative ``tolerance``, default 1e-6; default ``"cvode"``).
+        ``"cvode"`` with relative ``tolerance``, default 1e-6; default ``"cvode"``). ``fmi``: for one
+        of our FMUs (by name), ``3`` runs its FMI 3.0 build (native; default ``2``).
         """
         entry = entry or f"components.{name}"
         if not isinstance(name, str) or not re.match(r"^[A-Za-z_][\w]*$", name):
@@ -150,7 +153,7 @@ class System:
         if name in self.components:
             raise ScenarioError(f"component {name!r} is defined twice", self.source, entry)
         spec = ComponentSpec(name, str(fmu), dict(parameters or {}), dict(start or {}), rate, entry,
-                             interface, solver, substeps, tolerance)
+                             interface, solver, substeps, tolerance, fmi)
         self.components[name] = spec
         return spec
 
@@ -186,8 +189,15 @@ class System:
         """The FMU file of a component: a path (relative to ``base_dir``) or one of our FMU names."""
         text = spec.fmu
         if text.endswith(".fmu") or "/" in text or "\\" in text:
+            if spec.fmi is not None:
+                raise ScenarioError(f"fmi = {spec.fmi!r} is only for our FMUs named by name (it chooses which "
+                                    f"build to run); {text} is a file, run as it is: remove fmi", self.source,
+                                    f"{spec.entry}.fmi")
             path = Path(text)
             return path if path.is_absolute() else (self.base_dir / path)
+        if spec.fmi is not None and (isinstance(spec.fmi, bool) or spec.fmi not in (2, 3)):
+            raise ScenarioError(f"fmi = {spec.fmi!r} is not allowed: expected 2 or 3 (the FMI version of our FMU "
+                                f"to build and run)", self.source, f"{spec.entry}.fmi")
         from ftc_fmu.fmi.build import available_scripts, ensure_built
 
         names = available_scripts()
@@ -198,6 +208,17 @@ class System:
         if self.backend not in SYSTEM_BACKENDS:
             raise ScenarioError(f"backend = {self.backend!r} is not allowed: expected one of "
                                 f"{', '.join(SYSTEM_BACKENDS)}", self.source, "experiment.backend")
+        if spec.fmi == 3:
+            from ftc_fmu.fmi.build import has_kernels
+
+            if not has_kernels(text):
+                raise ScenarioError(f"fmi = 3: {text} has no FMI 3.0 build (FMI 3.0 FMUs are native, built from a "
+                                    f"block's kernels, which {text} has not): remove fmi", self.source,
+                                    f"{spec.entry}.fmi")
+            if self.backend == "python":
+                raise ScenarioError("fmi = 3 runs our native FMI 3.0 FMU, but experiment.backend = 'python': use "
+                                    "backend 'native' or 'auto', or remove fmi", self.source, f"{spec.entry}.fmi")
+            return ensure_built([text], backend="native", fmi_version=3)[0]
         return ensure_built([text], backend=self.backend)[0]
 
     def description(self, name: str) -> FmuDescription:

@@ -1,0 +1,286 @@
+"""The orchestrator runs FMI 3.0 co-simulation FMUs and Model Exchange FMUs (FMI 2.0 and 3.0) mixed
+with FMI 2.0 FMUs, with the step semantics of CONVENTIONS.md (issue 18, item 3).
+
+* FMI 3.0 CS: our own (``fmi = 3``: ``ftc-fmu build --fmi 3``) and foreign ones (``tests/native/lag3.c``,
+  compiled here: the first-order lag of ``native_lag.c`` with variables of most FMI 3.0 types)
+  give, mixed with FMI 2.0 FMUs, the all-FMI 2.0 run bit for bit.
+* Model Exchange: the mass-spring-damper of ``tests/native/msd_model.h`` (``msd_me2``: FMI 2.0 ME +
+  CS, ``msd_me3``: FMI 3.0 ME), whose derivatives are the operations of our CS plant's kernel,
+  coupled with our PID controller FMU: ``solver = "rk4"`` with the CS plant's ``substeps`` gives the
+  CS plant run bit for bit; ``solver = "cvode"`` stays within its tolerance (per step) of it.
+* State events and time of events, FMU failures, termination; scenario errors in one line naming the
+  file and key.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from orchestrator import System
+from orchestrator.errors import FmuLoadError, ScenarioError, SimulationError
+from orchestrator.scenario import load_scenario
+from tests.native_fmu import build_native_lag, build_test_fmu
+
+STEP = 1e-3
+STOP = 3.0
+
+
+@pytest.fixture(scope="module")
+def test_fmus(tmp_path_factory):
+    """The test suite's FMI 3.0 and ME FMUs, compiled once: name -> path."""
+    folder = tmp_path_factory.mktemp("fmi3_me")
+    paths = {name: build_test_fmu(name, folder) for name in ("lag3", "msd_me2", "msd_me3")}
+    paths["native_lag"] = build_native_lag(folder)
+    return paths
+
+
+def pid_loop(plant: str, stop: float = STOP, **plant_keys) -> System:
+    """Our demo's closed loop (scenarios/demo.toml without the fault): step reference, our PID
+    controller FMU, the plant ``plant`` (our FMU name or a path)."""
+    system = System(stop=stop, step=STEP)
+    system.add("reference", "signal_source", parameters=dict(shape="step", amplitude=1.0, t_start=0.5))
+    system.add("controller", "pid_controller",
+               parameters=dict(kp=50.0, ki=80.0, kd=8.0, tf=0.01, u_min=-50.0, u_max=50.0))
+    system.add("plant", plant, parameters=dict(m=1.0, c=0.4, k=4.0, x0=0.0), **plant_keys)
+    system.connect("reference.y", "controller.r")
+    system.connect("plant.x", "controller.y")
+    system.connect("controller.u", "plant.f")
+    system.record = ["plant.x", "plant.v", "controller.u"]
+    return system
+
+
+@pytest.fixture(scope="module")
+def cs_run():
+    """The loop with our CS mass-spring-damper FMU (RK4, substeps = 10)."""
+    return pid_loop("mass_spring_damper").run()
+
+
+# ---------------------------------------------------------------------------------------- ME: RK4
+@pytest.mark.parametrize("fmu, keys", [
+    ("msd_me3", {}),                                   # FMI 3.0, ME only: runs as ME without interface
+    ("msd_me2", {"interface": "model-exchange"}),      # FMI 2.0 with both interfaces: ME on request
+])
+def test_me_plant_with_rk4_matches_the_cs_plant_bit_for_bit(test_fmus, cs_run, fmu, keys):
+    result = pid_loop(str(test_fmus[fmu]), solver="rk4", substeps=10, **keys).run()
+    assert result.info["status"] == "completed"
+    for signal in ("plant.x", "plant.v", "controller.u"):
+        assert np.array_equal(result[signal], cs_run[signal]), signal
+    # the loop did something: the plant tracks the step
+    assert abs(result["plant.x"][-1] - 1.0) < 0.05
+
+
+def test_rk4_with_other_substeps_differs_slightly(test_fmus, cs_run):
+    result = pid_loop(str(test_fmus["msd_me3"]), solver="rk4", substeps=3).run()
+    difference = np.max(np.abs(result["plant.x"] - cs_run["plant.x"]))
+    assert 0.0 < difference < 1e-9
+
+
+def test_the_cs_interface_of_a_two_interface_fmu_is_the_default(test_fmus, cs_run):
+    system = pid_loop(str(test_fmus["msd_me2"]))
+    assert system.description("plant").interface == "co-simulation"
+    assert np.array_equal(system.run()["plant.x"], cs_run["plant.x"])
+
+
+# ---------------------------------------------------------------------------------------- ME: CVode
+@pytest.mark.parametrize("fmu", ["msd_me2", "msd_me3"])
+def test_me_plant_with_cvode_stays_within_its_tolerance(test_fmus, cs_run, fmu):
+    """CVode bounds the local error of each communication step by its relative tolerance (absolute:
+    tolerance x nominal = tolerance); it restarts at every step (the command changes), so over N steps
+    the error is within N x tolerance. The CS plant's RK4 (dt = 1e-4 s, error ~1e-14) is the reference."""
+    interface = {"interface": "model-exchange"} if fmu == "msd_me2" else {}
+    errors = {}
+    for tolerance in (1e-6, 1e-8):
+        result = pid_loop(str(test_fmus[fmu]), solver="cvode", tolerance=tolerance, **interface).run()
+        assert result.info["status"] == "completed"
+        steps = len(result.time) - 1
+        errors[tolerance] = float(np.max(np.abs(result["plant.x"] - cs_run["plant.x"])))
+        assert errors[tolerance] <= steps * tolerance, (tolerance, errors[tolerance])
+    assert errors[1e-8] < errors[1e-6] / 10  # it converges with the tolerance
+
+
+def test_cvode_is_the_default_solver_and_open_loop_error_is_of_the_tolerance(test_fmus):
+    def run(plant, **keys):
+        system = System(stop=2.0, step=STEP)
+        system.add("plant", plant, parameters=dict(m=1.0, c=0.4, k=4.0, x0=1.0), start=dict(f=0.5), **keys)
+        return system.run()
+    reference = run("mass_spring_damper")
+    result = run(str(test_fmus["msd_me3"]))  # no solver: cvode, tolerance 1e-6
+    error = np.max(np.abs(result["plant.x"] - reference["plant.x"]))
+    assert error < 1e-4  # the input never changes: one CVode integration over the run
+
+
+# ---------------------------------------------------------------------------------------- ME: events
+@pytest.mark.parametrize("solver", ["rk4", "cvode"])
+def test_me_state_events_are_handled(test_fmus, solver):
+    """x crosses 0 (counted) and hits a wall at x = -0.5 (v := -0.8 v): both are state events."""
+    system = System(stop=4.0, step=1e-2)
+    keys = dict(substeps=20) if solver == "rk4" else dict(tolerance=1e-8)
+    system.add("plant", str(test_fmus["msd_me3"]), parameters=dict(c=0.0, x0=1.0, wall=-0.5, e=0.8),
+               start=dict(f=0.0), solver=solver, **keys)
+    result = system.run()
+    x, v = result["plant.x"], result["plant.v"]
+    assert result["plant.bounces"][-1] >= 2
+    assert result["plant.crossings"][-1] >= 2
+    assert x.min() > -0.5 - 0.02  # the wall holds (to one sub-step for RK4)
+    # energy is lost at each bounce: the amplitude above 0 decreases
+    assert v.max() <= 2.0 + 1e-6
+
+
+def test_me_failure_stops_the_run_with_the_fmu_message(test_fmus):
+    system = pid_loop(str(test_fmus["msd_me3"]), stop=1.0, solver="rk4")
+    system.components["plant"].parameters["fail_at"] = 0.5
+    with pytest.raises(SimulationError) as caught:
+        system.run()
+    message = str(caught.value)
+    # the RK4 stage at t + h of the step from 0.499 s evaluates the derivatives at 0.5 s
+    assert "plant failed doStep(0.499, 0.001) at t = 0.499 s with status error" in message
+    assert "rk4: getDerivatives returned error at t = 0.5 s" in message
+    assert "msd_me3: injected failure of the derivatives at t = 0.5 s" in message
+    assert caught.value.result is not None and caught.value.result.time[-1] == pytest.approx(0.499)
+
+
+def test_an_me_component_runs_again_after_reset(test_fmus):
+    """A master reused for a second run (campaigns) resets and re-initializes the ME FMU."""
+    from orchestrator.master import Master
+
+    system = pid_loop(str(test_fmus["msd_me2"]), stop=0.5, interface="model-exchange", solver="cvode")
+    system.validate()
+    master = Master(system)
+    try:
+        first = master.run()
+        second = master.run()
+    finally:
+        master.close()
+    assert np.array_equal(first["plant.x"], second["plant.x"])
+
+
+# ---------------------------------------------------------------------------------------- FMI 3.0 CS
+def test_our_fmi3_fmus_mixed_with_fmi2_ones_give_the_fmi2_run(cs_run):
+    """The controller and the reference as FMI 3.0 FMUs (fmi = 3), the plant FMI 2.0."""
+    system = pid_loop("mass_spring_damper")
+    system.components["controller"].fmi = 3
+    system.components["reference"].fmi = 3
+    assert system.description("controller").fmi_major == 3
+    result = system.run()
+    for signal in ("plant.x", "controller.u"):
+        assert np.array_equal(result[signal], cs_run[signal]), signal
+
+
+def test_fmi3_plant_with_fmi2_controller(cs_run):
+    system = pid_loop("mass_spring_damper", fmi=3)
+    assert np.array_equal(system.run()["plant.x"], cs_run["plant.x"])
+
+
+def lag_system(lag: Path, stop: float = 1.0, **lag_parameters) -> System:
+    system = System(stop=stop, step=0.01)
+    system.add("source", "signal_source", parameters=dict(shape="sine", amplitude=1.0, omega=6.0))
+    system.add("lag", str(lag), parameters=dict(K=2.0, T=0.5, **lag_parameters))
+    system.connect("source.y", "lag.u")
+    return system
+
+
+def test_a_foreign_fmi3_fmu_mixed_with_fmi2_gives_the_fmi2_fmu_run(test_fmus):
+    fmi3 = lag_system(test_fmus["lag3"]).run()
+    fmi2 = lag_system(test_fmus["native_lag"]).run()
+    assert np.array_equal(fmi3["lag.y"], fmi2["lag.y"])
+    assert fmi3["lag.ku"].dtype == np.float64  # Float32 output, widened
+    np.testing.assert_allclose(fmi3["lag.ku"], 2.0 * fmi3["source.y"], rtol=1e-6, atol=1e-7)
+    # UInt16 and Int64 outputs: doSteps done (read at t_k after k steps), Boolean output
+    assert list(fmi3["lag.steps"][:4]) == [0, 1, 2, 3]
+    assert fmi3["lag.count"][-1] == 100
+    assert set(np.unique(fmi3["lag.positive"])) <= {0, 1}
+
+
+def test_fmi3_typed_inputs_parameters_and_connections(test_fmus):
+    """Int8 and Boolean inputs from start values and from connections (UInt16 -> Int8, Boolean ->
+    Boolean, staged through the orchestrator's integer buffer), Int64 and String parameters."""
+    base = lag_system(test_fmus["lag3"]).run()
+    system = lag_system(test_fmus["lag3"], count_start=5, label="another")
+    system.components["lag"].start.update(level=1, hold=False)
+    system.add("lag2", str(test_fmus["lag3"]), parameters=dict(K=0.0, T=0.1))
+    system.connect("lag.steps", "lag2.level")
+    system.connect("lag.positive", "lag2.hold")
+    result = system.run()
+    assert result["lag.count"][-1] == 105
+    # the Int8 level adds 1 to the target K u: y - y_base = 1 - exp(-t / T) (exactly, the lag is linear)
+    np.testing.assert_allclose(result["lag.y"] - base["lag.y"], 1.0 - np.exp(-result.time / 0.5), atol=1e-12)
+    # lag2 follows lag.steps (its target) while lag is not positive, and holds otherwise
+    y2, positive = result["lag2.y"], result["lag.positive"].astype(bool)
+    held = np.flatnonzero(positive[:-1])
+    assert len(held) > 10 and np.array_equal(y2[held + 1], y2[held])
+    assert y2[-1] > 0.1  # and moved towards lag.steps (> 0) while not held
+
+
+def test_fmi3_termination_ends_the_run_as_terminated(test_fmus):
+    result = lag_system(test_fmus["lag3"], terminate_at=0.25).run()
+    assert result.info["status"] == "terminated"
+    assert "terminateSimulation = true" in result.info["message"]
+    assert result.time[-1] == pytest.approx(0.25)
+
+
+def test_fmi3_failure_names_the_component_and_the_fmu_message(test_fmus):
+    with pytest.raises(SimulationError) as caught:
+        lag_system(test_fmus["lag3"], fail_at=0.3).run()
+    assert "lag failed doStep(0.3" in str(caught.value)
+    assert "lag3: injected failure in doStep" in str(caught.value)
+
+
+# ---------------------------------------------------------------------------------------- scenario errors
+SCENARIO = """
+[experiment]
+stop = 1.0
+step = 0.01
+
+[components.plant]
+fmu = "{fmu}"
+start = {{ f = 0.0 }}
+{keys}
+"""
+
+
+@pytest.mark.parametrize("fmu, keys, entry, expected", [
+    ("msd_me3", 'solver = "euler"', "components.plant.solver", "expected 'rk4' (with substeps"),
+    ("msd_me3", 'solver = "cvode"\nsubsteps = 4', "components.plant.substeps", "substeps is for solver = 'rk4'"),
+    ("msd_me3", 'solver = "rk4"\ntolerance = 1e-6', "components.plant.tolerance", "tolerance is for solver = 'cvode'"),
+    ("msd_me3", 'solver = "rk4"\nsubsteps = 0', "components.plant.substeps", "expected an integer >= 1"),
+    ("msd_me3", 'solver = "rk4"\nsubsteps = 2.5', "components.plant.substeps", "expected an integer >= 1"),
+    ("msd_me3", 'tolerance = 2.0', "components.plant.tolerance", "expected a number in (0, 1)"),
+    ("msd_me3", 'tolerance = "tight"', "components.plant.tolerance", "expected a number in (0, 1)"),
+    ("msd_me3", 'interface = "co-simulation"', "components.plant.interface", "has no co-simulation interface"),
+    ("msd_me3", 'interface = "me"', "components.plant.interface", "expected one of co-simulation, model-exchange"),
+    ("msd_me2", 'solver = "rk4"', "components.plant.solver", "only for Model Exchange components"),
+    ("lag3", 'interface = "model-exchange"', "components.plant.interface", "has no model-exchange interface"),
+    ("msd_me3", 'fmi = 3', "components.plant.fmi", "only for our FMUs named by name"),
+])
+def test_bad_solver_settings_are_one_line_naming_file_and_key(test_fmus, tmp_path, fmu, keys, entry, expected):
+    scenario = tmp_path / "bad.toml"
+    scenario.write_text(SCENARIO.format(fmu=test_fmus[fmu].as_posix(), keys=keys))
+    if fmu == "lag3":
+        scenario.write_text(scenario.read_text().replace("f = 0.0", "u = 0.0"))
+    system = load_scenario(scenario)
+    with pytest.raises(ScenarioError) as caught:
+        system.validate()
+    message = str(caught.value)
+    assert "\n" not in message
+    assert message.startswith(f"{scenario}: {entry}: "), message
+    assert expected in message
+
+
+def test_fmi_key_of_our_fmus(tmp_path):
+    scenario = tmp_path / "fmi.toml"
+    scenario.write_text(SCENARIO.format(fmu="mass_spring_damper", keys="fmi = 4"))
+    with pytest.raises(ScenarioError, match=r"components\.plant\.fmi: fmi = 4 is not allowed: expected 2 or 3"):
+        load_scenario(scenario).validate()
+
+
+def test_a_scenario_file_with_an_me_plant_runs(test_fmus, tmp_path):
+    scenario = tmp_path / "me.toml"
+    scenario.write_text(SCENARIO.format(fmu=test_fmus["msd_me3"].as_posix(), keys='solver = "rk4"\nsubsteps = 5'))
+    system = load_scenario(scenario)
+    result = system.run()
+    assert result.info["status"] == "completed"
+    assert math.isclose(result["plant.x"][0], 1.0)
