@@ -57,6 +57,8 @@ from .outputs import OutputLock, check_file_target
 from .system import System
 
 _RUNTIME_TYPES = {"Real": "Float64", "Integer": "Int32", "Enumeration": "Int32"}
+#: FMI 3.0 component variable type -> the FMI 2.0 type the container declares it as
+_OUTER_TYPES3 = {"Float64": "Real", "Int32": "Integer", "Boolean": "Boolean", "String": "String"}
 
 
 def connection_order(system: System, algorithm: str) -> List[int]:
@@ -142,6 +144,24 @@ def export_container(scenario: Union[str, Path, System], out: Union[str, Path],
     order = connection_order(system, algorithm)
     model_name = name or (Path(system.source).stem if system.source != "<python>" else "container")
 
+    for comp_name, spec in system.components.items():
+        description = system.description(comp_name)
+        if description.interface == "model-exchange":
+            raise ScenarioError(f"{comp_name} is a Model Exchange component (solver = "
+                                f"{spec.solver or 'cvode'!r}), which a container FMU cannot hold: FMPy's container "
+                                f"only steps co-simulation FMUs with doStep and has no solver; use an FMU with a "
+                                f"co-simulation interface (ours: the CS plant), or export-ssp, which keeps the "
+                                f"interface and the solver", system.source, f"{spec.entry}.fmu")
+        if description.fmi_major == 3:
+            for variable in description.model_description.modelVariables:
+                if variable.causality not in ("parameter", "input", "output"):
+                    continue
+                if variable.type not in _OUTER_TYPES3 or variable.dimensions:
+                    kind = f"an FMI 3.0 {variable.type}{' array' if variable.dimensions else ''}"
+                    raise ScenarioError(f"{comp_name}.{variable.name} is {kind}, which the FMI 2.0 container FMU "
+                                        f"cannot expose (FMI 3.0 components with Float64, Int32, Boolean and String "
+                                        f"variables only)", system.source, f"{spec.entry}.fmu")
+
     descriptions, components = {}, {}
     for comp_name, spec in system.components.items():
         path = system.fmu_path(spec)
@@ -149,6 +169,7 @@ def export_container(scenario: Union[str, Path, System], out: Union[str, Path],
         components[comp_name] = Component(name=comp_name, filename=Path(path),
                                           modelDescription=descriptions[comp_name])
     variables = {n: {v.name: v for v in md.modelVariables} for n, md in descriptions.items()}
+    is_fmi3 = {n: str(md.fmiVersion).startswith("3") for n, md in descriptions.items()}
 
     connections = []
     for index in order:
@@ -186,9 +207,10 @@ def export_container(scenario: Union[str, Path, System], out: Union[str, Path],
                     text = f"{text or variable.name} (connected inside the container: start value only)"
             elif variable.causality == "output":
                 initial = "calculated"
-            outer = ModelVariable(type=variable.type, name=f"{comp_name}.{variable.name}",
+            outer_type = _OUTER_TYPES3[variable.type] if is_fmi3[comp_name] else variable.type
+            outer = ModelVariable(type=outer_type, name=f"{comp_name}.{variable.name}",
                                   causality=causality, variability=variable.variability, initial=initial,
-                                  start=_literal(start, variable.type), description=text)
+                                  start=_literal(start, outer_type), description=text)
             outer.unit, outer.min, outer.max = variable.unit, variable.min, variable.max
             if variable.declaredType is not None:  # an Enumeration needs its type (FMI 2.0 schema)
                 outer.declaredType = declared_types.setdefault(
