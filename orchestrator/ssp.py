@@ -9,7 +9,9 @@ Export (:func:`export_ssp`) writes a standard ``.ssp`` archive::
 Mapping of a scenario (:class:`~orchestrator.system.System`) onto SSP 1.0:
 
 * each component -> ``ssd:Component`` (``type="application/x-fmu-sharedlibrary"``,
-  ``source="resources/<fmu>.fmu"``) with one ``ssd:Connector`` per input, output and parameter
+  ``source="resources/<fmu>.fmu"``, ``implementation="CoSimulation"`` or ``"ModelExchange"``:
+  the interface the scenario runs; FMI 2.0 and 3.0 FMUs; an ME component's solver settings
+  travel in our annotation, ``ftc:Component solver= substeps= tolerance=``) with one ``ssd:Connector`` per input, output and parameter
   of the FMU, typed ``ssc:Real`` (with the FMU's ``unit``), ``ssc:Integer``, ``ssc:Boolean`` or
   ``ssc:String``. Units whose SI base-unit exponents can be derived from the unit string are
   also declared in ``ssd:Units``.
@@ -72,6 +74,10 @@ FMU_TYPE = "application/x-fmu-sharedlibrary"
 PARAMETER_SET = "initialValues"
 _KINDS = {"input": "input", "output": "output", "parameter": "parameter", "calculatedParameter": "calculatedParameter"}
 _SSC_TYPES = ("Real", "Integer", "Boolean", "String", "Enumeration", "Binary")
+
+
+#: ssd:Component implementation of each interface the orchestrator runs
+_IMPLEMENTATIONS = {"co-simulation": "CoSimulation", "model-exchange": "ModelExchange"}
 
 
 def _q(prefix: str, tag: str) -> str:
@@ -222,7 +228,7 @@ def build_ssd(system: System, fmu_sources: Dict[str, str], parameter_files: bool
         description = system.description(comp_name)
         component = etree.SubElement(elements, _q("ssd", "Component"),
                                      attrib={"name": comp_name, "type": FMU_TYPE, "source": fmu_sources[comp_name],
-                                             "implementation": "CoSimulation"})
+                                             "implementation": _IMPLEMENTATIONS[description.interface]})
         connectors = etree.SubElement(component, _q("ssd", "Connectors"))
         for variable in description.variables.values():
             if variable.causality not in _KINDS:
@@ -252,11 +258,22 @@ def build_ssd(system: System, fmu_sources: Dict[str, str], parameter_files: bool
             else:
                 binding = etree.SubElement(bindings, _q("ssd", "ParameterBinding"))
                 etree.SubElement(binding, _q("ssd", "ParameterValues")).append(parameter_set)
+        ours_attributes = {}
         if spec.rate != 1:
             osp = _annotation(component, OSP_ANNOTATION)
             etree.SubElement(osp, _q("osp", "StepSizeHint"), value=repr(float(system.step * spec.rate)))
+            ours_attributes["rate"] = str(spec.rate)
+        if description.interface == "model-exchange":  # the orchestrator's solver: ours only
+            from .model_exchange import DEFAULT_SOLVER
+
+            ours_attributes["solver"] = spec.solver or DEFAULT_SOLVER
+            if spec.substeps is not None:
+                ours_attributes["substeps"] = str(spec.substeps)
+            if spec.tolerance is not None:
+                ours_attributes["tolerance"] = repr(float(spec.tolerance))
+        if ours_attributes:
             ours = _annotation(component, FTC_ANNOTATION)
-            etree.SubElement(ours, _q("ftc", "Component"), rate=str(spec.rate))
+            etree.SubElement(ours, _q("ftc", "Component"), attrib=ours_attributes)
     if system.connections:
         connections = etree.SubElement(ssd_system, _q("ssd", "Connections"))
         for connection in system.connections:
@@ -545,18 +562,31 @@ def import_ssp(path: Union[str, Path], stop: Optional[float] = None, step: Optio
         if element.get("type", FMU_TYPE) != FMU_TYPE:
             raise ScenarioError(f"component type {element.get('type')!r} is not supported: only {FMU_TYPE}",
                                 source, entry)
-        if element.get("implementation", "any") == "ModelExchange":
-            raise ScenarioError("implementation = 'ModelExchange' is not supported: the orchestrator runs "
-                                "co-simulation FMUs", source, entry)
+        implementation = element.get("implementation", "any")
+        if implementation == "ScheduledExecution":
+            raise ScenarioError("implementation = 'ScheduledExecution' is not supported: the orchestrator runs "
+                                "co-simulation and Model Exchange FMUs", source, entry)
+        interface = {"CoSimulation": "co-simulation", "ModelExchange": "model-exchange"}.get(implementation)
         fmu = _resolve_uri(base, element.get("source"), source, entry)
         if not fmu.is_file():
             raise ScenarioError(f"source = {element.get('source')!r}: no such FMU in the SSP", source, entry)
         rate = 1
+        solver_keys: Dict[str, Any] = {}
         for annotation in _annotations(element, FTC_ANNOTATION):
             ours = _child(annotation, "ftc", "Component")
             if ours is not None and ours.get("rate"):
                 rate = _integer(ours.get("rate"), source, f"{entry}/{FTC_ANNOTATION}/ftc:Component@rate",
                                 "an integer >= 1 (base steps per step of this component)", minimum=1)
+            if ours is not None and ours.get("solver"):  # checked with the FMU (System.validate)
+                solver_keys["solver"] = ours.get("solver")
+                if ours.get("substeps"):
+                    solver_keys["substeps"] = _integer(ours.get("substeps"), source,
+                                                       f"{entry}/{FTC_ANNOTATION}/ftc:Component@substeps",
+                                                       "an integer >= 1 (RK4 sub-steps per step)", minimum=1)
+                if ours.get("tolerance"):
+                    solver_keys["tolerance"] = _number(ours.get("tolerance"), source,
+                                                       f"{entry}/{FTC_ANNOTATION}/ftc:Component@tolerance",
+                                                       "CVode's relative tolerance", positive=True)
         hint = None
         for annotation in _annotations(element, OSP_ANNOTATION):
             hint_element = _child(annotation, "osp", "StepSizeHint")
@@ -571,7 +601,8 @@ def import_ssp(path: Union[str, Path], stop: Optional[float] = None, step: Optio
                                                          f"{_q('ssd', 'ParameterBinding')}")):
             bindings += _parameter_values(binding, base, source, f"{entry}/ssd:ParameterBinding[{index}]")
         components[element.get("name")] = dict(fmu=fmu, rate=rate, hint=hint, connectors=connectors,
-                                                bindings=bindings, entry=entry)
+                                                bindings=bindings, entry=entry, interface=interface,
+                                                solver_keys=solver_keys)
     for index, binding in enumerate(ssd_system.iterfind(f"{_q('ssd', 'ParameterBindings')}/"
                                                         f"{_q('ssd', 'ParameterBinding')}")):
         entry = f"{where}/ssd:ParameterBinding[{index}]"
@@ -598,7 +629,8 @@ def import_ssp(path: Union[str, Path], stop: Optional[float] = None, step: Optio
     system.allow_nonfinite = settings.get("allowNonfinite", False)
     system.metrics_stop = settings.get("metricsStop", declared_stop)
     for name, info in components.items():
-        system.add(name, str(info["fmu"].resolve()), entry=info["entry"], rate=info["rate"])
+        system.add(name, str(info["fmu"].resolve()), entry=info["entry"], rate=info["rate"],
+                   interface=info["interface"], **info["solver_keys"])
     if step is not None:
         system.step = step
     elif base_step is None:

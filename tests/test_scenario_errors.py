@@ -138,11 +138,14 @@ def test_an_fmu_for_another_platform_only(tmp_path, native_lag):
           "this machine needs linux64", error=FmuLoadError)
 
 
-def test_a_model_exchange_only_fmu(tmp_path, native_lag):
+def test_a_model_exchange_only_fmu_run_as_co_simulation(tmp_path, native_lag):
+    """A Model Exchange-only FMU runs as ME (tests/test_orchestrator_fmi3_me.py); asked for as
+    co-simulation, it is refused naming the interface key."""
     _variant(native_lag, tmp_path / "me.fmu", lambda text: text.replace(
         '<CoSimulation modelIdentifier="native_lag" canHandleVariableCommunicationStepSize="true"/>',
         '<ModelExchange modelIdentifier="native_lag"/>'))
-    check(tmp_path, GOOD.replace('fmu = "mass_spring_damper"', 'fmu = "me.fmu"'), "Model Exchange-only",
+    check(tmp_path, GOOD.replace('fmu = "mass_spring_damper"', 'fmu = "me.fmu"\ninterface = "co-simulation"'),
+          "components.plant.interface", "me.fmu has no co-simulation interface (it offers model-exchange)",
           error=FmuLoadError)
 
 
