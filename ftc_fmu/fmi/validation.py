@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import List
+from typing import List, Tuple
 
 
 @dataclass
@@ -14,6 +14,8 @@ class Verdict:
     path: Path
     problems: List[str] = field(default_factory=list)
     simulated_steps: int = 0
+    #: (what was simulated, e.g. "FMI 3.0 co-simulation", steps) per interface of the FMU
+    runs: List[Tuple[str, int]] = field(default_factory=list)
 
     @property
     def ok(self) -> bool:
@@ -22,12 +24,16 @@ class Verdict:
     def line(self) -> str:
         """A one-line verdict for the console."""
         if self.ok:
-            return f"OK    {self.path.name}: 0 problems, simulated {self.simulated_steps} steps"
+            runs = ", ".join(f"{steps} steps ({what})" for what, steps in self.runs)
+            return f"OK    {self.path.name}: 0 problems, simulated {runs or '0 steps'}"
         return f"FAIL  {self.path.name}: " + "; ".join(self.problems)
 
 
 def validate(path: Path, simulate: bool = True) -> Verdict:
     """Run ``fmpy.validation.validate_fmu`` on ``path`` and simulate its default experiment.
+
+    FMI 2.0 and 3.0, co-simulation and Model Exchange (with FMPy's CVode); an FMU with both
+    interfaces is simulated through each.
 
     The simulation uses ``output_interval`` equal to the default step, so FMPy does not coarsen
     the communication step. The default experiment (inputs at their start values) must reach
@@ -56,6 +62,34 @@ def validate(path: Path, simulate: bool = True) -> Verdict:
         return verdict
     try:
         description = fmpy.read_model_description(str(path))
+    except Exception as exc:
+        verdict.problems.append(f"modelDescription.xml cannot be read: {type(exc).__name__}: {exc}")
+        return verdict
+    version = "3.0" if str(description.fmiVersion).startswith("3") else str(description.fmiVersion)
+    interfaces = [(kind, label) for kind, label, element in (
+        ("CoSimulation", "co-simulation", description.coSimulation),
+        ("ModelExchange", "Model Exchange, CVode", description.modelExchange)) if element is not None]
+    if not interfaces:
+        verdict.problems.append(f"FMI {version}: neither co-simulation nor Model Exchange (Scheduled Execution is "
+                                f"not simulated)")
+        return verdict
+    for kind, label in interfaces:
+        steps = _simulate(path, description, kind, verdict.problems,
+                          f"{label}: " if len(interfaces) > 1 else "")
+        if steps is not None:
+            verdict.runs.append((f"FMI {version} {label}", steps))
+    if verdict.runs:
+        verdict.simulated_steps = verdict.runs[0][1]
+    return verdict
+
+
+def _simulate(path: Path, description, fmi_type: str, problems: List[str], prefix: str):
+    """Simulate the default experiment of one interface (``fmi_type``) with FMPy; the number of
+    steps, or None after appending the problems (prefixed with ``prefix``)."""
+    import fmpy
+    import numpy as np
+
+    try:
         experiment = description.defaultExperiment
         step = float(experiment.stepSize) if experiment and experiment.stepSize else 1e-3
         start = float(experiment.startTime) if experiment and experiment.startTime else 0.0
@@ -63,27 +97,29 @@ def validate(path: Path, simulate: bool = True) -> Verdict:
         messages: List[str] = []
         errors: List[str] = []
 
-        def logger(component, instance, status, category, message):
+        def logger(*args):  # FMI 2.0: (component, instance, status, category, message); FMI 3.0: (env, status, ...)
+            status, message = args[-3], args[-1]
             if message:
                 text = message.decode("utf-8", "replace")
                 (errors if status >= 3 else messages).append(text)  # fmi2Error, fmi2Fatal first
 
-        result = fmpy.simulate_fmu(str(path), output_interval=step, step_size=step, logger=logger)
-        verdict.simulated_steps = len(result) - 1
-        import numpy as np
-
+        options = dict(output_interval=step, step_size=step, logger=logger, fmi_type=fmi_type)
+        if fmi_type == "ModelExchange":
+            options["record_events"] = False
+        result = fmpy.simulate_fmu(str(path), **options)
+        found = len(problems)
         for name in result.dtype.names[1:]:
             if result[name].dtype.kind == "f" and not np.all(np.isfinite(result[name])):
-                verdict.problems.append(f"output {name} is not finite in the default experiment")
+                problems.append(f"{prefix}output {name} is not finite in the default experiment")
         reached = float(result["time"][-1]) if len(result) else start
         # FMPy ends a run quietly when doStep returns fmi2Discard with fmi2Terminated: check the end
         if reached < stop - max(1e-9 * abs(stop), 0.5 * step):
             if not errors and not messages:  # run again with the FMU's logging on, to say why
-                fmpy.simulate_fmu(str(path), output_interval=step, step_size=step, logger=logger,
-                                  debug_logging=True, stop_time=min(stop, reached + 2 * step))
+                fmpy.simulate_fmu(str(path), debug_logging=True, stop_time=min(stop, reached + 2 * step), **options)
             cause = f"; FMU log: {(errors or messages)[-1]}" if errors or messages else ""
-            verdict.problems.append(f"the default experiment ({start:g} .. {stop:g} s, step {step:g} s, inputs at "
-                                    f"their start values) stopped at t = {reached:.9g} s{cause}")
+            problems.append(f"{prefix}the default experiment ({start:g} .. {stop:g} s, step {step:g} s, inputs at "
+                            f"their start values) stopped at t = {reached:.9g} s{cause}")
+        return len(result) - 1 if len(problems) == found else None
     except Exception as exc:  # report, never a traceback: the verdict says what failed
-        verdict.problems.append(f"simulation of the default experiment failed: {type(exc).__name__}: {exc}")
-    return verdict
+        problems.append(f"{prefix}simulation of the default experiment failed: {type(exc).__name__}: {exc}")
+        return None
