@@ -28,15 +28,27 @@ def _cmd_list(args: argparse.Namespace) -> int:
             print(f"ftc-fmu list: error: {exc}", file=sys.stderr)
             broken += 1
             continue
-        print(f"{name:<{width}}  {text}")
+        print(f"{name:<{width}}  {text}  [{builds(name)}]")
     return 1 if broken else 0
+
+
+def builds(name: str) -> str:
+    """What ``ftc-fmu build`` makes of our FMU ``name``: FMI versions, interfaces and backends."""
+    from .fmi.build import has_kernels
+
+    if has_kernels(name):
+        return "FMI 2.0 CS: python, native; FMI 3.0 CS: native"
+    return "FMI 2.0 CS: python"
 
 
 def _cmd_info(args: argparse.Namespace) -> int:
     from .fmi.build import load_slave_class
 
+    if args.name.endswith(".fmu") or _is_script(args.name):
+        return _info_of_file(Path(args.name))
     block_class = load_slave_class(args.name).block_class
     print(f"{args.name}: {block_class.description}")
+    print(f"builds: {builds(args.name)}")
     experiment = block_class.default_experiment
     print(f"default experiment: {experiment.start_time:g} .. {experiment.stop_time:g} s, "
           f"step {experiment.step_size:g} s")
@@ -49,11 +61,73 @@ def _cmd_info(args: argparse.Namespace) -> int:
     rows += [("output", o.name, o.type_name, o.unit, "",
               ("reads " + ", ".join(o.depends_on)) if o.depends_on else "state output", o.description)
              for o in block_class.outputs]
-    header = ("causality", "name", "type", "unit", "start", "allowed / dependencies", "meaning")
-    widths = [max(len(str(r[i])) for r in rows + [header]) for i in range(6)]
-    print("  ".join(h.ljust(w) for h, w in zip(header, widths)) + "  " + header[6])
+    _table(rows, ("causality", "name", "type", "unit", "start", "allowed / dependencies", "meaning"))
+    return 0
+
+
+def _table(rows, header) -> None:
+    widths = [max(len(str(r[i])) for r in list(rows) + [header]) for i in range(len(header) - 1)]
+    print("  ".join(str(h).ljust(w) for h, w in zip(header, widths)) + "  " + header[-1])
     for row in rows:
-        print("  ".join(str(c).ljust(w) for c, w in zip(row, widths)) + "  " + row[6])
+        print("  ".join(str(c).ljust(w) for c, w in zip(row, widths)) + "  " + str(row[-1]))
+
+
+def _info_of_file(path: Path) -> int:
+    """``ftc-fmu info FILE.fmu``: any FMU (FMI 2.0 or 3.0, co-simulation and/or Model Exchange)."""
+    import fmpy
+
+    from .core.errors import FtcFmuError
+
+    if not path.is_file():
+        raise FtcFmuError(f"{path}: no such FMU file")
+    try:
+        md = fmpy.read_model_description(str(path), validate=False)
+    except Exception as exc:
+        raise FtcFmuError(f"{path}: modelDescription.xml cannot be read: {' '.join(str(exc).split())}") from None
+    version = str(md.fmiVersion)
+    print(f"{path.name}: {' '.join((md.description or md.modelName or '').split())}")
+    interfaces = []
+    if md.coSimulation is not None:
+        interfaces.append(f"co-simulation (modelIdentifier {md.coSimulation.modelIdentifier})")
+    if md.modelExchange is not None:
+        interfaces.append(f"Model Exchange (modelIdentifier {md.modelExchange.modelIdentifier}; "
+                          f"{md.numberOfContinuousStates} continuous states, {md.numberOfEventIndicators} event "
+                          f"indicators)")
+    if getattr(md, "scheduledExecution", None) is not None:
+        interfaces.append("Scheduled Execution (not run by the orchestrator)")
+    print(f"FMI {version}: {', '.join(interfaces) or 'no interface'}")
+    if md.coSimulation is not None and md.modelExchange is not None:
+        print("orchestrator: runs it as co-simulation; interface = \"model-exchange\" with solver = \"rk4\" "
+              "(substeps) or \"cvode\" (tolerance) integrates it instead")
+    elif md.modelExchange is not None:
+        print("orchestrator: integrates it over each communication step: solver = \"rk4\" (substeps) or "
+              "\"cvode\" (tolerance; the default)")
+    platforms = fmpy.supported_platforms(str(path))
+    print(f"binaries: {', '.join(platforms) or 'none'}")
+    experiment = md.defaultExperiment
+    if experiment is not None:
+        print(f"default experiment: {experiment.startTime or 0} .. {experiment.stopTime or '?'} s, "
+              f"step {experiment.stepSize or '?'} s")
+    dependencies = {}
+    for unknown in md.outputs:
+        dependencies[unknown.variable.name] = (None if unknown.dependencies is None else
+                                               [d.name for d in unknown.dependencies])
+    rows = []
+    for v in md.modelVariables:
+        if v.causality not in ("parameter", "input", "output"):
+            continue
+        unit = v.unit or (getattr(v.declaredType, "unit", None) if v.declaredType is not None else None) or ""
+        allowed = ""
+        if v.min is not None or v.max is not None:
+            allowed = f"[{v.min if v.min is not None else '-inf'}, {v.max if v.max is not None else 'inf'}]"
+        if v.causality == "output":
+            reads = dependencies.get(v.name)
+            allowed = "reads every input" if reads is None else ("reads " + ", ".join(reads) if reads else
+                                                                  "state output")
+        shape = f"[{']['.join(str(d.start) for d in v.dimensions)}]" if getattr(v, "dimensions", None) else ""
+        rows.append((v.causality, v.name, v.type + shape, unit, "" if v.start is None else str(v.start), allowed,
+                     " ".join((v.description or "").split())))
+    _table(rows, ("causality", "name", "type", "unit", "start", "allowed / dependencies", "meaning"))
     return 0
 
 
@@ -143,11 +217,13 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="ftc-fmu", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
 
-    p = sub.add_parser("list", help="list the FMUs that can be built")
+    p = sub.add_parser("list", help="list the FMUs that can be built, with the FMI versions, interfaces and "
+                                    "backends each builds as")
     p.set_defaults(handler=_cmd_list)
 
-    p = sub.add_parser("info", help="print an FMU's variables with units")
-    p.add_argument("name", help="FMU name (see 'ftc-fmu list')")
+    p = sub.add_parser("info", help="print an FMU's variables with units (ours by name, or any .fmu file)")
+    p.add_argument("name", help="FMU name (see 'ftc-fmu list'), or an .fmu file (FMI 2.0 or 3.0, co-simulation "
+                                "or Model Exchange)")
     p.set_defaults(handler=_cmd_info)
 
     p = sub.add_parser("build", help="build FMUs into the build folder")
