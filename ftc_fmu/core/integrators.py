@@ -7,7 +7,7 @@ plants. Both advance exactly ``h`` seconds with the inputs held, as the conventi
 
 from __future__ import annotations
 
-from typing import Callable
+from typing import Any, Callable, List, Sequence
 
 import numpy as np
 
@@ -48,6 +48,74 @@ def rk4_step(f: RightHandSide, t: float, x: np.ndarray, h: float, substeps: int 
         k4 = f(ti + dt, x + dt * k3)
         x = x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
     return x
+
+
+#: Right-hand side ``f(t, x) -> dx/dt`` on sequences of scalars (floats, or traced kernel values).
+ScalarRightHandSide = Callable[[Any, Sequence[Any]], Sequence[Any]]
+
+
+def rk4_ops(f: ScalarRightHandSide, t: Any, x: Sequence[Any], h: Any, substeps: Any, ops: Any = None) -> List[Any]:
+    """Classical RK4 over ``[t, t + h]`` in ``substeps`` equal steps, written over the kernels' ``ops``.
+
+    The one RK4 of every plant's co-simulation step (each plant's ``kernel_advance`` calls it with
+    the plant's right-hand-side kernel), so that a Model Exchange FMU of the plant integrated by
+    an importer with this same function reproduces the co-simulation FMU **bit for bit**. On plain
+    floats (``ops`` omitted: :data:`~ftc_fmu.core.kernels.FLOAT_OPS`) it is ordinary Python.
+
+    The exact IEEE operations, in this order (every ``+ - * /`` one double operation, left to
+    right; vectors element by element)::
+
+        dt    = h / substeps
+        half  = 0.5 * dt
+        sixth = dt / 6.0
+        for i in 0, 1, ..., substeps - 1:             # ops.fold: i is an integer, i * dt a double product
+            ti = t + i * dt
+            k1 = f(ti, x)
+            k2 = f(ti + half, [x_j + half * k1_j])
+            k3 = f(ti + half, [x_j + half * k2_j])
+            k4 = f(ti + dt,   [x_j + dt * k3_j])
+            x  = [x_j + sixth * (((k1_j + 2.0 * k2_j) + 2.0 * k3_j) + k4_j)]
+
+    The inputs a plant reads in ``f`` are held over the whole interval (their values at ``t``).
+
+    Parameters
+    ----------
+    f : callable
+        Right-hand side ``f(ti, x) -> dx/dt`` on sequences (passed per call, never stored).
+    t : float
+        Start time (s). A plant whose right-hand side is written in the time since the step start
+        (the half-car's road extrapolation) passes 0.0.
+    x : sequence
+        State at ``t``.
+    h : float
+        Interval length (s).
+    substeps : int
+        Number of RK4 steps covering ``[t, t + h]`` (a parameter, or an integer computed in the kernel).
+    ops : kernel ops, optional
+        The kernels' math backend (default: floats); ``f`` computes with the same one.
+
+    Returns
+    -------
+    list
+        State at ``t + h``.
+    """
+    if ops is None:
+        from .kernels import FLOAT_OPS
+
+        ops = FLOAT_OPS
+    dt = h / substeps
+    half = 0.5 * dt
+    sixth = dt / 6.0
+
+    def substep(i, *x):
+        ti = t + i * dt
+        k1 = f(ti, x)
+        k2 = f(ti + half, [a + half * b for a, b in zip(x, k1)])
+        k3 = f(ti + half, [a + half * b for a, b in zip(x, k2)])
+        k4 = f(ti + dt, [a + dt * b for a, b in zip(x, k3)])
+        return tuple(a + sixth * (b1 + 2.0 * b2 + 2.0 * b3 + b4) for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4))
+
+    return list(ops.fold(substeps, substep, tuple(x)))
 
 
 class RK4:

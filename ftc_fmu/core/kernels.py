@@ -38,7 +38,7 @@ from __future__ import annotations
 
 import math
 import os
-from typing import Any, Callable, ClassVar, Dict, Optional, Sequence, Tuple
+from typing import Any, Callable, ClassVar, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -86,6 +86,31 @@ class DelayLine:
         copy = DelayLine()
         copy.values, copy.count = list(self.values), self.count
         return copy
+
+
+class ContinuousState:
+    """One continuous state of a plant: a kernel state integrated in time (Model Exchange).
+
+    Parameters
+    ----------
+    name : str
+        The kernel state (listed in ``kernel_states``) holding the value; also the FMI variable's
+        name in a Model Exchange FMU (its derivative is ``der(<name>)``).
+    unit : str
+        Unit of the state.
+    derivative_unit : str
+        Unit of its time derivative.
+    description : str
+        What the state is.
+    """
+
+    __slots__ = ("name", "unit", "derivative_unit", "description")
+
+    def __init__(self, name: str, unit: str, derivative_unit: str, description: str) -> None:
+        self.name, self.unit, self.derivative_unit, self.description = name, unit, derivative_unit, description
+
+    def __repr__(self) -> str:
+        return f"ContinuousState({self.name!r}, {self.unit!r}, {self.derivative_unit!r}, {self.description!r})"
 
 
 class KernelRequirementError(FtcFmuError, ValueError):
@@ -270,12 +295,19 @@ class KernelBlock(Block):
     native_options : dict
         Parameter values the native FMU cannot run, ``{parameter: (allowed values, reason)}``;
         e.g. ``{"solver": (("rk4",), "scipy's solve_ivp runs in the Python FMU only")}``.
+    continuous_states : tuple of ContinuousState
+        A plant's states integrated in time, in the order of :meth:`kernel_derivatives` (kernel
+        states). A block that declares them can also be built as a Model Exchange FMU.
+    event_indicators : tuple of str
+        What each value of :meth:`kernel_event_indicators` is (its sign change is a state event).
     """
 
     kernel_states: ClassVar[Tuple[str, ...]] = ()
     kernel_rngs: ClassVar[Tuple[str, ...]] = ()
     kernel_delay_lines: ClassVar[Tuple[str, ...]] = ()
     native_options: ClassVar[dict] = {}
+    continuous_states: ClassVar[Tuple[ContinuousState, ...]] = ()
+    event_indicators: ClassVar[Tuple[str, ...]] = ()
 
     def __init__(self, **parameter_values: Any) -> None:
         cls = type(self)
@@ -344,6 +376,57 @@ class KernelBlock(Block):
 
     def kernel_advance(self, ops: Any, t: float, h: float) -> None:
         """Advance the kernel states from ``t`` to ``t + h`` (s) with the inputs valid at ``t``."""
+
+    # ------------------------------------------------------------------ Model Exchange (plants)
+    # A plant's right-hand side is one kernel: the co-simulation step (kernel_advance) integrates
+    # it with ftc_fmu.core.integrators.rk4_ops, and a Model Exchange FMU hands it to the importer's
+    # solver (fmi2GetDerivatives / fmi3GetContinuousStateDerivatives).
+    def kernel_derivatives(self, ops: Any, t: Any, x: Sequence[Any]) -> Sequence[Any]:
+        """``dx/dt`` at time ``t`` and continuous state ``x`` (order of :attr:`continuous_states`),
+        the inputs at their present values."""
+        raise NotImplementedError(f"{type(self).__name__} declares no right-hand side (kernel_derivatives)")
+
+    def kernel_event_indicators(self, ops: Any, t: Any, x: Sequence[Any]) -> Sequence[Any]:
+        """Values whose sign changes where the right-hand side switches (one per :attr:`event_indicators`)."""
+        return ()
+
+    def kernel_me_inputs(self, ops: Any) -> None:
+        """Before a Model Exchange FMU evaluates its outputs: make the kernel states that hold inputs
+        over a co-simulation step (e.g. the half-car's held forces) those of the present inputs."""
+
+    def kernel_event_update(self, ops: Any, t: Any) -> None:
+        """At an event of a Model Exchange FMU: update discrete kernel states (latched flags)."""
+
+    def continuous_state_values(self) -> Tuple[float, ...]:
+        """The present values of :attr:`continuous_states` (floats)."""
+        return tuple(getattr(self, s.name) for s in self.continuous_states)
+
+    def derivatives_at(self, t: float, x: Sequence[float]) -> List[float]:
+        """:meth:`kernel_derivatives` on floats (e.g. for ``scipy.integrate.solve_ivp``)."""
+        return [float(v) for v in self.kernel_derivatives(FLOAT_OPS, t, tuple(float(v) for v in x))]
+
+    def event_indicators_at(self, t: float, x: Sequence[float]) -> List[float]:
+        """:meth:`kernel_event_indicators` on floats."""
+        return [float(v) for v in self.kernel_event_indicators(FLOAT_OPS, t, tuple(float(v) for v in x))]
+
+    # The kernels a Model Exchange FMU adds (traced by ftc_fmu.native.model): each writes its
+    # results into the kernel states _me_der_<k> / _me_ind_<k> that the ME model appends.
+    def me_kernel_outputs(self, ops: Any) -> None:
+        self.kernel_me_inputs(ops)
+        self.kernel_outputs(ops)
+
+    def me_kernel_derivatives(self, ops: Any, t: Any) -> None:
+        x = tuple(getattr(self, s.name) for s in self.continuous_states)
+        for k, value in enumerate(self.kernel_derivatives(ops, t, x)):
+            setattr(self, f"_me_der_{k}", value)
+
+    def me_kernel_event_indicators(self, ops: Any, t: Any) -> None:
+        x = tuple(getattr(self, s.name) for s in self.continuous_states)
+        for k, value in enumerate(self.kernel_event_indicators(ops, t, x)):
+            setattr(self, f"_me_ind_{k}", value)
+
+    def me_kernel_event_update(self, ops: Any, t: Any) -> None:
+        self.kernel_event_update(ops, t)
 
     # The generated functions (replaced per class by _install_compiled_kernels).
     def compiled_check(self) -> None:

@@ -23,7 +23,8 @@ from __future__ import annotations
 from typing import Any, Sequence, Tuple
 
 from ..core import Experiment, Input, Output, Parameter, State
-from ..core.kernels import KernelBlock
+from ..core.integrators import rk4_ops
+from ..core.kernels import ContinuousState, KernelBlock
 
 _State = Tuple[Any, Any, Any, Any, Any, Any]
 _STEER = ("steer_column_angle",)
@@ -110,6 +111,15 @@ class AgvVehicle(KernelBlock):
 
     kernel_states = ("state_x", "state_y", "state_psi", "state_vx", "state_vy", "state_gamma",
                      "peak_front", "peak_rear", "rolling")
+    continuous_states = (
+        ContinuousState("state_x", "m", "m/s", "world X of the CG"),
+        ContinuousState("state_y", "m", "m/s", "world Y of the CG"),
+        ContinuousState("state_psi", "rad", "rad/s", "yaw angle"),
+        ContinuousState("state_vx", "m/s", "m/s2", "body-frame forward velocity"),
+        ContinuousState("state_vy", "m/s", "m/s2", "body-frame lateral velocity"),
+        ContinuousState("state_gamma", "rad/s", "rad/s2", "yaw rate"),
+    )
+    event_indicators = ("vx - 1 m/s: the slip angles use max(vx, 1 m/s) below it",)
 
     @property
     def state(self) -> _State:
@@ -205,32 +215,24 @@ class AgvVehicle(KernelBlock):
         self.fy_front = fy_f
         self.fy_rear = fy_r
 
+    def kernel_derivatives(self, ops: Any, t: Any, x: Any) -> _State:
+        """d(state)/dt with the present steering-column angle and wheel torque."""
+        return self._derivatives(ops, tuple(x), self._steer(ops, self.steer_column_angle), self.wheel_torque_total)
+
+    def kernel_event_indicators(self, ops: Any, t: Any, x: Any) -> Tuple[Any]:
+        return (x[3] - 1.0,)
+
     def kernel_advance(self, ops: Any, t: Any, h: Any) -> None:
-        """Classical RK4, ``n_substeps`` sub-steps, the inputs held over the step."""
+        """Classical RK4 (:func:`~ftc_fmu.core.integrators.rk4_ops`), ``n_substeps`` sub-steps, the inputs held."""
         delta = self._steer(ops, self.steer_column_angle)
         fx = self.wheel_torque_total / self.wheel_radius
         fx_f = self.front_drive_share * fx
         fx_r = fx - fx_f
         cos_d = ops.cos(delta)
         sin_d = ops.sin(delta)
-        dt = h / self.n_substeps
-        half = 0.5 * dt
-        sixth = dt / 6.0
 
-        def f(s: _State) -> _State:
-            return self._rhs(ops, s, delta, cos_d, sin_d, fx_f, fx_r)
-
-        def substep(j: Any, x: Any, y: Any, p: Any, u: Any, v: Any, r: Any) -> _State:
-            a1, b1, c1, d1, e1, f1 = f((x, y, p, u, v, r))
-            a2, b2, c2, d2, e2, f2 = f((x + half * a1, y + half * b1, p + half * c1,
-                                        u + half * d1, v + half * e1, r + half * f1))
-            a3, b3, c3, d3, e3, f3 = f((x + half * a2, y + half * b2, p + half * c2,
-                                        u + half * d2, v + half * e2, r + half * f2))
-            a4, b4, c4, d4, e4, f4 = f((x + dt * a3, y + dt * b3, p + dt * c3,
-                                        u + dt * d3, v + dt * e3, r + dt * f3))
-            return (x + sixth * (a1 + 2.0 * a2 + 2.0 * a3 + a4), y + sixth * (b1 + 2.0 * b2 + 2.0 * b3 + b4),
-                    p + sixth * (c1 + 2.0 * c2 + 2.0 * c3 + c4), u + sixth * (d1 + 2.0 * d2 + 2.0 * d3 + d4),
-                    v + sixth * (e1 + 2.0 * e2 + 2.0 * e3 + e4), r + sixth * (f1 + 2.0 * f2 + 2.0 * f3 + f4))
+        def f(ti: Any, s: Any) -> _State:
+            return self._rhs(ops, tuple(s), delta, cos_d, sin_d, fx_f, fx_r)
 
         (self.state_x, self.state_y, self.state_psi, self.state_vx, self.state_vy,
-         self.state_gamma) = ops.fold(self.n_substeps, substep, self.state)
+         self.state_gamma) = rk4_ops(f, t, self.state, h, self.n_substeps, ops)

@@ -18,7 +18,8 @@ from typing import Any, Tuple
 
 from ..core import Experiment, Input, Output, Parameter, State
 from ..core.errors import FtcFmuError
-from ..core.kernels import FLOAT_OPS, KernelBlock
+from ..core.integrators import rk4_ops
+from ..core.kernels import FLOAT_OPS, ContinuousState, KernelBlock
 
 
 class ArmDivergedError(FtcFmuError, ArithmeticError):
@@ -68,6 +69,9 @@ class OneLinkArm(KernelBlock):
               State("z", "1", "unmodeled-dynamics state"))
     default_experiment = Experiment(0.0, 30.0, 1e-3)
     kernel_states = ("angle", "rate", "unmod")
+    continuous_states = (ContinuousState("angle", "rad", "rad/s", "link angle q"),
+                         ContinuousState("rate", "rad/s", "rad/s2", "angular velocity q'"),
+                         ContinuousState("unmod", "1", "1/s", "unmodeled-dynamics state z"))
 
     @property
     def state(self) -> Tuple[float, float, float]:
@@ -105,25 +109,18 @@ class OneLinkArm(KernelBlock):
         self.z_unmod = z
         self.delta_torque = self.disturbance(ops, q, q_dot, z)
 
+    def kernel_derivatives(self, ops: Any, t: Any, x: Any) -> Tuple[Any, Any, Any]:
+        """(q', q'', z') at the state ``x = (q, q', z)``, the torque ``u_f`` at its present value."""
+        return self.derivatives(ops, x[0], x[1], x[2], self.u_f)
+
     def integrate(self, ops: Any, h: float) -> Tuple[float, float, float]:
         """The state at ``t + h``: classical RK4 in ``ceil(h / h_internal)`` equal sub-steps, ``u_f`` held."""
         n = ops.max(1, ops.ceil(h / self.h_internal - 1e-9))
-        dt = h / n
-        half = 0.5 * dt
-        sixth = dt / 6.0
         u_f = self.u_f
         f = self.derivatives
-
-        def substep(j, q, v, z):
-            a1, b1, c1 = f(ops, q, v, z, u_f)
-            a2, b2, c2 = f(ops, q + half * a1, v + half * b1, z + half * c1, u_f)
-            a3, b3, c3 = f(ops, q + half * a2, v + half * b2, z + half * c2, u_f)
-            a4, b4, c4 = f(ops, q + dt * a3, v + dt * b3, z + dt * c3, u_f)
-            return (q + sixth * (a1 + 2.0 * a2 + 2.0 * a3 + a4),
-                    v + sixth * (b1 + 2.0 * b2 + 2.0 * b3 + b4),
-                    z + sixth * (c1 + 2.0 * c2 + 2.0 * c3 + c4))
-
-        return ops.fold(n, substep, (self.angle, self.rate, self.unmod))
+        # autonomous: the sub-step times (from 0.0) are not used
+        return tuple(rk4_ops(lambda ti, s: f(ops, s[0], s[1], s[2], u_f), 0.0, (self.angle, self.rate, self.unmod),
+                             h, n, ops))
 
     def accept(self, ops: Any, t: float, h: float, q: float, v: float, z: float) -> None:
         """Keep the state ``(q, v, z)`` reached at ``t + h``, or refuse it (and keep the old) if not finite."""

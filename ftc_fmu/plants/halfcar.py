@@ -25,7 +25,8 @@ from typing import Any, Sequence, Tuple
 import numpy as np
 
 from ..core import Experiment, Input, Output, Parameter, State, make_integrator
-from ..core.kernels import FLOAT_OPS, KernelBlock
+from ..core.integrators import rk4_ops
+from ..core.kernels import FLOAT_OPS, ContinuousState, KernelBlock
 
 #: Order of the state vector.
 STATE_NAMES = ("z_c", "dz_c", "phi", "dphi", "z_f", "dz_f", "z_r", "dz_r")
@@ -62,6 +63,12 @@ def suspension_forces(ops: Any, p: Sequence[float], x: Sequence[float]) -> Tuple
     force_f = p[6] * dy_f + p[7] * dy_f * dy_f * dy_f + ops.where(vy_f > 0.0, p[10], p[11]) * vy_f
     force_r = p[8] * dy_r + p[9] * dy_r * dy_r * dy_r + ops.where(vy_r > 0.0, p[12], p[13]) * vy_r
     return force_f, force_r, dy_f, dy_r
+
+
+def damper_velocities(p: Sequence[float], x: Sequence[float]) -> Tuple[float, float]:
+    """The front and rear damper velocities (m/s, positive in extension): the half-car's event indicators."""
+    a, b = p[4], p[5]
+    return x[1] + a * x[3] - x[5], x[1] - b * x[3] - x[7]
 
 
 def halfcar_derivatives(ops: Any, p: Sequence[float], x: Sequence[float], u_f: float, u_r: float,
@@ -181,6 +188,16 @@ class HalfCarPlant(KernelBlock):
                      "static_load_f", "static_load_r")
     native_options = {"solver": (("rk4",), "scipy's solve_ivp runs in the Python FMU only")}
     default_experiment = Experiment(0.0, 5.0, 1e-3)
+    continuous_states = tuple(ContinuousState(f"state_{name}", unit, unit + "/s" if "/" not in unit else unit + "2",
+                                              what)
+                              for name, unit, what in (("z_c", "m", "body heave"), ("dz_c", "m/s", "heave velocity"),
+                                                       ("phi", "rad", "pitch angle"), ("dphi", "rad/s", "pitch rate"),
+                                                       ("z_f", "m", "front unsprung displacement"),
+                                                       ("dz_f", "m/s", "front unsprung velocity"),
+                                                       ("z_r", "m", "rear unsprung displacement"),
+                                                       ("dz_r", "m/s", "rear unsprung velocity")))
+    event_indicators = ("front damper velocity dz_c + a dphi - dz_f: the damper switches between b_fc and b_fe at 0",
+                        "rear damper velocity dz_c - b dphi - dz_r: the damper switches between b_rc and b_re at 0")
 
     # ------------------------------------------------------------------ Python-side views of the kernel states
     @property
@@ -249,6 +266,20 @@ class HalfCarPlant(KernelBlock):
                              self.z0_f, self.dz0_f, self.z0_r, self.dz0_r))
         self._hold_inputs(ops, h)
 
+    def kernel_derivatives(self, ops, t, x):
+        """:func:`halfcar_derivatives` with the present inputs (forces and road heights and rates)."""
+        return halfcar_derivatives(ops, self._pack(), x, self.u_f, self.u_r, self.z0_f, self.dz0_f, self.z0_r,
+                                   self.dz0_r)
+
+    def kernel_event_indicators(self, ops, t, x):
+        """The two damper velocities (m/s): each damper's slope switches where its velocity crosses 0."""
+        return damper_velocities(self._pack(), x)
+
+    def kernel_me_inputs(self, ops) -> None:
+        # Model Exchange: the accelerations and tyre loads are those of the present inputs
+        (self.held_u_f, self.held_u_r, self.held_z0_f, self.held_dz0_f, self.held_z0_r,
+         self.held_dz0_r) = (self.u_f, self.u_r, self.z0_f, self.dz0_f, self.z0_r, self.dz0_r)
+
     # ------------------------------------------------------------------ the Python-only solvers
     def initialize(self) -> None:
         super().initialize()
@@ -276,22 +307,7 @@ def _rk4(ops: Any, p: Sequence[float], x: Vector8, h: float, substeps: int, u_f:
 
     The road is extrapolated linearly from the step start: ``t`` enters only through ``s - t``.
     """
-    dt = h / substeps
-    half = 0.5 * dt
-    sixth = dt / 6.0
-    f = halfcar_derivatives
+    def f(s, x):  # s: the time since the step start
+        return halfcar_derivatives(ops, p, x, u_f, u_r, z0_f + dz0_f * s, dz0_f, z0_r + dz0_r * s, dz0_r)
 
-    def substep(i, *x):
-        s = i * dt  # time since the step start
-        sm = s + half
-        se = s + dt
-        k1 = f(ops, p, x, u_f, u_r, z0_f + dz0_f * s, dz0_f, z0_r + dz0_r * s, dz0_r)
-        k2 = f(ops, p, [xi + half * ki for xi, ki in zip(x, k1)], u_f, u_r,
-               z0_f + dz0_f * sm, dz0_f, z0_r + dz0_r * sm, dz0_r)
-        k3 = f(ops, p, [xi + half * ki for xi, ki in zip(x, k2)], u_f, u_r,
-               z0_f + dz0_f * sm, dz0_f, z0_r + dz0_r * sm, dz0_r)
-        k4 = f(ops, p, [xi + dt * ki for xi, ki in zip(x, k3)], u_f, u_r,
-               z0_f + dz0_f * se, dz0_f, z0_r + dz0_r * se, dz0_r)
-        return tuple(xi + sixth * (a1 + 2.0 * a2 + 2.0 * a3 + a4) for xi, a1, a2, a3, a4 in zip(x, k1, k2, k3, k4))
-
-    return ops.fold(substeps, substep, tuple(x))
+    return tuple(rk4_ops(f, 0.0, x, h, substeps, ops))

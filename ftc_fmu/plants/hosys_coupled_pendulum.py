@@ -22,7 +22,7 @@ import math
 from typing import Any, List, Sequence, Tuple
 
 from ..core import Experiment, Input, Output, Parameter, State
-from ..core.kernels import FLOAT_OPS, KernelBlock
+from ..core.kernels import FLOAT_OPS, ContinuousState, KernelBlock
 from .hosys_rk4 import check_escape, require_finite, rk4_floats
 
 HALF_PI = 0.5 * math.pi
@@ -94,6 +94,12 @@ class CoupledPendulumCartPlant(KernelBlock):
                      "left_domain")
     #: The kernel states holding ``state``, in its order.
     _state_names = kernel_states[:10]
+    continuous_states = tuple(ContinuousState(name, unit, derivative_unit, name[len("state_"):].replace("_", " "))
+                              for name, unit, derivative_unit in zip(
+                                  _state_names, ("rad", "rad/s", "m", "m/s", "1") * 2,
+                                  ("rad/s", "rad/s2", "m/s", "m/s2", "1/s") * 2))
+    event_indicators = ("pi/2 - |theta_1|: out_of_domain latches where it reaches 0",
+                        "pi/2 - |theta_2|: out_of_domain latches where it reaches 0")
 
     @property
     def state(self) -> List[float]:
@@ -134,6 +140,17 @@ class CoupledPendulumCartPlant(KernelBlock):
             -vs2 + th2 * th2 * ops.sin(z2 * t),
         )
 
+    def kernel_derivatives(self, ops: Any, t: Any, x: Sequence[Any]) -> Tuple[Any, ...]:
+        """:meth:`derivatives`: the right-hand side of the co-simulation step and of Model Exchange."""
+        return self.derivatives(ops, t, x)
+
+    def kernel_event_indicators(self, ops: Any, t: Any, x: Sequence[Any]) -> Tuple[Any, Any]:
+        return (HALF_PI - ops.abs(x[0]), HALF_PI - ops.abs(x[5]))
+
+    def kernel_event_update(self, ops: Any, t: Any) -> None:
+        # Model Exchange: latch at the event where some |theta_i| reached pi/2
+        self.left_domain = ops.logical_or(self.left_domain, _outside(ops, self.state_theta_1, self.state_theta_2))
+
     def _rhs(self, t: float, s: Sequence[float]) -> List[float]:
         """:meth:`derivatives` on floats, as a list (tests, :func:`~ftc_fmu.plants.hosys_rk4.rk4_floats`)."""
         return list(self.derivatives(FLOAT_OPS, t, s))
@@ -146,7 +163,7 @@ class CoupledPendulumCartPlant(KernelBlock):
     def kernel_advance(self, ops: Any, t: float, h: float) -> None:
         """RK4 over ``[t, t + h]``, ``n_substeps`` sub-steps, forces held; latch ``left_domain``."""
         before = self.state
-        after = rk4_floats(lambda ti, s: self.derivatives(ops, ti, s), t, before, h, self.n_substeps, ops)
+        after = rk4_floats(lambda ti, s: self.kernel_derivatives(ops, ti, s), t, before, h, self.n_substeps, ops)
         require_finite(ops, self.name, t, h, before, after)
         (self.state_theta_1, self.state_omega_1, self.state_z_1, self.state_zdot_1, self.state_varsigma_1,
          self.state_theta_2, self.state_omega_2, self.state_z_2, self.state_zdot_2, self.state_varsigma_2) = after

@@ -18,7 +18,7 @@ from __future__ import annotations
 from typing import Any, List, Sequence, Tuple
 
 from ..core import Experiment, Input, Output, Parameter, State
-from ..core.kernels import FLOAT_OPS, KernelBlock
+from ..core.kernels import FLOAT_OPS, ContinuousState, KernelBlock
 from .hosys_rk4 import check_escape, require_finite, rk4_floats
 
 #: The paper's actuator dead zone (spec §4, Example 2: u-dependent slopes
@@ -52,6 +52,7 @@ class HighOrderPlant3(KernelBlock):
     default_experiment = Experiment(0.0, 40.0, 1e-3)
 
     kernel_states = ("state_x_1", "state_x_2", "state_x_3", "state_varsigma")
+    continuous_states = tuple(ContinuousState(name, "1", "1/s", name[len("state_"):]) for name in kernel_states)
 
     @property
     def state(self) -> List[float]:
@@ -77,6 +78,10 @@ class HighOrderPlant3(KernelBlock):
             -vs + 0.5 * x1_sq * x1_sq * ops.sin(x3 * t),
         )
 
+    def kernel_derivatives(self, ops: Any, t: Any, x: Sequence[Any]) -> Tuple[Any, Any, Any, Any]:
+        """:meth:`derivatives`: the right-hand side of the co-simulation step and of Model Exchange."""
+        return self.derivatives(ops, t, x)
+
     def _rhs(self, t: float, s: Sequence[float]) -> List[float]:
         """:meth:`derivatives` on floats, as a list (tests, :func:`~ftc_fmu.plants.hosys_rk4.rk4_floats`)."""
         return list(self.derivatives(FLOAT_OPS, t, s))
@@ -92,7 +97,7 @@ class HighOrderPlant3(KernelBlock):
     def kernel_advance(self, ops: Any, t: float, h: float) -> None:
         """RK4 over ``[t, t + h]``, ``n_substeps`` sub-steps, ``f`` held; a non-finite result is refused."""
         before = self.state
-        after = rk4_floats(lambda ti, s: self.derivatives(ops, ti, s), t, before, h, self.n_substeps, ops)
+        after = rk4_floats(lambda ti, s: self.kernel_derivatives(ops, ti, s), t, before, h, self.n_substeps, ops)
         require_finite(ops, self.name, t, h, before, after)
         self.state_x_1, self.state_x_2, self.state_x_3, self.state_varsigma = after
 

@@ -2,13 +2,15 @@
 
 Numerically the same scheme as :func:`ftc_fmu.core.rk4_step`, written over the kernels' ``ops``
 (``ftc_fmu.core.kernels``) so that the plants' kernels trace it into their native FMUs: the
-sub-step loop is an ``ops.fold`` (its count is a parameter), the state a tuple of scalars.
+sub-step loop is an ``ops.fold`` (its count is a parameter), the state a tuple of scalars. The
+function itself is :func:`ftc_fmu.core.integrators.rk4_ops`, shared by every plant.
 """
 
 from __future__ import annotations
 
 from typing import Any, Callable, List, Optional, Sequence
 
+from ..core.integrators import rk4_ops
 from ..core.kernels import FLOAT_OPS
 
 #: Right-hand side ``f(t, x) -> dx/dt`` on sequences of floats.
@@ -19,39 +21,10 @@ def rk4_floats(f: FloatRightHandSide, t: float, x: Sequence[float], h: float, su
                ops: Any = FLOAT_OPS) -> List[float]:
     """Integrate ``dx/dt = f(t, x)`` from ``t`` to ``t + h`` (s) with ``substeps`` equal RK4 steps.
 
-    Parameters
-    ----------
-    f : callable
-        Right-hand side on sequences of floats (passed per call, never stored).
-    t : float
-        Start time (s).
-    x : sequence of float
-        State at ``t``.
-    h : float
-        Interval length (s).
-    substeps : int
-        Number of RK4 steps covering ``[t, t + h]``.
-    ops : kernel ops, optional
-        The kernels' math backend (default: floats); ``f`` computes with the same one.
-
-    Returns
-    -------
-    list of float
-        State at ``t + h``.
+    The same function as :func:`ftc_fmu.core.integrators.rk4_ops` (the RK4 every plant's kernels
+    use; its docstring gives the exact formula), kept under this name for the hosys plants.
     """
-    dt = h / substeps
-    half = 0.5 * dt
-    sixth = dt / 6.0
-
-    def substep(i, *x):
-        ti = t + i * dt
-        k1 = f(ti, x)
-        k2 = f(ti + half, [a + half * b for a, b in zip(x, k1)])
-        k3 = f(ti + half, [a + half * b for a, b in zip(x, k2)])
-        k4 = f(ti + dt, [a + dt * b for a, b in zip(x, k3)])
-        return tuple(a + sixth * (b1 + 2.0 * b2 + 2.0 * b3 + b4) for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4))
-
-    return list(ops.fold(substeps, substep, tuple(x)))
+    return rk4_ops(f, t, x, h, substeps, ops)
 
 
 class StateEscapeError(FloatingPointError):

@@ -10,7 +10,8 @@ import math
 import numpy as np
 
 from ..core import Experiment, Input, Output, Parameter, State, make_integrator
-from ..core.kernels import KernelBlock
+from ..core.integrators import rk4_ops
+from ..core.kernels import ContinuousState, KernelBlock
 
 
 class MassSpringDamper(KernelBlock):
@@ -41,6 +42,8 @@ class MassSpringDamper(KernelBlock):
     )
     states = (State("position", "m", "position x"), State("velocity", "m/s", "velocity v"))
     kernel_states = ("position", "velocity")
+    continuous_states = (ContinuousState("position", "m", "m/s", "position x"),
+                         ContinuousState("velocity", "m/s", "m/s2", "velocity v"))
     native_options = {"solver": (("rk4",), "scipy's solve_ivp runs in the Python FMU only")}
     default_experiment = Experiment(0.0, 10.0, 1e-3)
 
@@ -59,23 +62,15 @@ class MassSpringDamper(KernelBlock):
         self.v = v
         self.a = (self.f - self.c * v - self.k * x) / self.m
 
+    def kernel_derivatives(self, ops, t, x):
+        """``(x', v') = (v, (f - c v - k x) / m)``, the force held."""
+        position, velocity = x
+        return velocity, (self.f - self.c * velocity - self.k * position) / self.m
+
     def kernel_advance(self, ops, t: float, h: float) -> None:
-        """Classical RK4, ``substeps`` sub-steps, the force held over the step."""
-        m, c, k, f = self.m, self.c, self.k, self.f
-        dt = h / self.substeps
-
-        def substep(j, x, v):
-            a1 = (f - c * v - k * x) / m
-            x2, v2 = x + 0.5 * dt * v, v + 0.5 * dt * a1
-            a2 = (f - c * v2 - k * x2) / m
-            x3, v3 = x + 0.5 * dt * v2, v + 0.5 * dt * a2
-            a3 = (f - c * v3 - k * x3) / m
-            x4, v4 = x + dt * v3, v + dt * a3
-            a4 = (f - c * v4 - k * x4) / m
-            return (x + dt / 6.0 * (v + 2.0 * v2 + 2.0 * v3 + v4),
-                    v + dt / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4))
-
-        self.position, self.velocity = ops.fold(self.substeps, substep, (self.position, self.velocity))
+        """Classical RK4 (:func:`~ftc_fmu.core.integrators.rk4_ops`), ``substeps`` sub-steps, the force held."""
+        self.position, self.velocity = rk4_ops(lambda ti, x: self.kernel_derivatives(ops, ti, x), t,
+                                               (self.position, self.velocity), h, self.substeps, ops)
 
     def initialize(self) -> None:
         self.compiled_init()

@@ -17,7 +17,8 @@ import math
 from typing import Any, Tuple
 
 from ..core import Experiment, Input, Output, Parameter, State
-from ..core.kernels import KernelBlock
+from ..core.integrators import rk4_ops
+from ..core.kernels import ContinuousState, KernelBlock
 
 #: Integer codes of the sign convention of the input gain g(x).
 G_AS_PRINTED, G_TEXTBOOK = 0, 1
@@ -86,6 +87,8 @@ class MimoPendulumPlant(KernelBlock):
     default_experiment = Experiment(0.0, 20.0, 1e-3)
 
     kernel_states = ("x1", "x2")
+    continuous_states = (ContinuousState("x1", "rad", "rad/s", "pole angle"),
+                         ContinuousState("x2", "rad/s", "rad/s2", "pole angular rate"))
 
     def kernel_init(self, ops) -> None:
         self.x1 = self.theta_0
@@ -101,17 +104,12 @@ class MimoPendulumPlant(KernelBlock):
         self.theta = self.x1
         self.theta_dot = self.x2
 
+    def kernel_derivatives(self, ops, t, x):
+        """(x1', x2') with the force ``u`` and the disturbance ``d`` at their present values."""
+        return self.derivative(ops, x[0], x[1], self.u, self.d)
+
     def kernel_advance(self, ops, t: float, h: float) -> None:
         n_sub = ops.max(1, ops.ceil(h / self.max_substep - 1e-9))
-        dt = h / n_sub
         u, d = self.u, self.d
-
-        def substep(j, x1, x2):
-            k1a, k1b = self.derivative(ops, x1, x2, u, d)
-            k2a, k2b = self.derivative(ops, x1 + 0.5 * dt * k1a, x2 + 0.5 * dt * k1b, u, d)
-            k3a, k3b = self.derivative(ops, x1 + 0.5 * dt * k2a, x2 + 0.5 * dt * k2b, u, d)
-            k4a, k4b = self.derivative(ops, x1 + dt * k3a, x2 + dt * k3b, u, d)
-            return (x1 + (dt / 6.0) * (k1a + 2.0 * k2a + 2.0 * k3a + k4a),
-                    x2 + (dt / 6.0) * (k1b + 2.0 * k2b + 2.0 * k3b + k4b))
-
-        self.x1, self.x2 = ops.fold(n_sub, substep, (self.x1, self.x2))
+        self.x1, self.x2 = rk4_ops(lambda ti, x: self.derivative(ops, x[0], x[1], u, d), t, (self.x1, self.x2), h,
+                                   n_sub, ops)

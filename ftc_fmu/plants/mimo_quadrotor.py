@@ -18,7 +18,8 @@ import math
 from typing import Any, List, Tuple
 
 from ..core import Experiment, Input, Output, Parameter, State
-from ..core.kernels import KernelBlock
+from ..core.integrators import rk4_ops
+from ..core.kernels import ContinuousState, KernelBlock
 
 #: omega_r_mode codes: Omega_r from the mixer inversion, or Omega_r = 0.
 OMEGA_R_MIXER, OMEGA_R_ZERO = 0, 1
@@ -164,6 +165,10 @@ class MimoQuadrotorAttitudePlant(KernelBlock):
     #: The attitude state x = (phi, phi_dot, theta, theta_dot, psi, psi_dot), one kernel state each.
     attitude_states = tuple(f"x_{name}" for name in ("phi", "phi_dot", "theta", "theta_dot", "psi", "psi_dot"))
     kernel_states = COEFFICIENT_NAMES + attitude_states + ("omega_r_last",)
+    continuous_states = tuple(ContinuousState(f"x_{axis}{suffix}", unit, derivative_unit, f"{axis} {what}")
+                              for axis in AXES
+                              for suffix, unit, derivative_unit, what in (("", "rad", "rad/s", "angle"),
+                                                                          ("_dot", "rad/s", "rad/s2", "rate")))
 
     @property
     def coefficients(self) -> Tuple[float, ...]:
@@ -202,24 +207,26 @@ class MimoQuadrotorAttitudePlant(KernelBlock):
         self.omega_r = self.omega_r_last
         self.omega_r_now = self._omega_r(ops, self.u_phi, self.u_theta, self.u_psi)
 
+    def _held(self, ops) -> Tuple[Any, ...]:
+        """The commands, wind rates and Omega_r of the present inputs, in the order of :func:`attitude_derivative`."""
+        omega_r = self._omega_r(ops, self.u_phi, self.u_theta, self.u_psi)
+        return (self.u_phi, self.u_theta, self.u_psi, self.wind_rate_phi, self.wind_rate_theta,
+                self.wind_rate_psi, omega_r)
+
+    def kernel_derivatives(self, ops, t, x):
+        """dx/dt of eq. (52), Omega_r from the present command."""
+        return attitude_derivative(self.coefficients, x, *self._held(ops))
+
+    def kernel_me_inputs(self, ops) -> None:
+        # Model Exchange: the output omega_r is that of the present command
+        self.omega_r_last = self._omega_r(ops, self.u_phi, self.u_theta, self.u_psi)
+
     def kernel_advance(self, ops, t: float, h: float) -> None:
         n_sub = ops.max(1, ops.ceil(h / self.max_substep - 1e-9))
-        dt = h / n_sub
-        omega_r = self._omega_r(ops, self.u_phi, self.u_theta, self.u_psi)
-        held = (self.u_phi, self.u_theta, self.u_psi, self.wind_rate_phi, self.wind_rate_theta,
-                self.wind_rate_psi, omega_r)
+        held = self._held(ops)
+        omega_r = held[-1]
         coefficients = self.coefficients
-        half = 0.5 * dt
-
-        def substep(j, *x):
-            k1 = attitude_derivative(coefficients, x, *held)
-            k2 = attitude_derivative(coefficients, [xi + half * ki for xi, ki in zip(x, k1)], *held)
-            k3 = attitude_derivative(coefficients, [xi + half * ki for xi, ki in zip(x, k2)], *held)
-            k4 = attitude_derivative(coefficients, [xi + dt * ki for xi, ki in zip(x, k3)], *held)
-            return tuple(xi + (dt / 6.0) * (a + 2.0 * b + 2.0 * c + d)
-                         for xi, a, b, c, d in zip(x, k1, k2, k3, k4))
-
-        x = ops.fold(n_sub, substep, tuple(self.x))
+        x = rk4_ops(lambda ti, x: attitude_derivative(coefficients, x, *held), t, tuple(self.x), h, n_sub, ops)
         for name, value in zip(self.attitude_states, x):
             setattr(self, name, value)
         self.omega_r_last = omega_r
