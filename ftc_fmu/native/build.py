@@ -34,6 +34,13 @@ RUNTIME_DIR = Path(__file__).resolve().parent / "runtime"
 COMMON_SOURCES = ("ftc_instance.c", "ftc_format.c", "ftc_strings.c", "ftc_rng.c")
 #: The API layer of each FMI version.
 FMI_SOURCES = {2: "fmi2_cosim.c", 3: "fmi3_cosim.c"}
+#: The interfaces a native FMU can have: co-simulation, and Model Exchange (plants only).
+INTERFACES = ("cs", "me")
+#: The Model Exchange API layer of each FMI version (it includes the co-simulation one's shared part).
+FMI_ME_SOURCES = {2: "fmi2_me.c", 3: "fmi3_me.c"}
+#: What a Model Exchange FMU compiles besides the API layer and the common sources.
+ME_SOURCES = ("ftc_me.c",)
+ME_HEADERS = ("ftc_me.h",)
 #: Runtime sources of an FMI 2.0 native FMU.
 RUNTIME_SOURCES = (FMI_SOURCES[2], *COMMON_SOURCES)
 RUNTIME_HEADERS = ("ftc_runtime.h", "ftc_rng.h")
@@ -102,10 +109,19 @@ def _binary_folder(platform: str, fmi_version: int) -> str:
     return _PLATFORM_TUPLES[platform]
 
 
-def runtime_sources(fmi_version: int = 2) -> Tuple[str, ...]:
+def runtime_sources(fmi_version: int = 2, interface: str = "cs") -> Tuple[str, ...]:
     """The runtime sources an FMI ``fmi_version`` native FMU compiles besides its model.c."""
     _check_version(fmi_version)
+    _check_interface(interface)
+    if interface == "me":
+        return (FMI_ME_SOURCES[fmi_version], *ME_SOURCES, *COMMON_SOURCES)
     return (FMI_SOURCES[fmi_version], *COMMON_SOURCES)
+
+
+def _check_interface(interface: str) -> None:
+    if interface not in INTERFACES:
+        raise NativeBuildError(f"interface {interface!r} is not supported: expected cs (co-simulation) or me "
+                               f"(Model Exchange)")
 
 
 def _check_version(fmi_version: int) -> None:
@@ -114,10 +130,11 @@ def _check_version(fmi_version: int) -> None:
                                f"{', '.join(map(str, FMI_VERSIONS))}")
 
 
-def _compile(compiler: str, sources_dir: Path, output: Path, extra: List[str], fmi_version: int = 2) -> None:
+def _compile(compiler: str, sources_dir: Path, output: Path, extra: List[str], fmi_version: int = 2,
+             interface: str = "cs") -> None:
     # relative file names, compiled in the sources folder: nothing of the build machine's paths
     # ends up in the binary, so the same sources give the same bytes
-    sources = ["model.c", *runtime_sources(fmi_version)]
+    sources = ["model.c", *runtime_sources(fmi_version, interface)]
     command = [compiler, "-shared", *EXACT_FLAGS, "-fvisibility=hidden", "-I.", *extra, *sources,
                "-o", str(output), "-lm"]
     completed = subprocess.run(command, capture_output=True, text=True, cwd=sources_dir)
@@ -158,8 +175,25 @@ def native_model_description3_bytes(name: str, slave_class: Optional[type] = Non
     return model_description3_bytes(slave_class or load_slave_class(name))
 
 
+def native_me_model_description_bytes(name: str, fmi_version: int = 2,
+                                      slave_class: Optional[type] = None) -> Tuple[bytes, str]:
+    """``(modelDescription.xml, GUID or instantiation token)`` of the Model Exchange FMU of plant ``name``."""
+    from ..fmi.build import load_slave_class
+    from ..fmi.model_description_me import model_description_me_bytes
+
+    return model_description_me_bytes(slave_class or load_slave_class(name), fmi_version,
+                                      ("model.c", *runtime_sources(fmi_version, "me")))
+
+
+def _description_bytes(name: str, fmi_version: int, interface: str, slave_class: type) -> bytes:
+    if interface == "me":
+        return native_me_model_description_bytes(name, fmi_version, slave_class)[0]
+    return (native_model_description_bytes(name, slave_class) if fmi_version == 2
+            else native_model_description3_bytes(name, slave_class))[0]
+
+
 def write_sources(name: str, folder: Path, description: Optional[bytes] = None, fmi_version: int = 2,
-                  slave_class: Optional[type] = None) -> Path:
+                  slave_class: Optional[type] = None, interface: str = "cs") -> Path:
     """Write the complete C sources of native FMU ``name`` into ``folder``; returns the folder.
 
     ``description`` is the FMU's modelDescription.xml (default: :func:`native_model_description_bytes`,
@@ -169,19 +203,21 @@ def write_sources(name: str, folder: Path, description: Optional[bytes] = None, 
     from ..fmi.build import load_slave_class
 
     _check_version(fmi_version)
+    _check_interface(interface)
     slave_class = slave_class or load_slave_class(name)
     block_class = slave_class.block_class
     if description is None:
-        description, _ = (native_model_description_bytes(name, slave_class) if fmi_version == 2
-                          else native_model_description3_bytes(name, slave_class))
+        description = _description_bytes(name, fmi_version, interface, slave_class)
     try:
-        generated = generate_model(block_class, name, fromstring(description))
+        generated = generate_model(block_class, name, fromstring(description), interface)
     except NativeModelError as exc:
         raise NativeBuildError(str(exc)) from None
     folder.mkdir(parents=True, exist_ok=True)
     for file_name, text in generated.items():
         (folder / file_name).write_text(text)
-    for file_name in (*runtime_sources(fmi_version), *RUNTIME_HEADERS, "LICENSE-numpy.txt"):
+    # a Model Exchange layer includes the co-simulation one (the functions both interfaces have)
+    included = (FMI_SOURCES[fmi_version], *ME_HEADERS) if interface == "me" else ()
+    for file_name in (*runtime_sources(fmi_version, interface), *included, *RUNTIME_HEADERS, "LICENSE-numpy.txt"):
         shutil.copyfile(RUNTIME_DIR / file_name, folder / file_name)
     for file_name in FMI_HEADERS[fmi_version]:
         shutil.copyfile(RUNTIME_DIR / f"fmi{fmi_version}" / file_name, folder / file_name)
@@ -189,12 +225,16 @@ def write_sources(name: str, folder: Path, description: Optional[bytes] = None, 
         from ..fmi.model_description3 import build_description_bytes
 
         (folder / "buildDescription.xml").write_bytes(build_description_bytes(
-            name, ("model.c", *runtime_sources(3)), " ".join(EXACT_FLAGS)))
+            name, ("model.c", *runtime_sources(3, interface)), " ".join(EXACT_FLAGS)))
     return folder
 
 
-def build_native_fmu(name: str, out_dir: Path, fmi_version: int = 2, slave_class: Optional[type] = None) -> Path:
+def build_native_fmu(name: str, out_dir: Path, fmi_version: int = 2, slave_class: Optional[type] = None,
+                     interface: str = "cs") -> Path:
     """Build the native FMI ``fmi_version`` (2 or 3) FMU ``name`` into ``out_dir/<name>.fmu``; returns its path.
+
+    ``interface`` is ``"cs"`` (co-simulation) or ``"me"`` (Model Exchange: plants only, those
+    whose block declares ``continuous_states``; see :mod:`ftc_fmu.fmi.model_description_me`).
 
     ``slave_class`` is the FMU's slave class (default: the one of our script ``fmus/<name>.py``).
 
@@ -213,24 +253,29 @@ def build_native_fmu(name: str, out_dir: Path, fmi_version: int = 2, slave_class
     from ..fmi.documentation import write_documentation_files
 
     _check_version(fmi_version)
-    compiler = find_compiler()
+    _check_interface(interface)
     slave_class = slave_class or load_slave_class(name)
     block_class = slave_class.block_class
+    if interface == "me":
+        from ..fmi.model_description_me import check_model_exchange
+
+        check_model_exchange(block_class, name)
+    compiler = find_compiler()
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    description, _ = (native_model_description_bytes(name, slave_class) if fmi_version == 2
-                      else native_model_description3_bytes(name, slave_class))
+    description = _description_bytes(name, fmi_version, interface, slave_class)
     files: Dict[str, bytes] = {"modelDescription.xml": description}
     with tempfile.TemporaryDirectory(prefix=f"ftc_fmu_native_{name}_") as temp:
-        sources = write_sources(name, Path(temp) / "sources", description, fmi_version, slave_class)
+        sources = write_sources(name, Path(temp) / "sources", description, fmi_version, slave_class, interface)
         platform = _platform_folder()
         binary = Path(temp) / f"{name}{_shared_suffix(platform)}"
-        _compile(compiler, sources, binary, ["-fPIC"] if platform != "win64" else [], fmi_version)
+        _compile(compiler, sources, binary, ["-fPIC"] if platform != "win64" else [], fmi_version, interface)
         files[f"binaries/{_binary_folder(platform, fmi_version)}/{binary.name}"] = binary.read_bytes()
         mingw = shutil.which(MINGW_COMPILER)
         if platform != "win64" and mingw:
             windows = Path(temp) / f"{name}.dll"
-            _compile(mingw, sources, windows, ["-static-libgcc", "-Wl,--no-insert-timestamp"], fmi_version)
+            _compile(mingw, sources, windows, ["-static-libgcc", "-Wl,--no-insert-timestamp"], fmi_version,
+                     interface)
             files[f"binaries/{_binary_folder('win64', fmi_version)}/{windows.name}"] = windows.read_bytes()
         for path in sorted(sources.iterdir()):
             files[f"sources/{path.name}"] = path.read_bytes()

@@ -53,7 +53,7 @@ def variables_from_model_description(root: Element, block_class: type[Block]) ->
     variables = []
     for scalar in root.find("ModelVariables"):
         name = scalar.get("name")
-        if scalar.get("causality") == "independent":
+        if scalar.get("causality") in ("independent", "local"):  # time; Model Exchange states, derivatives
             continue
         type_name = scalar[0].tag if scalar.tag == "ScalarVariable" else _FMI3_TYPES[scalar.tag]
         variables.append(Variable(int(scalar.get("valueReference")), name, type_name, scalar.get("causality"),
@@ -187,7 +187,8 @@ def _default(variable: Variable) -> float:
     return 0.0
 
 
-def _slots(block_class: type[KernelBlock], variables: Sequence[Variable]) -> Dict[str, Slot]:
+def _slots(block_class: type[KernelBlock], variables: Sequence[Variable],
+           extra_states: Sequence[str] = ()) -> Dict[str, Slot]:
     slots: Dict[str, Slot] = {}
     for variable in variables:
         declaration = variable.declaration
@@ -195,7 +196,7 @@ def _slots(block_class: type[KernelBlock], variables: Sequence[Variable]) -> Dic
                    and getattr(declaration, "choices", None) else None)
         integer = getattr(declaration, "kind", None) is int
         slots[variable.name] = Slot(variable.name, "v", variable.value_reference, choices, integer)
-    for k, name in enumerate(block_class.kernel_states):
+    for k, name in enumerate((*block_class.kernel_states, *extra_states)):
         if name in slots:
             raise NativeModelError(f"{block_class.__name__}: kernel state {name!r} has the name of a variable")
         slots[name] = Slot(name, "s", k)
@@ -223,6 +224,27 @@ def _native_option_checks(block_class: type[KernelBlock], slots: Dict[str, Slot]
                   "        return 1;",
                   "    }"]
     return "\n".join(lines)
+
+
+def me_extra_states(block_class: type[KernelBlock]) -> Tuple[str, ...]:
+    """The kernel states a Model Exchange model appends: the derivatives, then the event indicators."""
+    return (*(f"_me_der_{k}" for k in range(len(block_class.continuous_states))),
+            *(f"_me_ind_{k}" for k in range(len(block_class.event_indicators))))
+
+
+def _me_kernels(block_class: type[KernelBlock]) -> Tuple[Tuple[str, object, Tuple[str, ...], Tuple[str, ...]], ...]:
+    """The kernels of a Model Exchange model: the four (outputs after ``kernel_me_inputs``), then
+    the derivatives, the event indicators and the event update."""
+    states = tuple(block_class.kernel_states)
+    n = len(block_class.continuous_states)
+    extra = me_extra_states(block_class)
+    check, init, _, advance = _kernels(block_class)
+    return (check, init,
+            ("ftc_model_outputs", block_class.me_kernel_outputs, (), (*states, *(o.name for o in block_class.outputs))),
+            advance,
+            ("ftc_model_derivatives", block_class.me_kernel_derivatives, ("t",), extra[:n]),
+            ("ftc_model_event_indicators", block_class.me_kernel_event_indicators, ("t",), extra[n:]),
+            ("ftc_model_event_update", block_class.me_kernel_event_update, ("t",), states))
 
 
 def _kernels(block_class: type[KernelBlock]) -> Tuple[Tuple[str, object, Tuple[str, ...], Tuple[str, ...]], ...]:
@@ -343,8 +365,27 @@ def output_sources(block_class: type[KernelBlock], variables: Sequence[Variable]
     return {o.name: (_walk_sources(stores[o.name]) if o.name in stores else everything) for o in block_class.outputs}
 
 
-def generate_model(block_class: type[Block], fmu_name: str, model_description: Element) -> Dict[str, str]:
+def _check_me_counts(block_class: type[KernelBlock], fmu_name: str) -> None:
+    """The right-hand side and the event indicators give as many values as declared (on a default block)."""
+    block = block_class()
+    block.reset(block_class.default_experiment.start_time)
+    x = block.continuous_state_values()
+    for what, values, declared in (("kernel_derivatives", block.derivatives_at(block.time, x), "continuous_states"),
+                                   ("kernel_event_indicators", block.event_indicators_at(block.time, x),
+                                    "event_indicators")):
+        if len(values) != len(getattr(block_class, declared)):
+            raise NativeModelError(f"{block_class.__name__}.{what} (FMU {fmu_name}) gives {len(values)} values, but "
+                                   f"the block declares {len(getattr(block_class, declared))} {declared}")
+
+
+def generate_model(block_class: type[Block], fmu_name: str, model_description: Element,
+                   interface: str = "cs") -> Dict[str, str]:
     """``{"model.h": ..., "model.c": ...}`` for ``block_class``, whose modelDescription is given.
+
+    ``interface="me"`` makes the model of a Model Exchange FMU: the kernel states get the
+    derivatives and event indicators appended, and model.c has the kernels
+    ``ftc_model_derivatives``, ``ftc_model_event_indicators`` and ``ftc_model_event_update``
+    (``runtime/ftc_me.c`` calls them) and its outputs kernel calls ``kernel_me_inputs`` first.
 
     Raises
     ------
@@ -354,11 +395,15 @@ def generate_model(block_class: type[Block], fmu_name: str, model_description: E
     if not (isinstance(block_class, type) and issubclass(block_class, KernelBlock)):
         raise NativeModelError(f"{block_class.__name__} (FMU {fmu_name}) writes its math as plain Python, not as "
                                f"kernels (ftc_fmu.core.kernels.KernelBlock): it can be built as a Python FMU only")
+    me = interface == "me"
     variables = variables_from_model_description(model_description, block_class)
-    slots = _slots(block_class, variables)
+    extra = me_extra_states(block_class) if me else ()
+    if me:
+        _check_me_counts(block_class, fmu_name)
+    slots = _slots(block_class, variables, extra)
     rngs = {name: k for k, name in enumerate(block_class.kernel_rngs)}
-    states = list(block_class.kernel_states)
-    kernels = _kernels(block_class)
+    states = [*block_class.kernel_states, *extra]
+    kernels = _me_kernels(block_class) if me else _kernels(block_class)
     tables: List[Tuple[float, ...]] = []
     formats = FormatTables()
     table_entries = []
@@ -398,6 +443,7 @@ def generate_model(block_class: type[Block], fmu_name: str, model_description: E
         f"#define FTC_NUMBERS_MAX_COLUMNS {formats.max_columns}",
         f"#define FTC_NUMBERS_TEXT {formats.max_length}",
         f"#define FTC_DEFAULT_START_TIME {c_double(experiment.start_time)}",
+        *(_me_header(block_class, model_description) if me else ()),
         "#endif", ""])
     defaults = ", ".join(c_double(_default(v)) for v in variables)
     source = "\n".join([
@@ -409,5 +455,28 @@ def generate_model(block_class: type[Block], fmu_name: str, model_description: E
         "const ftc_variable ftc_variables[FTC_N_VALUES] = {", *table_entries, "};", "",
         f"const double ftc_defaults[FTC_N_VALUES] = {{{defaults}}};", "",
         write_tables(tables),
+        *(_me_tables(block_class) if me else ()),
         *functions])
     return {"model.h": header, "model.c": source}
+
+
+def _me_header(block_class: type[KernelBlock], model_description: Element) -> List[str]:
+    from ..fmi.model_description_me import me_value_references
+
+    fmi_version = 3 if model_description.get("fmiVersion", "").startswith("3") else 2
+    state_vr, derivative_vr, indicator_vr = me_value_references(block_class, fmi_version)
+    n, m, k = len(block_class.continuous_states), len(block_class.event_indicators), len(block_class.kernel_states)
+    return ["#define FTC_MODEL_EXCHANGE 1",
+            f"#define FTC_N_CONTINUOUS {n}",
+            f"#define FTC_N_EVENT_INDICATORS {m}",
+            f"#define FTC_DERIVATIVE_SLOT {k}",
+            f"#define FTC_INDICATOR_SLOT {k + n}",
+            f"#define FTC_STATE_VR {state_vr}",
+            f"#define FTC_DERIVATIVE_VR {derivative_vr}",
+            f"#define FTC_INDICATOR_VR {indicator_vr}"]
+
+
+def _me_tables(block_class: type[KernelBlock]) -> List[str]:
+    slots = [block_class.kernel_states.index(s.name) for s in block_class.continuous_states]
+    return ["/* the kernel state of each continuous state */",
+            f"const int ftc_continuous_slots[FTC_N_CONTINUOUS] = {{{', '.join(map(str, slots))}}};", ""]

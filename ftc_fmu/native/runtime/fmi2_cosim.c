@@ -6,6 +6,8 @@
  * own stays here: the logger (a format string), fmi2Instantiate's checks, the status inquiries,
  * and the refusals of the functions the capability flags exclude.
  * The model (variable table, defaults, kernels) comes from the generated model.c.
+ * fmi2_me.c includes this file with FTC_FMI2_MODEL_EXCHANGE defined: the functions both interfaces
+ * have, without the co-simulation ones.
  */
 #include <stdio.h>
 #include <stdlib.h>
@@ -56,12 +58,21 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
 {
     ftc_fmi2_instance *inst;
     (void)fmuResourceLocation; (void)visible;
+#ifdef FTC_FMI2_MODEL_EXCHANGE
+    if (fmuType != fmi2ModelExchange) {
+        if (functions && functions->logger)
+            functions->logger(functions->componentEnvironment, instanceName, fmi2Error, "logStatusError",
+                              FTC_BLOCK_NAME " is a Model Exchange FMU: fmi2Instantiate needs fmi2ModelExchange");
+        return NULL;
+    }
+#else
     if (fmuType != fmi2CoSimulation) {
         if (functions && functions->logger)
             functions->logger(functions->componentEnvironment, instanceName, fmi2Error, "logStatusError",
                               FTC_BLOCK_NAME " is a co-simulation FMU: fmi2Instantiate needs fmi2CoSimulation");
         return NULL;
     }
+#endif
     if (fmuGUID == NULL || strcmp(fmuGUID, FTC_GUID) != 0) {
         if (functions && functions->logger)
             functions->logger(functions->componentEnvironment, instanceName, fmi2Error, "logStatusError",
@@ -75,6 +86,9 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
         free(inst);
         return NULL;
     }
+#ifdef FTC_FMI2_MODEL_EXCHANGE
+    ftc_me_init(&inst->base);
+#endif
     return inst;
 }
 
@@ -223,7 +237,8 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
     return fmi2Error;
 }
 
-/* ---- co-simulation ---------------------------------------------------------------------- */
+/* ---- co-simulation (fmi2_me.c includes this file for everything above) ------------------- */
+#ifndef FTC_FMI2_MODEL_EXCHANGE
 fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                        const fmi2Integer order[], const fmi2Real value[])
 {
@@ -286,3 +301,4 @@ fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2Stri
     (void)c; (void)s; (void)value;
     return fmi2Discard;
 }
+#endif /* FTC_FMI2_MODEL_EXCHANGE */

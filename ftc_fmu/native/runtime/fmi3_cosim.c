@@ -15,6 +15,9 @@
  *  - Model Exchange, Scheduled Execution, event mode, clocks, configuration mode and
  *    derivatives are refused (the capability flags say so), each with a message.
  * The model (variable table, defaults, kernels) comes from the generated model.c.
+ *
+ * fmi3_me.c includes this file with FTC_FMI3_MODEL_EXCHANGE defined: the functions both interfaces
+ * have, without the co-simulation ones (instantiation, event mode, stepping).
  */
 #include <stdio.h>
 #include <stdlib.h>
@@ -73,6 +76,7 @@ fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean loggingOn, siz
     return fmi3OK;
 }
 
+#ifndef FTC_FMI3_MODEL_EXCHANGE
 fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String instantiationToken,
                                          fmi3String resourcePath, fmi3Boolean visible, fmi3Boolean loggingOn,
                                          fmi3Boolean eventModeUsed, fmi3Boolean earlyReturnAllowed,
@@ -122,6 +126,7 @@ fmi3Instance fmi3InstantiateModelExchange(fmi3String instanceName, fmi3String in
     return NULL;
 }
 
+#endif /* FTC_FMI3_MODEL_EXCHANGE */
 fmi3Instance fmi3InstantiateScheduledExecution(fmi3String instanceName, fmi3String instantiationToken,
                                                fmi3String resourcePath, fmi3Boolean visible, fmi3Boolean loggingOn,
                                                fmi3InstanceEnvironment instanceEnvironment,
@@ -159,11 +164,13 @@ fmi3Status fmi3ExitInitializationMode(fmi3Instance instance)
     return (fmi3Status)ftc_exit_initialization((ftc_instance *)instance);
 }
 
+#ifndef FTC_FMI3_MODEL_EXCHANGE
 fmi3Status fmi3EnterEventMode(fmi3Instance instance)
 {
     return ftc_fmi3_refuse(instance, "fmi3EnterEventMode: hasEventMode is false");
 }
 
+#endif /* FTC_FMI3_MODEL_EXCHANGE */
 fmi3Status fmi3Terminate(fmi3Instance instance) { (void)instance; return fmi3OK; }
 
 fmi3Status fmi3Reset(fmi3Instance instance)
@@ -452,6 +459,7 @@ fmi3Status fmi3EvaluateDiscreteStates(fmi3Instance instance)
     return ftc_fmi3_refuse(instance, "fmi3EvaluateDiscreteStates: providesEvaluateDiscreteStates is false");
 }
 
+#ifndef FTC_FMI3_MODEL_EXCHANGE
 fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *discreteStatesNeedUpdate,
                                     fmi3Boolean *terminateSimulation, fmi3Boolean *nominalsOfContinuousStatesChanged,
                                     fmi3Boolean *valuesOfContinuousStatesChanged, fmi3Boolean *nextEventTimeDefined,
@@ -462,6 +470,8 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *discrete
     return ftc_fmi3_refuse(instance, "fmi3UpdateDiscreteStates: hasEventMode is false");
 }
 
+#endif /* FTC_FMI3_MODEL_EXCHANGE */
+#ifndef FTC_FMI3_MODEL_EXCHANGE
 /* ---- Model Exchange: not this FMU's interface ---------------------------------------------- */
 #define FTC_NOT_MODEL_EXCHANGE(NAME, PARAMETERS, UNUSED)                                                        \
     fmi3Status NAME PARAMETERS                                                                                \
@@ -524,3 +534,4 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
     if (lastSuccessfulTime) *lastSuccessfulTime = inst->state.time;
     return (fmi3Status)status;
 }
+#endif /* FTC_FMI3_MODEL_EXCHANGE */

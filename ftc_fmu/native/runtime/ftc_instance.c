@@ -127,15 +127,28 @@ void ftc_instance_release(ftc_instance *inst)
     inst->instance_name = NULL;
 }
 
-static int ftc_evaluate_outputs(ftc_instance *inst)
+int ftc_ensure_reset(ftc_instance *inst, const char *action)
 {
-    const char *action = "evaluating outputs";
-    if (!inst->state.outputs_stale) return 0;
     if (inst->state.needs_reset) {
         inst->state.time = inst->state.start_time;
         if (ftc_reset_block(inst, action)) return 1;
         inst->state.needs_reset = 0;
     }
+    return 0;
+}
+
+void ftc_report_kernel_failure(ftc_instance *inst, const char *action)
+{
+    char detail[FTC_MESSAGE_SIZE];
+    snprintf(detail, sizeof detail, "%s", inst->message);
+    ftc_report(inst, action, inst->failed_error, detail);
+}
+
+static int ftc_evaluate_outputs(ftc_instance *inst)
+{
+    const char *action = "evaluating outputs";
+    if (!inst->state.outputs_stale) return 0;
+    if (ftc_ensure_reset(inst, action)) return 1;
     ftc_message_begin(inst);
     if (ftc_model_outputs(inst)) {
         char detail[FTC_MESSAGE_SIZE];
@@ -333,7 +346,9 @@ static ftc_status ftc_get_values(ftc_instance *inst, const unsigned int vr[], si
         bad[0] = '\0';
         for (size_t i = 0; i < nvr; ++i) {
             int is_time = type == FTC_REAL && time_vr >= 0 && vr[i] == (unsigned long)time_vr;
-            if (!is_time && (vr[i] >= FTC_N_VALUES || ftc_variables[vr[i]].type != type)) {
+            int is_extra = type == FTC_REAL && vr[i] >= FTC_N_VALUES && inst->extra_real != NULL &&
+                           inst->extra_real(inst, vr[i], NULL);
+            if (!is_time && !is_extra && (vr[i] >= FTC_N_VALUES || ftc_variables[vr[i]].type != type)) {
                 int written = snprintf(bad + length, sizeof bad - length, "%s%u", length ? ", " : "", vr[i]);
                 if (written > 0 && length + (size_t)written < sizeof bad) length += (size_t)written;
             }
@@ -348,6 +363,12 @@ static ftc_status ftc_get_values(ftc_instance *inst, const unsigned int vr[], si
     }
     for (size_t i = 0; i < nvr; ++i) {
         if (type == FTC_REAL && time_vr >= 0 && vr[i] == (unsigned long)time_vr) values[i] = inst->state.time;
+        else if (vr[i] >= FTC_N_VALUES) {  /* a Model Exchange state, derivative or event indicator */
+            if (inst->extra_real(inst, vr[i], &values[i]) != 1) {
+                values[i] = NAN;
+                status = FTC_ERROR;
+            }
+        }
         else values[i] = (status == FTC_OK || type != FTC_REAL) ? inst->state.values[vr[i]] : NAN;
     }
     return status;

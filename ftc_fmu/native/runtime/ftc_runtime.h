@@ -128,6 +128,10 @@ typedef struct ftc_instance {
     char message[FTC_MESSAGE_SIZE];   /* a kernel's failure message being written          */
     size_t message_length;
     const char *failed_error;         /* the error class name of the kernel's failure      */
+    /* Model Exchange (ftc_me.c): the Real variables past the block's (states, derivatives, event
+       indicators). With value NULL: 1 if vr is one of them, else 0. Otherwise stores its value
+       and returns 1, or 0 if evaluating it failed (logged). NULL in co-simulation FMUs. */
+    int (*extra_real)(struct ftc_instance *inst, unsigned int vr, double *value);
 } ftc_instance;
 
 /* ---- the model (generated) ---------------------------------------------------------- */
@@ -152,6 +156,11 @@ void ftc_new_block(ftc_instance *inst);
 void ftc_enter_initialization(ftc_instance *inst);
 /* Checks the parameter relations and resets the block at the start time. */
 ftc_status ftc_exit_initialization(ftc_instance *inst);
+/* Before initialization ends: resets the block if parameters changed (as reading an output does).
+   Returns 1 (logged) if the reset failed. */
+int ftc_ensure_reset(ftc_instance *inst, const char *action);
+/* Logs "<Block> (instance '<name>') failed <action> at t = <t> s: <error>: <inst->message>". */
+void ftc_report_kernel_failure(ftc_instance *inst, const char *action);
 /* Sets one value (value reference = index); a refused value keeps the old one. */
 ftc_status ftc_set_value(ftc_instance *inst, unsigned int vr, ftc_type type, double value, const char *string_value);
 /* Stores value i (read at value reference vr) into an FMI version's array. */
