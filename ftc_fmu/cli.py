@@ -71,6 +71,13 @@ def _check_fmi(args: argparse.Namespace, scripts: List[str]) -> None:
     from .fmi.build import FmiVersionError, check_fmi_version
 
     check_fmi_version(args.fmi, _backend(args))
+    if args.interface == "me":
+        from .fmi.build import check_interface
+
+        check_interface("me", _backend(args))
+        if scripts:
+            raise FmiVersionError(f"Model Exchange FMUs are built of our plants by name: a slave script "
+                                  f"({scripts[0]}) builds a co-simulation FMU; drop --interface me")
     if args.fmi == 3 and scripts:
         raise FmiVersionError(f"FMI 3.0 FMUs are native-only: a slave script ({scripts[0]}) builds a Python FMU; "
                               f"give the name of an FMU whose block has kernels instead")
@@ -91,7 +98,7 @@ def _cmd_build(args: argparse.Namespace) -> int:
     _check_fmi(args, scripts)
     if names or not scripts:
         for path in ensure_built(names or None, args.out, force=args.force, backend=_backend(args),
-                                 fmi_version=args.fmi):
+                                 fmi_version=args.fmi, interface=args.interface):
             print(path)
     for script in scripts:
         print(build_script(Path(script), args.out, "python" if args.backend == "both" else _backend(args)))
@@ -115,9 +122,10 @@ def _cmd_validate(args: argparse.Namespace) -> int:
             elif _is_script(item):
                 paths.append(build_script(Path(item), args.out))
             else:
-                paths += ensure_built([item], backend=_backend(args), fmi_version=args.fmi)
+                paths += ensure_built([item], backend=_backend(args), fmi_version=args.fmi,
+                                      interface=args.interface)
     else:
-        paths = ensure_built(backend=_backend(args), fmi_version=args.fmi)
+        paths = ensure_built(backend=_backend(args), fmi_version=args.fmi, interface=args.interface)
     failures = 0
     for path in paths:
         verdict = validate(path, simulate=not args.no_simulate)
@@ -136,6 +144,10 @@ def _add_backend_option(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--fmi", type=int, choices=(2, 3), default=2,
                         help="FMI version: 2 (default) or 3 (FMI 3.0 co-simulation, native only, into "
                              "<out>/fmi3/; without names: every FMU whose block has kernels)")
+    parser.add_argument("--interface", choices=("cs", "me"), default="cs",
+                        help="cs: co-simulation (default); me: Model Exchange, native, plants only (the importer "
+                             "integrates the plant's right-hand side), into <out>/me/ (FMI 2.0) or <out>/fmi3-me/ "
+                             "(FMI 3.0); without names: every plant")
 
 
 def build_parser() -> argparse.ArgumentParser:

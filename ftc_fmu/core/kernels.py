@@ -390,6 +390,15 @@ class KernelBlock(Block):
         """Values whose sign changes where the right-hand side switches (one per :attr:`event_indicators`)."""
         return ()
 
+    def kernel_substeps(self, ops: Any, h: Any) -> Any:
+        """The number of RK4 sub-steps ``kernel_advance`` takes over a step of ``h`` seconds."""
+        raise NotImplementedError(f"{type(self).__name__} declares no RK4 sub-step count (kernel_substeps)")
+
+    def rk4_substeps(self, h: float) -> int:
+        """:meth:`kernel_substeps` on floats: how many :func:`~ftc_fmu.core.integrators.rk4_ops` steps
+        the co-simulation step of ``h`` seconds takes."""
+        return int(self.kernel_substeps(FLOAT_OPS, h))
+
     def kernel_me_inputs(self, ops: Any) -> None:
         """Before a Model Exchange FMU evaluates its outputs: make the kernel states that hold inputs
         over a co-simulation step (e.g. the half-car's held forces) those of the present inputs."""

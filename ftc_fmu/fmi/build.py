@@ -97,10 +97,21 @@ class FmiVersionError(FtcFmuError, ValueError):
     """An FMI version that is not supported, or not with the backend asked for."""
 
 
-def fmu_path(name: str, out_dir: Optional[Path] = None, backend: str = "python", fmi_version: int = 2) -> Path:
+#: The interfaces an FMU can have: ``cs`` (co-simulation, every FMU) and ``me`` (Model Exchange:
+#: native FMUs of the plants, whose blocks declare continuous states).
+INTERFACES = ("cs", "me")
+#: The folders under the build folder of the Model Exchange FMUs of each FMI version.
+ME_FOLDERS = {2: "me", 3: "fmi3-me"}
+
+
+def fmu_path(name: str, out_dir: Optional[Path] = None, backend: str = "python", fmi_version: int = 2,
+             interface: str = "cs") -> Path:
     """Where FMU ``name`` is (or will be) built: ``<out>/<name>.fmu``, native ones in ``<out>/native/``,
-    FMI 3.0 ones (native) in ``<out>/fmi3/``."""
+    FMI 3.0 ones (native) in ``<out>/fmi3/``; Model Exchange ones (native) in ``<out>/me/`` (FMI 2.0)
+    and ``<out>/fmi3-me/`` (FMI 3.0)."""
     base = Path(out_dir or default_build_dir())
+    if interface == "me":
+        return base / ME_FOLDERS[fmi_version] / f"{name}.fmu"
     if fmi_version == 3:
         return base / "fmi3" / f"{name}.fmu"
     return base / f"{name}.fmu" if backend == "python" else base / "native" / f"{name}.fmu"
@@ -111,6 +122,38 @@ def has_kernels(name: str) -> bool:
     from ..core.kernels import KernelBlock
 
     return issubclass(load_slave_class(name).block_class, KernelBlock)
+
+
+def is_plant(name: str) -> bool:
+    """True if FMU ``name``'s block declares continuous states (so it can be a Model Exchange FMU)."""
+    from ..core.kernels import KernelBlock
+
+    block_class = load_slave_class(name).block_class
+    return issubclass(block_class, KernelBlock) and bool(block_class.continuous_states)
+
+
+def check_interface(interface: str, backend: str = "native", names: Sequence[str] = ()) -> None:
+    """Refuse an unknown interface, Model Exchange with the Python backend, and Model Exchange of a
+    block without continuous states (only plants), each in one line.
+
+    Raises
+    ------
+    FmiVersionError
+        For an interface other than cs/me or me with ``--backend python``/``both``.
+    ModelExchangeError
+        For a name whose block declares no continuous states.
+    """
+    if interface not in INTERFACES:
+        raise FmiVersionError(f"interface {interface!r} is not allowed: expected cs (co-simulation) or me "
+                              f"(Model Exchange)")
+    if interface == "me":
+        if backend not in ("native", "auto"):
+            raise FmiVersionError(f"Model Exchange FMUs are native-only (the plant's kernels compiled to C): use "
+                                  f"--backend native with --interface me, not --backend {backend}")
+        from .model_description_me import check_model_exchange
+
+        for name in names:
+            check_model_exchange(load_slave_class(name).block_class, name)
 
 
 def check_fmi_version(fmi_version: int, backend: str = "native") -> None:
@@ -144,9 +187,10 @@ def _native_sources_mtime() -> float:
     return max(p.stat().st_mtime for p in runtime.rglob("*") if p.is_file())
 
 
-def is_up_to_date(name: str, out_dir: Optional[Path] = None, backend: str = "python", fmi_version: int = 2) -> bool:
+def is_up_to_date(name: str, out_dir: Optional[Path] = None, backend: str = "python", fmi_version: int = 2,
+                  interface: str = "cs") -> bool:
     """True if the FMU exists and is newer than its script and the ``ftc_fmu`` sources."""
-    path = fmu_path(name, out_dir, backend, fmi_version)
+    path = fmu_path(name, out_dir, backend, fmi_version, interface)
     if not path.exists():
         return False
     newest = _source_mtime(script_for(name))
@@ -268,31 +312,41 @@ def build_fmu(name: str, out_dir: Optional[Path] = None) -> Path:
 
 
 def ensure_built(names: Optional[Sequence[str]] = None, out_dir: Optional[Path] = None,
-                 force: bool = False, backend: str = "python", fmi_version: int = 2) -> List[Path]:
+                 force: bool = False, backend: str = "python", fmi_version: int = 2,
+                 interface: str = "cs") -> List[Path]:
     """Build the FMUs in ``names`` (default: all) that are missing or out of date; return all paths.
 
     ``backend`` is one of :data:`BACKEND_CHOICES`; with ``both`` each name gives two paths (Python,
     then native). Building a native FMU of a block without kernels raises ``NativeBuildError``.
     ``fmi_version=3`` builds FMI 3.0 FMUs (native only: ``backend`` must be ``native`` or ``auto``)
     into ``<out>/fmi3/``; without ``names``, of every FMU whose block has kernels.
+    ``interface="me"`` builds native Model Exchange FMUs of plants (:func:`fmu_path`); without
+    ``names``, of every plant; a name whose block has no continuous states is refused
+    (``ModelExchangeError``).
     """
     out_dir = Path(out_dir or default_build_dir())
     check_fmi_version(fmi_version, backend)
-    if fmi_version == 3:
+    check_interface(interface, backend)
+    if fmi_version == 3 or interface == "me":
         backend = "native"
-    names = list(names) if names else [n for n in available_scripts() if fmi_version == 2 or has_kernels(n)]
+    if interface == "me":
+        names = list(names) if names else [n for n in available_scripts() if is_plant(n)]
+    else:
+        names = list(names) if names else [n for n in available_scripts() if fmi_version == 2 or has_kernels(n)]
     for name in names:
         script_for(name)  # fail early on an unknown name
+    check_interface(interface, backend, names)
     plan = [(name, b) for name in names for b in backends_for(name, backend)]
     paths = []
     with _build_lock(out_dir):
         for name, concrete in plan:
-            if force or not is_up_to_date(name, out_dir, concrete, fmi_version):
+            if force or not is_up_to_date(name, out_dir, concrete, fmi_version, interface):
                 if concrete == "native":
                     from ..native.build import build_native_fmu
 
-                    build_native_fmu(name, fmu_path(name, out_dir, "native", fmi_version).parent, fmi_version)
+                    build_native_fmu(name, fmu_path(name, out_dir, "native", fmi_version, interface).parent,
+                                     fmi_version, interface=interface)
                 else:
                     build_fmu(name, out_dir)
-            paths.append(fmu_path(name, out_dir, concrete, fmi_version))
+            paths.append(fmu_path(name, out_dir, concrete, fmi_version, interface))
     return paths

@@ -235,4 +235,7 @@ class AgvVehicle(KernelBlock):
             return self._rhs(ops, tuple(s), delta, cos_d, sin_d, fx_f, fx_r)
 
         (self.state_x, self.state_y, self.state_psi, self.state_vx, self.state_vy,
-         self.state_gamma) = rk4_ops(f, t, self.state, h, self.n_substeps, ops)
+         self.state_gamma) = rk4_ops(f, t, self.state, h, self.kernel_substeps(ops, h), ops)
+
+    def kernel_substeps(self, ops: Any, h: Any) -> Any:
+        return self.n_substeps

@@ -113,9 +113,12 @@ class OneLinkArm(KernelBlock):
         """(q', q'', z') at the state ``x = (q, q', z)``, the torque ``u_f`` at its present value."""
         return self.derivatives(ops, x[0], x[1], x[2], self.u_f)
 
+    def kernel_substeps(self, ops: Any, h: Any) -> Any:
+        return ops.max(1, ops.ceil(h / self.h_internal - 1e-9))
+
     def integrate(self, ops: Any, h: float) -> Tuple[float, float, float]:
         """The state at ``t + h``: classical RK4 in ``ceil(h / h_internal)`` equal sub-steps, ``u_f`` held."""
-        n = ops.max(1, ops.ceil(h / self.h_internal - 1e-9))
+        n = self.kernel_substeps(ops, h)
         u_f = self.u_f
         f = self.derivatives
         # autonomous: the sub-step times (from 0.0) are not used

@@ -262,9 +262,12 @@ class HalfCarPlant(KernelBlock):
 
     def kernel_advance(self, ops, t: float, h: float) -> None:
         """RK4 with ``n_substeps`` sub-steps, forces held and road extrapolated from ``t``."""
-        self._set_state(_rk4(ops, self._pack(), self.state, h, self.n_substeps, self.u_f, self.u_r,
+        self._set_state(_rk4(ops, self._pack(), self.state, h, self.kernel_substeps(ops, h), self.u_f, self.u_r,
                              self.z0_f, self.dz0_f, self.z0_r, self.dz0_r))
         self._hold_inputs(ops, h)
+
+    def kernel_substeps(self, ops, h):
+        return self.n_substeps
 
     def kernel_derivatives(self, ops, t, x):
         """:func:`halfcar_derivatives` with the present inputs (forces and road heights and rates)."""

@@ -140,6 +140,9 @@ class CoupledPendulumCartPlant(KernelBlock):
             -vs2 + th2 * th2 * ops.sin(z2 * t),
         )
 
+    def kernel_substeps(self, ops: Any, h: Any) -> Any:
+        return self.n_substeps
+
     def kernel_derivatives(self, ops: Any, t: Any, x: Sequence[Any]) -> Tuple[Any, ...]:
         """:meth:`derivatives`: the right-hand side of the co-simulation step and of Model Exchange."""
         return self.derivatives(ops, t, x)
@@ -163,7 +166,8 @@ class CoupledPendulumCartPlant(KernelBlock):
     def kernel_advance(self, ops: Any, t: float, h: float) -> None:
         """RK4 over ``[t, t + h]``, ``n_substeps`` sub-steps, forces held; latch ``left_domain``."""
         before = self.state
-        after = rk4_floats(lambda ti, s: self.kernel_derivatives(ops, ti, s), t, before, h, self.n_substeps, ops)
+        after = rk4_floats(lambda ti, s: self.kernel_derivatives(ops, ti, s), t, before, h,
+                           self.kernel_substeps(ops, h), ops)
         require_finite(ops, self.name, t, h, before, after)
         (self.state_theta_1, self.state_omega_1, self.state_z_1, self.state_zdot_1, self.state_varsigma_1,
          self.state_theta_2, self.state_omega_2, self.state_z_2, self.state_zdot_2, self.state_varsigma_2) = after

@@ -78,6 +78,9 @@ class HighOrderPlant3(KernelBlock):
             -vs + 0.5 * x1_sq * x1_sq * ops.sin(x3 * t),
         )
 
+    def kernel_substeps(self, ops: Any, h: Any) -> Any:
+        return self.n_substeps
+
     def kernel_derivatives(self, ops: Any, t: Any, x: Sequence[Any]) -> Tuple[Any, Any, Any, Any]:
         """:meth:`derivatives`: the right-hand side of the co-simulation step and of Model Exchange."""
         return self.derivatives(ops, t, x)
@@ -97,7 +100,8 @@ class HighOrderPlant3(KernelBlock):
     def kernel_advance(self, ops: Any, t: float, h: float) -> None:
         """RK4 over ``[t, t + h]``, ``n_substeps`` sub-steps, ``f`` held; a non-finite result is refused."""
         before = self.state
-        after = rk4_floats(lambda ti, s: self.kernel_derivatives(ops, ti, s), t, before, h, self.n_substeps, ops)
+        after = rk4_floats(lambda ti, s: self.kernel_derivatives(ops, ti, s), t, before, h,
+                           self.kernel_substeps(ops, h), ops)
         require_finite(ops, self.name, t, h, before, after)
         self.state_x_1, self.state_x_2, self.state_x_3, self.state_varsigma = after
 

@@ -70,7 +70,10 @@ class MassSpringDamper(KernelBlock):
     def kernel_advance(self, ops, t: float, h: float) -> None:
         """Classical RK4 (:func:`~ftc_fmu.core.integrators.rk4_ops`), ``substeps`` sub-steps, the force held."""
         self.position, self.velocity = rk4_ops(lambda ti, x: self.kernel_derivatives(ops, ti, x), t,
-                                               (self.position, self.velocity), h, self.substeps, ops)
+                                               (self.position, self.velocity), h, self.kernel_substeps(ops, h), ops)
+
+    def kernel_substeps(self, ops, h):
+        return self.substeps
 
     def initialize(self) -> None:
         self.compiled_init()

@@ -108,8 +108,11 @@ class MimoPendulumPlant(KernelBlock):
         """(x1', x2') with the force ``u`` and the disturbance ``d`` at their present values."""
         return self.derivative(ops, x[0], x[1], self.u, self.d)
 
+    def kernel_substeps(self, ops, h):
+        return ops.max(1, ops.ceil(h / self.max_substep - 1e-9))
+
     def kernel_advance(self, ops, t: float, h: float) -> None:
-        n_sub = ops.max(1, ops.ceil(h / self.max_substep - 1e-9))
+        n_sub = self.kernel_substeps(ops, h)
         u, d = self.u, self.d
         self.x1, self.x2 = rk4_ops(lambda ti, x: self.derivative(ops, x[0], x[1], u, d), t, (self.x1, self.x2), h,
                                    n_sub, ops)

@@ -221,8 +221,11 @@ class MimoQuadrotorAttitudePlant(KernelBlock):
         # Model Exchange: the output omega_r is that of the present command
         self.omega_r_last = self._omega_r(ops, self.u_phi, self.u_theta, self.u_psi)
 
+    def kernel_substeps(self, ops, h):
+        return ops.max(1, ops.ceil(h / self.max_substep - 1e-9))
+
     def kernel_advance(self, ops, t: float, h: float) -> None:
-        n_sub = ops.max(1, ops.ceil(h / self.max_substep - 1e-9))
+        n_sub = self.kernel_substeps(ops, h)
         held = self._held(ops)
         omega_r = held[-1]
         coefficients = self.coefficients
