@@ -34,8 +34,10 @@ def _cmd_list(args: argparse.Namespace) -> int:
 
 def builds(name: str) -> str:
     """What ``ftc-fmu build`` makes of our FMU ``name``: FMI versions, interfaces and backends."""
-    from .fmi.build import has_kernels
+    from .fmi.build import has_kernels, is_plant
 
+    if is_plant(name):  # a block with continuous states: also Model Exchange (ftc-fmu build --interface me)
+        return "FMI 2.0 CS: python, native; FMI 3.0 CS: native; FMI 2.0 and 3.0 ME: native"
     if has_kernels(name):
         return "FMI 2.0 CS: python, native; FMI 3.0 CS: native"
     return "FMI 2.0 CS: python"

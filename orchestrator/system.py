@@ -208,6 +208,19 @@ class System:
         if self.backend not in SYSTEM_BACKENDS:
             raise ScenarioError(f"backend = {self.backend!r} is not allowed: expected one of "
                                 f"{', '.join(SYSTEM_BACKENDS)}", self.source, "experiment.backend")
+        if spec.interface == "model-exchange":  # our plants' native Model Exchange FMUs
+            from ftc_fmu.fmi.build import is_plant
+
+            if not is_plant(text):
+                plants = [n for n in names if is_plant(n)]
+                raise ScenarioError(f"interface = 'model-exchange': {text} has no Model Exchange FMU (only our plants, "
+                                    f"whose blocks have continuous states, build as ME: {', '.join(plants)}); remove "
+                                    f"interface", self.source, f"{spec.entry}.interface")
+            if self.backend == "python":
+                raise ScenarioError("interface = 'model-exchange' runs our native Model Exchange FMU, but "
+                                    "experiment.backend = 'python': use backend 'native' or 'auto'", self.source,
+                                    f"{spec.entry}.interface")
+            return ensure_built([text], backend="native", fmi_version=spec.fmi or 2, interface="me")[0]
         if spec.fmi == 3:
             from ftc_fmu.fmi.build import has_kernels
 

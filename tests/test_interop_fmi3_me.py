@@ -97,7 +97,9 @@ def test_list_and_info_say_what_each_fmu_builds_as(capsys):
     assert main(["list"]) == 0
     out = capsys.readouterr().out
     line = next(line for line in out.splitlines() if line.startswith("mass_spring_damper "))
-    assert "FMI 2.0 CS: python, native; FMI 3.0 CS: native" in line
+    assert "FMI 2.0 CS: python, native; FMI 3.0 CS: native; FMI 2.0 and 3.0 ME: native" in line
+    line = next(line for line in out.splitlines() if line.startswith("pid_controller "))
+    assert line.endswith("[FMI 2.0 CS: python, native; FMI 3.0 CS: native]")
     assert main(["info", "pid_controller"]) == 0
     assert "builds: FMI 2.0 CS: python, native; FMI 3.0 CS: native" in capsys.readouterr().out
 

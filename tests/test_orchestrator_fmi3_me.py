@@ -284,3 +284,57 @@ def test_a_scenario_file_with_an_me_plant_runs(test_fmus, tmp_path):
     result = system.run()
     assert result.info["status"] == "completed"
     assert math.isclose(result["plant.x"][0], 1.0)
+
+
+# ---------------------------------------------------------------------------------------- our ME plants
+@pytest.mark.parametrize("fmi", [2, 3])
+def test_our_me_plant_with_our_controller_rk4_is_the_cs_plant_bit_for_bit(cs_run, fmi):
+    """Our native ME mass-spring-damper (``ftc-fmu build --interface me``, FMI 2.0 and 3.0) named in
+    the scenario with interface = "model-exchange", coupled with our PID controller FMU: RK4 with
+    the CS plant's substeps (10) gives the CS plant run bit for bit."""
+    system = pid_loop("mass_spring_damper", interface="model-exchange", solver="rk4", substeps=10, fmi=fmi)
+    description = system.description("plant")
+    assert (description.interface, description.fmi_major) == ("model-exchange", fmi)
+    result = system.run()
+    for signal in ("plant.x", "plant.v", "controller.u"):
+        assert np.array_equal(result[signal], cs_run[signal]), signal
+
+
+@pytest.mark.parametrize("fmi", [2, 3])
+def test_our_me_plant_with_cvode_is_within_its_tolerance_of_the_cs_plant(cs_run, fmi):
+    tolerance = 1e-8
+    result = pid_loop("mass_spring_damper", interface="model-exchange", solver="cvode", tolerance=tolerance,
+                      fmi=fmi).run()
+    steps = len(result.time) - 1
+    error = float(np.max(np.abs(result["plant.x"] - cs_run["plant.x"])))
+    assert 0.0 < error <= steps * tolerance
+
+
+@pytest.mark.parametrize("plant", ["arm_one_link", "mimo_pendulum_plant"])
+def test_other_me_plants_run_open_loop_like_their_cs_plant(plant):
+    """Every input at its start value: the ME plant with RK4 and the CS plant's default substeps."""
+    from ftc_fmu.fmi.build import load_slave_class
+
+    block = load_slave_class(plant).block_class
+    substeps = next((p.default for p in block.parameters if p.name == "substeps"), None)
+    if substeps is None:
+        pytest.skip(f"{plant} has no substeps parameter")
+
+    def run(**keys):
+        system = System(stop=0.5, step=1e-3)
+        system.add("plant", plant, **keys)
+        return system.run()
+    cs = run()
+    me = run(interface="model-exchange", solver="rk4", substeps=int(substeps))
+    states = [name for name in cs.names if name in me.names]
+    assert states
+    for name in states:
+        assert np.array_equal(cs[name], me[name]), name
+
+
+def test_a_block_without_me_build_is_refused_naming_interface():
+    system = pid_loop("mass_spring_damper")
+    system.components["controller"].interface = "model-exchange"
+    with pytest.raises(ScenarioError, match=r"components\.controller\.interface: interface = 'model-exchange': "
+                                            r"pid_controller has no Model Exchange FMU \(only our plants"):
+        system.validate()

@@ -13,8 +13,10 @@ the same value references, units, ranges and start values. What Model Exchange a
   FMI 3.0: ``derivative=`` its value reference), and in FMI 3.0 the event indicators (Float64
   locals listed as ``ModelStructure/EventIndicator``); FMI 2.0 gives their number in
   ``numberOfEventIndicators``;
-* ``ModelStructure``: the outputs, the derivatives and the initial unknowns (outputs, states,
-  derivatives) without ``dependencies`` (each may depend on every known: inputs and states);
+* ``ModelStructure``: the outputs, with ``dependencies`` = the inputs they read in co-simulation
+  plus every continuous state (so a state output reads no input, as in co-simulation), the
+  derivatives and the initial unknowns (outputs, states, derivatives) without ``dependencies``
+  (each may depend on every known: inputs and states);
 * FMI 2.0 lists the C sources in ``ModelExchange/SourceFiles``; FMI 3.0 in
   ``sources/buildDescription.xml``.
 """
@@ -131,8 +133,9 @@ def model_description_me2(slave_class: type[BlockSlave], guid: str = "",
     n = len(states)
     if output_indices:
         element = SubElement(structure, "Outputs")
-        for index in output_indices:
-            SubElement(element, "Unknown", index=index)
+        for unknown in outputs:
+            SubElement(element, "Unknown", index=unknown.get("index"),
+                       **_me_dependencies(unknown, [str(first_index + k) for k in range(n)]))
     derivatives = SubElement(structure, "Derivatives")
     for k in range(n):
         SubElement(derivatives, "Unknown", index=str(first_index + n + k))
@@ -140,6 +143,18 @@ def model_description_me2(slave_class: type[BlockSlave], guid: str = "",
     for index in [*output_indices, *(str(first_index + k) for k in range(2 * n))]:
         SubElement(initial, "Unknown", index=index)
     return root
+
+
+def _me_dependencies(unknown: Element, states: List[str]) -> dict:
+    """The ``dependencies`` of an output in Model Exchange: the inputs it reads in co-simulation
+    (the CS ``dependencies``) and every continuous state (conservatively: the knowns of ME are the
+    inputs and the states). Without a CS ``dependencies`` attribute: none (depends on every known).
+    An importer that couples ME FMUs (the orchestrator) then sees a state output as one that reads
+    no input, as in co-simulation."""
+    cs = unknown.get("dependencies")
+    if cs is None:
+        return {}
+    return {"dependencies": " ".join([*cs.split(), *states])}
 
 
 def model_description_me3(slave_class: type[BlockSlave], token: str = "") -> Element:
@@ -178,8 +193,9 @@ def model_description_me3(slave_class: type[BlockSlave], token: str = "") -> Ele
     structure = SubElement(root, "ModelStructure")
     outputs = [u.get("valueReference") for u in old.findall("Output")]
     n = len(states)
-    for vr in outputs:
-        SubElement(structure, "Output", valueReference=vr)
+    for unknown in old.findall("Output"):
+        SubElement(structure, "Output", valueReference=unknown.get("valueReference"),
+                   **_me_dependencies(unknown, [str(state_vr + k) for k in range(n)]))
     for k in range(n):
         SubElement(structure, "ContinuousStateDerivative", valueReference=str(derivative_vr + k))
     for vr in [*outputs, *(str(state_vr + k) for k in range(2 * n))]:
