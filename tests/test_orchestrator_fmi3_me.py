@@ -310,25 +310,23 @@ def test_our_me_plant_with_cvode_is_within_its_tolerance_of_the_cs_plant(cs_run,
     assert 0.0 < error <= steps * tolerance
 
 
-@pytest.mark.parametrize("plant", ["arm_one_link", "mimo_pendulum_plant"])
+@pytest.mark.parametrize("plant", ["arm_one_link", "mimo_pendulum_plant", "halfcar_plant"])
 def test_other_me_plants_run_open_loop_like_their_cs_plant(plant):
-    """Every input at its start value: the ME plant with RK4 and the CS plant's default substeps."""
+    """Every input at its start value: the ME plant with RK4 and the CS plant's sub-steps per
+    communication step (``kernel_substeps``) gives the CS plant's outputs bit for bit."""
     from ftc_fmu.fmi.build import load_slave_class
 
-    block = load_slave_class(plant).block_class
-    substeps = next((p.default for p in block.parameters if p.name == "substeps"), None)
-    if substeps is None:
-        pytest.skip(f"{plant} has no substeps parameter")
+    step = 1e-3
+    substeps = load_slave_class(plant).block_class().rk4_substeps(step)
 
     def run(**keys):
-        system = System(stop=0.5, step=1e-3)
+        system = System(stop=0.3, step=step)
         system.add("plant", plant, **keys)
         return system.run()
     cs = run()
     me = run(interface="model-exchange", solver="rk4", substeps=int(substeps))
-    states = [name for name in cs.names if name in me.names]
-    assert states
-    for name in states:
+    assert cs.signals == me.signals
+    for name in cs.signals:
         assert np.array_equal(cs[name], me[name]), name
 
 
