@@ -336,3 +336,20 @@ def test_a_block_without_me_build_is_refused_naming_interface():
     with pytest.raises(ScenarioError, match=r"components\.controller\.interface: interface = 'model-exchange': "
                                             r"pid_controller has no Model Exchange FMU \(only our plants"):
         system.validate()
+
+
+def test_the_demo_with_our_fmi3_me_plant_and_fmi3_controller_is_the_demo_bit_for_bit():
+    """scenarios/demo.toml (reference, PID controller, actuator fault, plant) over its 10 s, once as it
+    is (FMI 2.0 CS) and once with the plant as our FMI 3.0 ME FMU (RK4, substeps 10) and the
+    controller as our FMI 3.0 CS FMU, mixed with the FMI 2.0 fault and reference FMUs."""
+    demo = Path(__file__).resolve().parent.parent / "scenarios" / "demo.toml"
+    reference = load_scenario(demo).run()
+    mixed = load_scenario(demo)
+    plant = mixed.components["plant"]
+    plant.interface, plant.solver, plant.substeps, plant.fmi = "model-exchange", "rk4", 10, 3
+    mixed.components["controller"].fmi = 3
+    result = mixed.run()
+    assert (mixed.description("plant").interface, mixed.description("plant").fmi_major) == ("model-exchange", 3)
+    assert result.signals == reference.signals
+    for signal in reference.signals:
+        assert np.array_equal(result[signal], reference[signal]), signal
