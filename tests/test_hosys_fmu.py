@@ -2,9 +2,9 @@
 
 * a closed loop driven through FMPy, in the Gauss-Seidel order of ``BlockDiagram.schedule()``,
   equals the monolithic diagram of the same blocks bit for bit (Examples 1 and 2);
-* the scenario files in ``scenarios/hosys`` load and validate against the FMUs; run through the
-  orchestrator they equal the monolithic diagram (short horizons), and the Jacobi master fails
-  the Example 2 loop as spec §6 predicts;
+* the scenario files in ``scenarios/hosys`` (and ``scenarios/hosys/expected_failures``) load and
+  validate against the FMUs; run through the orchestrator they equal the monolithic diagram (short
+  horizons); how each expected failure fails is checked by ``tests/test_hosys_expected_failures.py``;
 * FMU state save/restore, refused parameters and the declared dependencies of the controller.
 
 ``fmpy validate`` with zero problems is checked for every FMU by ``tests/test_fmu_layer.py``.
@@ -162,7 +162,7 @@ def test_controller_declares_truthful_dependencies(fmu):
 
 # ---------------------------------------------------------------------------- scenarios
 def _scenarios() -> List[Path]:
-    return sorted(SCENARIOS.glob("*.toml"))
+    return sorted(SCENARIOS.glob("*.toml")) + sorted((SCENARIOS / "expected_failures").glob("*.toml"))
 
 
 @pytest.mark.parametrize("path", _scenarios(), ids=lambda p: p.stem)
@@ -227,24 +227,3 @@ def test_example1_scenario_through_the_orchestrator_equals_the_monolithic_diagra
     assert np.allclose(result.time, monolithic["time"][::10], rtol=0, atol=1e-12)
     for signal in ("ctrl1.u", "ctrl2.u", "ctrl1.e_4", "ctrl2.theta_hat_4", "dz.y_1", "plant.theta_2", "plant.zdot_1"):
         assert np.array_equal(result[signal], monolithic[signal][::10]), signal
-
-
-def test_jacobi_master_breaks_the_example2_funnel(fmu, tmp_path):
-    """Spec §6: Jacobi adds a step of delay on ctrl -> dead zone and on dead zone -> plant; the
-    reference implementation's 2-step-delay emulation leaves the Example 2 funnel at t = 0.31 s.
-    Through the orchestrator's Jacobi master the first violation must agree within 0.02 s: the
-    printed value has two digits (+-0.005 s), and the values that fill the delay chain before the
-    first exchange (here the FMUs' start values) are an implementation detail of the emulation.
-    The Gauss-Seidel run of the same loop stays inside (ex2_dead_zone, test_hosys_closed_loop)."""
-    from orchestrator import SimulationError, run_scenario
-
-    for name in HOSYS_FMUS + ("actuator_fault_1",):
-        fmu(name)
-    try:
-        result = run_scenario(SCENARIOS / "ex2_jacobi.toml", out=tmp_path, stop=1.0, write=False, plots=False)
-    except SimulationError as error:  # the estimates escape after the funnel is left
-        result = error.result
-    count = result["ctrl.funnel_violation"]
-    assert count[-1] > 0
-    first = result.time[np.argmax(count > 0)]
-    assert first == pytest.approx(0.31, abs=0.02)
