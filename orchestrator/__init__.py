@@ -10,7 +10,7 @@ from .errors import FmuLoadError, ScenarioError, SimulationError
 from .result import Result
 from .run import run_scenario
 from .scenario import load_scenario, parse_scenario
-from .system import System
+from .system import System, UnconnectedInputWarning
 
 __all__ = ["System", "Result", "load_scenario", "parse_scenario", "run_scenario", "ScenarioError",
-           "SimulationError", "FmuLoadError"]
+           "SimulationError", "FmuLoadError", "UnconnectedInputWarning"]

@@ -559,6 +559,9 @@ def parse_campaign(text: str, source: str = "<string>", base_dir: Optional[Path]
                             "output.decimation")
     campaign.decimation = decimation
 
+    # One warning for inputs left at their FMU start value (the ones the design sets are not left).
+    system.warn_unconnected_inputs(ignore=campaign.design_columns() + list(campaign.seed_parameters), stacklevel=2)
+
     # Record only what the metrics and time series read (every output for timeseries = true).
     if timeseries is True:
         system.record = None

@@ -7,6 +7,7 @@ stop = 10.0                  # s
 step = 0.001                 # s, base communication step
 algorithm = "gauss-seidel"   # or "jacobi"
 loop_solver = "error"        # or "fixed-point"
+strict = false               # true: an unconnected input without a start value here is an error
 
 [output]
 folder = "results/demo"      # relative to the current directory
@@ -16,7 +17,7 @@ decimation = 1
 [components.plant]
 fmu = "mass_spring_damper"   # one of our FMUs, or a path to an .fmu relative to this file
 parameters = { k = 4.0 }
-start = { f = 0.0 }          # input start values
+start = { f = 0.0 }          # values of inputs left unconnected (else: a warning before the run)
 rate = 1                     # steps every `rate` base steps
 
 [[connections]]
@@ -52,7 +53,7 @@ else:  # pragma: no cover
 
 _TOP = {"experiment", "output", "components", "connections", "figures", "metrics"}
 _EXPERIMENT = {"start", "stop", "step", "algorithm", "loop_solver", "loop_tolerance", "loop_max_iterations",
-               "allow_nonfinite"}
+               "allow_nonfinite", "strict"}
 _OUTPUT = {"folder", "record", "decimation"}
 _COMPONENT = {"fmu", "parameters", "start", "rate"}
 _CONNECTION = {"from", "to", "through"}
@@ -89,6 +90,10 @@ def parse_scenario(text: str, source: str = "<string>", base_dir: Optional[Path]
     system.loop_tolerance = experiment.get("loop_tolerance", system.loop_tolerance)
     system.loop_max_iterations = experiment.get("loop_max_iterations", system.loop_max_iterations)
     system.allow_nonfinite = bool(experiment.get("allow_nonfinite", False))
+    strict = experiment.get("strict", False)
+    if not isinstance(strict, bool):
+        raise ScenarioError(f"strict = {strict!r} is not allowed: expected true or false", source, "experiment.strict")
+    system.strict = strict
 
     output = data.get("output", {})
     _check_keys(output, _OUTPUT, source, "output")

@@ -14,6 +14,15 @@ Build one in Python::
 
 or from a TOML scenario file (:mod:`orchestrator.scenario`). :meth:`System.validate` checks
 everything before anything runs and raises :class:`ScenarioError` naming the file and entry.
+
+Unconnected inputs. An input that no connection feeds runs at a fixed value for the whole run.
+Giving that value in the system (``start={"r": 1.0}``, in a scenario ``start = { r = 1.0 }``)
+says it is meant, like a binding of an unconnected input in Modelica. An unconnected input left
+at its FMU's own start value is most often a forgotten connection: :meth:`System.run` reports
+all of them in one :class:`UnconnectedInputWarning` before the run, and with ``strict = True``
+(``strict = true`` in a scenario's ``[experiment]``) :meth:`System.validate` refuses them.
+Either way ``result.info["unconnected_inputs"]`` (``summary.json``) lists every unconnected
+input with its value and where the value came from.
 """
 
 from __future__ import annotations
@@ -21,16 +30,28 @@ from __future__ import annotations
 import difflib
 import math
 import re
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 
 from .component import FmuDescription
-from .errors import ScenarioError
+from .errors import ScenarioError, SimulationError
 
 ALGORITHMS = ("gauss-seidel", "jacobi")
 LOOP_SOLVERS = ("error", "fixed-point")
 _THROUGH = re.compile(r"^([A-Za-z_][\w]*)(?:\[(\d+)\])?$")
+
+
+class UnconnectedInputWarning(UserWarning):
+    """Inputs that no connection feeds run at their FMU's start value (most often a forgotten connection).
+
+    ``inputs`` holds their ``"component.input"`` names.
+    """
+
+    def __init__(self, message: str, inputs: Sequence[str] = ()) -> None:
+        super().__init__(message)
+        self.inputs = list(inputs)
 
 
 def _hint(name: str, candidates: Sequence[str]) -> str:
@@ -84,11 +105,13 @@ class System:
         Where the description came from, used in error messages (a file path or ``"<python>"``).
     base_dir : Path, optional
         Folder against which relative FMU paths are resolved (the scenario file's folder).
+    strict : bool
+        Refuse unconnected inputs that have no start value in the system (default: warn).
     """
 
     def __init__(self, start: float = 0.0, stop: float = 1.0, step: float = 1e-3,
                  algorithm: str = "gauss-seidel", loop_solver: str = "error", source: str = "<python>",
-                 base_dir: Optional[Path] = None) -> None:
+                 base_dir: Optional[Path] = None, strict: bool = False) -> None:
         self.start = start
         self.stop = stop
         self.step = step
@@ -106,6 +129,7 @@ class System:
         self.figures: List[FigureSpec] = []
         self.metrics: Dict[str, Dict[str, Any]] = {}
         self.allow_nonfinite = False
+        self.strict = strict
         self._descriptions: Dict[str, FmuDescription] = {}
 
     # ------------------------------------------------------------------ building
@@ -232,6 +256,12 @@ class System:
                 if (name, input_name) not in connected and input_name not in spec.start and variable.start is None:
                     raise ScenarioError(f"input {name}.{input_name} is not connected and has no start value; "
                                         f"connect it or give start = {{ {input_name} = ... }}", src, spec.entry)
+        if self.strict:
+            implicit = self.implicit_unconnected_inputs()
+            if implicit:
+                raise ScenarioError(f"strict = true: {len(implicit)} input(s) are not connected and have no start "
+                                    f"value in the scenario: {', '.join(implicit)}; connect each, or give it an "
+                                    f"explicit value ({_start_hint(implicit)})", src, "experiment.strict")
         for signal in self.record or []:
             component, _, variable = signal.partition(".")
             self._check_signal((component, variable), None, "output.record")
@@ -253,6 +283,44 @@ class System:
                 for signal in [*panel.get("signals", []), *xs]:
                     component, _, variable = str(signal).partition(".")
                     self._check_signal((component, variable), None, f"figures.{figure.name}")
+
+    def unconnected_inputs(self) -> Dict[str, Dict[str, Any]]:
+        """Every input no connection feeds: ``{"comp.input": {"value": v, "from": "scenario" | "fmu"}}``.
+
+        ``"scenario"``: the value was given in the system (``start``, ``--set``): intentional;
+        ``"fmu"``: the FMU's own start value is used (see :class:`UnconnectedInputWarning`).
+        """
+        connected = {connection.target for connection in self.connections}
+        found: Dict[str, Dict[str, Any]] = {}
+        for name, spec in self.components.items():
+            description = self.description(name)
+            for input_name in description.names("input"):
+                if (name, input_name) in connected:
+                    continue
+                if input_name in spec.start:
+                    found[f"{name}.{input_name}"] = {"value": spec.start[input_name], "from": "scenario"}
+                else:
+                    variable = description.variables[input_name]
+                    found[f"{name}.{input_name}"] = {"value": _typed_start(variable.type, variable.start),
+                                                     "from": "fmu"}
+        return found
+
+    def implicit_unconnected_inputs(self) -> List[str]:
+        """Unconnected inputs without a start value in the system (they run at the FMU's start value)."""
+        return [name for name, entry in self.unconnected_inputs().items() if entry["from"] == "fmu"]
+
+    def warn_unconnected_inputs(self, ignore: Sequence[str] = (), stacklevel: int = 2) -> List[str]:
+        """Issue one :class:`UnconnectedInputWarning` listing the implicit unconnected inputs (not in
+        ``ignore``); return their names."""
+        implicit = [name for name in self.implicit_unconnected_inputs() if name not in ignore]
+        if implicit:
+            values = self.unconnected_inputs()
+            listed = ", ".join(f"{name} = {values[name]['value']!r}" for name in implicit)
+            warnings.warn(UnconnectedInputWarning(
+                f"{self.source}: {len(implicit)} input(s) are not connected and run at their FMU start value: "
+                f"{listed}; connect them, or give the value in the scenario ({_start_hint(implicit)}) if it is "
+                f"meant (strict = true in [experiment] makes this an error)", implicit), stacklevel=stacklevel + 1)
+        return implicit
 
     def _check_signal(self, signal: Tuple[str, str], causality: Optional[str], entry: str):
         component, variable = signal
@@ -315,11 +383,42 @@ class System:
         from .master import Master
 
         self.validate()
+        self.warn_unconnected_inputs()
+        unconnected = self.unconnected_inputs()
         master = Master(self)
         try:
-            return master.run(progress=progress, timeout=timeout, stream_csv=stream_csv)
+            result = master.run(progress=progress, timeout=timeout, stream_csv=stream_csv)
+        except SimulationError as error:
+            if error.result is not None:
+                error.result.info["unconnected_inputs"] = unconnected
+            raise
         finally:
             master.close()
+        result.info["unconnected_inputs"] = unconnected
+        return result
+
+
+def _start_hint(names: Sequence[str]) -> str:
+    """``[components.plant] start = { f = ... }`` for the first component of ``names``."""
+    component = names[0].split(".", 1)[0]
+    inputs = [n.split(".", 1)[1] for n in names if n.split(".", 1)[0] == component]
+    return f"[components.{component}] start = {{ {', '.join(f'{i} = ...' for i in inputs)} }}"
+
+
+def _typed_start(fmi_type: str, text: Any) -> Any:
+    """An FMU start value (FMPy gives strings) as a number, bool or string."""
+    if text is None or not isinstance(text, str):
+        return text
+    try:
+        if fmi_type == "Real":
+            return float(text)
+        if fmi_type in ("Integer", "Enumeration"):
+            return int(text)
+        if fmi_type == "Boolean":
+            return text.strip().lower() in ("true", "1")
+    except ValueError:
+        pass
+    return text
 
 
 def _kind(fmi_type: str) -> str:
