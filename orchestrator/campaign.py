@@ -99,7 +99,7 @@ class _Progress:
     def __init__(self, total: int, initial: int, failed: int, label: str, enabled: bool) -> None:
         self.failed = failed
         self.bar = None
-        if enabled:
+        if enabled and _is_terminal(sys.stderr):  # no bar in logs, pipes and CI
             from tqdm import tqdm
 
             self.bar = tqdm(total=total, initial=initial, desc=label, unit="run", file=sys.stderr,
@@ -116,6 +116,13 @@ class _Progress:
     def close(self) -> None:
         if self.bar is not None:
             self.bar.close()
+
+
+def _is_terminal(stream: Any) -> bool:
+    try:
+        return bool(stream.isatty())
+    except (AttributeError, ValueError):
+        return False
 
 
 def _default_out(campaign: Campaign) -> Path:
@@ -141,7 +148,7 @@ def run_campaign(campaign: Union[str, Path, Campaign], out: Optional[Path] = Non
     client : dask.distributed.Client, optional
         An existing Dask client (instead of ``scheduler``).
     progress : bool
-        Show a progress bar (runs done / failed / ETA) on stderr.
+        Show a progress bar (runs done / failed / ETA) on stderr, when stderr is a terminal.
     retry_failed : bool
         Run again the runs recorded as failed (by default a restart skips every recorded run).
     plot : bool

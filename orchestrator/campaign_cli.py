@@ -18,7 +18,7 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
     try:
         report = run_campaign(campaign, out=args.out, workers=args.workers, scheduler=args.scheduler,
                               progress=not args.no_progress, retry_failed=args.retry_failed,
-                              plot=not args.no_plot)
+                              plot=not args.no_plots)
     except KeyboardInterrupt:
         print(f"ftc-fmu campaign: interrupted; the finished runs are recorded: run the same command again to "
               f"finish the campaign", file=sys.stderr)
@@ -47,6 +47,8 @@ def add_subcommands(sub) -> None:
     p.add_argument("--out", type=Path, default=None,
                    help="output folder (default: the campaign's output.folder, else results/campaigns/NAME)")
     p.add_argument("--retry-failed", action="store_true", help="run again the runs recorded as failed")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p.add_argument("--no-plot", action="store_true", help="write no summary.png")
+    p.add_argument("--no-progress", action="store_true",
+                   help="no progress bar (there is none anyway when stderr is not a terminal)")
+    p.add_argument("--no-plots", action="store_true", help="write no summary figures")
+    p.add_argument("--no-plot", dest="no_plots", action="store_true", help=argparse.SUPPRESS)  # old spelling
     p.set_defaults(handler=_cmd_campaign)

@@ -60,7 +60,8 @@ class _Progress:
 
 
 def run_command(scenario, out: Optional[Path], stop: Optional[float], step: Optional[float],
-                sets, timeout: Optional[float], plots: bool = True, label: Optional[Path] = None) -> int:
+                sets, timeout: Optional[float], plots: bool = True, label: Optional[Path] = None,
+                formats: Optional[list] = None, fmu_logging: bool = False) -> int:
     """Run one scenario (a TOML path or a System, e.g. an imported SSP) from the command line;
     returns the exit code. ``label`` names it in the messages (default: the scenario path)."""
     from .errors import SimulationError
@@ -70,7 +71,8 @@ def run_command(scenario, out: Optional[Path], stop: Optional[float], step: Opti
     progress = _Progress(label.stem)
     try:
         result = run_scenario(scenario, out=out, stop=stop, step=step, overrides=_overrides(sets),
-                              timeout=timeout, progress=progress, plots=plots)
+                              timeout=timeout, progress=progress, plots=plots, formats=formats,
+                              fmu_logging=fmu_logging)
     except SimulationError as error:
         progress.close()
         print(f"ftc-fmu run: the run stopped early: {error}", file=sys.stderr)
@@ -88,7 +90,14 @@ def run_command(scenario, out: Optional[Path], stop: Optional[float], step: Opti
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    return run_command(args.scenario, args.out, args.stop, args.step, args.set, args.timeout, not args.no_plots)
+    return run_command(args.scenario, args.out, args.stop, args.step, args.set, args.timeout, not args.no_plots,
+                       formats=_formats(args), fmu_logging=getattr(args, "fmu_logging", False))
+
+
+def _formats(args: argparse.Namespace) -> Optional[list]:
+    """``--format csv,mat --format parquet`` as a list (None: the scenario's output.format)."""
+    items = getattr(args, "format", None)
+    return [f for item in items for f in item.split(",")] if items else None
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
@@ -96,7 +105,7 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 
     print("building the FMUs that are missing or out of date ...")
     ensure_built()
-    return run_command(DEMO_SCENARIO, args.out or Path("results/demo"), None, None, [], None)
+    return run_command(DEMO_SCENARIO, args.out or Path("results/demo"), None, None, [], None, not args.no_plots)
 
 
 def add_run_options(p, out_default: str = "the scenario's output.folder") -> None:
@@ -106,7 +115,13 @@ def add_run_options(p, out_default: str = "the scenario's output.folder") -> Non
     p.add_argument("--step", type=float, default=None, help="override the base communication step (s)")
     p.add_argument("--set", action="append", metavar="COMP.PARAM=VALUE", help="override a parameter (repeatable)")
     p.add_argument("--timeout", type=float, default=None, help="wall-clock limit (s); stops cleanly between steps")
-    p.add_argument("--no-plots", action="store_true", help="write no PNG figures")
+    p.add_argument("--no-plots", action="store_true", help="write no figures")
+    p.add_argument("--no-plot", dest="no_plots", action="store_true", help=argparse.SUPPRESS)  # old spelling
+    p.add_argument("--format", action="append", metavar="FMT",
+                   help="result files besides results.csv: parquet, mat (comma-separated or repeated; default: the "
+                        "scenario's output.format)")
+    p.add_argument("--fmu-logging", action="store_true",
+                   help="print the FMUs' own log messages on the console as they come")
 
 
 def add_subcommands(sub) -> None:
@@ -118,6 +133,7 @@ def add_subcommands(sub) -> None:
 
     p = sub.add_parser("demo", help="build missing FMUs and run the default closed loop")
     p.add_argument("--out", type=Path, default=None, help="output folder (default: results/demo)")
+    p.add_argument("--no-plots", action="store_true", help="write no figures")
     p.set_defaults(handler=_cmd_demo)
 
     import importlib
@@ -133,4 +149,4 @@ def add_subcommands(sub) -> None:
 
 
 #: Modules of the orchestrator that contribute subcommands through ``add_subcommands(sub)``.
-_FEATURE_COMMANDS = ("interop_cli", "campaign_cli")
+_FEATURE_COMMANDS = ("interop_cli", "campaign_cli", "plot_cli")

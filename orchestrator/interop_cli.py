@@ -38,23 +38,30 @@ def _cmd_export_container(args: argparse.Namespace) -> int:
     return 0
 
 
-def run_ssp_command(path: Path, out, stop, step, sets, timeout, plots: bool = True) -> int:
+def run_ssp_command(path: Path, out, stop, step, sets, timeout, plots: bool = True, formats=None,
+                    fmu_logging: bool = False) -> int:
     """``ftc-fmu run FILE.ssp``: import the SSP and run it like a scenario; returns the exit code."""
     from .cli import run_command
     from .ssp import import_ssp
 
-    return run_command(import_ssp(path, stop=stop, step=step), out, None, None, sets, timeout, plots, label=path)
+    return run_command(import_ssp(path, stop=stop, step=step), out, None, None, sets, timeout, plots, label=path,
+                       formats=formats, fmu_logging=fmu_logging)
 
 
 def _cmd_run_ssp(args: argparse.Namespace) -> int:
-    return run_ssp_command(args.ssp, args.out, args.stop, args.step, args.set, args.timeout, not args.no_plots)
+    from .cli import _formats
+
+    return run_ssp_command(args.ssp, args.out, args.stop, args.step, args.set, args.timeout, not args.no_plots,
+                           _formats(args), args.fmu_logging)
 
 
 def _wrap_run(original: Callable[[argparse.Namespace], int]) -> Callable[[argparse.Namespace], int]:
     def run(args: argparse.Namespace) -> int:
         if Path(args.scenario).suffix.lower() == ".ssp":
+            from .cli import _formats
+
             return run_ssp_command(Path(args.scenario), args.out, args.stop, args.step, args.set, args.timeout,
-                                   not args.no_plots)
+                                   not args.no_plots, _formats(args), args.fmu_logging)
         return original(args)
     return run
 

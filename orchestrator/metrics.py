@@ -198,3 +198,31 @@ def evaluate(definition: Dict[str, Any], result, name: str = "", source: str = "
     lower, upper = signal("lower", False), signal("upper", False)
     pick = lambda b: b[mask] if isinstance(b, np.ndarray) else b
     return violations(time[mask], signal("signal")[mask], pick(lower), pick(upper))
+
+
+def evaluate_all(definitions: Dict[str, Dict[str, Any]], result, source: str = "") -> Dict[str, Any]:
+    """Every metric of a system's ``[metrics]`` on ``result`` (also a partial one).
+
+    A definition error raises :class:`ScenarioError`; a metric that cannot be computed on this
+    result (e.g. ``after`` beyond the last point of a run that stopped early) gets the string
+    ``"not computed: <reason>"``.
+    """
+    import warnings
+
+    values: Dict[str, Any] = {}
+    for name, definition in definitions.items():
+        after, before = definition.get("after"), definition.get("before")
+        if not _window(np.asarray(result.time), after, before).any():
+            window = " and ".join(w for w in (f"after {after:g} s" if after is not None else "",
+                                              f"before {before:g} s" if before is not None else "") if w)
+            values[name] = f"not computed: no recorded point {window or 'at all'}"
+            continue
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)
+                values[name] = evaluate(definition, result, name, source)
+        except ScenarioError:
+            raise
+        except Exception as exc:  # a metric on a partial run may have nothing to work on
+            values[name] = f"not computed: {exc}"
+    return values

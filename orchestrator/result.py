@@ -26,6 +26,8 @@ class Result:
         self.units = dict(units or {})
         self.info = dict(info or {})
         self.metrics: Dict[str, Any] = {}
+        #: the figure definitions of the system that produced it (:class:`~orchestrator.system.FigureSpec`)
+        self.figures: List[Any] = []
 
     @property
     def signals(self) -> List[str]:
@@ -67,7 +69,10 @@ class Result:
 
     @classmethod
     def from_csv(cls, path: Path) -> "Result":
-        """Read a CSV written by :meth:`to_csv` (or streamed by a run)."""
+        """Read a CSV written by :meth:`to_csv` (or streamed by a run), with the units of its
+        sidecar ``results.units.json`` when there is one."""
+        from .export import read_units
+
         path = Path(path)
         with open(path) as stream:
             header = [h.strip().strip('"') for h in stream.readline().strip().split(",")]
@@ -75,12 +80,60 @@ class Result:
         if rows and len(rows[-1].split(",")) != len(header):
             rows = rows[:-1]  # a line cut short by a killed writer
         data = np.loadtxt(rows, delimiter=",", ndmin=2) if rows else np.empty((0, len(header)))
-        return cls(data[:, 0], {name: data[:, i] for i, name in enumerate(header) if i > 0})
+        units = read_units(path)
+        return cls(data[:, 0], {name: data[:, i] for i, name in enumerate(header) if i > 0},
+                   units={name: units[name] for name in header[1:] if name in units})
+
+    @classmethod
+    def load(cls, folder: Path) -> "Result":
+        """A run's output folder read back: ``results.csv`` (with its units), and from
+        ``summary.json`` the run information, metrics and figure definitions."""
+        from .system import FigureSpec
+
+        folder = Path(folder)
+        csv = folder / "results.csv"
+        if not csv.is_file():
+            from .errors import ScenarioError
+
+            raise ScenarioError(f"{folder} holds no results.csv: not the output folder of a run")
+        result = cls.from_csv(csv)
+        summary_path = folder / "summary.json"
+        if summary_path.is_file():
+            summary = json.loads(summary_path.read_text(encoding="utf-8"))
+            result.metrics = dict(summary.pop("metrics", {}) or {})
+            result.figures = [FigureSpec.from_dict(f) for f in summary.pop("figures", []) or []]
+            for key in ("recorded_points", "signals"):
+                summary.pop(key, None)
+            result.info = summary
+        return result
+
+    def to_dataframe(self):
+        """The signals as a ``pandas.DataFrame`` indexed by time (s); ``df.attrs["units"]`` holds
+        the unit of each column, ``df.attrs["info"]`` the run information.
+
+        Raises
+        ------
+        ImportError
+            pandas is not installed (``pip install pandas`` or ``pip install "ftc-fmu[pandas]"``).
+        """
+        try:
+            import pandas as pd
+        except ImportError:
+            raise ImportError('Result.to_dataframe() needs pandas: pip install pandas (or pip install '
+                              '"ftc-fmu[pandas]")') from None
+        frame = pd.DataFrame({name: self._signals[name] for name in self.signals},
+                             index=pd.Index(self.time, name="time"))
+        frame.attrs["units"] = {name: self.units.get(name, "") for name in self.signals}
+        frame.attrs["info"] = dict(self.info)
+        return frame
 
     def summary(self) -> Dict[str, Any]:
         """Run information and metrics, JSON-serialisable."""
-        return {**self.info, "metrics": self.metrics, "recorded_points": len(self.time),
-                "signals": self.signals}
+        summary = {**self.info, "metrics": self.metrics, "recorded_points": len(self.time),
+                   "signals": self.signals}
+        if self.figures:  # what `ftc-fmu plot` draws again from the run's folder
+            summary["figures"] = [figure.to_dict() for figure in self.figures]
+        return summary
 
     def write_summary(self, path: Path) -> Path:
         """Write :meth:`summary` as JSON."""
@@ -94,6 +147,21 @@ class Result:
         from .plotting import plot_groups
 
         return plot_groups(self, Path(path), signals or self.signals, title)
+
+    def plot_figures(self, folder: Path, names: Optional[List[str]] = None) -> List[Path]:
+        """Draw the figure set of the system that produced this result (:attr:`figures`, see
+        :mod:`orchestrator.plotting`) into ``folder``; without figures, ``results.png`` (one panel
+        per component). Returns the files written."""
+        from .plotting import plot_figure
+
+        folder = Path(folder)
+        if not self.figures:
+            return [self.plot(folder / "results.png", title=Path(str(self.info.get("source", ""))).stem)]
+        paths: List[Path] = []
+        for figure in self.figures:
+            if names is None or figure.name in names:
+                paths += plot_figure(self, figure, folder, str(self.info.get("source", "")))
+        return paths
 
 
 def _jsonable(value: Any) -> Any:

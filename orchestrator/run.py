@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, Callable, Dict, Optional, Union
+from typing import Any, Callable, Dict, Optional, Sequence, Union
 
 from .errors import ScenarioError, SimulationError
-from .metrics import evaluate
+from .logs import LOGGER
+from .metrics import evaluate_all
 from .result import Result
 from .scenario import load_scenario
 from .system import System
@@ -30,32 +31,28 @@ def apply_overrides(system: System, overrides: Dict[str, Any]) -> None:
 
 def write_outputs(system: System, result: Result, folder: Path, plots: bool = True) -> None:
     """CSV, figures and summary of ``result`` into ``folder`` (also for a partial result)."""
+    LOGGER.info("writing the outputs of %s into %s", system.source, folder)
     folder.mkdir(parents=True, exist_ok=True)
     csv = folder / "results.csv"
     if not csv.exists() or not result.info.get("streamed"):
         result.to_csv(csv)
-    for name, definition in system.metrics.items():
-        try:
-            result.metrics[name] = evaluate(definition, result, name, system.source)
-        except ScenarioError:
-            raise
-        except Exception as exc:  # a metric on a partial run may have nothing to work on
-            result.metrics[name] = f"not computed: {exc}"
+    if system.metrics and not result.metrics:  # System.run() has computed them already
+        result.metrics = evaluate_all(system.metrics, result, system.source)
+    result.figures = list(system.figures)
     if plots and len(result.time) > 1:
-        from .plotting import plot_panels
-
-        if system.figures:
-            for figure in system.figures:
-                plot_panels(result, folder / f"{figure.name}.png", figure.panels, figure.title)
-        else:
-            result.plot(folder / "results.png", title=Path(system.source).stem)
+        result.plot_figures(folder)
     result.write_summary(folder / "summary.json")
+    from .export import convert_results, units_path, write_units
+
+    write_units(result.units, result.signals, units_path(csv))
+    convert_results(folder, getattr(system, "result_formats", ["csv"]))
 
 
 def run_scenario(scenario: Union[str, Path, System], out: Optional[Path] = None, stop: Optional[float] = None,
                  step: Optional[float] = None, overrides: Optional[Dict[str, Any]] = None,
                  write: bool = True, plots: bool = True, timeout: Optional[float] = None,
-                 progress: Optional[Callable[[int, int], None]] = None) -> Result:
+                 progress: Optional[Callable[[int, int], None]] = None,
+                 formats: Optional[Sequence[str]] = None, fmu_logging: bool = False) -> Result:
     """Run a scenario file (or a :class:`System`); by default write its outputs.
 
     Parameters
@@ -72,6 +69,12 @@ def run_scenario(scenario: Union[str, Path, System], out: Optional[Path] = None,
         Write CSV / summary.json (and PNG figures).
     timeout : float, optional
         Wall-clock limit (s); the run stops cleanly between steps.
+    formats : sequence of str, optional
+        Result files besides ``results.csv``: ``"parquet"``, ``"mat"`` (default: the scenario's
+        ``output.format``); see :mod:`orchestrator.export`.
+    fmu_logging : bool
+        Pass the FMUs' own log messages to the ``orchestrator.fmu`` logger as they come
+        (:mod:`orchestrator.logs`).
 
     Raises
     ------
@@ -87,9 +90,17 @@ def run_scenario(scenario: Union[str, Path, System], out: Optional[Path] = None,
         system.step = step
     if overrides:
         apply_overrides(system, overrides)
+    if fmu_logging:
+        system.fmu_logging = True
+    if formats is not None:
+        from .export import check_formats
+
+        system.result_formats = check_formats(list(formats))
     folder = None
     if write:
         folder = Path(out) if out else (system.output_folder or Path("results") / Path(system.source).stem)
+    LOGGER.info("running %s (%s to %s s, step %s s, %s) -> %s", system.source, system.start, system.stop, system.step,
+                system.algorithm, folder or "no files")
     stream = folder / "results.csv" if folder else None
     try:
         result = system.run(progress=progress, timeout=timeout, stream_csv=stream)

@@ -28,8 +28,11 @@ through = "act"              # optional fault component on the line (channel 1; 
 [[figures]]
 name = "tracking"
 title = "Position"
+format = ["png", "pdf"]      # optional (default png; [output] figure_format sets it for every figure)
 [[figures.panels]]
 signals = ["plant.x", "ref.y"]
+labels = ["position $x$", "reference"]
+bounds = ["ctrl.x_upper", -1.0]  # dashed grey (signals or numbers); see orchestrator.plotting
 
 [metrics]
 rms_e = { kind = "rms", signal = "ctrl.e", after = 1.0 }
@@ -44,6 +47,7 @@ from pathlib import Path
 from typing import Any, Dict, Iterable, Optional
 
 from .errors import ScenarioError
+from .plotting import FIGURE_KEYS, PANEL_KEYS
 from .system import FigureSpec, System
 
 if sys.version_info >= (3, 11):
@@ -54,11 +58,11 @@ else:  # pragma: no cover
 _TOP = {"experiment", "output", "components", "connections", "figures", "metrics"}
 _EXPERIMENT = {"start", "stop", "step", "algorithm", "loop_solver", "loop_tolerance", "loop_max_iterations",
                "allow_nonfinite", "strict"}
-_OUTPUT = {"folder", "record", "decimation"}
+_OUTPUT = {"folder", "record", "decimation", "format", "figure_format", "figure_dpi"}
 _COMPONENT = {"fmu", "parameters", "start", "rate"}
 _CONNECTION = {"from", "to", "through"}
-_FIGURE = {"name", "title", "panels"}
-_PANEL = {"signals", "ylabel", "title", "x", "xlabel", "equal_aspect", "xlim", "vlines"}
+_FIGURE = FIGURE_KEYS
+_PANEL = PANEL_KEYS
 
 
 def _check_keys(table: Dict[str, Any], allowed: Iterable[str], source: str, entry: str) -> None:
@@ -105,6 +109,12 @@ def parse_scenario(text: str, source: str = "<string>", base_dir: Optional[Path]
             raise ScenarioError("record must be a list of 'component.variable' strings", source, "output.record")
         system.record = record
     system.decimation = output.get("decimation", 1)
+    if "format" in output:
+        from .export import check_formats
+
+        system.result_formats = check_formats(output["format"], source, "output.format")
+    figure_format = output.get("figure_format", ["png"])
+    figure_dpi = output.get("figure_dpi")
 
     components = data.get("components", {})
     if not isinstance(components, dict) or not components:
@@ -137,7 +147,12 @@ def parse_scenario(text: str, source: str = "<string>", base_dir: Optional[Path]
             raise ScenarioError("missing name (the PNG file name)", source, f"{entry}.name")
         for panel_index, panel in enumerate(table.get("panels", [])):
             _check_keys(panel, _PANEL, source, f"{entry}.panels[{panel_index}]")
-        system.figures.append(FigureSpec(table["name"], table.get("title", ""), list(table.get("panels", []))))
+        if not isinstance(table["name"], str) or not table["name"] or any(c in table["name"] for c in "/\\"):
+            raise ScenarioError(f"name = {table['name']!r} is not allowed: expected a file name without suffix",
+                                source, f"{entry}.name")
+        system.figures.append(FigureSpec(table["name"], table.get("title", ""), list(table.get("panels", [])),
+                                         table.get("fault_markers", True), table.get("format", figure_format),
+                                         table.get("dpi", figure_dpi), table.get("size")))
 
     metrics = data.get("metrics", {})
     if not isinstance(metrics, dict):

@@ -82,11 +82,53 @@ class ConnectionSpec:
 
 @dataclass
 class FigureSpec:
-    """A figure of the figure set: ``name``.png with one axis per panel (list of signals)."""
+    """A figure of the figure set: ``name.<format>`` with one axis per panel.
+
+    The panel keys (``signals``, ``labels``, ``style``, ``bounds``, ...) are described in
+    :mod:`orchestrator.plotting`.
+
+    Attributes
+    ----------
+    name : str
+        File name without suffix.
+    title : str
+        Figure title.
+    panels : list of dict
+        One table per axis.
+    fault_markers : bool
+        Mark the onsets of the recorded fault labels (``*.active_<i>``) on the time panels.
+    format : list of str
+        File formats written: ``png``, ``pdf``, ``svg``, ``eps``, ``jpg``.
+    dpi : float, optional
+        Resolution of raster output (dots per inch; default 110).
+    size : [float, float], optional
+        Width and height (inches).
+    """
 
     name: str
     title: str = ""
     panels: List[Dict[str, Any]] = field(default_factory=list)
+    fault_markers: bool = True
+    format: List[str] = field(default_factory=lambda: ["png"])
+    dpi: Optional[float] = None
+    size: Optional[List[float]] = None
+
+    def to_dict(self) -> Dict[str, Any]:
+        """The definition as a scenario-format table (JSON-serialisable; ``summary.json``)."""
+        table: Dict[str, Any] = {"name": self.name, "title": self.title, "panels": [dict(p) for p in self.panels],
+                                 "fault_markers": self.fault_markers, "format": list(self.format)}
+        if self.dpi is not None:
+            table["dpi"] = self.dpi
+        if self.size is not None:
+            table["size"] = list(self.size)
+        return table
+
+    @classmethod
+    def from_dict(cls, table: Dict[str, Any]) -> "FigureSpec":
+        """The inverse of :meth:`to_dict`."""
+        return cls(table["name"], table.get("title", ""), list(table.get("panels", [])),
+                   table.get("fault_markers", True), list(table.get("format", ["png"])), table.get("dpi"),
+                   table.get("size"))
 
 
 class System:
@@ -130,6 +172,10 @@ class System:
         self.metrics: Dict[str, Dict[str, Any]] = {}
         self.allow_nonfinite = False
         self.strict = strict
+        #: result files written besides results.csv: "parquet", "mat" (see orchestrator.export)
+        self.result_formats: List[str] = ["csv"]
+        #: pass the FMUs' log messages to the ``orchestrator.fmu`` logger as they come (orchestrator.logs)
+        self.fmu_logging = False
         self._descriptions: Dict[str, FmuDescription] = {}
 
     # ------------------------------------------------------------------ building
@@ -273,16 +319,21 @@ class System:
                 self._check_signal((component, variable), "output", entry)
                 if self.record is not None and signal not in self.record:
                     raise ScenarioError(f"the metric reads {signal}, which is not in output.record", src, entry)
+        from .plotting import check_figure
+
+        def check_plotted(signal: str, entry: str) -> None:
+            component, _, variable = str(signal).partition(".")
+            self._check_signal((component, variable), None, entry)
+            if self.record is not None and signal not in self.record:
+                raise ScenarioError(f"the figure draws {signal}, which is not in output.record", src, entry)
+
+        names = set()
         for figure in self.figures:
-            for panel in figure.panels:
-                xs = panel.get("x", [])
-                xs = [xs] if isinstance(xs, str) else list(xs)
-                if xs and len(xs) not in (1, len(panel.get("signals", []))):
-                    raise ScenarioError(f"x has {len(xs)} entries for {len(panel.get('signals', []))} signals: give "
-                                        f"one x, or one per signal", self.source, f"figures.{figure.name}")
-                for signal in [*panel.get("signals", []), *xs]:
-                    component, _, variable = str(signal).partition(".")
-                    self._check_signal((component, variable), None, f"figures.{figure.name}")
+            if figure.name in names:
+                raise ScenarioError(f"two figures are named {figure.name!r}; each writes {figure.name}.<format>",
+                                    src, f"figures.{figure.name}")
+            names.add(figure.name)
+            check_figure(figure, check_plotted, src)
 
     def unconnected_inputs(self) -> Dict[str, Dict[str, Any]]:
         """Every input no connection feeds: ``{"comp.input": {"value": v, "from": "scenario" | "fmu"}}``.
@@ -370,8 +421,27 @@ class System:
                                     f"{unit}", self.source, entry)
 
     # ------------------------------------------------------------------ running
-    def run(self, progress: Any = None, timeout: Optional[float] = None, stream_csv: Optional[Path] = None):
+    def run(self, progress: Any = None, timeout: Optional[float] = None, stream_csv: Optional[Path] = None,
+            out: Optional[Path] = None, plots: bool = True):
         """Validate, instantiate, simulate and return a :class:`~orchestrator.result.Result`.
+
+        The result is the same as :func:`orchestrator.run_scenario`'s: ``result.metrics`` holds
+        the system's metrics (also on the partial result of a failed run), ``result.figures``
+        the system's figure definitions (draw them with ``result.plot_figures(folder)``).
+
+        Parameters
+        ----------
+        progress : callable, optional
+            ``progress(done_steps, total_steps)``, called during the run.
+        timeout : float, optional
+            Wall-clock limit (s).
+        stream_csv : Path, optional
+            CSV file the recorder streams into during the run.
+        out : Path, optional
+            Write the outputs into this folder, as :func:`~orchestrator.run_scenario` does
+            (``results.csv`` streamed, figures, ``summary.json``).
+        plots : bool
+            With ``out``: draw the figures.
 
         Raises
         ------
@@ -380,21 +450,37 @@ class System:
         SimulationError
             If an FMU fails or the run times out; ``error.result`` holds what was recorded.
         """
-        from .master import Master
+        if out is not None:
+            from .run import run_scenario
 
+            return run_scenario(self, out=Path(out), plots=plots, timeout=timeout, progress=progress)
+        from .master import Master
+        from .metrics import evaluate_all
+
+        from .logs import LOGGER, echo_fmu_logs
+
+        LOGGER.debug("validating %s: %d components, %d connections", self.source, len(self.components),
+                     len(self.connections))
         self.validate()
         self.warn_unconnected_inputs()
         unconnected = self.unconnected_inputs()
         master = Master(self)
+        LOGGER.debug("instantiated %s", ", ".join(f"{n} ({s.fmu})" for n, s in self.components.items()))
+        if self.fmu_logging:
+            echo_fmu_logs(master.components.values())
         try:
             result = master.run(progress=progress, timeout=timeout, stream_csv=stream_csv)
         except SimulationError as error:
             if error.result is not None:
                 error.result.info["unconnected_inputs"] = unconnected
+                error.result.figures = list(self.figures)
+                error.result.metrics = evaluate_all(self.metrics, error.result, self.source)
             raise
         finally:
             master.close()
         result.info["unconnected_inputs"] = unconnected
+        result.figures = list(self.figures)
+        result.metrics = evaluate_all(self.metrics, result, self.source)
         return result
 
 
