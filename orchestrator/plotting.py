@@ -24,11 +24,12 @@ per panel. What a panel and a figure take (checked by :func:`check_figure` befor
 
 Figure keys: ``name``, ``title``, ``panels``, ``fault_markers`` (default true), ``format``
 (``"png"`` or a list of ``png``, ``pdf``, ``svg``, ``eps``, ``jpg``), ``dpi`` (default 110),
-``size = [width, height]`` (inches).
+``size = [width, height]`` (inches), ``colors = { component = "colour" }``. ``[output]`` of a
+scenario sets defaults for every figure: ``figure_format``, ``figure_dpi``, ``figure_colors``.
 
-Colours: each component keeps one colour across the panels of a figure (in the order in which
-the figure first names them); further signals of the same component in one panel are told apart
-by line style (solid, dashed, dash-dot, dotted). With several runs (``ftc-fmu plot RUN...``),
+Colours: each component keeps one colour across the panels of a figure (``colors``, else the
+colour cycle in the order in which the figure first names the components); further signals of
+the same component in one panel are told apart by line style (solid, dashed, dash-dot, dotted). With several runs (``ftc-fmu plot RUN...``),
 each run has one colour and one legend entry; the signals of a panel are told apart by line style.
 
 Fault markers: for every recorded ``component.active_<i>`` output (the fault blocks' ground-truth
@@ -56,7 +57,7 @@ MARKER_STYLE = {"color": "0.15", "linestyle": ":", "linewidth": 1.0}
 STYLE_KEYS = ("color", "linestyle", "linewidth", "marker", "markersize", "alpha")
 PANEL_KEYS = {"signals", "labels", "style", "bounds", "ylabel", "title", "x", "xlabel", "equal_aspect", "xlim",
               "ylim", "vlines", "legend"}
-FIGURE_KEYS = {"name", "title", "panels", "fault_markers", "format", "dpi", "size"}
+FIGURE_KEYS = {"name", "title", "panels", "fault_markers", "format", "dpi", "size", "colors"}
 #: At most this many onset markers per fault label (a Markov fault can switch hundreds of times).
 MAX_ONSETS = 50
 _FAULT_LABEL = re.compile(r"^(?P<component>[A-Za-z_]\w*)\.active_\d+$")
@@ -181,6 +182,16 @@ def check_figure(figure, check_signal: Callable[[str, str], Any], source: str) -
                                         and all(_is_number(v) and 0 < v <= 100 for v in figure.size)):
         raise ScenarioError(f"size = {figure.size!r} is not allowed: expected [width, height] in inches", source,
                             f"{entry}.size")
+    colors = getattr(figure, "colors", None) or {}
+    if not isinstance(colors, dict):
+        raise ScenarioError("colors must be a table { component = 'colour' }", source, f"{entry}.colors")
+    if colors:
+        from matplotlib.colors import is_color_like
+
+        for component, color in colors.items():
+            if not is_color_like(color):
+                raise ScenarioError(f"{component} = {color!r} is not a matplotlib colour (e.g. 'black', 'tab:red', "
+                                    f"'0.5', '#1f77b4')", source, f"{entry}.colors.{component}")
     if not figure.panels:
         raise ScenarioError("a figure needs at least one [[figures.panels]] table", source, f"{entry}.panels")
     for index, panel in enumerate(figure.panels):
@@ -247,15 +258,18 @@ def _palette() -> List[str]:
     return list(matplotlib.rcParams["axes.prop_cycle"].by_key().get("color", ["C0", "C1", "C2", "C3"]))
 
 
-def component_colors(panels: Sequence[Dict[str, Any]]) -> Dict[str, str]:
-    """One colour per component, in the order in which the panels first name them."""
-    palette = _palette()
-    colors: Dict[str, str] = {}
+def component_colors(panels: Sequence[Dict[str, Any]], fixed: Optional[Dict[str, str]] = None) -> Dict[str, str]:
+    """One colour per component: ``fixed`` ones, the others from the colour cycle (skipping the
+    fixed colours) in the order in which the panels first name them."""
+    colors: Dict[str, str] = dict(fixed or {})
+    palette = [c for c in _palette() if c not in colors.values()] or _palette()
+    used = 0
     for panel in panels:
         for signal in panel.get("signals", []):
             component = _component(signal)
             if component not in colors:
-                colors[component] = palette[len(colors) % len(palette)]
+                colors[component] = palette[used % len(palette)]
+                used += 1
     return colors
 
 
@@ -284,7 +298,7 @@ def draw_figure(runs: Union[Any, Runs], figure, source: str = ""):
     shared = not xy and not any(panel.get("xlim") for panel in panels)
     size = tuple(figure.size) if getattr(figure, "size", None) else (9, 2.2 + (3.2 if xy else 2.0) * len(panels))
     fig, axes = plt.subplots(len(panels), 1, sharex=shared, squeeze=False, figsize=size)
-    colors = component_colors(panels)
+    colors = component_colors(panels, getattr(figure, "colors", None))
     palette = _palette()
     run_colors = [palette[i % len(palette)] for i in range(len(runs))]
     onsets = [fault_onsets(result) if getattr(figure, "fault_markers", True) else {} for _, result in runs]
@@ -304,9 +318,10 @@ def draw_figure(runs: Union[Any, Runs], figure, source: str = ""):
             raise ScenarioError(f"{', '.join(missing)} not recorded in the run(s)", source, where)
         seen: Dict[str, int] = {}
         linestyles: List[str] = []
-        for signal in signals:  # the j-th signal of a component in this panel: j-th line style
-            j = seen.get(_component(signal), 0) if not overlay else len(linestyles)
-            seen[_component(signal)] = j + 1
+        for signal in signals:  # the j-th signal of one colour in this panel: the j-th line style
+            color = str(styles.get(signal, {}).get("color", colors[_component(signal)]))
+            j = seen.get(color, 0) if not overlay else len(linestyles)
+            seen[color] = j + 1
             linestyles.append(LINESTYLES[j % len(LINESTYLES)])
         visible_values: List[np.ndarray] = []
         abscissas: List[np.ndarray] = []
@@ -334,7 +349,7 @@ def draw_figure(runs: Union[Any, Runs], figure, source: str = ""):
         for bound in bounds:
             style = dict(BOUND_STYLE)
             style.update(styles.get(bound, {}) if isinstance(bound, str) else {})
-            text = labels.get(bound, "bounds") if isinstance(bound, str) else "bounds"
+            text = labels.get(bound, bound_label or "bounds") if isinstance(bound, str) else (bound_label or "bounds")
             label = text if text != bound_label else "_nolegend_"
             if isinstance(bound, (int, float)):
                 axis.axhline(float(bound), label=label, gid=f"bound:{bound}", **style)

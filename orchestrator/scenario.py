@@ -58,7 +58,7 @@ else:  # pragma: no cover
 _TOP = {"experiment", "output", "components", "connections", "figures", "metrics"}
 _EXPERIMENT = {"start", "stop", "step", "algorithm", "loop_solver", "loop_tolerance", "loop_max_iterations",
                "allow_nonfinite", "strict"}
-_OUTPUT = {"folder", "record", "decimation", "format", "figure_format", "figure_dpi"}
+_OUTPUT = {"folder", "record", "decimation", "format", "figure_format", "figure_dpi", "figure_colors"}
 _COMPONENT = {"fmu", "parameters", "start", "rate"}
 _CONNECTION = {"from", "to", "through"}
 _FIGURE = FIGURE_KEYS
@@ -115,6 +115,9 @@ def parse_scenario(text: str, source: str = "<string>", base_dir: Optional[Path]
         system.result_formats = check_formats(output["format"], source, "output.format")
     figure_format = output.get("figure_format", ["png"])
     figure_dpi = output.get("figure_dpi")
+    figure_colors = output.get("figure_colors")
+    if figure_colors is not None and not isinstance(figure_colors, dict):
+        raise ScenarioError("figure_colors must be a table { component = 'colour' }", source, "output.figure_colors")
 
     components = data.get("components", {})
     if not isinstance(components, dict) or not components:
@@ -147,12 +150,15 @@ def parse_scenario(text: str, source: str = "<string>", base_dir: Optional[Path]
             raise ScenarioError("missing name (the PNG file name)", source, f"{entry}.name")
         for panel_index, panel in enumerate(table.get("panels", [])):
             _check_keys(panel, _PANEL, source, f"{entry}.panels[{panel_index}]")
+        if table.get("colors") is not None and not isinstance(table["colors"], dict):
+            raise ScenarioError("colors must be a table { component = 'colour' }", source, f"{entry}.colors")
         if not isinstance(table["name"], str) or not table["name"] or any(c in table["name"] for c in "/\\"):
             raise ScenarioError(f"name = {table['name']!r} is not allowed: expected a file name without suffix",
                                 source, f"{entry}.name")
         system.figures.append(FigureSpec(table["name"], table.get("title", ""), list(table.get("panels", [])),
                                          table.get("fault_markers", True), table.get("format", figure_format),
-                                         table.get("dpi", figure_dpi), table.get("size")))
+                                         table.get("dpi", figure_dpi), table.get("size"),
+                                         {**(figure_colors or {}), **(table.get("colors") or {})} or None))
 
     metrics = data.get("metrics", {})
     if not isinstance(metrics, dict):

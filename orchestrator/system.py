@@ -103,6 +103,8 @@ class FigureSpec:
         Resolution of raster output (dots per inch; default 110).
     size : [float, float], optional
         Width and height (inches).
+    colors : dict, optional
+        ``{component: colour}``: fixed colours (the others come from the colour cycle).
     """
 
     name: str
@@ -112,6 +114,7 @@ class FigureSpec:
     format: List[str] = field(default_factory=lambda: ["png"])
     dpi: Optional[float] = None
     size: Optional[List[float]] = None
+    colors: Optional[Dict[str, str]] = None
 
     def to_dict(self) -> Dict[str, Any]:
         """The definition as a scenario-format table (JSON-serialisable; ``summary.json``)."""
@@ -121,6 +124,8 @@ class FigureSpec:
             table["dpi"] = self.dpi
         if self.size is not None:
             table["size"] = list(self.size)
+        if self.colors:
+            table["colors"] = dict(self.colors)
         return table
 
     @classmethod
@@ -128,7 +133,7 @@ class FigureSpec:
         """The inverse of :meth:`to_dict`."""
         return cls(table["name"], table.get("title", ""), list(table.get("panels", [])),
                    table.get("fault_markers", True), list(table.get("format", ["png"])), table.get("dpi"),
-                   table.get("size"))
+                   table.get("size"), table.get("colors"))
 
 
 class System:

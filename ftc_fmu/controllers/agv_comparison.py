@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import csv
 import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Dict, Iterable, List, Optional, Sequence, Tuple
@@ -352,32 +353,43 @@ FMUS = {"path": "agv_path_reference", "steering": "agv_path_controller", "speed"
         "steer_fault": "actuator_fault_1", "traction_fault": "actuator_fault_1", "vehicle": "agv_vehicle"}
 
 #: Figure set of every scenario: (name, title, panels). A panel is (signals, ylabel) against time, or
-#: (signals, ylabel, options) with further panel keys of the scenario format; ``x`` plots the signals
-#: against that signal instead of time (a plane plot: Y against X).
+#: (signals, ylabel, options) with further panel keys of the scenario format (labels, bounds, ...);
+#: ``x`` plots the signals against that signal instead of time (a plane plot: Y against X).
+_FUNNEL_P = {"bounds": ["steering.bound_lo_p", "steering.bound_up_p"],
+             "labels": {"steering.e_p": "$e_p$", "steering.bound_lo_p": "funnel"}}
+_FUNNEL_V = {"bounds": ["speed.bound_lo_v", "speed.bound_up_v"],
+             "labels": {"speed.e_v": "$e_v$", "speed.bound_lo_v": "funnel"}}
 FIGURES: Tuple[Tuple[str, str, Tuple[Tuple[Any, ...], ...]], ...] = (
     ("track", "Path and vehicle track", (
         (("path.y_ref", "vehicle.y"), "Y [m]", {"x": ["path.x_ref", "vehicle.x"], "xlabel": "X [m]",
-                                                 "title": "path (foot point of the CG's projection) and vehicle CG track"}),
-        (("path.e_d",), "e_d [m]"),
-        (("path.e_psi",), "e_psi [rad]"))),
+                                                 "title": "path (foot point of the CG's projection) and vehicle CG track",
+                                                 "labels": ["path", "vehicle"]}),
+        (("path.e_d",), "e_d [m]", {"labels": ["$e_d$"]}),
+        (("path.e_psi",), "e_psi [rad]", {"labels": ["$e_\\psi$"]}))),
     ("preview_error", "Preview error e_p in its funnel", (
-        (("steering.e_p", "steering.bound_lo_p", "steering.bound_up_p"), "e_p [m]"),
-        (("steering.z_p",), "z_p [-]"),
-        (("steering.h",), "h [m/s]"))),
+        (("steering.e_p",), "e_p [m]", _FUNNEL_P),
+        (("steering.z_p",), "z_p [-]", {"labels": ["$z_p$"]}),
+        (("steering.h",), "h [m/s]", {"labels": ["$h$"]}))),
     ("speed", "Speed and speed error e_v in its funnel", (
-        (("vehicle.vx", "path.v_d"), "speed [m/s]"),
-        (("speed.e_v", "speed.bound_lo_v", "speed.bound_up_v"), "e_v [m/s]"))),
+        (("vehicle.vx", "path.v_d"), "speed [m/s]", {"labels": ["$v_x$", "$v_d$"]}),
+        (("speed.e_v",), "e_v [m/s]", _FUNNEL_V))),
     ("commands", "Steering and torque commands, before and after the faults", (
-        (("steering.steer_column_cmd", "steer_fault.y_1"), "u [rad]"),
-        (("vehicle.delta_f",), "delta_f [rad]"),
-        (("steer_fault.rho_1", "traction_fault.rho_1"), "fault factor [-]"),
-        (("speed.wheel_torque_cmd", "traction_fault.y_1"), "T_a [N m]"))),
+        (("steering.steer_column_cmd", "steer_fault.y_1"), "u [rad]",
+         {"labels": ["command $u$", "after the steering fault"]}),
+        (("vehicle.delta_f",), "delta_f [rad]", {"labels": ["$\\delta_f$"]}),
+        (("steer_fault.rho_1", "traction_fault.rho_1"), "fault factor [-]",
+         {"labels": ["steering gain $1 + c_t$", "traction $1 - \\eta_T$"]}),
+        (("speed.wheel_torque_cmd", "traction_fault.y_1"), "T_a [N m]",
+         {"labels": ["command $T_a$", "after the traction fault"]}))),
     ("estimates", "Adaptive estimates", (
-        (("steering.b_hat",), "b_hat [s^2]"),
-        (("steering.a_hat_1", "steering.a_hat_2", "steering.a_hat_3", "steering.a_hat_4"), "A_hat [-]"),
-        (("steering.d_m_hat", "steering.lambda3_hat"), "d_m_hat, lambda3_hat"),
-        (("speed.bv_hat",), "bv_hat [kg m]"),
-        (("speed.d_vm_hat", "speed.lambda_v3_hat"), "d_vm_hat, lambda_v3_hat"))),
+        (("steering.b_hat",), "b_hat [s^2]", {"labels": ["$\\hat b$"]}),
+        (("steering.a_hat_1", "steering.a_hat_2", "steering.a_hat_3", "steering.a_hat_4"), "A_hat [-]",
+         {"labels": ["$\\hat a_1$", "$\\hat a_2$", "$\\hat a_3$", "$\\hat a_4$"]}),
+        (("steering.d_m_hat", "steering.lambda3_hat"), "d_m_hat, lambda3_hat",
+         {"labels": ["$\\hat d_m$", "$\\hat\\lambda_3$"]}),
+        (("speed.bv_hat",), "bv_hat [kg m]", {"labels": ["$\\hat b_v$"]}),
+        (("speed.d_vm_hat", "speed.lambda_v3_hat"), "d_vm_hat, lambda_v3_hat",
+         {"labels": ["$\\hat d_{vm}$", "$\\hat\\lambda_{v3}$"]}))),
 )
 
 #: Equal X and Y scales in the plane panels: the S-curve's bends (about 400 m by 200 m) keep their true
@@ -413,6 +425,8 @@ def scenario_record() -> List[str]:
             if options and "x" in options[0]:
                 x = options[0]["x"]
                 signals.extend([x] if isinstance(x, str) else x)
+            if options:
+                signals.extend(b for b in options[0].get("bounds", []) if isinstance(b, str))
     signals.extend(("steering.ppc_violation", "speed.ppc_violation_v"))
     return list(dict.fromkeys(signals))
 
@@ -450,8 +464,9 @@ def _toml_value(value: Any) -> str:
         return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
     if isinstance(value, (list, tuple)):
         return "[" + ", ".join(_toml_value(v) for v in value) + "]"
-    if isinstance(value, dict):
-        return "{ " + ", ".join(f"{k} = {_toml_value(v)}" for k, v in value.items()) + " }"
+    if isinstance(value, dict):  # keys that are not bare TOML keys (e.g. "steering.e_p") are quoted
+        return "{ " + ", ".join(f"{k if re.fullmatch(r'[A-Za-z0-9_-]+', k) else _toml_value(k)} = {_toml_value(v)}"
+                                for k, v in value.items()) + " }"
     raise TypeError(f"cannot write {value!r} to TOML")
 
 
