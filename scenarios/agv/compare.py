@@ -1,20 +1,27 @@
-"""Comparison run of the four AGV steering controllers (spec agv_path_following.md §7.2, Figs. 3-4 style).
+"""Comparison of the four AGV steering controllers (spec agv_path_following.md §7.2, Figs. 3-4 style).
 
-Runs the sixteen cases (2 maneuvers x 2 initial conditions x PPC-FTC, PPC, CBC-FTC, CBC) with the
-monolithic block diagram (bit-identical to the co-simulation of the FMUs, see
-``tests/test_agv_fmus.py``) and writes
+Runs the sixteen scenario files of this folder (2 maneuvers x 2 initial conditions x PPC-FTC, PPC,
+CBC-FTC, CBC) through the orchestrator, i.e. the FMUs (each into ``results/agv/<case>/``:
+``results.csv``, ``summary.json``), and writes
 
-* ``comparison.md`` and ``comparison.csv`` - the table of all sixteen runs (default: beside this
-  script, where the checked-in copies live; ``tests/test_agv_acceptance.py`` checks they are current);
-* per maneuver, the paper-style figures (``--figures``, default ``results/agv/comparison``):
-  ``<maneuver>_track.png`` (path and vehicle tracks in the plane), ``<maneuver>_preview_error.png``
-  (e_p of the four controllers with the funnel), ``<maneuver>_speed_error.png`` (e_v with its
-  funnel), ``<maneuver>_commands.png`` (steering-column and torque commands) and
-  ``<maneuver>_estimates.png`` (adaptive estimates); one column per initial condition.
+* ``comparison.md`` and ``comparison.csv`` - the table of all sixteen runs, computed from the
+  recorded signals (default: beside this script, where the checked-in copies live;
+  ``tests/test_agv_acceptance.py`` checks they are current against the monolithic diagram, which
+  the co-simulation reproduces bit for bit, see ``tests/test_agv_fmus.py``);
+* per maneuver and initial condition, the scenario's figures with the four controllers overlaid
+  (``--figures``, default ``results/agv/comparison``), drawn from the runs' folders exactly as
+  ``ftc-fmu plot`` draws them: ``<maneuver>_<ic>_track.png`` (path and vehicle tracks in the
+  plane), ``_preview_error`` (e_p in its funnel), ``_speed`` (speed and e_v in its funnel),
+  ``_commands`` (steering and torque commands before and after the faults), ``_estimates``.
+  The same figure from the command line, e.g.::
 
-Usage (from the repository root, about one minute)::
+      ftc-fmu plot results/agv/dlc_pos_ppc_ftc results/agv/dlc_pos_ppc results/agv/dlc_pos_cbc_ftc \\
+          results/agv/dlc_pos_cbc --figure preview_error --label PPC-FTC --label PPC --label CBC-FTC \\
+          --label CBC --out dlc_pos_preview_error.pdf
 
-    python scenarios/agv/compare.py [--table-dir DIR] [--figures DIR] [--no-figures]
+Usage (from the repository root, a few minutes)::
+
+    python scenarios/agv/compare.py [--runs DIR] [--reuse] [--table-dir DIR] [--figures DIR] [--no-figures]
 """
 
 from __future__ import annotations
@@ -24,18 +31,44 @@ import json
 import time
 from pathlib import Path
 
-from ftc_fmu.controllers.agv_comparison import (CONTROLLERS, MANEUVERS, comparison_markdown, run_comparison,
-                                                write_comparison_csv)
+from ftc_fmu.controllers.agv_comparison import (CONTROLLERS, MANEUVERS, STEP, all_cases, case_metrics, case_name,
+                                                comparison_markdown, write_comparison_csv)
+from orchestrator import Result, SimulationError, run_scenario
+from orchestrator.plot_cli import plot_runs
 
 HERE = Path(__file__).resolve().parent
 REFERENCE_JSON = HERE.parents[2] / "shared" / "specs" / "agv_path_following_reference_results.json"
-COLORS = {"PPC-FTC": "tab:red", "PPC": "tab:blue", "CBC-FTC": "tab:green", "CBC": "tab:orange"}
+FIGURES = ("track", "preview_error", "speed", "commands", "estimates")
+IC_NAMES = {"+": "pos", "-": "neg"}
+
+
+def run_cases(runs: Path, reuse: bool = False):
+    """Run (or, with ``reuse``, read back) the sixteen scenarios; one table row per case."""
+    rows = []
+    for maneuver, ic, controller in all_cases():
+        name = case_name(maneuver, ic, controller)
+        folder = runs / name
+        summary = folder / "summary.json"
+        if reuse and summary.is_file() and json.loads(summary.read_text()).get("status") == "completed":
+            result = Result.load(folder)
+        else:
+            try:
+                result = run_scenario(HERE / f"{name}.toml", out=folder, plots=False)
+            except SimulationError as error:  # a run that stops early is reported with what it recorded
+                print(f"{name}: stopped early: {error}")
+                result = error.result
+        row = {"maneuver": maneuver, "ic": ic, "controller": controller, "dt": STEP,
+               "T": MANEUVERS[maneuver].duration, "folder": folder}
+        row.update(case_metrics(result, MANEUVERS[maneuver].duration))
+        rows.append(row)
+    return rows
 
 
 def write_table(rows, folder: Path) -> None:
     reference = json.loads(REFERENCE_JSON.read_text()) if REFERENCE_JSON.is_file() else None
     header = ("# AGV path following: comparison of the four steering controllers\n\n"
-              "Sixteen monolithic runs of spec `agv_path_following.md` §7.2 (1 ms, plant RK4 x 2, faults "
+              "Sixteen runs of spec `agv_path_following.md` §7.2 through the FMUs (the scenario files of "
+              "`scenarios/agv`, identical to the monolithic diagram; 1 ms, plant RK4 x 2, faults "
               "c_t = 0.8 sin t and eta_T = 0.2 from t = 0; S-curve 60 s, DLC 20 s), written by "
               "`scenarios/agv/compare.py`. RMS over the whole run unless marked t ≥ 10 s; \"e_p in funnel\" "
               "for all t, else the first exit; a run whose |e_d| exceeds 20 m counts as spun out and its "
@@ -47,83 +80,29 @@ def write_table(rows, folder: Path) -> None:
 
 
 def write_figures(rows, folder: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    """The scenario figures per maneuver and initial condition, the four controllers overlaid."""
     folder.mkdir(parents=True, exist_ok=True)
-    by_case = {(r["maneuver"], r["ic"], r["controller"]): r["signals"] for r in rows}
+    by_case = {(r["maneuver"], r["ic"], r["controller"]): r["folder"] for r in rows}
     for maneuver, spec in MANEUVERS.items():
-        ics = ("+", "-")
-
-        def figure(name, panels, plot):
-            fig, axes = plt.subplots(len(panels), 2, figsize=(12, 2.6 * len(panels) + 0.8), squeeze=False)
-            for column, ic in enumerate(ics):
-                for row, panel in enumerate(panels):
-                    axis = axes[row, column]
-                    plot(axis, panel, ic)
-                    axis.grid(True, alpha=0.3)
-                    if row == 0:
-                        axis.set_title(f"IC {ic}", fontsize=10)
-                axes[-1, column].set_xlabel("time [s]" if name != "track" else "X [m]")
-            axes[0, 0].legend(fontsize=7, loc="best")
-            fig.suptitle(f"{spec.title}: {name.replace('_', ' ')}")
-            fig.tight_layout()
-            fig.savefig(folder / f"{maneuver}_{name}.png", dpi=110)
-            plt.close(fig)
-
-        def track(axis, panel, ic):
-            first = by_case[(maneuver, ic, "PPC-FTC")]
-            axis.plot(first["path.x_ref"], first["path.y_ref"], "k--", linewidth=1.0, label="path")
-            for controller in CONTROLLERS:
-                s = by_case[(maneuver, ic, controller)]
-                axis.plot(s["vehicle.x"], s["vehicle.y"], color=COLORS[controller], linewidth=0.9, label=controller)
-            axis.set_ylabel("Y [m]")
-            if maneuver == "dlc":
-                axis.set_ylim(-6.0, 8.0)
-
-        def timeline(signal, ylabel, bounds=None, limits=None):
-            def plot(axis, panel, ic):
-                for controller in CONTROLLERS:
-                    s = by_case[(maneuver, ic, controller)]
-                    axis.plot(s["time"], s[signal], color=COLORS[controller], linewidth=0.8, label=controller)
-                if bounds:
-                    s = by_case[(maneuver, ic, "PPC-FTC")]
-                    for b in bounds:
-                        axis.plot(s["time"], s[b], "k:", linewidth=1.0, label="funnel" if b == bounds[0] else None)
-                axis.set_ylabel(ylabel)
-                if limits:
-                    axis.set_ylim(*limits)
-            return plot
-
-        figure("track", [None], track)
-        figure("preview_error", ["full", "zoom"], lambda axis, panel, ic: timeline(
-            "steering.e_p", "e_p [m]", ("steering.bound_lo_p", "steering.bound_up_p"),
-            None if panel == "full" else (-0.3, 0.3))(axis, panel, ic))
-        figure("speed_error", ["full", "zoom"], lambda axis, panel, ic: timeline(
-            "speed.e_v", "e_v [m/s]", ("speed.bound_lo_v", "speed.bound_up_v"),
-            None if panel == "full" else (-0.6, 1.1))(axis, panel, ic))
-        commands = [("steering.steer_column_cmd", "u [rad]"), ("vehicle.delta_f", "delta_f [rad]"),
-                    ("speed.wheel_torque_cmd", "T_a [N m]")]
-        figure("commands", commands, lambda axis, panel, ic: timeline(*panel)(axis, panel, ic))
-        estimates = [("steering.b_hat", "b_hat [s^2]"), ("steering.d_m_hat", "d_m_hat [m/s^2]"),
-                     ("steering.lambda3_hat", "lambda3_hat"), ("steering.a_hat_1", "a_hat_1"),
-                     ("steering.a_hat_3", "a_hat_3"), ("speed.bv_hat", "bv_hat [kg m]"),
-                     ("speed.lambda_v3_hat", "lambda_v3_hat")]
-        figure("estimates", estimates, lambda axis, panel, ic: timeline(*panel)(axis, panel, ic))
+        for ic in ("+", "-"):
+            runs = [by_case[(maneuver, ic, controller)] for controller in CONTROLLERS]
+            for figure in FIGURES:
+                plot_runs(runs, [figure], folder / f"{maneuver}_{IC_NAMES[ic]}_{figure}.png", list(CONTROLLERS),
+                          title=f"{spec.title}, initial condition {ic}: {figure.replace('_', ' ')}")
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--runs", type=Path, default=Path("results/agv"), help="folder of the sixteen run folders")
+    parser.add_argument("--reuse", action="store_true", help="read back the runs already completed there")
     parser.add_argument("--table-dir", type=Path, default=HERE, help="folder of comparison.md/.csv")
     parser.add_argument("--figures", type=Path, default=Path("results/agv/comparison"), help="folder of the PNGs")
     parser.add_argument("--no-figures", action="store_true", help="write the table only")
     args = parser.parse_args()
     start = time.time()
-    rows = run_comparison(keep_signals=not args.no_figures)
+    rows = run_cases(args.runs, args.reuse)
     write_table(rows, args.table_dir)
-    print(f"16 runs in {time.time() - start:.1f} s; table in {args.table_dir}")
+    print(f"16 runs in {time.time() - start:.1f} s (in {args.runs}); table in {args.table_dir}")
     if not args.no_figures:
         write_figures(rows, args.figures)
         print(f"figures in {args.figures}")
