@@ -7,7 +7,11 @@ module runs its runs and writes, into the output folder:
   campaign's memory: a restarted campaign skips the runs recorded there with the same key);
 * ``runs.csv`` (and ``runs.parquet`` when pyarrow is installed): the tidy table, one row per run
   sorted by run id: run id, scenario, design values, seed, metrics, status, error, wall time;
-* ``summary.txt`` and ``summary.png``: metric statistics and distributions per scenario;
+* ``summary.txt`` and ``summary.png``: metric statistics and distributions per scenario, with units;
+* with a grid or Latin hypercube: per design factor, ``by_factor.csv`` (metric statistics per
+  scenario, factor and level: each grid value, or equal-count bins of a sampled range), the same
+  in ``summary.txt``, and ``factors.png`` (every metric against every factor, one colour per
+  scenario, level means as lines);
 * ``timeseries/run_<id>.csv`` when the campaign asks for per-run time series.
 
 Where the runs run (``run_campaign(workers=..., scheduler=...)``):
@@ -38,8 +42,8 @@ from pathlib import Path
 from typing import Any, Callable, Dict, List, Optional, Union
 
 from .campaign_design import Campaign, RunSpec, load_campaign, parse_campaign
-from .campaign_results import (RunLog, count_by_status, latest_records, parquet_available, summary_plot,
-                               summary_text, table_rows, write_csv, write_parquet)
+from .campaign_results import (RunLog, count_by_status, factor_plot, factor_table, latest_records, parquet_available,
+                               summary_plot, summary_text, table_rows, write_csv, write_factor_csv, write_parquet)
 from .campaign_worker import WorkerContext, base_record, clear_cache, run_one, watch_parent
 from .errors import ScenarioError
 
@@ -69,6 +73,8 @@ class CampaignReport:
     table_parquet: Optional[Path] = None
     summary_txt: Optional[Path] = None
     summary_png: Optional[Path] = None
+    by_factor_csv: Optional[Path] = None
+    factors_png: Optional[Path] = None
     summary: str = ""
 
     @property
@@ -233,7 +239,13 @@ def _finish(campaign: Campaign, report: CampaignReport, done: Dict[int, Dict[str
     report.completed, report.failed = count_by_status(rows)
     report.table_csv = write_csv(rows, columns, out / "runs.csv")
     report.table_parquet = write_parquet(rows, columns, out / "runs.parquet") if parquet_available() else None
-    report.summary = summary_text(campaign.name, rows, campaign.metric_columns(), report.total, report.table_csv)
+    units = campaign.units()
+    factors = [(f, "grid" if f in campaign.grid else "lhs") for f in campaign.factor_columns()]
+    report.summary = summary_text(campaign.name, rows, campaign.metric_columns(), report.total, report.table_csv,
+                                  units=units, factors=factors)
+    if factors:
+        report.by_factor_csv = write_factor_csv(factor_table(rows, factors, campaign.metric_columns(), units),
+                                                out / "by_factor.csv")
     if report.interrupted:
         report.summary += f"interrupted: rerun the same command to finish the {report.total - len(rows)} runs left\n"
     report.summary_txt = out / "summary.txt"
@@ -241,7 +253,10 @@ def _finish(campaign: Campaign, report: CampaignReport, done: Dict[int, Dict[str
     if not plot:
         return
     try:
-        report.summary_png = summary_plot(campaign.name, rows, campaign.metric_columns(), out / "summary.png")
+        report.summary_png = summary_plot(campaign.name, rows, campaign.metric_columns(), out / "summary.png", units)
+        if factors:
+            report.factors_png = factor_plot(campaign.name, rows, factors, campaign.metric_columns(),
+                                             out / "factors.png", units)
     except Exception as exc:  # a plot must never lose the table
         report.summary += f"(summary plot not written: {exc})\n"
 

@@ -28,7 +28,8 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
     if report.stale:
         print(f"  {report.stale} records of an earlier version of the campaign were ignored")
     print(report.summary, end="")
-    written = [p for p in (report.table_csv, report.table_parquet, report.summary_txt, report.summary_png) if p]
+    written = [p for p in (report.table_csv, report.table_parquet, report.summary_txt, report.summary_png,
+                           report.by_factor_csv, report.factors_png) if p]
     print("written: " + ", ".join(str(p) for p in written))
     return 0
 

@@ -188,6 +188,26 @@ class Campaign:
                 columns.append(name)
         return columns
 
+    def factor_columns(self) -> List[str]:
+        """The design factors: the parameters of the grid and of the Latin hypercube, in order."""
+        return list(self.grid) + [n for n in self.lhs_ranges if n not in self.grid]
+
+    def units(self) -> Dict[str, str]:
+        """Units of the design and metric columns (from the FMUs' modelDescription; ``""``: none)."""
+        from .metrics import metric_units
+
+        def unit(name: str) -> str:
+            component, variable = name.split(".", 1)
+            try:
+                return self.system.description(component).variables[variable].unit or ""
+            except KeyError:
+                return ""
+
+        units = {name: unit(name) for name in self.design_columns()}
+        for metric, definition in self.metrics.items():
+            units.update(metric_units(metric, definition, unit))
+        return units
+
     def columns(self) -> List[str]:
         """Every column of the result table, in order."""
         return (["run_id", "scenario"] + self.design_columns() + (["seed"] if self.has_seeds else [])
@@ -571,6 +591,7 @@ def parse_campaign(text: str, source: str = "<string>", base_dir: Optional[Path]
             if signal not in record:
                 record.append(signal)
         system.record = record
+    system.figures = []  # a campaign draws no figures per run (they may read signals it does not record)
     return campaign
 
 

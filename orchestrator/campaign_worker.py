@@ -61,6 +61,7 @@ class _Entry:
         apply_overrides(system, context.fixed)
         system.record = list(context.record) if context.record is not None else None
         system.metrics = {}  # the campaign computes its own metrics (context.metrics) on each result
+        system.figures = []  # no figures per run (and they may draw signals the campaign does not record)
         system.validate()
         self.system = system
         self.baseline = {name: (dict(spec.parameters), dict(spec.start)) for name, spec in system.components.items()}

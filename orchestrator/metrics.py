@@ -226,3 +226,20 @@ def evaluate_all(definitions: Dict[str, Dict[str, Any]], result, source: str = "
         except Exception as exc:  # a metric on a partial run may have nothing to work on
             values[name] = f"not computed: {exc}"
     return values
+
+
+def metric_units(name: str, definition: Dict[str, Any], signal_unit) -> Dict[str, str]:
+    """The unit of each value a metric gives, ``{column: unit}``.
+
+    ``signal_unit("comp.var")`` returns a signal's unit (from the FMU's modelDescription). Errors,
+    peaks, means and RMS values have the unit of their signal; a settling time is in s; a
+    ``violations`` metric gives ``NAME.count`` (points, no unit), ``NAME.first_time`` (s) and
+    ``NAME.worst_excess`` (the signal's unit).
+    """
+    kind = definition.get("kind")
+    unit = signal_unit(definition["signal"]) if isinstance(definition.get("signal"), str) else ""
+    if kind == "settling_time":
+        return {name: "s"}
+    if kind == "violations":
+        return {f"{name}.count": "", f"{name}.first_time": "s", f"{name}.worst_excess": unit}
+    return {name: unit}

@@ -124,7 +124,8 @@ def test_campaign_shows_no_progress_bar_when_stderr_is_not_a_terminal(tmp_path):
     completed = run_cli("campaign", str(campaign), "--workers", "0", "--out", str(tmp_path / "out"), "--no-plots")
     assert completed.returncode == 0, completed.stderr
     assert "\r" not in completed.stderr and "run/s" not in completed.stderr and "%|" not in completed.stderr
-    assert "2 runs" in completed.stdout and not (tmp_path / "out" / "summary.png").exists()
+    assert "2 of 2 runs done: 2 completed, 0 failed" in completed.stdout
+    assert not (tmp_path / "out" / "summary.png").exists()
 
 
 def _lag_scenario(tmp_path) -> "Path":
