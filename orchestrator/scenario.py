@@ -32,7 +32,7 @@ format = ["png", "pdf"]      # optional (default png; [output] figure_format set
 [[figures.panels]]
 signals = ["plant.x", "ref.y"]
 labels = ["position $x$", "reference"]
-bounds = ["ctrl.x_upper", -1.0]  # dashed grey (signals or numbers); see orchestrator.plotting
+bounds = [1.05, "ctrl.x_low"]  # dashed grey (numbers or signals); see orchestrator.plotting
 
 [metrics]
 rms_e = { kind = "rms", signal = "ctrl.e", after = 1.0 }
