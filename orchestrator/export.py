@@ -53,6 +53,8 @@ def check_formats(value: Any, source: Optional[str] = None, entry: Optional[str]
             raise ScenarioError(f"result format {item!r} is not allowed: expected {', '.join(RESULT_FORMATS)}",
                                 source, entry)
         formats.append(item)
+    if "parquet" in formats:
+        _pyarrow()  # before anything runs: a clear error when pyarrow is missing
     return ["csv"] + [f for f in dict.fromkeys(formats) if f != "csv"]
 
 

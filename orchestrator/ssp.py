@@ -276,7 +276,7 @@ def build_ssd(system: System, fmu_sources: Dict[str, str], parameter_files: bool
         "allowNonfinite": "true" if system.allow_nonfinite else "false"})
     extras = {"output": {"record": system.record, "decimation": system.decimation,
                          "folder": str(system.output_folder) if system.output_folder else None},
-              "figures": [{"name": f.name, "title": f.title, "panels": f.panels} for f in system.figures],
+              "figures": [f.to_dict() for f in system.figures],
               "metrics": system.metrics}
     scenario.text = json.dumps(extras, sort_keys=True)
     return etree.ElementTree(root), ssv_files
@@ -657,8 +657,7 @@ def import_ssp(path: Union[str, Path], stop: Optional[float] = None, step: Optio
     system.decimation = int(output.get("decimation") or 1)
     if output.get("folder"):
         system.output_folder = Path(output["folder"])
-    system.figures = [FigureSpec(f["name"], f.get("title", ""), list(f.get("panels", [])))
-                      for f in extras.get("figures", [])]
+    system.figures = [FigureSpec.from_dict(f) for f in extras.get("figures", [])]
     system.metrics = dict(extras.get("metrics") or {})
     return system
 

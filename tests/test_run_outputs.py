@@ -138,6 +138,12 @@ def test_format_names_are_checked():
         check_formats("csv,hdf5")
 
 
+def test_parquet_without_pyarrow_is_refused_before_the_run(monkeypatch):
+    monkeypatch.setitem(sys.modules, "pyarrow", None)
+    with pytest.raises(ValueError, match=r"--format parquet needs pyarrow: pip install pyarrow"):
+        run_scenario(short_demo(), write=False, formats=["parquet"])
+
+
 def test_run_command_format_option(tmp_path):
     completed = subprocess.run([sys.executable, "-m", "ftc_fmu.cli", "run", str(DEMO), "--stop", "0.5", "--step",
                                 "0.01", "--out", str(tmp_path), "--no-plots", "--format", "mat"],
