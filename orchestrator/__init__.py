@@ -2,8 +2,9 @@
 
 Modules, one concept each: ``component`` (one FMU instance, batched ctypes calls), ``system``
 (components, connections, validation), ``scenario`` (TOML files), ``master`` (Gauss-Seidel and
-Jacobi fixed-step algorithms), ``recorder`` (arrays, streamed CSV), ``result``, ``metrics``,
-``plotting``, ``run`` (scenario end to end), ``cli``.
+Jacobi fixed-step algorithms), ``recorder`` (arrays, streamed CSV), ``result``, ``export``
+(units sidecar, Parquet, MATLAB), ``metrics``, ``plotting`` (figure sets, overlays of runs),
+``logs``, ``run`` (scenario end to end), ``cli`` and ``plot_cli``.
 """
 
 from .errors import FmuLoadError, ScenarioError, SimulationError
