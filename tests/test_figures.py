@@ -238,3 +238,18 @@ def test_every_shipped_scenario_declares_its_bounds_and_labels():
                 assert not [s for s in panel["signals"] if bound_like.match(s)], where
                 if len(panel["signals"]) > 1:
                     assert "labels" in panel, where
+
+
+def test_plot_falls_back_to_the_scenario_file_of_an_older_run(demo_runs, tmp_path):
+    """A run folder whose summary.json holds no figure definitions: the figures come from the
+    scenario file named in it."""
+    import json
+    import shutil
+
+    old = tmp_path / "old"
+    shutil.copytree(demo_runs[0], old)
+    summary = json.loads((old / "summary.json").read_text())
+    del summary["figures"]
+    (old / "summary.json").write_text(json.dumps(summary))
+    assert Result.load(old).figures == []
+    assert plot_runs([old], ["tracking"], tmp_path / "t.png") == [tmp_path / "t.png"]
