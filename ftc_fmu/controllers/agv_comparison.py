@@ -368,11 +368,13 @@ FIGURES: Tuple[Tuple[str, str, Tuple[Tuple[Any, ...], ...]], ...] = (
         (("path.e_psi",), "e_psi [rad]", {"labels": ["$e_\\psi$"]}))),
     ("preview_error", "Preview error e_p in its funnel", (
         (("steering.e_p",), "e_p [m]", _FUNNEL_P),
+        (("steering.e_p",), "e_p [m]", {**_FUNNEL_P, "ylim": [-0.3, 0.3], "title": "zoom on +-0.3 m"}),
         (("steering.z_p",), "z_p [-]", {"labels": ["$z_p$"]}),
         (("steering.h",), "h [m/s]", {"labels": ["$h$"]}))),
     ("speed", "Speed and speed error e_v in its funnel", (
         (("vehicle.vx", "path.v_d"), "speed [m/s]", {"labels": ["$v_x$", "$v_d$"]}),
-        (("speed.e_v",), "e_v [m/s]", _FUNNEL_V))),
+        (("speed.e_v",), "e_v [m/s]", _FUNNEL_V),
+        (("speed.e_v",), "e_v [m/s]", {**_FUNNEL_V, "ylim": [-0.6, 1.1], "title": "zoom"}))),
     ("commands", "Steering and torque commands, before and after the faults", (
         (("steering.steer_column_cmd", "steer_fault.y_1"), "u [rad]",
          {"labels": ["command $u$", "after the steering fault"]}),
