@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orchestrator import Result, ScenarioError, System, run_scenario
+from orchestrator import Result, ScenarioError, run_scenario
 from orchestrator.plotting import BOUND_STYLE, check_figure, draw_figure, fault_onsets, plot_figure
 from orchestrator.plot_cli import plot_runs
 from orchestrator.system import FigureSpec
