@@ -34,9 +34,13 @@ def _run(command: List[str], cwd: Path, stdin: str = "") -> int:
 
 
 def count_exit_codes(command: List[str], runs: int, workers: int, cwd: Path) -> Dict[int, int]:
-    """Exit code -> number of runs, over ``runs`` fresh processes of ``command``."""
+    """Exit code -> number of runs, over ``runs`` fresh processes of ``command``; ``{run}`` in an
+    argument is replaced by the run's number (each run writes into its own output folder: a
+    folder is locked by the run that writes it)."""
+    def one(index: int) -> int:
+        return _run([part.replace("{run}", str(index)) for part in command], cwd)
     with ThreadPoolExecutor(max_workers=workers) as pool:
-        codes = list(pool.map(lambda _: _run(command, cwd), range(runs)))
+        codes = list(pool.map(one, range(runs)))
     return dict(collections.Counter(codes))
 
 
@@ -83,10 +87,14 @@ def main(argv: List[str] | None = None) -> int:
         folder = Path(temp)
         ssp = folder / "demo.ssp"
         cli = [sys.executable, "-m", "ftc_fmu.cli"]
-        subprocess.run([*cli, "export-ssp", str(DEMO), str(ssp)], check=True, capture_output=True)
+        # Python FMUs (the native ones, the default, have no interpreter to finalize)
+        subprocess.run([*cli, "export-ssp", str(DEMO), str(ssp), "--backend", "python"], check=True,
+                       capture_output=True)
         commands = {
-            "ftc-fmu run scenarios/demo.toml": [*cli, "run", str(DEMO), "--out", str(folder / "toml"), "--no-plots"],
-            "ftc-fmu run demo.ssp": [*cli, "run", str(ssp), "--out", str(folder / "ssp"), "--no-plots"],
+            "ftc-fmu run scenarios/demo.toml --backend python": [*cli, "run", str(DEMO), "--backend", "python",
+                                                                 "--out", str(folder / "toml_{run}"), "--no-plots"],
+            "ftc-fmu run demo.ssp (Python FMUs)": [*cli, "run", str(ssp), "--out", str(folder / "ssp_{run}"),
+                                                   "--no-plots"],
         }
         for label, command in commands.items():
             counts = count_exit_codes(command, args.runs, args.workers, ROOT)

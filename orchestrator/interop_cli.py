@@ -15,10 +15,21 @@ from typing import Callable
 from .cli import add_run_options
 
 
+def _scenario_with_backend(args: argparse.Namespace):
+    """The scenario file, or its System with ``--backend`` applied (which build of our FMUs to pack)."""
+    if getattr(args, "backend", None) is None:
+        return args.scenario
+    from .scenario import load_scenario
+
+    system = load_scenario(Path(args.scenario))
+    system.backend = args.backend
+    return system
+
+
 def _cmd_export_ssp(args: argparse.Namespace) -> int:
     from .ssp import export_ssp
 
-    path = export_ssp(args.scenario, args.out, parameter_files=args.ssv)
+    path = export_ssp(_scenario_with_backend(args), args.out, parameter_files=args.ssv)
     print(f"{args.scenario} -> {path} (SSP 1.0, validated against the SSP 1.0 schema)")
     return 0
 
@@ -27,7 +38,8 @@ def _cmd_export_container(args: argparse.Namespace) -> int:
     from .container import ContainerValidationError, export_container
 
     try:
-        path = export_container(args.scenario, args.out, algorithm=args.algorithm, validate=args.validate)
+        path = export_container(_scenario_with_backend(args), args.out, algorithm=args.algorithm,
+                                validate=args.validate)
     except ContainerValidationError as error:
         print(f"ftc-fmu export-container: error: {error}", file=sys.stderr)
         return 1
@@ -64,12 +76,19 @@ def _wrap_run(original: Callable[[argparse.Namespace], int]) -> Callable[[argpar
     return run
 
 
+def _add_backend_option(p) -> None:
+    p.add_argument("--backend", choices=("python", "native", "auto"), default=None,
+                   help="which build of our FMUs to pack (default: the scenario's experiment.backend, else auto: "
+                        "native FMUs where the block has kernels)")
+
+
 def add_subcommands(sub) -> None:
     """Add ``export-ssp``, ``export-container`` and ``run-ssp``; let ``run`` accept ``.ssp`` files."""
     p = sub.add_parser("export-ssp", help="write a scenario as an SSP 1.0 archive (.ssp) with its FMUs")
     p.add_argument("scenario", type=Path, help="scenario TOML file")
     p.add_argument("out", type=Path, help="the .ssp file to write")
     p.add_argument("--ssv", action="store_true", help="parameter values in resources/*.ssv files (default: inline)")
+    _add_backend_option(p)
     p.set_defaults(handler=_cmd_export_ssp)
 
     p = sub.add_parser("export-container", help="pack a whole scenario into ONE co-simulation FMU (FMPy container)")
@@ -79,6 +98,7 @@ def add_subcommands(sub) -> None:
                    help="coupling inside the container (default: the scenario's algorithm)")
     p.add_argument("--no-validate", dest="validate", action="store_false",
                    help="skip FMPy's validator and the default-experiment simulation")
+    _add_backend_option(p)
     p.set_defaults(handler=_cmd_export_container)
 
     p = sub.add_parser("run-ssp", help="run an SSP 1.0 archive (ours or another tool's): CSV, figures, summary")

@@ -22,9 +22,9 @@ from exit_aborts import DEMO, count_exit_codes  # noqa: E402
 def test_twenty_runs_of_the_demo_and_its_ssp_export_exit_cleanly(built_fmus, tmp_path):
     cli = [sys.executable, "-m", "ftc_fmu.cli"]
     ssp = tmp_path / "demo.ssp"
-    subprocess.run([*cli, "export-ssp", str(DEMO), str(ssp)], check=True, capture_output=True)
-    toml_runs = count_exit_codes([*cli, "run", str(DEMO), "--out", str(tmp_path / "toml"), "--no-plots",
-                                  "--stop", "2"], 10, 2, ROOT)
-    ssp_runs = count_exit_codes([*cli, "run", str(ssp), "--out", str(tmp_path / "ssp"), "--no-plots",
+    subprocess.run([*cli, "export-ssp", str(DEMO), str(ssp), "--backend", "python"], check=True, capture_output=True)
+    toml_runs = count_exit_codes([*cli, "run", str(DEMO), "--backend", "python", "--out", str(tmp_path / "toml_{run}"),
+                                  "--no-plots", "--stop", "2"], 10, 2, ROOT)
+    ssp_runs = count_exit_codes([*cli, "run", str(ssp), "--out", str(tmp_path / "ssp_{run}"), "--no-plots",
                                  "--stop", "2"], 10, 2, ROOT)
     assert toml_runs == {0: 10} and ssp_runs == {0: 10}, (toml_runs, ssp_runs)
