@@ -18,7 +18,7 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
     try:
         report = run_campaign(campaign, out=args.out, workers=args.workers, scheduler=args.scheduler,
                               progress=not args.no_progress, retry_failed=args.retry_failed,
-                              plot=not args.no_plot)
+                              plot=not args.no_plots)
     except KeyboardInterrupt:
         print(f"ftc-fmu campaign: interrupted; the finished runs are recorded: run the same command again to "
               f"finish the campaign", file=sys.stderr)
@@ -28,7 +28,8 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
     if report.stale:
         print(f"  {report.stale} records of an earlier version of the campaign were ignored")
     print(report.summary, end="")
-    written = [p for p in (report.table_csv, report.table_parquet, report.summary_txt, report.summary_png) if p]
+    written = [p for p in (report.table_csv, report.table_parquet, report.summary_txt, report.summary_png,
+                           report.by_factor_csv, report.factors_png) if p]
     print("written: " + ", ".join(str(p) for p in written))
     return 0
 
@@ -47,6 +48,8 @@ def add_subcommands(sub) -> None:
     p.add_argument("--out", type=Path, default=None,
                    help="output folder (default: the campaign's output.folder, else results/campaigns/NAME)")
     p.add_argument("--retry-failed", action="store_true", help="run again the runs recorded as failed")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p.add_argument("--no-plot", action="store_true", help="write no summary.png")
+    p.add_argument("--no-progress", action="store_true",
+                   help="no progress bar (there is none anyway when stderr is not a terminal)")
+    p.add_argument("--no-plots", action="store_true", help="write no summary figures")
+    p.add_argument("--no-plot", dest="no_plots", action="store_true", help=argparse.SUPPRESS)  # old spelling
     p.set_defaults(handler=_cmd_campaign)

@@ -5,9 +5,10 @@ from __future__ import annotations
 import os
 import time
 from pathlib import Path
-from typing import Any, Callable, Dict, Optional, Union
+from typing import Any, Callable, Dict, Optional, Sequence, Union
 
 from .errors import ScenarioError, SimulationError
+from .logs import LOGGER
 from .metrics import evaluate_all
 from .outputs import OutputLock, check_folder
 from .result import SUMMARY_RESERVE, Result, write_json
@@ -40,31 +41,36 @@ def write_outputs(system: System, result: Result, folder: Path, plots: bool = Tr
     str or None
         None, or why ``summary.json`` could not be written (e.g. the disk is full).
     """
+    LOGGER.info("writing the outputs of %s into %s", system.source, folder)
     folder.mkdir(parents=True, exist_ok=True)
     csv = folder / "results.csv"
     if not result.info.get("streamed"):
         result.to_csv(csv)
-    values, reasons = evaluate_all(system.metrics, result, system.source)
-    result.metrics.update(values)
-    result.metric_reasons.update(reasons)
+    if not getattr(result, "metrics_evaluated", False):  # System.run() has computed them already
+        values, reasons = evaluate_all(system.metrics, result, system.source)
+        result.metrics.update(values)
+        result.metric_reasons.update(reasons)
+    result.figures = list(system.figures)
     if plots and len(result.time) > 1 and result.info.get("status") != "failed":
-        from .plotting import plot_panels
-
-        figures = ([(folder / f"{figure.name}.png", figure) for figure in system.figures] if system.figures
-                   else [(folder / "results.png", None)])
-        for path, figure in figures:
-            try:
-                if figure is None:
-                    result.plot(path, title=Path(system.source).stem)
-                else:
-                    plot_panels(result, path, figure.panels, figure.title)
-            except OSError as exc:
-                result.info["figure_error"] = f"writing {path} failed: {exc.strerror or exc}"
-                break
+        try:
+            result.plot_figures(folder)
+        except OSError as exc:
+            result.info["figure_error"] = f"writing the figures into {folder} failed: {exc.strerror or exc}"
     try:
         result.write_summary(folder / "summary.json")
     except OSError as exc:
         return f"{folder / 'summary.json'} could not be written: {exc.strerror or exc}"
+    try:  # after summary.json: the parquet and mat files carry it
+        from .export import convert_results, units_path, write_units
+
+        write_units(result.units, result.signals, units_path(csv))
+        convert_results(folder, getattr(system, "result_formats", ["csv"]))
+    except OSError as exc:
+        result.info["result_files_error"] = f"writing the result files into {folder} failed: {exc.strerror or exc}"
+        try:
+            result.write_summary(folder / "summary.json")
+        except OSError:
+            pass  # the first summary.json stands; the error is in result.info
     return None
 
 
@@ -78,7 +84,8 @@ def _reserve_summary(folder: Path, system: System) -> None:
 def run_scenario(scenario: Union[str, Path, System], out: Optional[Path] = None, stop: Optional[float] = None,
                  step: Optional[float] = None, overrides: Optional[Dict[str, Any]] = None,
                  write: bool = True, plots: bool = True, timeout: Optional[float] = None,
-                 progress: Optional[Callable[[int, int], None]] = None, backend: Optional[str] = None) -> Result:
+                 progress: Optional[Callable[[int, int], None]] = None, backend: Optional[str] = None,
+                 formats: Optional[Sequence[str]] = None, fmu_logging: bool = False) -> Result:
     """Run a scenario file (or a :class:`System`); by default write its outputs.
 
     Parameters
@@ -98,6 +105,12 @@ def run_scenario(scenario: Union[str, Path, System], out: Optional[Path] = None,
         Wall-clock limit (s); the run stops cleanly between steps.
     backend : str, optional
         Override the scenario's ``experiment.backend`` (``python``, ``native`` or ``auto``).
+    formats : sequence of str, optional
+        Result files besides ``results.csv``: ``"parquet"``, ``"mat"`` (default: the scenario's
+        ``output.format``); see :mod:`orchestrator.export`.
+    fmu_logging : bool
+        Pass the FMUs' own log messages to the ``orchestrator.fmu`` logger as they come
+        (:mod:`orchestrator.logs`).
 
     Returns
     -------
@@ -125,6 +138,12 @@ def run_scenario(scenario: Union[str, Path, System], out: Optional[Path] = None,
         system.backend = backend
     if overrides:
         apply_overrides(system, overrides)
+    if fmu_logging:
+        system.fmu_logging = True
+    if formats is not None:
+        from .export import check_formats
+
+        system.result_formats = check_formats(list(formats))
     if not write:
         return system.run(progress=progress, timeout=timeout)
     if not out and system.output_folder_error is not None:
@@ -132,6 +151,8 @@ def run_scenario(scenario: Union[str, Path, System], out: Optional[Path] = None,
     folder = Path(out) if out else (system.output_folder or Path("results") / Path(system.source).stem)
     system.validate()
     check_folder(folder, "--out" if out else "--out (or output.folder)")
+    LOGGER.info("running %s (%s to %s s, step %s s, %s) -> %s", system.source, system.start, system.stop, system.step,
+                system.algorithm, folder)
     with OutputLock(folder, option="--out"):
         try:
             result = system.run(progress=progress, timeout=timeout, stream_csv=folder / "results.csv",

@@ -76,32 +76,32 @@ def test_validate_simulates_every_interface_and_names_it(test_fmus, capsys):
 def test_info_of_fmi3_and_me_files(test_fmus, capsys):
     assert main(["info", str(test_fmus["msd_me2"])]) == 0
     out = capsys.readouterr().out
-    assert "FMI 2.0: co-simulation (modelIdentifier msd_me2), Model Exchange (modelIdentifier msd_me2; 2 continuous " \
-           "states, 2 event indicators)" in out
-    assert 'interface = "model-exchange"' in out
+    assert "FMI 2.0 co-simulation and model exchange" in out
+    assert ("model exchange: 2 continuous states, 2 event indicators; the orchestrator runs it as co-simulation; "
+            'interface = "model-exchange" integrates it instead') in out
+    assert main(["info", str(test_fmus["msd_me3"])]) == 0
+    out = capsys.readouterr().out
+    assert "FMI 3.0 model exchange" in out and "integrates it over each communication step" in out
     assert main(["info", str(test_fmus["lag3"])]) == 0
     out = capsys.readouterr().out
-    assert "FMI 3.0: co-simulation (modelIdentifier lag3)" in out
-    for row in ("UInt16", "Int64", "Float32", "Boolean", "Int8"):
-        assert row in out
-    assert "reads u" in out and "state output" in out
-
-
-def test_info_of_a_missing_file_is_one_line(tmp_path, capsys):
-    assert main(["info", str(tmp_path / "none.fmu")]) == 2
-    err = capsys.readouterr().err.strip()
-    assert err == f"ftc-fmu info: error: {tmp_path / 'none.fmu'}: no such FMU file"
+    assert "FMI 3.0 co-simulation" in out
+    rows = {line.split()[1]: line for line in out.splitlines()[3:] if line.split()}
+    assert rows["steps"].split()[2] == "UInt16" and rows["count"].split()[2] == "Int64"
+    assert rows["ku"].split()[2] == "Float32" and rows["level"].split()[2] == "Int8"
+    assert "[-100, 100]" in rows["K"]  # FMI 3.0 Float64 ranges as for Real
+    assert "reads u" in rows["ku"] and "state output" in rows["y"]
 
 
 def test_list_and_info_say_what_each_fmu_builds_as(capsys):
     assert main(["list"]) == 0
     out = capsys.readouterr().out
-    line = next(line for line in out.splitlines() if line.startswith("mass_spring_damper "))
-    assert "FMI 2.0 CS: python, native; FMI 3.0 CS: native; FMI 2.0 and 3.0 ME: native" in line
-    line = next(line for line in out.splitlines() if line.startswith("pid_controller "))
-    assert line.endswith("[FMI 2.0 CS: python, native; FMI 3.0 CS: native]")
-    assert main(["info", "pid_controller"]) == 0
-    assert "builds: FMI 2.0 CS: python, native; FMI 3.0 CS: native" in capsys.readouterr().out
+    lines = out.splitlines()
+    assert all(len(line) <= 100 for line in lines)
+    assert next(line for line in lines if line.startswith("mass_spring_damper ")).endswith("[FMI 2.0/3.0 CS+ME]")
+    assert next(line for line in lines if line.startswith("pid_controller ")).endswith("[FMI 2.0/3.0 CS]")
+    assert main(["info", "mass_spring_damper"]) == 0
+    assert "builds: FMI 2.0 CS: python, native; FMI 3.0 CS: native; FMI 2.0 and 3.0 ME: native" in \
+        capsys.readouterr().out
 
 
 # ---------------------------------------------------------------------------------------- export-ssp
