@@ -18,6 +18,7 @@ Every plant (a block declaring ``continuous_states``) is built as a native Model
 from __future__ import annotations
 
 import ctypes
+import math
 from pathlib import Path
 from typing import Callable, Dict, List, Sequence, Tuple
 
@@ -148,6 +149,10 @@ class _Derivatives:
         self.fmu.getEventIndicators(pointer, self.ni)
         return [float(v) for v in array]
 
+    def read(self, names: Sequence[str]) -> List[float]:
+        vrs = [self.vr[n] for n in names]
+        return list(self.fmu.getReal(vrs) if self.fmi_version == 2 else self.fmu.getFloat64(vrs))
+
     def close(self) -> None:
         self.fmu.terminate()
         self.fmu.freeInstance()
@@ -188,6 +193,8 @@ def test_same_right_hand_side_and_cs_step_bit_for_bit(me_fmu, name: str, fmi_ver
             probe = [v + 0.1 * rng.standard_normal() for v in x]
             t = float(rng.uniform(0.0, 2.0))
             assert f(t, probe) == block.derivatives_at(t, probe)
+            names = [s.name for s in block.continuous_states]
+            assert f.read(names) == probe and f.read([f"der({n})" for n in names]) == f(t, probe)
             assert f.indicators(t, probe) == block.event_indicators_at(t, probe)
         h = block.default_experiment.step_size
         t = 0.0
@@ -263,3 +270,18 @@ def test_cli_builds_me_and_refuses_a_controller(tmp_path: Path, capsys) -> None:
     assert len(error.splitlines()) == 1 and "no continuous states" in error and "--interface cs" in error
     assert cli_main(["build", "--interface", "me", "--backend", "python", "mass_spring_damper"]) == 2
     assert "native-only" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("fmi_version", [2, 3])
+def test_coupled_pendulum_latches_out_of_domain_at_the_event(me_fmu, fmi_version: int) -> None:
+    """|theta_1| reaching pi/2 is a state event: out_of_domain latches there (kernel_event_update)."""
+    result = fmpy.simulate_fmu(str(me_fmu("hosys_coupled_pendulum_plant", fmi_version)), solver="CVode",
+                               relative_tolerance=1e-8, stop_time=5.0, output_interval=0.01,
+                               start_values={"f_1": 0.5, "f_2": -0.3, "theta_1_0": 1.2, "theta_2_0": 1.2},
+                               output=["theta_1", "theta_2", "out_of_domain"])
+    latched = np.flatnonzero(result["out_of_domain"])
+    assert latched.size and np.all(result["out_of_domain"][latched[0]:])
+    k = latched[0]
+    assert result["time"][k] == result["time"][k - 1]  # the event: the rows before and after it
+    assert abs(abs(result["theta_1"][k]) - math.pi / 2) < 1e-9 or abs(abs(result["theta_2"][k]) - math.pi / 2) < 1e-9
+    assert np.all(np.maximum(np.abs(result["theta_1"][:k]), np.abs(result["theta_2"][:k])) <= math.pi / 2 + 1e-9)

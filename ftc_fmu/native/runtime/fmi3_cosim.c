@@ -138,7 +138,11 @@ fmi3Instance fmi3InstantiateScheduledExecution(fmi3String instanceName, fmi3Stri
     (void)clockUpdate; (void)lockPreemption; (void)unlockPreemption;
     if (logMessage)
         logMessage(instanceEnvironment, fmi3Error, "logStatusError",
+#ifdef FTC_FMI3_MODEL_EXCHANGE
+                   FTC_BLOCK_NAME " is a Model Exchange FMU: use fmi3InstantiateModelExchange");
+#else
                    FTC_BLOCK_NAME " is a co-simulation FMU: use fmi3InstantiateCoSimulation");
+#endif
     return NULL;
 }
 
