@@ -8,10 +8,29 @@ from __future__ import annotations
 
 import argparse
 import sys
+import warnings
 from pathlib import Path
 from typing import List, Optional
 
 from .core.errors import FtcFmuError
+
+
+#: Width of a line of ``ftc-fmu list`` when stdout is not a terminal (else the terminal's width).
+LINE_WIDTH = 100
+#: Limits that mean "no limit" in a modelDescription (int32 range, and +-1e300 used for "any float").
+_INT32 = (-2147483648, 2147483647)
+
+
+def _line_width() -> int:
+    import shutil
+
+    if sys.stdout.isatty():
+        return max(40, shutil.get_terminal_size((LINE_WIDTH, 24)).columns)
+    return LINE_WIDTH
+
+
+def _shorten(text: str, width: int) -> str:
+    return text if len(text) <= width else text[:max(0, width - 3)].rstrip() + "..."
 
 
 def _cmd_list(args: argparse.Namespace) -> int:
@@ -21,6 +40,7 @@ def _cmd_list(args: argparse.Namespace) -> int:
     names = available_scripts()
     width = max(len(n) for n in names)
     broken = 0
+    line = _line_width()
     for name in names:
         try:
             text = describe(name)
@@ -28,32 +48,129 @@ def _cmd_list(args: argparse.Namespace) -> int:
             print(f"ftc-fmu list: error: {exc}", file=sys.stderr)
             broken += 1
             continue
-        print(f"{name:<{width}}  {text}")
+        print(f"{name:<{width}}  {_shorten(text, line - width - 2)}")
     return 1 if broken else 0
 
 
-def _cmd_info(args: argparse.Namespace) -> int:
-    from .fmi.build import load_slave_class
+def _number(value) -> str:
+    if isinstance(value, float) and value.is_integer() and abs(value) < 1e6:
+        return str(int(value))
+    return f"{value:g}" if isinstance(value, float) else str(value)
 
-    block_class = load_slave_class(args.name).block_class
-    print(f"{args.name}: {block_class.description}")
-    experiment = block_class.default_experiment
-    print(f"default experiment: {experiment.start_time:g} .. {experiment.stop_time:g} s, "
-          f"step {experiment.step_size:g} s")
-    def shorten(text: str, width: int = 48) -> str:
-        return text if len(text) <= width else text[:width - 3] + "..."
 
-    rows = [("parameter", p.name, p.type_name, p.unit, f"{p.default!r}", shorten(p.range_text()), p.description)
+def range_text(kind: str, low=None, high=None, choices=None) -> str:
+    """Allowed values, readably: ``[0, 1]``, ``>= 1e-09``, ``<= 5``, ``one of 'a', 'b'``, ``any``.
+
+    The int32 limits and magnitudes of 1e300 or more count as no limit; ``kind`` is the FMI type
+    (``Real``, ``Integer``, ``Boolean``, ``String``, ``Enumeration``).
+    """
+    if choices:
+        return "one of " + ", ".join(repr(c) for c in choices)
+    if kind == "Boolean":
+        return "true or false"
+    if kind not in ("Real", "Integer", "Enumeration"):
+        return ""
+
+    def bound(value, limit):
+        if value is None:
+            return None
+        value = float(value)
+        if abs(value) >= 1e300 or (kind != "Real" and value == limit):
+            return None
+        return value
+
+    lo, hi = bound(low, _INT32[0]), bound(high, _INT32[1])
+    if lo is None and hi is None:
+        return "any"
+    if hi is None:
+        return f">= {_number(lo)}"
+    if lo is None:
+        return f"<= {_number(hi)}"
+    return f"[{_number(lo)}, {_number(hi)}]"
+
+
+def _print_table(rows) -> None:
+    header = ("causality", "name", "type", "unit", "start", "allowed / dependencies", "meaning")
+    widths = [max(len(str(r[i])) for r in list(rows) + [header]) for i in range(6)]
+    print("  ".join(h.ljust(w) for h, w in zip(header, widths)) + "  " + header[6])
+    for row in rows:
+        print("  ".join(str(c).ljust(w) for c, w in zip(row, widths)) + "  " + row[6])
+
+
+def _block_rows(block_class):
+    _kinds = {float: "Real", int: "Integer", bool: "Boolean", str: "String"}
+    rows = [("parameter", p.name, p.type_name, p.unit, f"{p.default!r}",
+             _shorten(range_text(_kinds.get(p.kind, p.type_name), p.min, p.max, p.choices), 48), p.description)
             for p in block_class.parameters]
     rows += [("input", i.name, i.type_name, i.unit, f"{i.start!r}", "", i.description) for i in block_class.inputs]
     rows += [("output", o.name, o.type_name, o.unit, "",
               ("reads " + ", ".join(o.depends_on)) if o.depends_on else "state output", o.description)
              for o in block_class.outputs]
-    header = ("causality", "name", "type", "unit", "start", "allowed / dependencies", "meaning")
-    widths = [max(len(str(r[i])) for r in rows + [header]) for i in range(6)]
-    print("  ".join(h.ljust(w) for h, w in zip(header, widths)) + "  " + header[6])
-    for row in rows:
-        print("  ".join(str(c).ljust(w) for c, w in zip(row, widths)) + "  " + row[6])
+    return rows
+
+
+def _info_fmu(path: Path) -> int:
+    """``ftc-fmu info FILE.fmu``: any FMU's model description (like ``fmpy info``)."""
+    import fmpy
+
+    from .core.errors import FtcFmuError
+
+    try:
+        md = fmpy.read_model_description(str(path))
+        platforms = fmpy.supported_platforms(str(path))
+    except Exception as exc:
+        raise FtcFmuError(f"{path}: not a readable FMU: {exc}") from None
+    kinds = [k for k, v in (("co-simulation", md.coSimulation), ("model exchange", md.modelExchange)) if v]
+    print(f"{path.name}: {md.modelName}" + (f": {' '.join(md.description.split())}" if md.description else ""))
+    print(f"FMI {md.fmiVersion} {' and '.join(kinds)}; generated by {md.generationTool or 'an unnamed tool'}; "
+          f"platforms: {', '.join(platforms) or 'none'}")
+    experiment = md.defaultExperiment
+    if experiment is not None and (experiment.stopTime or experiment.stepSize):
+        parts = []
+        if experiment.stopTime:
+            parts.append(f"{float(experiment.startTime or 0):g} .. {float(experiment.stopTime):g} s")
+        if experiment.stepSize:
+            parts.append(f"step {float(experiment.stepSize):g} s")
+        print("default experiment: " + ", ".join(parts))
+    dependencies = {}
+    for unknown in md.outputs:
+        deps = unknown.dependencies
+        dependencies[unknown.variable.name] = None if deps is None else [d.name for d in deps]
+    rows = []
+    order = ("parameter", "calculatedParameter", "input", "output")
+    for variable in sorted((v for v in md.modelVariables if v.causality in order),
+                           key=lambda v: order.index(v.causality)):
+        declared = variable.declaredType
+        unit = variable.unit or (declared.unit if declared is not None else None) or ""
+        kind = variable.type
+        choices = [item.name for item in declared.items] if kind == "Enumeration" and declared is not None else None
+        if variable.causality == "output":
+            deps = dependencies.get(variable.name)
+            allowed = "reads every input" if deps is None else ("reads " + ", ".join(deps) if deps else "state output")
+        else:
+            allowed = _shorten(range_text(kind, variable.min, variable.max, choices), 48)
+        start = "" if variable.start is None else str(variable.start)
+        rows.append((variable.causality, variable.name, kind, unit, start, allowed, variable.description or ""))
+    _print_table(rows)
+    return 0
+
+
+def _cmd_info(args: argparse.Namespace) -> int:
+    from .fmi.build import load_slave_class
+
+    if args.name.endswith(".fmu") or "/" in args.name or "\\" in args.name:
+        path = Path(args.name)
+        if not path.is_file():
+            from .core.errors import FtcFmuError
+
+            raise FtcFmuError(f"{path} does not exist")
+        return _info_fmu(path)
+    block_class = load_slave_class(args.name).block_class
+    print(f"{args.name}: {block_class.description}")
+    experiment = block_class.default_experiment
+    print(f"default experiment: {experiment.start_time:g} .. {experiment.stop_time:g} s, "
+          f"step {experiment.step_size:g} s")
+    _print_table(_block_rows(block_class))
     return 0
 
 
@@ -153,13 +270,16 @@ def _add_backend_option(parser: argparse.ArgumentParser) -> None:
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``ftc-fmu`` with every subcommand."""
     parser = argparse.ArgumentParser(prog="ftc-fmu", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version=f"ftc-fmu {version()}")
+    parser.add_argument("--log-level", choices=("debug", "info", "warning", "error"), default="warning",
+                        help="what the orchestrator and the build log on stderr (default: warning)")
     sub = parser.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("list", help="list the FMUs that can be built")
     p.set_defaults(handler=_cmd_list)
 
-    p = sub.add_parser("info", help="print an FMU's variables with units")
-    p.add_argument("name", help="FMU name (see 'ftc-fmu list')")
+    p = sub.add_parser("info", help="print an FMU's variables with units, ranges and dependencies")
+    p.add_argument("name", help="FMU name (see 'ftc-fmu list') or the path of any .fmu file")
     p.set_defaults(handler=_cmd_info)
 
     p = sub.add_parser("build", help="build FMUs into the build folder")
@@ -186,19 +306,55 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def version() -> str:
+    """The installed distribution's version (the package's own when not installed)."""
+    try:
+        from importlib.metadata import PackageNotFoundError
+        from importlib.metadata import version as distribution_version
+
+        return distribution_version("ftc-fmu")
+    except PackageNotFoundError:  # pragma: no cover - a source tree without installation
+        from . import __version__
+
+        return __version__
+
+
+def _configure_logging(level: str, fmu_logging: bool) -> None:
+    try:
+        from orchestrator.logs import configure_console
+    except ImportError:  # the orchestrator is not installed: only ftc_fmu logs
+        import logging
+
+        logging.basicConfig(level=getattr(logging, level.upper()), format="ftc-fmu: %(levelname)s: %(message)s")
+        return
+    configure_console(level, fmu_logging)
+
+
 def main(argv: Optional[List[str]] = None) -> int:
     """Entry point of the ``ftc-fmu`` console script; returns the exit code."""
     args = build_parser().parse_args(argv)
-    try:
-        return int(args.handler(args) or 0)
-    except FtcFmuError as exc:
-        print(f"ftc-fmu {args.command}: error: {exc}", file=sys.stderr)
-        return 2
-    except OSError as exc:  # a file the command reads or writes: one line naming it, never a traceback
-        where = " -> ".join(str(f) for f in (exc.filename, exc.filename2) if f)
-        print(f"ftc-fmu {args.command}: error: {where + ': ' if where else ''}{exc.strerror or exc}; check the "
-              f"path and its permissions", file=sys.stderr)
-        return 2
+    _configure_logging(args.log_level, bool(getattr(args, "fmu_logging", False)))
+
+    def show_warning(message, category, filename, lineno, file=None, line=None) -> None:  # one line each
+        print(f"ftc-fmu {args.command}: warning: {message}", file=sys.stderr if file is None else file)
+
+    with warnings.catch_warnings():
+        warnings.showwarning = show_warning
+        try:
+            return int(args.handler(args) or 0)
+        except FtcFmuError as exc:
+            print(f"ftc-fmu {args.command}: error: {exc}", file=sys.stderr)
+            return 2
+        except BrokenPipeError:  # e.g. `ftc-fmu list | head`: the reader has gone, nothing to report
+            import os
+
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+            return 0
+        except OSError as exc:  # a file the command reads or writes: one line naming it, never a traceback
+            where = " -> ".join(str(f) for f in (exc.filename, exc.filename2) if f)
+            print(f"ftc-fmu {args.command}: error: {where + ': ' if where else ''}{exc.strerror or exc}; check the "
+                  f"path and its permissions", file=sys.stderr)
+            return 2
 
 
 if __name__ == "__main__":

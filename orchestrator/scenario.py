@@ -7,6 +7,7 @@ stop = 10.0                  # s
 step = 0.001                 # s, base communication step
 algorithm = "gauss-seidel"   # or "jacobi"
 loop_solver = "error"        # or "fixed-point"
+strict = false               # true: an unconnected input without a start value here is an error
 
 [output]
 folder = "results/demo"      # relative to the current directory
@@ -16,7 +17,7 @@ decimation = 1
 [components.plant]
 fmu = "mass_spring_damper"   # one of our FMUs, or a path to an .fmu relative to this file
 parameters = { k = 4.0 }
-start = { f = 0.0 }          # input start values
+start = { f = 0.0 }          # values of inputs left unconnected (else: a warning before the run)
 rate = 1                     # steps every `rate` base steps
 
 [[connections]]
@@ -27,8 +28,11 @@ through = "act"              # optional fault component on the line (channel 1; 
 [[figures]]
 name = "tracking"
 title = "Position"
+format = ["png", "pdf"]      # optional (default png; [output] figure_format sets it for every figure)
 [[figures.panels]]
 signals = ["plant.x", "ref.y"]
+labels = ["position $x$", "reference"]
+bounds = [1.05, "ctrl.x_low"]  # dashed grey (numbers or signals); see orchestrator.plotting
 
 [metrics]
 rms_e = { kind = "rms", signal = "ctrl.e", after = 1.0 }
@@ -43,6 +47,7 @@ from pathlib import Path
 from typing import Any, Dict, Iterable, Optional
 
 from .errors import ScenarioError
+from .plotting import FIGURE_KEYS, PANEL_KEYS
 from .system import FigureSpec, System
 
 if sys.version_info >= (3, 11):
@@ -52,12 +57,12 @@ else:  # pragma: no cover
 
 _TOP = {"experiment", "output", "components", "connections", "figures", "metrics"}
 _EXPERIMENT = {"start", "stop", "step", "algorithm", "loop_solver", "backend", "loop_tolerance", "loop_max_iterations",
-               "allow_nonfinite"}
-_OUTPUT = {"folder", "record", "decimation"}
+               "allow_nonfinite", "strict"}
+_OUTPUT = {"folder", "record", "decimation", "format", "figure_format", "figure_dpi", "figure_colors"}
 _COMPONENT = {"fmu", "parameters", "start", "rate"}
 _CONNECTION = {"from", "to", "through"}
-_FIGURE = {"name", "title", "panels"}
-_PANEL = {"signals", "ylabel", "title", "x", "xlabel", "equal_aspect", "xlim", "vlines"}
+_FIGURE = FIGURE_KEYS
+_PANEL = PANEL_KEYS
 
 
 def _check_keys(table: Dict[str, Any], allowed: Iterable[str], source: str, entry: str) -> None:
@@ -91,6 +96,10 @@ def parse_scenario(text: str, source: str = "<string>", base_dir: Optional[Path]
     system.loop_tolerance = experiment.get("loop_tolerance", system.loop_tolerance)
     system.loop_max_iterations = experiment.get("loop_max_iterations", system.loop_max_iterations)
     system.allow_nonfinite = bool(experiment.get("allow_nonfinite", False))
+    strict = experiment.get("strict", False)
+    if not isinstance(strict, bool):
+        raise ScenarioError(f"strict = {strict!r} is not allowed: expected true or false", source, "experiment.strict")
+    system.strict = strict
 
     output = data.get("output", {})
     _check_keys(output, _OUTPUT, source, "output")
@@ -102,6 +111,15 @@ def parse_scenario(text: str, source: str = "<string>", base_dir: Optional[Path]
             raise ScenarioError("record must be a list of 'component.variable' strings", source, "output.record")
         system.record = record
     system.decimation = output.get("decimation", 1)
+    if "format" in output:
+        from .export import check_formats
+
+        system.result_formats = check_formats(output["format"], source, "output.format")
+    figure_format = output.get("figure_format", ["png"])
+    figure_dpi = output.get("figure_dpi")
+    figure_colors = output.get("figure_colors")
+    if figure_colors is not None and not isinstance(figure_colors, dict):
+        raise ScenarioError("figure_colors must be a table { component = 'colour' }", source, "output.figure_colors")
 
     components = data.get("components", {})
     if not isinstance(components, dict) or not components:
@@ -134,7 +152,15 @@ def parse_scenario(text: str, source: str = "<string>", base_dir: Optional[Path]
             raise ScenarioError("missing name (the PNG file name)", source, f"{entry}.name")
         for panel_index, panel in enumerate(table.get("panels", [])):
             _check_keys(panel, _PANEL, source, f"{entry}.panels[{panel_index}]")
-        system.figures.append(FigureSpec(table["name"], table.get("title", ""), list(table.get("panels", []))))
+        if table.get("colors") is not None and not isinstance(table["colors"], dict):
+            raise ScenarioError("colors must be a table { component = 'colour' }", source, f"{entry}.colors")
+        if not isinstance(table["name"], str) or not table["name"] or any(c in table["name"] for c in "/\\"):
+            raise ScenarioError(f"name = {table['name']!r} is not allowed: expected a file name without suffix",
+                                source, f"{entry}.name")
+        system.figures.append(FigureSpec(table["name"], table.get("title", ""), list(table.get("panels", [])),
+                                         table.get("fault_markers", True), table.get("format", figure_format),
+                                         table.get("dpi", figure_dpi), table.get("size"),
+                                         {**(figure_colors or {}), **(table.get("colors") or {})} or None))
 
     metrics = data.get("metrics", {})
     if not isinstance(metrics, dict):
