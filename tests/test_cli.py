@@ -76,7 +76,9 @@ def test_list_fits_a_100_column_line(capsys):
     assert main(["list"]) == 0
     lines = capsys.readouterr().out.splitlines()
     assert len(lines) > 20 and max(len(line) for line in lines) <= 100
-    assert any(line.endswith("...") for line in lines)  # long descriptions are shortened, not wrapped
+    # long descriptions are shortened, not wrapped; each line ends with what the FMU builds as
+    assert any("...  [FMI " in line for line in lines)
+    assert all(line.endswith("]") for line in lines)
 
 
 @pytest.mark.parametrize("kind, low, high, text", [
