@@ -353,3 +353,30 @@ def test_the_demo_with_our_fmi3_me_plant_and_fmi3_controller_is_the_demo_bit_for
     assert result.signals == reference.signals
     for signal in reference.signals:
         assert np.array_equal(result[signal], reference[signal]), signal
+
+
+@pytest.mark.parametrize("fmu, solver", [("msd_me3", "rk4"), ("msd_me3", "cvode"), ("msd_me2", "cvode")])
+def test_me_time_events_are_handled_at_their_time(test_fmus, fmu, solver):
+    """The FMU's nextEventTime (kick_at = 0.2505 s, inside a communication step and, for RK4 with
+    substeps = 4, at the end of a sub-step): v := v + 1 there. CVode integrates exactly up to it;
+    RK4 handles it at the end of the sub-step that reaches it. The CS reference is the ME run
+    without the kick plus the kick's free response, here checked through v's jump."""
+    interface = {"interface": "model-exchange"} if fmu == "msd_me2" else {}
+    keys = dict(substeps=4) if solver == "rk4" else dict(tolerance=1e-10)
+
+    def run(kick):
+        system = System(stop=0.5, step=2e-3)
+        system.add("plant", str(test_fmus[fmu]), parameters=dict(x0=0.0, kick_at=0.2505, kick=kick),
+                   start=dict(f=0.0), solver=solver, **keys, **interface)
+        system.record = ["plant.v", "plant.kicks"]
+        return system.run()
+    kicked, still = run(1.0), run(0.0)
+    assert kicked["plant.kicks"][-1] == 1 and still["plant.kicks"][-1] == 1  # the event happens either way
+    jump = kicked["plant.v"] - still["plant.v"]
+    before = kicked.time < 0.2505
+    assert np.all(jump[before] == 0.0)
+    # after the kick: the free response of v to v(t_kick) = 1 (x = 0), m = 1, c = 0.4, k = 4
+    t = kicked.time[~before] - 0.2505
+    wd = math.sqrt(4.0 - 0.04)
+    expected = np.exp(-0.2 * t) * (np.cos(wd * t) - 0.2 / wd * np.sin(wd * t))
+    np.testing.assert_allclose(jump[~before], expected, atol=1e-6 if solver == "cvode" else 1e-9)

@@ -64,6 +64,7 @@ fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
     for (size_t i = 0; i < n; i++) {
         if (vr[i] == VR_CROSSINGS) v[i] = m->s.crossings;
         else if (vr[i] == VR_BOUNCES) v[i] = m->s.bounces;
+        else if (vr[i] == VR_KICKS) v[i] = m->s.kicks;
         else if (vr[i] == VR_SUBSTEPS) v[i] = m->s.substeps;
         else return fmi2Error;
     }
@@ -105,8 +106,9 @@ fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo* info) {
     info->terminateSimulation = fmi2False;
     info->nominalsOfContinuousStatesChanged = fmi2False;
     info->valuesOfContinuousStatesChanged = changed ? fmi2True : fmi2False;
-    info->nextEventTimeDefined = fmi2False;
-    info->nextEventTime = 0.0;
+    double next;
+    info->nextEventTimeDefined = msd_next_event(&m->s, &next) ? fmi2True : fmi2False;
+    info->nextEventTime = info->nextEventTimeDefined ? next : 0.0;
     return fmi2OK;
 }
 fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c) { return fmi2OK; }

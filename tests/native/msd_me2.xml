@@ -34,6 +34,9 @@
     <ScalarVariable name="e" valueReference="14" causality="parameter" variability="fixed" description="coefficient of restitution of the wall"><Real start="0.8" min="0" max="1"/></ScalarVariable>
     <ScalarVariable name="substeps" valueReference="15" causality="parameter" variability="fixed" description="RK4 sub-steps per doStep (co-simulation only)"><Integer start="10" min="1" max="100000"/></ScalarVariable>
     <ScalarVariable name="fail_at" valueReference="16" causality="parameter" variability="fixed" description="test hook: the derivatives fail from this time on"><Real start="1e300" unit="s"/></ScalarVariable>
+    <ScalarVariable name="kick_at" valueReference="20" causality="parameter" variability="fixed" description="time of the time event v := v + kick"><Real start="1e300" unit="s"/></ScalarVariable>
+    <ScalarVariable name="kick" valueReference="21" causality="parameter" variability="fixed" description="velocity added at kick_at"><Real start="0" unit="m/s"/></ScalarVariable>
+    <ScalarVariable name="kicks" valueReference="22" causality="output" variability="discrete" initial="calculated" description="time events handled"><Integer/></ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -42,6 +45,7 @@
       <Unknown index="11" dependencies="6 7 8"/>
       <Unknown index="12" dependencies=""/>
       <Unknown index="13" dependencies=""/>
+      <Unknown index="20" dependencies=""/>
     </Outputs>
     <Derivatives>
       <Unknown index="9" dependencies="8"/>
@@ -55,6 +59,7 @@
       <Unknown index="11"/>
       <Unknown index="12"/>
       <Unknown index="13"/>
+      <Unknown index="20"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

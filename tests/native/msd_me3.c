@@ -67,6 +67,7 @@ fmi3Status fmi3GetInt32(fmi3Instance c, const fmi3ValueReference vr[], size_t nv
     for (size_t i = 0; i < nvr; i++) {
         if (vr[i] == VR_CROSSINGS) v[i] = m->s.crossings;
         else if (vr[i] == VR_BOUNCES) v[i] = m->s.bounces;
+        else if (vr[i] == VR_KICKS) v[i] = m->s.kicks;
         else return fmi3Error;
     }
     return fmi3OK;
@@ -103,8 +104,9 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance c, fmi3Boolean* discreteStatesN
     *terminateSimulation = fmi3False;
     *nominalsChanged = fmi3False;
     *valuesChanged = changed ? fmi3True : fmi3False;
-    *nextEventTimeDefined = fmi3False;
-    *nextEventTime = 0.0;
+    double next;
+    *nextEventTimeDefined = msd_next_event(&m->s, &next) ? fmi3True : fmi3False;
+    *nextEventTime = *nextEventTimeDefined ? next : 0.0;
     return fmi3OK;
 }
 fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance c) { return fmi3OK; }

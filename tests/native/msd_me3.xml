@@ -32,6 +32,9 @@
     <Float64 name="wall" valueReference="13" causality="parameter" variability="fixed" start="-1e300" unit="m" description="position of a wall below the mass (v := -e v when x falls below it)"/>
     <Float64 name="e" valueReference="14" causality="parameter" variability="fixed" start="0.8" min="0" max="1" description="coefficient of restitution of the wall"/>
     <Float64 name="fail_at" valueReference="16" causality="parameter" variability="fixed" start="1e300" unit="s" description="test hook: the derivatives fail from this time on"/>
+    <Float64 name="kick_at" valueReference="20" causality="parameter" variability="fixed" start="1e300" unit="s" description="time of the time event v := v + kick"/>
+    <Float64 name="kick" valueReference="21" causality="parameter" variability="fixed" start="0" unit="m/s" description="velocity added at kick_at"/>
+    <Int32 name="kicks" valueReference="22" causality="output" variability="discrete" initial="calculated" description="time events handled"/>
     <Float64 name="z_zero" valueReference="17" causality="local" variability="continuous" initial="calculated" unit="m" description="event indicator x"/>
     <Float64 name="z_wall" valueReference="18" causality="local" variability="continuous" initial="calculated" unit="m" description="event indicator x - wall"/>
   </ModelVariables>
@@ -41,6 +44,7 @@
     <Output valueReference="10" dependencies="5 6 7"/>
     <Output valueReference="11" dependencies=""/>
     <Output valueReference="12" dependencies=""/>
+    <Output valueReference="22" dependencies=""/>
     <ContinuousStateDerivative valueReference="8" dependencies="7"/>
     <ContinuousStateDerivative valueReference="9" dependencies="5 6 7"/>
     <InitialUnknown valueReference="6"/>
@@ -50,6 +54,7 @@
     <InitialUnknown valueReference="10"/>
     <InitialUnknown valueReference="11"/>
     <InitialUnknown valueReference="12"/>
+    <InitialUnknown valueReference="22"/>
     <EventIndicator valueReference="17" dependencies="6"/>
     <EventIndicator valueReference="18" dependencies="6"/>
   </ModelStructure>

@@ -10,6 +10,7 @@
  *   z[0] = x          each sign change counts one `crossings` (no effect on the states)
  *   z[1] = x - wall   x falling below `wall`: v := -e v (`bounces`; the continuous states change)
  * With the default wall = -1e300 the second never fires.
+ * One time event: at t = kick_at (nextEventTime), v := v + kick (`kicks` counts it; default never).
  */
 #ifndef MSD_MODEL_H
 #define MSD_MODEL_H
@@ -27,12 +28,14 @@ typedef struct {
     int crossings, bounces;            /* discrete outputs */
     int above_zero, above_wall;        /* discrete states: the signs of z at the last event */
     double fail_at;                    /* s; test hook: the derivatives fail from time >= fail_at */
+    double kick_at, kick;              /* s, m/s: the time event */
+    int kicks;                         /* discrete output: time events handled */
 } Msd;
 
 static void msd_defaults(Msd *s) {
     memset(s, 0, sizeof *s);
     s->m = 1.0; s->c = 0.4; s->k = 4.0; s->x0 = 1.0; s->v0 = 0.0; s->wall = -1e300; s->e = 0.8;
-    s->substeps = 10; s->fail_at = 1e300;
+    s->substeps = 10; s->fail_at = 1e300; s->kick_at = 1e300; s->kick = 0.0;
 }
 
 /* Initialization: the states from x0, v0 and the discrete states from the signs of z. */
@@ -41,6 +44,7 @@ static void msd_initialize(Msd *s) {
     s->v = s->v0;
     s->crossings = 0;
     s->bounces = 0;
+    s->kicks = 0;
     s->above_zero = s->x > 0.0;
     s->above_wall = s->x - s->wall > 0.0;
 }
@@ -70,7 +74,18 @@ static int msd_update_discrete(Msd *s) {
         changed = 1;
     }
     s->above_wall = above_wall;
+    if (!s->kicks && s->time >= s->kick_at) {  /* the time event (also when reached late) */
+        s->v += s->kick;
+        s->kicks = 1;
+        changed = 1;
+    }
     return changed;
+}
+
+/* The next time event: 1 and its time while the kick is still to come. */
+static int msd_next_event(const Msd *s, double *time) {
+    *time = s->kick_at;
+    return !s->kicks && s->kick_at < 1e299;
 }
 
 /* The CS interface's doStep: classical RK4, `substeps` sub-steps, f held (the CS plant's kernel). */
@@ -98,7 +113,8 @@ static inline void msd_rk4(Msd *s, double h) {
 enum {
     VR_M = 0, VR_C = 1, VR_K = 2, VR_X0 = 3, VR_V0 = 4, VR_F = 5, VR_X = 6, VR_V = 7, VR_DER_X = 8,
     VR_DER_V = 9, VR_A = 10, VR_CROSSINGS = 11, VR_BOUNCES = 12, VR_WALL = 13, VR_E = 14,
-    VR_SUBSTEPS = 15, VR_FAIL_AT = 16, VR_Z_ZERO = 17, VR_Z_WALL = 18, VR_TIME = 19
+    VR_SUBSTEPS = 15, VR_FAIL_AT = 16, VR_Z_ZERO = 17, VR_Z_WALL = 18, VR_TIME = 19, VR_KICK_AT = 20,
+    VR_KICK = 21, VR_KICKS = 22
 };
 
 /* The Real (Float64) variable behind `vr`, or NULL; `writable` is set for parameters and inputs. */
@@ -114,6 +130,8 @@ static double *msd_real(Msd *s, unsigned vr, int *writable) {
         case VR_WALL: return &s->wall;
         case VR_E: return &s->e;
         case VR_FAIL_AT: return &s->fail_at;
+        case VR_KICK_AT: return &s->kick_at;
+        case VR_KICK: return &s->kick;
         case VR_X: *writable = 0; return &s->x;
         case VR_V: *writable = 0; return &s->v;
         default: *writable = 0; return NULL;
