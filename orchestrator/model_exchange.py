@@ -44,8 +44,11 @@ there) and after an event. CVode bounds the local error of each integration; a c
 inputs change at every communication point restarts it at every step, so the error of a run of
 ``N`` steps is bounded by about ``N`` times the tolerance (far less for a damped plant).
 
-Limitations: discrete (Integer, Boolean) inputs of an ME FMU are set in continuous-time mode, as
-the master sets every input; an FMU that refuses that cannot be run. ``terminateSimulation`` from
+Discrete inputs: FMI allows setting a discrete (Integer, Boolean, or ``variability="discrete"``)
+input in event mode only. An ME FMU with such inputs therefore waits at every communication point
+in event mode (the master sets its inputs and reads its outputs there) and each step starts with
+an event iteration (the new inputs take effect at ``t``) before continuous-time mode; an FMU with
+continuous inputs only stays in continuous-time mode. ``terminateSimulation`` from
 the FMU ends the run as ``"terminated"`` at the communication point before the step (like a CS FMU
 that returns ``terminateSimulation``).
 """
@@ -153,6 +156,10 @@ class _ModelExchange:
         self._terminate_requested = False
         self.next_event_time: Optional[float] = None
         self.time = 0.0
+        #: discrete inputs may be set in event mode only: such a component waits at every
+        #: communication point in event mode, and each step starts with an event iteration
+        self.event_points = any(v.causality == "input" and (v.variability == "discrete" or v.type != "Real")
+                                for v in self.variables.values())
 
     # ------------------------------------------------------------------ lifecycle
     def initialize(self, start_time: float, stop_time: float, values: Dict[str, Any],
@@ -164,7 +171,8 @@ class _ModelExchange:
         self.time = float(start_time)
         try:
             self._event_iteration()
-            self.fmu.enterContinuousTimeMode()
+            if not self.event_points:
+                self.fmu.enterContinuousTimeMode()
         except Exception as exc:
             raise ScenarioError(f"{self.name} failed its initial event iteration: "
                                 f"{self.last_messages() or exc}", source, f"components.{self.name}") from None
@@ -214,10 +222,21 @@ class _ModelExchange:
         """Integrate from ``t`` to ``t + h`` with the inputs held; the FMI status (OK, DISCARD with
         :meth:`asks_to_terminate`, or ERROR with the reason in the log)."""
         try:
+            if self.event_points:  # the inputs set at t (discrete ones in event mode) take effect
+                self._event_iteration()
+                if self._terminate_requested:
+                    return DISCARD
+                self.fmu.enterContinuousTimeMode()
+                self._check(self._get_x(self._h, self._x, self._nx), "getContinuousStates")
+                if self.nz:
+                    self._check(self._get_z(self._h, self._z, self._nz), "getEventIndicators")
+                self._cvode_stale = True
             if self.solver == "rk4":
                 self._rk4(t, h)
             else:
                 self._cvode_step(t, h)
+            if self.event_points and not self._terminate_requested:
+                self.fmu.enterEventMode()  # where the master sets the next inputs
         except _Failure as failure:
             self.log.append((ERROR, str(failure)))
             return ERROR

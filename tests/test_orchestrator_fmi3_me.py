@@ -380,3 +380,35 @@ def test_me_time_events_are_handled_at_their_time(test_fmus, fmu, solver):
     wd = math.sqrt(4.0 - 0.04)
     expected = np.exp(-0.2 * t) * (np.cos(wd * t) - 0.2 / wd * np.sin(wd * t))
     np.testing.assert_allclose(jump[~before], expected, atol=1e-6 if solver == "cvode" else 1e-9)
+
+
+@pytest.mark.parametrize("fmu, solver", [("msd_me3", "rk4"), ("msd_me3", "cvode"), ("msd_me2", "rk4")])
+def test_me_discrete_inputs_are_set_in_event_mode(test_fmus, fmu, solver):
+    """``locked`` (a Boolean input, discrete) is refused by the test FMUs in continuous-time mode, as
+    FMI requires: driven by a connection (an FMI 3.0 Boolean output: lag3.positive, true once the
+    lag's output rises after the step at 0.3 s), it is set at the communication points in event
+    mode, and from the next step on the mass is held."""
+    interface = {"interface": "model-exchange"} if fmu == "msd_me2" else {}
+    system = System(stop=1.0, step=1e-2)
+    system.add("source", "signal_source", parameters=dict(shape="step", amplitude=1.0, t_start=0.3))
+    system.add("lag", str(test_fmus["lag3"]))
+    system.add("plant", str(test_fmus[fmu]), parameters=dict(x0=1.0), start=dict(f=0.0), solver=solver,
+               **interface)
+    system.connect("source.y", "lag.u")
+    system.connect("lag.positive", "plant.locked")
+    system.record = ["lag.positive", "plant.x", "plant.v"]
+    result = system.run()
+    assert result.info["status"] == "completed"
+    positive = result["lag.positive"].astype(bool)
+    first = int(np.flatnonzero(positive)[0])
+    x = result["plant.x"]
+    assert np.all(np.diff(x[:first + 1]) != 0.0)  # moving until the command arrives
+    assert np.all(x[first:] == x[first])  # held from the communication point where locked became true
+
+
+def test_me_discrete_input_start_value(test_fmus):
+    system = System(stop=0.5, step=1e-2)
+    system.add("plant", str(test_fmus["msd_me3"]), parameters=dict(x0=1.0), start=dict(f=0.0, locked=True),
+               solver="cvode")
+    result = system.run()
+    assert np.all(result["plant.x"] == 1.0)

@@ -39,6 +39,7 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     Instance *m = (Instance*)c;
     if (!(m->s.m > 0)) { logmsg(m, fmi2Error, "msd_me2: m must be > 0"); return fmi2Error; }
     msd_initialize(&m->s);
+    m->s.mode = m->type == fmi2CoSimulation ? MSD_STEP : MSD_EVENT;
     return fmi2OK;
 }
 fmi2Status fmi2Terminate(fmi2Component c) { return fmi2OK; }
@@ -78,8 +79,26 @@ fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
     }
     return fmi2OK;
 }
-fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean v[]) { return n ? fmi2Error : fmi2OK; }
-fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Boolean v[]) { return n ? fmi2Error : fmi2OK; }
+fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean v[]) {
+    Instance *m = (Instance*)c;
+    for (size_t i = 0; i < n; i++) {
+        if (vr[i] != VR_LOCKED) return fmi2Error;
+        v[i] = m->s.locked ? fmi2True : fmi2False;
+    }
+    return fmi2OK;
+}
+fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Boolean v[]) {
+    Instance *m = (Instance*)c;
+    for (size_t i = 0; i < n; i++) {
+        if (vr[i] != VR_LOCKED) return fmi2Error;
+        if (m->s.mode == MSD_CONTINUOUS) {
+            logmsg(m, fmi2Error, "msd_me2: locked is a discrete input: it cannot be set in continuous-time mode");
+            return fmi2Error;
+        }
+        m->s.locked = v[i] != fmi2False;
+    }
+    return fmi2OK;
+}
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String v[]) { return n ? fmi2Error : fmi2OK; }
 fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2String v[]) { return n ? fmi2Error : fmi2OK; }
 
@@ -98,7 +117,7 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte b[], size_t n
 fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference a[], size_t na, const fmi2ValueReference b[], size_t nb, const fmi2Real dv[], fmi2Real r[]) { return fmi2Error; }
 
 /* ---- Model Exchange */
-fmi2Status fmi2EnterEventMode(fmi2Component c) { return fmi2OK; }
+fmi2Status fmi2EnterEventMode(fmi2Component c) { ((Instance*)c)->s.mode = MSD_EVENT; return fmi2OK; }
 fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo* info) {
     Instance *m = (Instance*)c;
     int changed = msd_update_discrete(&m->s);
@@ -111,7 +130,7 @@ fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo* info) {
     info->nextEventTime = info->nextEventTimeDefined ? next : 0.0;
     return fmi2OK;
 }
-fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c) { return fmi2OK; }
+fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c) { ((Instance*)c)->s.mode = MSD_CONTINUOUS; return fmi2OK; }
 fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean noPrior, fmi2Boolean* enterEventMode,
                                        fmi2Boolean* terminateSimulation) {
     *enterEventMode = fmi2False;
@@ -135,8 +154,8 @@ fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real derivatives[], size_t nx
         logmsg(m, fmi2Error, msg);
         return fmi2Error;
     }
-    derivatives[0] = m->s.v;
-    derivatives[1] = msd_acceleration(&m->s, m->s.x, m->s.v);
+    derivatives[0] = m->s.locked ? 0.0 : m->s.v;
+    derivatives[1] = m->s.locked ? 0.0 : msd_acceleration(&m->s, m->s.x, m->s.v);
     return fmi2OK;
 }
 fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real z[], size_t nz) {

@@ -36,6 +36,7 @@
     <ScalarVariable name="fail_at" valueReference="16" causality="parameter" variability="fixed" description="test hook: the derivatives fail from this time on"><Real start="1e300" unit="s"/></ScalarVariable>
     <ScalarVariable name="kick_at" valueReference="20" causality="parameter" variability="fixed" description="time of the time event v := v + kick"><Real start="1e300" unit="s"/></ScalarVariable>
     <ScalarVariable name="kick" valueReference="21" causality="parameter" variability="fixed" description="velocity added at kick_at"><Real start="0" unit="m/s"/></ScalarVariable>
+    <ScalarVariable name="locked" valueReference="23" causality="input" variability="discrete" description="Model Exchange: while true the mass is held (der(x) = der(v) = 0); settable in event mode only (co-simulation: ignored)"><Boolean start="false"/></ScalarVariable>
     <ScalarVariable name="kicks" valueReference="22" causality="output" variability="discrete" initial="calculated" description="time events handled"><Integer/></ScalarVariable>
   </ModelVariables>
   <ModelStructure>
@@ -45,7 +46,7 @@
       <Unknown index="11" dependencies="6 7 8"/>
       <Unknown index="12" dependencies=""/>
       <Unknown index="13" dependencies=""/>
-      <Unknown index="20" dependencies=""/>
+      <Unknown index="21" dependencies=""/>
     </Outputs>
     <Derivatives>
       <Unknown index="9" dependencies="8"/>
@@ -59,7 +60,7 @@
       <Unknown index="11"/>
       <Unknown index="12"/>
       <Unknown index="13"/>
-      <Unknown index="20"/>
+      <Unknown index="21"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -39,9 +39,10 @@ fmi3Status fmi3ExitInitializationMode(fmi3Instance c) {
     Instance *m = (Instance*)c;
     if (!(m->s.m > 0)) { logmsg(m, fmi3Error, "msd_me3: m must be > 0"); return fmi3Error; }
     msd_initialize(&m->s);
+    m->s.mode = MSD_EVENT;
     return fmi3OK;
 }
-fmi3Status fmi3EnterEventMode(fmi3Instance c) { return fmi3OK; }
+fmi3Status fmi3EnterEventMode(fmi3Instance c) { ((Instance*)c)->s.mode = MSD_EVENT; return fmi3OK; }
 fmi3Status fmi3Terminate(fmi3Instance c) { return fmi3OK; }
 fmi3Status fmi3Reset(fmi3Instance c) { msd_defaults(&((Instance*)c)->s); return fmi3OK; }
 
@@ -81,7 +82,26 @@ FMI3_UNSUPPORTED_GET_SET(UInt16)
 FMI3_UNSUPPORTED_GET_SET(UInt32)
 FMI3_UNSUPPORTED_GET_SET(Int64)
 FMI3_UNSUPPORTED_GET_SET(UInt64)
-FMI3_UNSUPPORTED_GET_SET(Boolean)
+fmi3Status fmi3GetBoolean(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, fmi3Boolean v[], size_t nv) {
+    Instance *m = (Instance*)c;
+    for (size_t i = 0; i < nvr; i++) {
+        if (vr[i] != VR_LOCKED) return fmi3Error;
+        v[i] = m->s.locked ? fmi3True : fmi3False;
+    }
+    return fmi3OK;
+}
+fmi3Status fmi3SetBoolean(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, const fmi3Boolean v[], size_t nv) {
+    Instance *m = (Instance*)c;
+    for (size_t i = 0; i < nvr; i++) {
+        if (vr[i] != VR_LOCKED) return fmi3Error;
+        if (m->s.mode == MSD_CONTINUOUS) {
+            logmsg(m, fmi3Error, "msd_me3: locked is a discrete input: it cannot be set in continuous-time mode");
+            return fmi3Error;
+        }
+        m->s.locked = v[i] ? 1 : 0;
+    }
+    return fmi3OK;
+}
 FMI3_UNSUPPORTED_GET_SET(String)
 
 /* FMU state: a copy of the model */
@@ -109,7 +129,7 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance c, fmi3Boolean* discreteStatesN
     *nextEventTime = *nextEventTimeDefined ? next : 0.0;
     return fmi3OK;
 }
-fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance c) { return fmi3OK; }
+fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance c) { ((Instance*)c)->s.mode = MSD_CONTINUOUS; return fmi3OK; }
 fmi3Status fmi3CompletedIntegratorStep(fmi3Instance c, fmi3Boolean noPrior, fmi3Boolean* enterEventMode,
                                        fmi3Boolean* terminateSimulation) {
     *enterEventMode = fmi3False;
@@ -133,8 +153,8 @@ fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance c, fmi3Float64 dx[], s
         logmsg(m, fmi3Error, msg);
         return fmi3Error;
     }
-    dx[0] = m->s.v;
-    dx[1] = msd_acceleration(&m->s, m->s.x, m->s.v);
+    dx[0] = m->s.locked ? 0.0 : m->s.v;
+    dx[1] = m->s.locked ? 0.0 : msd_acceleration(&m->s, m->s.x, m->s.v);
     return fmi3OK;
 }
 fmi3Status fmi3GetEventIndicators(fmi3Instance c, fmi3Float64 z[], size_t nz) {

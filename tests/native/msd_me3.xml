@@ -34,6 +34,7 @@
     <Float64 name="fail_at" valueReference="16" causality="parameter" variability="fixed" start="1e300" unit="s" description="test hook: the derivatives fail from this time on"/>
     <Float64 name="kick_at" valueReference="20" causality="parameter" variability="fixed" start="1e300" unit="s" description="time of the time event v := v + kick"/>
     <Float64 name="kick" valueReference="21" causality="parameter" variability="fixed" start="0" unit="m/s" description="velocity added at kick_at"/>
+    <Boolean name="locked" valueReference="23" causality="input" variability="discrete" start="false" description="Model Exchange: while true the mass is held (der(x) = der(v) = 0); settable in event mode only"/>
     <Int32 name="kicks" valueReference="22" causality="output" variability="discrete" initial="calculated" description="time events handled"/>
     <Float64 name="z_zero" valueReference="17" causality="local" variability="continuous" initial="calculated" unit="m" description="event indicator x"/>
     <Float64 name="z_wall" valueReference="18" causality="local" variability="continuous" initial="calculated" unit="m" description="event indicator x - wall"/>

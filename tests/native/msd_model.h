@@ -30,7 +30,13 @@ typedef struct {
     double fail_at;                    /* s; test hook: the derivatives fail from time >= fail_at */
     double kick_at, kick;              /* s, m/s: the time event */
     int kicks;                         /* discrete output: time events handled */
+    int locked;                        /* discrete (Boolean) input, Model Exchange only: der(x) = der(v) = 0 */
+    int mode;                          /* MSD_INIT, MSD_EVENT, MSD_CONTINUOUS or MSD_STEP (co-simulation) */
 } Msd;
+
+/* The interface state: a discrete input may be set in initialization and event mode only (FMI 2.0
+ * and 3.0 Model Exchange), and the test FMUs refuse it in continuous-time mode. */
+enum { MSD_INIT = 0, MSD_EVENT = 1, MSD_CONTINUOUS = 2, MSD_STEP = 3 };
 
 static void msd_defaults(Msd *s) {
     memset(s, 0, sizeof *s);
@@ -114,7 +120,7 @@ enum {
     VR_M = 0, VR_C = 1, VR_K = 2, VR_X0 = 3, VR_V0 = 4, VR_F = 5, VR_X = 6, VR_V = 7, VR_DER_X = 8,
     VR_DER_V = 9, VR_A = 10, VR_CROSSINGS = 11, VR_BOUNCES = 12, VR_WALL = 13, VR_E = 14,
     VR_SUBSTEPS = 15, VR_FAIL_AT = 16, VR_Z_ZERO = 17, VR_Z_WALL = 18, VR_TIME = 19, VR_KICK_AT = 20,
-    VR_KICK = 21, VR_KICKS = 22
+    VR_KICK = 21, VR_KICKS = 22, VR_LOCKED = 23
 };
 
 /* The Real (Float64) variable behind `vr`, or NULL; `writable` is set for parameters and inputs. */
