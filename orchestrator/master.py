@@ -105,6 +105,17 @@ def check_storage(system, names: List[str], integer_columns: int, rows: int, str
                             f"to a CSV (run_scenario, ftc-fmu run) or {change}", system.source, "output")
 
 
+def _interface_text(component) -> str:
+    """``"FMI 2.0 co-simulation"``, ``"FMI 3.0 model-exchange (rk4, 10 substeps)"``, ..."""
+    description = component.description
+    text = f"FMI {description.fmi_major}.0 {description.interface}"
+    solver = getattr(component, "solver", None)
+    if description.interface == "model-exchange" and solver is not None:
+        text += (f" ({solver}, {component.substeps} substeps)" if solver == "rk4"
+                 else f" ({solver}, tolerance {component.tolerance:g})")
+    return text
+
+
 class _StepFailure(Exception):
     def __init__(self, component: Component, what: str, status: int) -> None:
         self.component = component
@@ -419,6 +430,8 @@ class Master:
             "source": system.source,
             "backend": system.backend,
             "fmu_code": {name: c.code for name, c in self.components.items() if c.code is not None},
+            # how each component ran: FMI version, interface, and a Model Exchange component's solver
+            "interfaces": {name: _interface_text(c) for name, c in self.components.items()},
             "recorded_points": recorder.total_rows if recorder.failure is None else recorder.rows_written,
             "in_memory_every": recorder.keep_every,
         }

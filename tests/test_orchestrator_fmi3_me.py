@@ -298,6 +298,8 @@ def test_our_me_plant_with_our_controller_rk4_is_the_cs_plant_bit_for_bit(cs_run
     result = system.run()
     for signal in ("plant.x", "plant.v", "controller.u"):
         assert np.array_equal(result[signal], cs_run[signal]), signal
+    assert result.info["interfaces"] == {"reference": "FMI 2.0 co-simulation", "controller": "FMI 2.0 co-simulation",
+                                         "plant": f"FMI {fmi}.0 model-exchange (rk4, 10 substeps)"}
 
 
 @pytest.mark.parametrize("fmi", [2, 3])
