@@ -223,14 +223,15 @@ class _ModelExchange:
         :meth:`asks_to_terminate`, or ERROR with the reason in the log)."""
         try:
             if self.event_points:  # the inputs set at t (discrete ones in event mode) take effect
-                self._event_iteration()
+                changed = self._event_iteration()
                 if self._terminate_requested:
                     return DISCARD
                 self.fmu.enterContinuousTimeMode()
                 self._check(self._get_x(self._h, self._x, self._nx), "getContinuousStates")
                 if self.nz:
                     self._check(self._get_z(self._h, self._z, self._nz), "getEventIndicators")
-                self._cvode_stale = True
+                if changed:  # (a changed input restarts CVode anyway)
+                    self._cvode_stale = True
             if self.solver == "rk4":
                 self._rk4(t, h)
             else:
@@ -292,20 +293,20 @@ class _ModelExchange:
             target = end
             if self.next_event_time is not None and time < self.next_event_time < end:
                 target = self.next_event_time
-            _, _, reached = solver.step(time, target)
+            root, _, reached = solver.step(time, target)
             time = min(reached, end) if not math.isclose(reached, end, rel_tol=1e-12, abs_tol=1e-15) else end
             self.time = time
             self._check(self._set_time(self._h, ctypes.c_double(time)), "setTime")
-            changed = self._after_step(time, located=True)
+            changed = self._after_step(time, root=bool(root))
             if self._terminate_requested:
                 return
             if changed:
                 solver.reset(time)
                 self._last_inputs = [self.get_value(name) for name in self._inputs]
 
-    def _after_step(self, time: float, located: bool = False) -> bool:
-        """``completedIntegratorStep`` and the event check at the end of a (sub-)step at ``time``;
-        True if an event was handled."""
+    def _after_step(self, time: float, root: bool = False) -> bool:
+        """``completedIntegratorStep`` and the event check at the end of a (sub-)step at ``time``
+        (``root``: CVode located a state event there); True if an event was handled."""
         step_event = False
         if self.needs_completed:
             self._check(self._completed(self._h, self._true, ctypes.byref(self._enter_event),
@@ -318,7 +319,7 @@ class _ModelExchange:
         if self.nz:
             before = self.z.copy()
             self._check(self._get_z(self._h, self._z, self._nz), "getEventIndicators")
-            state_event = bool(np.any((before > 0) != (self.z > 0)))
+            state_event = root or bool(np.any((before > 0) != (self.z > 0)))
         time_event = self.next_event_time is not None and time >= self.next_event_time - 1e-12 * max(1.0, abs(time))
         if not (step_event or state_event or time_event):
             return False
@@ -332,20 +333,22 @@ class _ModelExchange:
             self._check(self._get_z(self._h, self._z, self._nz), "getEventIndicators")
         return True
 
-    def _event_iteration(self) -> None:
+    def _event_iteration(self) -> bool:
         """The discrete-state iteration of event mode (``newDiscreteStates`` /
-        ``updateDiscreteStates`` until no update is needed); records ``nextEventTime``."""
+        ``updateDiscreteStates`` until no update is needed); records ``nextEventTime``. True if
+        the FMU changed its continuous states (or their nominals)."""
         update = getattr(self.fmu, "newDiscreteStates" if self.fmi_major == 2 else "updateDiscreteStates")
-        needed = True
         self.next_event_time = None
+        changed = False
         for _ in range(1000):
-            needed, terminate, _, _, defined, next_time = update()
+            needed, terminate, nominals, values, defined, next_time = update()
+            changed = changed or bool(nominals) or bool(values)
             if terminate:
                 self._terminate_requested = True
-                return
+                return changed
             self.next_event_time = float(next_time) if defined else None
             if not needed:
-                return
+                return changed
         raise _Failure(f"the event iteration did not end after 1000 iterations at t = {self.time:.9g} s")
 
 
