@@ -28,7 +28,8 @@ class ScenarioError(FtcFmuError, ValueError):
 
 
 class FmuLoadError(ScenarioError):
-    """A file is not a usable FMI 2.0 co-simulation FMU for this platform."""
+    """A file is not an FMU the orchestrator can run on this platform (FMI 2.0 or 3.0, co-simulation
+    or Model Exchange), or does not offer the interface asked for."""
 
 
 class SimulationError(FtcFmuError, RuntimeError):

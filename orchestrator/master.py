@@ -20,6 +20,12 @@ At each communication point ``t_k = start + k h`` (``shared/specs/CONVENTIONS.md
   set/get at one communication point (legal in FMI 2.0 co-simulation), so it needs no state
   rollback; the result records the iterations used.
 
+Components (:func:`orchestrator.interfaces.make_component`): FMI 2.0 and 3.0 co-simulation FMUs,
+whose step is ``doStep``, and Model Exchange FMUs (FMI 2.0 and 3.0), whose step is the
+orchestrator's integration of the FMU over ``[t, t + h]`` with the component's solver
+(:mod:`orchestrator.model_exchange`); each component gives the master its own lines for its
+set/get calls and its step (``adapt_access``, ``step_lines``).
+
 The hot loop makes one batched ``fmi2SetReal``/``fmi2GetReal`` call per component and action,
 with value references resolved once, into one preallocated buffer (outputs are written in place,
 inputs gathered with one ``numpy.take``).
