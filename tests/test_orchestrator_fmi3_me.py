@@ -312,7 +312,8 @@ def test_our_me_plant_with_cvode_is_within_its_tolerance_of_the_cs_plant(cs_run,
     assert 0.0 < error <= steps * tolerance
 
 
-@pytest.mark.parametrize("plant", ["arm_one_link", "mimo_pendulum_plant", "halfcar_plant"])
+@pytest.mark.parametrize("plant", ["arm_one_link", "mimo_pendulum_plant", "halfcar_plant", "agv_vehicle",
+                                   "hosys_coupled_pendulum_plant", "hosys_plant3", "mimo_quadrotor_attitude_plant"])
 def test_other_me_plants_run_open_loop_like_their_cs_plant(plant):
     """Every input at its start value: the ME plant with RK4 and the CS plant's sub-steps per
     communication step (``kernel_substeps``) gives the CS plant's outputs bit for bit."""
@@ -321,13 +322,16 @@ def test_other_me_plants_run_open_loop_like_their_cs_plant(plant):
     step = 1e-3
     substeps = load_slave_class(plant).block_class().rk4_substeps(step)
 
+    moving = {"mimo_quadrotor_attitude_plant": dict(phi_dot_0=0.5, theta_dot_0=-0.3, psi_dot_0=0.2)}
+
     def run(**keys):
         system = System(stop=0.3, step=step)
-        system.add("plant", plant, **keys)
+        system.add("plant", plant, parameters=moving.get(plant), **keys)
         return system.run()
     cs = run()
     me = run(interface="model-exchange", solver="rk4", substeps=int(substeps))
     assert cs.signals == me.signals
+    assert any(np.ptp(cs[name]) > 0 for name in cs.signals), "the plant stays at rest: nothing compared"
     for name in cs.signals:
         assert np.array_equal(cs[name], me[name]), name
 
