@@ -418,3 +418,30 @@ def test_me_discrete_input_start_value(test_fmus):
                solver="cvode")
     result = system.run()
     assert np.all(result["plant.x"] == 1.0)
+
+
+@pytest.mark.parametrize("scenario", ["arm/case1.toml", "agv/dlc_pos_cbc_ftc.toml", "mimo/pend_bias.toml",
+                                      "hosys/ex1_dead_zone.toml"])
+def test_closed_loop_scenarios_with_our_me_plants_are_bit_for_bit(scenario):
+    """Our systems' own scenarios (plant, controllers, faults, sources; 400 steps), once as they are
+    and once with every plant as our ME FMU integrated by the orchestrator's RK4 with the CS plant's
+    sub-steps: every recorded signal is the same. (The half-car is not here: its CS step extrapolates
+    the road input over the step, z0 + dz0 (s - t), which inputs held by the importer cannot be.)"""
+    from ftc_fmu.fmi.build import is_plant, load_slave_class
+
+    path = Path(__file__).resolve().parent.parent / "scenarios" / scenario
+    reference, me = load_scenario(path), load_scenario(path)
+    for system in (reference, me):
+        system.stop = system.start + 400 * system.step
+    plants = [n for n, spec in me.components.items() if not spec.fmu.endswith(".fmu") and is_plant(spec.fmu)]
+    assert plants
+    for name in plants:
+        spec = me.components[name]
+        block = load_slave_class(spec.fmu).block_class(**spec.parameters)
+        spec.interface, spec.solver = "model-exchange", "rk4"
+        spec.substeps = int(block.rk4_substeps(me.step * spec.rate))
+    a, b = reference.run(), me.run()
+    assert all(me.description(n).interface == "model-exchange" for n in plants)
+    assert a.signals == b.signals
+    for signal in a.signals:
+        assert np.array_equal(a[signal], b[signal]), signal
