@@ -254,31 +254,47 @@ class _ModelExchange:
             name = STATUS_NAMES[status] if status < len(STATUS_NAMES) else str(status)
             raise _Failure(f"{self.solver}: {what} returned {name} at t = {self.time if time is None else time:.9g} s")
 
-    def _derivatives(self, t: float, x: np.ndarray) -> np.ndarray:
-        self._check(self._set_time(self._h, ctypes.c_double(t)), "setTime", t)
-        self.x[:] = x
-        self._check(self._set_x(self._h, self._x, self._nx), "setContinuousStates", t)
-        self._check(self._get_dx(self._h, self._dx, self._nx), "getDerivatives", t)
-        return self.dx.copy()
-
     def _rk4(self, t: float, h: float) -> None:
-        dt = h / self.substeps
-        x = self.x.copy()
-        for j in range(self.substeps):
+        """RK4 over ``substeps`` sub-steps (see the module docstring). The states are Python floats
+        (IEEE doubles, the same operations as on numpy arrays, without numpy's per-call cost on a
+        few states); the FMU is called through its C functions with preallocated buffers."""
+        n = self.nx
+        substeps = self.substeps
+        dt = h / substeps
+        half = 0.5 * dt
+        sixth = dt / 6.0
+        handle, x_buffer, dx_buffer, size = self._h, self._x, self._dx, self._nx
+        set_time, set_x, get_dx, double = self._set_time, self._set_x, self._get_dx, ctypes.c_double
+
+        def f(time: float, x: List[float]) -> List[float]:
+            status = set_time(handle, double(time))
+            if status > 1:
+                self._check(status, "setTime", time)
+            x_buffer[:n] = x
+            status = set_x(handle, x_buffer, size)
+            if status > 1:
+                self._check(status, "setContinuousStates", time)
+            status = get_dx(handle, dx_buffer, size)
+            if status > 1:
+                self._check(status, "getDerivatives", time)
+            return dx_buffer[:n]
+
+        x = x_buffer[:n]
+        for j in range(substeps):
             tj = t + j * dt
-            k1 = self._derivatives(tj, x)
-            k2 = self._derivatives(tj + 0.5 * dt, x + 0.5 * dt * k1)
-            k3 = self._derivatives(tj + 0.5 * dt, x + 0.5 * dt * k2)
-            k4 = self._derivatives(tj + dt, x + dt * k3)
-            x = x + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-            end = t + h if j == self.substeps - 1 else tj + dt
+            k1 = f(tj, x)
+            k2 = f(tj + half, [a + half * b for a, b in zip(x, k1)])
+            k3 = f(tj + half, [a + half * b for a, b in zip(x, k2)])
+            k4 = f(tj + dt, [a + dt * b for a, b in zip(x, k3)])
+            x = [a + sixth * (b1 + 2.0 * b2 + 2.0 * b3 + b4) for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4)]
+            end = t + h if j == substeps - 1 else tj + dt
             self.time = end
-            self._check(self._set_time(self._h, ctypes.c_double(end)), "setTime")
-            self.x[:] = x
-            self._check(self._set_x(self._h, self._x, self._nx), "setContinuousStates")
+            self._check(set_time(handle, double(end)), "setTime")
+            x_buffer[:n] = x
+            self._check(set_x(handle, x_buffer, size), "setContinuousStates")
             if self._after_step(end) and self._terminate_requested:
                 return
-            x = self.x.copy()  # an event may have changed the states
+            x = x_buffer[:n]  # an event may have changed the states
 
     def _cvode_step(self, t: float, h: float) -> None:
         end = t + h
