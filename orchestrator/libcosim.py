@@ -195,6 +195,12 @@ def run_libcosim(scenario: Union[str, Path, System], via: str = "ssp") -> Result
 
     system = scenario if isinstance(scenario, System) else load_scenario(Path(scenario))
     system.validate()
+    for name, spec in system.components.items():  # libcosim runs FMI 2.0 co-simulation FMUs
+        description = system.description(name)
+        if description.interface != "co-simulation" or description.fmi_major != 2:
+            raise ScenarioError(f"{name} is an FMI {description.fmi_major}.0 {description.interface} component: "
+                                f"libcosim runs FMI 2.0 co-simulation FMUs only (run it with ftc-fmu run, which "
+                                f"runs FMI 3.0 and Model Exchange components)", system.source, f"{spec.entry}.fmu")
     _quiet()
     step_ns = _step_ns(system.step, system.source)
     n_steps = int(round((system.stop - system.start) / system.step))

@@ -182,3 +182,15 @@ fmu = "{test_fmus['lag3'].as_posix()}"
     err = capsys.readouterr().err.strip()
     assert "lag.hold" not in err  # Boolean is fine
     assert "is an FMI 3.0 UInt16, which the FMI 2.0 container FMU cannot expose" in err
+
+
+def test_libcosim_refuses_fmi3_and_me_components(test_fmus, tmp_path):
+    from orchestrator.errors import ScenarioError
+    from orchestrator.libcosim import libcosim_missing, run_libcosim
+
+    if libcosim_missing():
+        pytest.skip(libcosim_missing())
+    scenario = scenario_file(tmp_path, test_fmus["msd_me3"].as_posix(), 'solver = "rk4"')
+    with pytest.raises(ScenarioError, match=r"components\.plant\.fmu: plant is an FMI 3\.0 model-exchange component: "
+                                            r"libcosim runs FMI 2\.0 co-simulation FMUs only"):
+        run_libcosim(scenario)
