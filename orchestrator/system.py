@@ -463,6 +463,9 @@ class System:
             raise ScenarioError(f"unknown component {component!r}{_hint(component, self.components)}; "
                                 f"components: {', '.join(self.components)}", self.source, entry)
         variables = self.description(component).variables
+        unsupported = getattr(self.description(component), "unsupported", {})
+        if variable not in variables and variable in unsupported:
+            raise ScenarioError(f"{component}.{variable}: {unsupported[variable]}", self.source, entry)
         if variable not in variables:
             pool = [v for v, d in variables.items() if causality is None or d.causality == causality]
             raise ScenarioError(f"component {component!r} has no variable {variable!r}{_hint(variable, pool)}; "
@@ -476,6 +479,9 @@ class System:
     def _check_value(self, component: str, name: str, value: Any, causalities: Sequence[str], entry: str) -> None:
         variables = self.description(component).variables
         pool = [v for v, d in variables.items() if d.causality in causalities]
+        unsupported = getattr(self.description(component), "unsupported", {})
+        if name not in variables and name in unsupported:
+            raise ScenarioError(f"{component}.{name}: {unsupported[name]}", self.source, entry)
         if name not in variables or variables[name].causality not in causalities:
             raise ScenarioError(f"component {component!r} has no {causalities[0]} {name!r}{_hint(name, pool)}; "
                                 f"its {causalities[0]}s: {', '.join(pool) or 'none'}", self.source, entry)

@@ -445,3 +445,20 @@ def test_closed_loop_scenarios_with_our_me_plants_are_bit_for_bit(scenario):
     assert a.signals == b.signals
     for signal in a.signals:
         assert np.array_equal(a[signal], b[signal]), signal
+
+
+@pytest.mark.parametrize("where, expected", [
+    ("parameter", "lag.blob: FMI 3.0 Binary variables are not supported by the orchestrator"),
+    ("record", "lag.gains: FMI 3.0 array variables (<Dimension>) are not supported by the orchestrator"),
+])
+def test_fmi3_variables_the_orchestrator_does_not_exchange_are_named(test_fmus, where, expected):
+    system = lag_system(test_fmus["lag3"])
+    if where == "parameter":
+        system.components["lag"].parameters["blob"] = "00"
+    else:
+        system.record = ["lag.y", "lag.gains"]
+    with pytest.raises(ScenarioError) as caught:
+        system.validate()
+    assert expected in str(caught.value)
+    # and the rest of the FMU runs
+    assert lag_system(test_fmus["lag3"]).run().info["status"] == "completed"

@@ -24,6 +24,8 @@
     <Int64 name="count_start" valueReference="15" causality="parameter" variability="fixed" start="0" description="initial count"/>
     <Int64 name="count" valueReference="16" causality="output" variability="discrete" initial="calculated" description="count_start + doSteps done"/>
     <Int8 name="level" valueReference="17" causality="input" variability="discrete" start="0" description="offset of the target"/>
+    <Binary name="blob" valueReference="18" causality="parameter" variability="fixed" description="an FMI 3.0 Binary parameter (the orchestrator does not exchange it)"><Start value="00ff"/></Binary>
+    <Float64 name="gains" valueReference="19" causality="parameter" variability="fixed" start="1 2 3" description="an array parameter (the orchestrator does not exchange arrays)"><Dimension start="3"/></Float64>
   </ModelVariables>
   <ModelStructure>
     <Output valueReference="1" dependencies=""/>
