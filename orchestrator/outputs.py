@@ -45,6 +45,11 @@ def plain_file_name(name: object) -> bool:
     return isinstance(name, str) and bool(_PLAIN.match(name)) and name not in (".", "..")
 
 
+#: What :func:`plain_file_name` allows, for error messages.
+FIGURE_NAME_RULE = ("a figure name is a plain file name (letters, digits, _ . + -, not starting with . or -, no / "
+                    "or \\), written as <name>.<format> inside the output folder")
+
+
 def check_folder(folder: Union[str, Path], option: str = "--out") -> Path:
     """Create ``folder`` if needed and check that files can be written into it.
 

@@ -47,6 +47,7 @@ from pathlib import Path
 from typing import Any, Dict, Iterable, Optional
 
 from .errors import ScenarioError
+from .outputs import FIGURE_NAME_RULE, plain_file_name
 from .plotting import FIGURE_KEYS, PANEL_KEYS
 from .system import FigureSpec, System
 
@@ -154,9 +155,8 @@ def parse_scenario(text: str, source: str = "<string>", base_dir: Optional[Path]
             _check_keys(panel, _PANEL, source, f"{entry}.panels[{panel_index}]")
         if table.get("colors") is not None and not isinstance(table["colors"], dict):
             raise ScenarioError("colors must be a table { component = 'colour' }", source, f"{entry}.colors")
-        if not isinstance(table["name"], str) or not table["name"] or any(c in table["name"] for c in "/\\"):
-            raise ScenarioError(f"name = {table['name']!r} is not allowed: expected a file name without suffix",
-                                source, f"{entry}.name")
+        if not plain_file_name(table["name"]):
+            raise ScenarioError(f"name = {table['name']!r} is not allowed: {FIGURE_NAME_RULE}", source, f"{entry}.name")
         system.figures.append(FigureSpec(table["name"], table.get("title", ""), list(table.get("panels", [])),
                                          table.get("fault_markers", True), table.get("format", figure_format),
                                          table.get("dpi", figure_dpi), table.get("size"),

@@ -335,7 +335,7 @@ class System:
             component, _, variable = signal.partition(".")
             self._check_signal((component, variable), None, "output.record")
         from .metrics import check_definition, check_window
-        from .outputs import plain_file_name
+        from .outputs import FIGURE_NAME_RULE, plain_file_name
 
         for name, definition in self.metrics.items():
             reads = check_definition(name, definition, src)
@@ -357,9 +357,8 @@ class System:
         names_seen: Dict[str, int] = {}
         for index, figure in enumerate(self.figures):
             if not plain_file_name(figure.name):
-                raise ScenarioError(f"name = {figure.name!r} is not allowed: a figure name is a plain file name "
-                                    f"(letters, digits, _ . + -, not starting with . or -, no / or \\), written as "
-                                    f"<name>.<format> inside the output folder", src, f"figures[{index}].name")
+                raise ScenarioError(f"name = {figure.name!r} is not allowed: {FIGURE_NAME_RULE}", src,
+                                    f"figures[{index}].name")
             if figure.name in names_seen:
                 raise ScenarioError(f"figure name {figure.name!r} is used twice (also figures[{names_seen[figure.name]}]); "
                                     f"each writes {figure.name}.<format>", src, f"figures[{index}].name")

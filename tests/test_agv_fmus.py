@@ -129,22 +129,21 @@ def test_fmu_state_save_and_restore_of_the_whole_loop(fmu):
 
 
 def test_fmus_refuse_bad_parameters_with_a_named_error(fmu):
-    """A value outside its range is refused at set time; a relation between parameters (here the
-    S-curve speed plan reaching v_d^2 <= 0) at initialization; both logged by name, then doStep
-    returns fmi2Discard."""
+    """A value outside its range is refused at set time (fmi2Error from the setter); a relation
+    between parameters (here the S-curve speed plan reaching v_d^2 <= 0) at initialization
+    (fmi2Error from fmi2ExitInitializationMode); both logged by name; the FMU then refuses to step."""
     with open_fmu(fmu("agv_path_controller")) as handle:
         handle.fmu.setupExperiment(startTime=0.0)
         handle.fmu.enterInitializationMode()
-        handle.set(mode=7)
+        with pytest.raises(FMICallException, match="fmi2SetInteger.*error"):
+            handle.set(mode=7)
         assert any("AgvPathController.mode = 7 is not allowed: expected one of 0, 1, 2, 3" in line
                    for line in handle.log), handle.log
-        handle.fmu.exitInitializationMode()
-        with pytest.raises(FMICallException, match="discard"):
-            handle.fmu.doStep(0.0, H)
     with open_fmu(fmu("agv_path_reference")) as handle:
-        handle.initialize(v_d0=5.0)
+        with pytest.raises(FMICallException, match="fmi2ExitInitializationMode.*error"):
+            handle.initialize(v_d0=5.0)
         assert any("v_d0 = 5 m/s" in line and "v_d^2" in line for line in handle.log), handle.log
-        with pytest.raises(FMICallException, match="discard"):
+        with pytest.raises(FMICallException, match="error"):
             handle.fmu.doStep(0.0, H)
 
 

@@ -56,6 +56,7 @@ def test_an_fmu_built_from_modified_code_runs_that_code_next_to_an_unmodified_on
         [experiment]
         stop = 0.1
         step = 0.01
+        backend = "python"   # the Python FMU of our own block (native FMUs carry no Python code)
         [components.modified]
         fmu = "{modified_fmu}"
         start = {{ f = 1.0 }}

@@ -192,7 +192,8 @@ def test_inconsistent_controller_parameters_are_refused_through_fmi(fmu):
     with open_fmu(fmu("halfcar_plant")) as handle:
         handle.fmu.setupExperiment(startTime=0.0)
         handle.fmu.enterInitializationMode()
-        handle.set(defl_max=0.0)
+        with pytest.raises(FMICallException, match="fmi2SetReal.*error"):  # refused at set time
+            handle.set(defl_max=0.0)
         assert any("HalfCarPlant.defl_max = 0.0 m is not allowed" in line for line in handle.log), handle.log
 
 

@@ -132,14 +132,16 @@ def test_inconsistent_funnel_parameters_are_refused_with_a_clear_message(fmu):
         handle.fmu.setupExperiment(startTime=0.0)
         handle.fmu.enterInitializationMode()
         handle.set(rho0_2=0.2)
-        handle.fmu.exitInitializationMode()
+        with pytest.raises(FMICallException, match="fmi2ExitInitializationMode.*error"):  # a relation
+            handle.fmu.exitInitializationMode()
         assert any("rho0_2 = 0.2 must exceed rhoinf_2 = 0.3" in line for line in handle.log), handle.log
-        with pytest.raises(FMICallException, match="discard"):
+        with pytest.raises(FMICallException, match="error"):
             handle.fmu.doStep(0.0, 1e-3)
     with open_fmu(fmu("hosys_ppf_nn_controller4")) as handle:
         handle.fmu.setupExperiment(startTime=0.0)
         handle.fmu.enterInitializationMode()
-        handle.set(p_2=2)
+        with pytest.raises(FMICallException, match="fmi2SetInteger.*error"):  # a value: refused at set time
+            handle.set(p_2=2)
         assert any("PpfNnController4.p_2 = 2 is not allowed: expected one of 1, 3, 5, 7, 9" in line
                    for line in handle.log), handle.log
 

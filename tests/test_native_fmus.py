@@ -9,6 +9,7 @@ experiment, and the same refusals with the same messages.
 from __future__ import annotations
 
 import math
+import re
 import shutil
 import subprocess
 import zipfile
@@ -175,4 +176,5 @@ def test_native_fmu_carries_a_win64_binary_when_the_cross_compiler_is_installed(
         dll = archive.read("binaries/win64/pid_controller.dll")
     assert "binaries/linux64/pid_controller.so" in names
     assert dll[:2] == b"MZ"  # a PE file
-    assert b"fmi2DoStep" in dll and b"python" not in dll.lower()
+    # exports the FMI functions and imports no Python DLL (the refusal messages name the Python FMU)
+    assert b"fmi2DoStep" in dll and re.search(rb"python\d*\.dll", dll.lower()) is None

@@ -210,7 +210,7 @@ SSP_CASES = [
     ("algorithm", lambda r, s: s.set("algorithm", "parallel"), "ftc:Scenario@algorithm: 'parallel' is not allowed"),
     ("nonfinite", lambda r, s: s.set("allowNonfinite", "maybe"), "ftc:Scenario@allowNonfinite: 'maybe' is not allowed"),
     ("figure-signal", _json_edit(lambda e: e["figures"][0]["panels"][0].update(signals=["plant.nope"])),
-     "figures.tracking: component 'plant' has no variable 'nope'"),
+     "figures.tracking.panels[0]: component 'plant' has no variable 'nope'"),
     ("figure-panels", _json_edit(lambda e: e["figures"][0].update(panels="plant.x")),
      "figures[0].panels: panels must be a list"),
     ("figure-signals-type", _json_edit(lambda e: e["figures"][0]["panels"][0].update(signals="plant.x")),
@@ -244,8 +244,13 @@ def test_a_figure_name_must_be_a_plain_file_name(tmp_path, name):
     text = DEMO.read_text().replace('name = "tracking"', f"name = {json.dumps(name)}")
     scenario = tmp_path / "figures.toml"
     scenario.write_text(text)
-    system = load_scenario(scenario)
-    system.base_dir = DEMO.parent
+    with pytest.raises(ScenarioError, match=r"figures\[0\]\.name: name = .* is not allowed: a figure name is a plain "
+                                            r"file name"):
+        system = load_scenario(scenario)  # refused when the file is read
+        system.base_dir = DEMO.parent
+        run_scenario(system, out=tmp_path / "out", stop=0.1)
+    system = load_scenario(DEMO)  # and a System built in Python, when it runs
+    system.figures[0].name = name
     with pytest.raises(ScenarioError, match=r"figures\[0\]\.name: name = .* is not allowed: a figure name is a plain "
                                             r"file name"):
         run_scenario(system, out=tmp_path / "out", stop=0.1)

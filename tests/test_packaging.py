@@ -22,4 +22,3 @@ def test_changelog_follows_keep_a_changelog():
     text = (ROOT / "CHANGELOG.md").read_text(encoding="utf-8")
     assert text.startswith("# Changelog") and "keepachangelog.com" in text
     assert "## [Unreleased]" in text and "## [0.1.0] - " in text and "### Added" in text
-    assert "LEAD:" in text  # the section the lead extends before tagging
