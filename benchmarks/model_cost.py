@@ -22,6 +22,7 @@ import argparse
 import importlib.util
 import os
 import re
+import shutil
 import statistics
 import subprocess
 import sys
@@ -30,7 +31,7 @@ import tempfile
 import time
 from io import BytesIO
 from pathlib import Path
-from typing import Dict, Optional
+from typing import Any, Dict, Optional
 
 from ftc_fmu.fmi.build import available_scripts, ensure_built, has_kernels, load_slave_class, script_for
 from orchestrator.component import Component, FmuDescription
@@ -54,12 +55,139 @@ def fmu_cost(name: str, steps: int, backend: str = "python", path: Optional[Path
         component.close()
 
 
-def block_cost(block_class: type, steps: int, h: float) -> float:
+#: The process that times the baseline revision's Python FMUs. Those are pythonfmu FMUs whose
+#: slave scripts import ``ftc_fmu`` from the code they bundle: in this process that name is
+#: today's package (already imported), whose slave classes pythonfmu's loader does not find
+#: ("module 'x' has no attribute ''", fmi2Instantiate fails) -- and had it found them, the old
+#: FMU would have run today's code. So they run in a child that never imports today's ftc_fmu
+#: (started outside the worktree, so ``''`` on sys.path is not the worktree) and reports which
+#: ftc_fmu their slaves ran. One timing per request, on a fresh instance, like :func:`fmu_cost`.
+_OLD_FMU_WORKER = r"""
+import ctypes, json, sys, time
+import fmpy
+from fmpy.fmi1 import calloc, free
+from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+log = []
+callbacks = fmi2CallbackFunctions()
+callbacks.logger = fmi2CallbackLoggerTYPE(lambda c, i, s, cat, m: log.append((s, m)))
+callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+extracted = {}
+for line in sys.stdin:
+    request = json.loads(line)
+    path, steps = request["path"], request["steps"]
+    try:
+        description = fmpy.read_model_description(path)
+        if path not in extracted:
+            extracted[path] = fmpy.extract(path)
+        fmu = FMU2Slave(guid=description.guid, unzipDirectory=extracted[path],
+                        modelIdentifier=description.coSimulation.modelIdentifier, instanceName="old")
+        fmu.instantiate(callbacks=callbacks, loggingOn=True)
+        fmu.setupExperiment(startTime=0.0, stopTime=1e9)
+        fmu.enterInitializationMode()
+        variables = {v.name: v for v in description.modelVariables if v.causality == "input"}
+        for name, value in request.get("inputs", {}).items():
+            variable = variables.get(name)
+            if variable is None:
+                continue
+            if variable.type == "Real":
+                fmu.setReal([variable.valueReference], [float(value)])
+            elif variable.type == "Boolean":
+                fmu.setBoolean([variable.valueReference], [bool(value)])
+            elif variable.type in ("Integer", "Enumeration"):
+                fmu.setInteger([variable.valueReference], [int(value)])
+        fmu.exitInitializationMode()
+        experiment = description.defaultExperiment
+        h = float(experiment.stepSize) if experiment is not None and experiment.stepSize else 1e-3
+        do_step = fmu.dll.fmi2DoStep
+        handle = fmu.component
+        cost = None
+        start = time.perf_counter()
+        for k in range(steps):
+            if do_step(handle, k * h, h, 1) > 1:
+                cost = float("nan")
+                break
+        if cost is None:
+            cost = (time.perf_counter() - start) / steps * 1e6
+        fmu.terminate()
+        fmu.freeInstance()
+        module = sys.modules.get("ftc_fmu")
+        answer = {"us": cost, "h": h, "ftc_fmu": getattr(module, "__file__", None)}
+    except Exception as exc:
+        answer = {"error": f"{type(exc).__name__}: {exc}; log: {[m for _, m in log[-3:]]}"}
+    print(json.dumps(answer), flush=True)
+"""
+
+
+class OldFmuTimer:
+    """Times FMUs in a child process that has not imported today's ``ftc_fmu`` (see above)."""
+
+    def __init__(self) -> None:
+        import json
+
+        self._json = json
+        environment = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+        self._folder = tempfile.mkdtemp(prefix="ftc_fmu_old_worker_")
+        self._process = subprocess.Popen([sys.executable, "-c", _OLD_FMU_WORKER], cwd=self._folder,
+                                         env=environment, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                         text=True)
+
+    def cost(self, path: Path, steps: int, inputs: Optional[Dict[str, Any]] = None) -> float:
+        """us per doStep of the FMU at ``path`` (fresh instance, defaults, ``steps`` steps), its
+        inputs of these names set to ``inputs`` first (today's start values: the same work)."""
+        inputs = {k: v for k, v in (inputs or {}).items() if isinstance(v, (bool, int, float))}
+        self._process.stdin.write(self._json.dumps({"path": str(path), "steps": steps, "inputs": inputs}) + "\n")
+        self._process.stdin.flush()
+        line = self._process.stdout.readline()
+        if not line:
+            raise SystemExit(f"the process timing the baseline FMUs ended (exit status {self._process.wait()}) "
+                             f"while timing {path}")
+        answer = self._json.loads(line)
+        if "error" in answer:
+            raise SystemExit(f"timing the baseline FMU {path} failed: {answer['error']}")
+        code = answer.get("ftc_fmu") or ""
+        if not code.startswith(str(Path(tempfile.gettempdir()))) or "/resources/" not in code:
+            raise SystemExit(f"the baseline FMU {path} ran ftc_fmu from {code or '(nowhere)'}, not from the code it "
+                             f"bundles: its timing would not be the baseline's")
+        return answer["us"]
+
+    def close(self) -> None:
+        try:
+            self._process.stdin.close()
+            self._process.wait(timeout=30)  # pythonfmu's binary may abort at interpreter exit: ignored
+        except Exception:
+            self._process.kill()
+        shutil.rmtree(self._folder, ignore_errors=True)
+
+
+def block_cost(block_class: type, steps: int, h: float, inputs: Optional[Dict[str, Any]] = None) -> float:
+    """us per ``step`` of a fresh ``block_class()`` at its defaults, ``inputs`` set first (those it
+    has: today's start values, so that a baseline block whose start values differed does the same
+    work); NaN if the block raises (noted in :data:`NOTES`)."""
     block = block_class()
+    for name, value in (inputs or {}).items():
+        if hasattr(block, name):
+            block.set_input(name, value)
     start = time.perf_counter()
-    for k in range(steps):
-        block.step(k * h, h)
+    try:
+        for k in range(steps):
+            block.step(k * h, h)
+    except Exception as exc:
+        NOTES.append(f"{block_class.__module__}.{block_class.__name__} raised at step {k}: "
+                     f"{type(exc).__name__}: {str(exc)[:160]}")
+        return float("nan")
     return (time.perf_counter() - start) / steps * 1e6
+
+
+#: Why a timing is NaN (printed after the table).
+NOTES: list = []
+
+
+def start_inputs(block_class: type) -> Dict[str, Any]:
+    """The input values of a fresh ``block_class()`` (its start values), by name."""
+    block = block_class()
+    return {port.name: getattr(block, port.name) for port in block_class.inputs}
 
 
 def load_baseline(revision: str) -> str:
@@ -117,7 +245,7 @@ def main() -> None:
     parser.add_argument("--backend", choices=("python", "native", "both"), default="python")
     parser.add_argument("--baseline", help="git revision whose blocks are timed alongside (ratio new/baseline)")
     parser.add_argument("--blocks-only", action="store_true", help="time the blocks only, not the FMUs")
-    parser.add_argument("--repeats", type=int, default=5, help="block timings per variant (median)")
+    parser.add_argument("--repeats", type=int, default=5, help="timings per variant (median), interleaved")
     parser.add_argument("--baseline-fmus", action="store_true",
                         help="also build the Python FMUs of --baseline (with that revision's builder) and time them")
     parser.add_argument("names", nargs="*")
@@ -139,33 +267,64 @@ def main() -> None:
     if baseline:
         columns += [f"{'baseline us':>11s}", f"{'new/base':>8s}"]
     print(" ".join(columns))
-    for name in names:
-        block_class = load_slave_class(name).block_class
-        h = block_class.default_experiment.step_size
-        row = [f"{name:30s}", f"{h:8.2g}"]
-        if not args.blocks_only:
-            python_cost = float("nan")
-            if args.backend in ("python", "both"):
-                python_cost = fmu_cost(name, args.steps, "python")[0]
-                row.append(f"{python_cost:10.1f}")
-            if args.backend in ("native", "both"):
-                cost = fmu_cost(name, args.steps, "native")[0] if has_kernels(name) else float("nan")
-                row.append(f"{cost:10.2f}")
-            if baseline_fmus:
-                old_cost = fmu_cost(name, args.steps, path=baseline_fmus[name])[0]
-                row += [f"{old_cost:10.1f}", f"{python_cost / old_cost:7.2f}"]
-        old_class = baseline_block_class(baseline, name) if baseline else None
-        new_costs, old_costs = [], []
-        for _ in range(args.repeats):  # interleaved, so that machine load hits both alike
-            new_costs.append(block_cost(block_class, args.steps, h))
-            if old_class is not None:
-                old_costs.append(block_cost(old_class, args.steps, h))
-        new = statistics.median(new_costs)
-        row.append(f"{new:9.1f}")
-        if baseline:
-            old = statistics.median(old_costs) if old_costs else float("nan")
-            row += [f"{old:11.1f}", f"{new / old:8.2f}"]
-        print(" ".join(row), flush=True)
+    timer = OldFmuTimer() if baseline_fmus else None
+    try:
+        for name in names:
+            print(" ".join(cost_row(name, args, baseline, baseline_fmus, timer)), flush=True)
+        for note in dict.fromkeys(NOTES):
+            print(f"NaN: {note}")
+    finally:
+        if timer is not None:
+            timer.close()
+
+
+def _median(costs) -> float:
+    """Median of ``costs``; NaN when there are none or one is NaN (a failed doStep)."""
+    costs = list(costs)
+    if not costs or any(c != c for c in costs):
+        return float("nan")
+    return statistics.median(costs)
+
+
+def cost_row(name: str, args, baseline: Optional[str], baseline_fmus: Dict[str, Path],
+             timer: Optional[OldFmuTimer]) -> list:
+    """The printed cells of FMU ``name``: every variant timed ``args.repeats`` times, interleaved
+    (one of each after the other), so that a change of the machine's load hits all alike."""
+    block_class = load_slave_class(name).block_class
+    h = block_class.default_experiment.step_size
+    row = [f"{name:30s}", f"{h:8.2g}"]
+    python_path = native_path = None
+    if not args.blocks_only:
+        if args.backend in ("python", "both"):
+            python_path = ensure_built([name], backend="python")[0]
+        if args.backend in ("native", "both") and has_kernels(name):
+            native_path = ensure_built([name], backend="native")[0]
+    old_path = baseline_fmus.get(name) if not args.blocks_only else None
+    old_class = baseline_block_class(baseline, name) if baseline else None
+    inputs = start_inputs(block_class)
+    costs: Dict[str, list] = {"python": [], "native": [], "old": [], "block": [], "base": []}
+    for _ in range(args.repeats):
+        if python_path is not None:
+            costs["python"].append(fmu_cost(name, args.steps, path=python_path)[0])
+        if native_path is not None:
+            costs["native"].append(fmu_cost(name, args.steps, path=native_path)[0])
+        if old_path is not None:
+            costs["old"].append(timer.cost(old_path, args.steps, inputs))
+        costs["block"].append(block_cost(block_class, args.steps, h, inputs))
+        if old_class is not None:
+            costs["base"].append(block_cost(old_class, args.steps, h, inputs))
+    python, native, old, new, base = (_median(costs[k]) for k in ("python", "native", "old", "block", "base"))
+    if not args.blocks_only:
+        if args.backend in ("python", "both"):
+            row.append(f"{python:10.1f}")
+        if args.backend in ("native", "both"):
+            row.append(f"{native:10.2f}")
+        if baseline_fmus:
+            row += [f"{old:10.1f}", f"{python / old:7.2f}"]
+    row.append(f"{new:9.1f}")
+    if baseline:
+        row += [f"{base:11.1f}", f"{new / base:8.2f}"]
+    return row
 
 
 if __name__ == "__main__":
