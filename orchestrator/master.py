@@ -115,6 +115,12 @@ def _vr_array(vrs: List[int]):
     return (ctypes.c_uint * max(1, len(vrs)))(*vrs)
 
 
+def _slots_view(buffer, c_type, first: int, count: int):
+    """Slots ``first .. first + count - 1`` of ``buffer`` as a ctypes array sharing its memory
+    (passed to a C function like a pointer, and cheaper to pass than a ctypes pointer)."""
+    return (c_type * count).from_buffer(buffer, ctypes.sizeof(c_type) * first)
+
+
 class Master:
     """Instantiates the components of a validated :class:`~orchestrator.system.System` and runs it."""
 
@@ -187,18 +193,19 @@ class Master:
         self.real_names = [f"{c}.{v}" for (c, v) in real_slots]
         self.int_names = [f"{c}.{v}" for (c, v) in int_slots]
 
-    def _compile(self, rates: Dict[str, int]) -> Callable[[int], None]:
-        """Turn the actions into one generated function ``exchange(k)`` of straight-line calls.
+    def _exchange_lines(self, rates: Dict[str, int], bindings: Dict[str, Any]) -> List[str]:
+        """The straight-line code of one exchange at step ``k`` (unindented lines; ``bindings``
+        receives the objects it uses).
 
         Every FMI call's arguments (function pointer, instance, value-reference array, count,
-        buffer pointer) are bound once as ctypes objects in default arguments, i.e. fast locals,
+        buffer) are bound once as ctypes objects, i.e. fast locals of the generated function,
         and the functions are called through a prototype without ``argtypes`` (argument
-        conversion would cost as much as the call); the per-step work is the ctypes calls, one
-        ``ndarray.take`` per set, and a status test per call.
+        conversion would cost as much as the call). A get writes into its slots of the master's
+        buffer in place; a set whose sources are consecutive slots in the order of its inputs
+        (every single-input set) passes those slots of the buffer as they are, other sets gather
+        them with one ``ndarray.take`` first. Each call's status is tested.
         """
         lines: List[str] = []
-        bindings: Dict[str, Any] = {"_fail": self._fail}
-        self._failures: List[Tuple[Component, str]] = []
         for action in self.actions:
             component = self.components[action.component]
             variables = component.variables
@@ -213,45 +220,49 @@ class Master:
                 bindings[f"h{i}"] = ctypes.c_void_p(component.handle)
                 bindings[f"n{i}"] = ctypes.c_size_t(len(group))
                 slots = self.real_slots if is_real else self.int_slots
+                buffer = self.real_buffer if is_real else self.int_buffer
+                c_type = ctypes.c_double if is_real else ctypes.c_int
                 if action.kind == "get":
                     first = slots[(action.component, group[0])]
+                    bindings[f"p{i}"] = _slots_view(buffer, c_type, first, len(group))
                     if is_real:
-                        bindings[f"p{i}"] = ctypes.cast(ctypes.addressof(self.real_buffer) + 8 * first,
-                                                        ctypes.POINTER(ctypes.c_double))
                         bindings[f"f{i}"] = component.raw_get_real
                     else:
-                        bindings[f"p{i}"] = ctypes.cast(ctypes.addressof(self.int_buffer) + 4 * first,
-                                                        ctypes.POINTER(ctypes.c_int))
                         bindings[f"f{i}"] = (component.raw_get_boolean if kind == "Boolean"
                                              else component.raw_get_integer)
                     call = [f"s = f{i}(h{i}, vr{i}, n{i}, p{i})"]
                 else:
-                    values = self.real_values if is_real else self.int_values
-                    buffer = ((ctypes.c_double if is_real else ctypes.c_int) * len(group))()
-                    bindings[f"p{i}"] = buffer
-                    bindings[f"take{i}"] = values.take  # the ndarray method, not numpy.take's wrapper
-                    bindings[f"src{i}"] = np.array([slots[self.links[(action.component, n)]] for n in group],
-                                                   dtype=np.intp)
-                    bindings[f"dst{i}"] = np.ctypeslib.as_array(buffer)
+                    sources = [slots[self.links[(action.component, n)]] for n in group]
+                    if sources == list(range(sources[0], sources[0] + len(sources))):
+                        bindings[f"p{i}"] = _slots_view(buffer, c_type, sources[0], len(group))
+                        call = []
+                    else:
+                        values = self.real_values if is_real else self.int_values
+                        gathered = (c_type * len(group))()
+                        bindings[f"p{i}"] = gathered
+                        bindings[f"take{i}"] = values.take  # the ndarray method, not numpy.take's wrapper
+                        bindings[f"src{i}"] = np.array(sources, dtype=np.intp)
+                        bindings[f"dst{i}"] = np.ctypeslib.as_array(gathered)
+                        call = [f"take{i}(src{i}, out=dst{i})"]
                     if is_real:
                         bindings[f"f{i}"] = component.raw_set_real
                     else:
                         bindings[f"f{i}"] = (component.raw_set_boolean if kind == "Boolean"
                                              else component.raw_set_integer)
-                    call = [f"take{i}(src{i}, out=dst{i})", f"s = f{i}(h{i}, vr{i}, n{i}, p{i})"]
+                    call.append(f"s = f{i}(h{i}, vr{i}, n{i}, p{i})")
                 bindings[f"f{i}"] = _untyped(bindings[f"f{i}"])
                 call.append(f"if s > 1: _fail({i}, s)")
-                indent = "    "
                 if rate != 1:
-                    lines.append(f"    if k % {rate} == 0:")
-                    indent = "        "
-                lines.extend(indent + line for line in call)
-        return self._generate("exchange", ["k"], lines, bindings)
+                    lines.append(f"if k % {rate} == 0:")
+                    lines.extend("    " + line for line in call)
+                else:
+                    lines.extend(call)
+        return lines
 
-    def _compile_steps(self, rates: Dict[str, int], h: float) -> Callable[[int, float], None]:
-        """The generated ``advance(k, t)``: ``doStep(t, rate h)`` of every component due at ``k``."""
-        lines: List[str] = ["    ct = c_double(t)"]
-        bindings: Dict[str, Any] = {"_fail": self._fail, "c_double": ctypes.c_double, "true": ctypes.c_int(1)}
+    def _advance_lines(self, rates: Dict[str, int], h: float, bindings: Dict[str, Any]) -> List[str]:
+        """The code of ``doStep(t, rate h)`` of every component due at step ``k`` (unindented)."""
+        lines: List[str] = ["ct.value = t"]
+        bindings.update({"ct": ctypes.c_double(0.0), "true": ctypes.c_int(1)})
         for name, component in self.components.items():
             i = len(self._failures)
             rate = rates[name]
@@ -261,11 +272,70 @@ class Master:
             bindings[f"dt{i}"] = ctypes.c_double(h * rate)
             call = [f"s = f{i}(h{i}, ct, dt{i}, true)", f"if s > 1: _fail({i}, s, t, {h * rate!r})"]
             if rate != 1:
-                lines.append(f"    if k % {rate} == 0:")
-                lines.extend("        " + line for line in call)
-            else:
+                lines.append(f"if k % {rate} == 0:")
                 lines.extend("    " + line for line in call)
-        return self._generate("advance", ["k", "t"], lines, bindings)
+            else:
+                lines.extend(call)
+        return lines
+
+    def _finite_test(self, bindings: Dict[str, Any]) -> str:
+        """An expression true when a Real read this step is not finite (or, for a short buffer,
+        when their sum overflowed: then the exact test decides).
+
+        The exact test is ``values . 0 != 0`` (``x * 0`` is 0 for finite ``x`` and NaN
+        otherwise); for up to 8 values a sum of the buffer's elements read from Python is cheaper
+        than the numpy call, and ``s - s`` is NaN exactly when the sum is not finite, which it is
+        whenever a value is not.
+        """
+        count = len(self.real_slots)
+        bindings["_dot"] = self.real_values.dot
+        bindings["_zeros"] = np.zeros_like(self.real_values)
+        if count == 0:
+            return "False"
+        exact = "_dot(_zeros) != 0.0"
+        if count > 8:
+            return exact
+        bindings["_rb"] = self.real_buffer
+        total = " + ".join(f"_rb[{i}]" for i in range(count))
+        return f"(_s := {total}) - _s != 0.0 and {exact}"
+
+    def _compile(self, rates: Dict[str, int], h: float, t0: float, recorder: Recorder,
+                 decimation: int, check_finite: bool):
+        """Generate the run's two functions from the actions.
+
+        ``exchange(k)``: the exchange of step ``k`` (sets and gets of the components due).
+        ``steps(k0, k1, n)``: steps ``k0 .. k1 - 1`` of the run, each one exchange, the finite
+        test of the Reals read, the row of the recorder's pending block ``n`` (then ``n + 1``)
+        when ``k`` is a multiple of ``decimation``, and the doSteps; it returns ``(n, -1)``, or
+        ``(n, k)`` when the Reals read at step ``k`` are not finite (that row not recorded). On
+        any exception ``self._state`` holds ``[n, k, t]`` of the step it came from. The caller
+        keeps ``k1 - k0`` small enough for the pending block (:meth:`Recorder.room`).
+        """
+        self._failures: List[Tuple[Component, str]] = []
+        bindings: Dict[str, Any] = {"_fail": self._fail}
+        exchange_lines = self._exchange_lines(rates, bindings)
+        advance_lines = self._advance_lines(rates, h, bindings)
+        exchange = self._generate("exchange", ["k"], ["    " + line for line in exchange_lines], bindings)
+        times, blocks = recorder.pending_arrays()
+        bindings.update({"_exchange": exchange, "_iterate": self._iterate_loop, "_state": self._state,
+                         "_t0": t0, "_h": h, "_times": times})
+        body: List[str] = ["t = _t0 + k * _h"]
+        body += ["_iterate(_exchange, k)"] if self.loop_mode else exchange_lines
+        if check_finite:
+            body += [f"if {self._finite_test(bindings)}:", "    return n, k"]
+        record = ["_times[n] = t"]
+        for index, (block, source) in enumerate(blocks):
+            if source.shape[0]:
+                bindings[f"_block{index}"], bindings[f"_source{index}"] = block, source
+                record.append(f"_block{index}[n] = _source{index}")
+        record.append("n += 1")
+        body += record if decimation == 1 else [f"if k % {decimation} == 0:"] + ["    " + r for r in record]
+        body += advance_lines
+        lines = ["    k = k0", "    t = _t0 + k * _h", "    try:", "        for k in range(k0, k1):"]
+        lines += ["            " + line for line in body]
+        lines += ["    except BaseException:", "        _state[:] = (n, k, t)", "        raise", "    return n, -1"]
+        steps = self._generate("steps", ["k0", "k1", "n"], lines, bindings)
+        return exchange, steps
 
     @staticmethod
     def _generate(name: str, arguments: List[str], lines: List[str], bindings: Dict[str, Any]):
@@ -311,8 +381,6 @@ class Master:
         t0 = float(system.start)
         n_steps = int(round((system.stop - system.start) / h))
         rates = {name: spec.rate for name, spec in system.components.items()}
-        exchange = self._compile(rates)
-        advance = self._compile_steps(rates, h)
         record = system.record
         names = self.real_names + self.int_names
         if record:
@@ -334,42 +402,55 @@ class Master:
             on_start()
         self.initialize()
         recorder = Recorder(recorded_names, (real_values, int_values), columns, stream_csv)
-        append = recorder.append
         check_finite = not system.allow_nonfinite
-        zeros = np.zeros_like(real_values)  # x . 0 is 0 for finite x and NaN otherwise: one call per step
-        dot = real_values.dot
         decimation = system.decimation
-        loop_mode = self.loop_mode
+        self._state = [0, 0, t0]
+        exchange, steps = self._compile(rates, h, t0, recorder, decimation, check_finite)
         stop_reason, message, failed_component, t = "completed", "", None, t0
         last_successful: Optional[float] = None
         deadline = None if timeout is None else wall_start + timeout
         try:
-            for k in range(n_steps + 1):
-                t = t0 + k * h
-                if loop_mode:
-                    self._iterate_loop(exchange, k)
+            # Steps 0 .. n_steps - 1 in chunks ending after each step k that is a multiple of 64
+            # (where the wall clock is looked at; progress at multiples of 256), and short enough
+            # for the recorder's pending block; then the exchange of the last communication point.
+            k = 0
+            while k < n_steps:
+                end = min(n_steps, -(-k // 64) * 64 + 1)
+                room = recorder.room()
+                if decimation == 1:
+                    end = min(end, k + room)
                 else:
-                    exchange(k)
-                if check_finite and dot(zeros) != 0.0:
-                    bad = self.real_names[int(np.flatnonzero(~np.isfinite(real_values))[0])]
-                    component = self.components[bad.split(".", 1)[0]]
-                    error = SimulationError(f"{bad} is not finite ({real_values[self.real_names.index(bad)]}) at "
-                                            f"t = {t:.9g} s; FMU log: {component.last_messages() or '(empty)'}",
-                                            component.name, t)
-                    error.reason = "non_finite"
-                    raise error
-                if k % decimation == 0:
-                    append(t)
-                if k == n_steps:
-                    break
-                advance(k, t)
-                if progress is not None and k % 256 == 0:
-                    progress(k, n_steps)
-                if deadline is not None and k % 64 == 0 and _time.perf_counter() > deadline:
-                    error = SimulationError(f"wall-clock timeout of {timeout:g} s reached at t = {t:.9g} s",
-                                            None, t)
-                    error.reason = "timeout"
-                    raise error
+                    end = min(end, -(-k // decimation) * decimation + (room - 1) * decimation + 1)
+                try:
+                    n, bad = steps(k, end, recorder.pending)
+                except BaseException:
+                    n, k, t = self._state
+                    recorder.commit(n, check=False)  # the rows of this chunk before the failure
+                    raise
+                t = t0 + (end - 1) * h
+                if bad >= 0:
+                    recorder.commit(n, check=False)
+                    t = t0 + bad * h
+                    raise self._not_finite(t)
+                recorder.commit(n)
+                last, k = end - 1, end
+                if last % 64 == 0:
+                    if progress is not None and last % 256 == 0:
+                        progress(last, n_steps)
+                    if deadline is not None and _time.perf_counter() > deadline:
+                        error = SimulationError(f"wall-clock timeout of {timeout:g} s reached at t = {t:.9g} s",
+                                                None, t)
+                        error.reason = "timeout"
+                        raise error
+            t = t0 + n_steps * h
+            if self.loop_mode:
+                self._iterate_loop(exchange, n_steps)
+            else:
+                exchange(n_steps)
+            if check_finite and self.real_values.dot(np.zeros_like(self.real_values)) != 0.0:
+                raise self._not_finite(t)
+            if n_steps % decimation == 0:
+                recorder.append(t)
         except _StepFailure as failure:
             component = failure.component
             component.fatal = failure.status >= 4
@@ -410,7 +491,7 @@ class Master:
             "steps": int(round((t - t0) / h)) if stop_reason != "completed" else n_steps,
             "status": stop_reason, "message": message, "failed_component": failed_component,
             "wall_time": _time.perf_counter() - wall_start,
-            "algebraic_loop": ("solved by fixed-point iteration: " + self.loop_description) if loop_mode else "none",
+            "algebraic_loop": ("solved by fixed-point iteration: " + self.loop_description) if self.loop_mode else "none",
             "loop_iterations_max": max(self.loop_iterations) if self.loop_iterations else 0,
             "source": system.source,
             "backend": system.backend,
@@ -432,6 +513,17 @@ class Master:
         if stop_reason not in ("completed", "terminated"):
             raise SimulationError(message, failed_component, t, result)
         return result
+
+    def _not_finite(self, t: float) -> SimulationError:
+        """The error of a Real read at ``t`` that is not finite (the first of them named)."""
+        real_values = self.real_values
+        bad = self.real_names[int(np.flatnonzero(~np.isfinite(real_values))[0])]
+        component = self.components[bad.split(".", 1)[0]]
+        error = SimulationError(f"{bad} is not finite ({real_values[self.real_names.index(bad)]}) at "
+                                f"t = {t:.9g} s; FMU log: {component.last_messages() or '(empty)'}",
+                                component.name, t)
+        error.reason = "non_finite"
+        return error
 
     def _iterate_loop(self, exchange, k: int) -> None:
         system = self.system

@@ -95,8 +95,8 @@ class Recorder:
     """Rows of ``time`` + ``names`` values, streamed to CSV in whole rows.
 
     Each :meth:`append` copies the master's whole value buffers into a pending block (the
-    cheapest thing a step can do); the recorded columns are picked out when the block is
-    written.
+    cheapest thing a step can do; the master's loop does it itself, see :meth:`commit`); the
+    recorded columns are picked out when the block is written.
 
     Parameters
     ----------
@@ -122,13 +122,10 @@ class Recorder:
                  memory_rows: Optional[int] = None) -> None:
         self.names = list(names)
         self._sources = list(sources)
-        bounds, position = [], 1
-        for source in self._sources:
-            bounds.append((position, position + source.shape[0]))
-            position += source.shape[0]
-        self._bounds = bounds
         self._block_rows = max(1, int(block_rows))
-        self._pending = np.empty((self._block_rows, position))
+        # the pending block: the times, and one array of rows per source (one row copied per source)
+        self._times = np.empty(self._block_rows)
+        self._blocks = [np.empty((self._block_rows, source.shape[0])) for source in self._sources]
         self._columns = np.array([0] + [1 + c for c in columns], dtype=np.intp)
         self._n = 0  # pending rows
         self.count = 0  # rows appended before the pending block
@@ -159,13 +156,36 @@ class Recorder:
     def append(self, t: float) -> None:
         """Store one communication point: the time and the current content of every source."""
         n = self._n
-        row = self._pending[n]
-        row[0] = t
-        for source, (start, stop) in zip(self._sources, self._bounds):
-            row[start:stop] = source
+        self._times[n] = t
+        for block, source in zip(self._blocks, self._sources):
+            block[n] = source
         n += 1
         self._n = n
         if n >= self._next_check:
+            self._check()
+
+    # The master's own hot loop writes rows into the pending block itself (no call per row):
+    # ``times[n] = t; blocks[i][n] = sources[i]`` for rows ``pending ..`` at most ``room()`` of
+    # them, then ``commit(n)``.
+    def pending_arrays(self):
+        """The pending block: the array of times and, per source, ``(rows array, source)``."""
+        return self._times, list(zip(self._blocks, self._sources))
+
+    @property
+    def pending(self) -> int:
+        """Rows in the pending block (the next row is written at this index)."""
+        return self._n
+
+    def room(self) -> int:
+        """How many rows may be written into the pending block before :meth:`commit` (>= 1)."""
+        return self._next_check - self._n
+
+    def commit(self, n: int, check: bool = True) -> None:
+        """The pending block holds ``n`` rows now (written by the caller, at most :meth:`room`
+        more than before); ``check``: then write them if the block is full or the write is due,
+        as :meth:`append` does (without: :meth:`close` writes them)."""
+        self._n = n
+        if check and n >= self._next_check:
             self._check()
 
     def _check(self) -> None:
@@ -231,7 +251,7 @@ class Recorder:
     def _flush(self) -> None:
         n = self._n
         if n:
-            block = self._pending[:n][:, self._columns]
+            block = np.concatenate([self._times[:n, None]] + [b[:n] for b in self._blocks], axis=1)[:, self._columns]
             if self._file is not None:
                 self._write((self._format * n % tuple(block.ravel().tolist())).encode(), block[:, 0])
             self._keep(block)

@@ -54,7 +54,7 @@ def test_a_python_exception_inside_an_fmu_stops_the_run_with_the_block_message(f
 
     pid.advance = failing  # the FMU runs its own code: patch that copy, not the host's PID
     try:
-        system = System(stop=1.0, step=0.01)
+        system = System(stop=1.0, step=0.01, backend="python")  # the patched code is the Python FMU's
         system.add("ctrl", "pid_controller", start={"r": 1.0})
         system.add("plant", "mass_spring_damper")
         system.connect("plant.x", "ctrl.y")
