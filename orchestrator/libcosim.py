@@ -72,7 +72,8 @@ def _quiet() -> None:
 def clone_system(system: System) -> System:
     """A copy of ``system`` whose components, values and connections can be changed freely."""
     copy = System(start=system.start, stop=system.stop, step=system.step, algorithm=system.algorithm,
-                  loop_solver=system.loop_solver, source=system.source, base_dir=system.base_dir)
+                  loop_solver=system.loop_solver, source=system.source, base_dir=system.base_dir,
+                  backend=system.backend)
     copy.loop_tolerance, copy.loop_max_iterations = system.loop_tolerance, system.loop_max_iterations
     copy.allow_nonfinite = system.allow_nonfinite
     copy.metrics_stop = system.metrics_stop

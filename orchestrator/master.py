@@ -22,7 +22,10 @@ At each communication point ``t_k = start + k h`` (``shared/specs/CONVENTIONS.md
 
 The hot loop makes one batched ``fmi2SetReal``/``fmi2GetReal`` call per component and action,
 with value references resolved once, into one preallocated buffer (outputs are written in place,
-inputs gathered with one ``numpy.take``).
+inputs passed from their slots or gathered first). The steps run in chunks (up to the next
+64-step clock check, or the recorder's room): by the compiled loop of :mod:`orchestrator.stepper`
+(C, one ctypes call per chunk) where a C compiler is, else by a generated Python function making
+the same calls (one ctypes call per FMI call); both record the same rows, byte for byte.
 """
 
 from __future__ import annotations
@@ -40,6 +43,7 @@ from ftc_fmu.core.schedule import Action, AlgebraicLoopError, Ports, gauss_seide
 
 from .component import DISCARD, STATUS_NAMES, Component
 from .errors import ScenarioError, SimulationError
+from . import stepper
 from .recorder import Recorder, RecordingError, csv_size_estimate, human_bytes, memory_estimate
 
 
@@ -193,7 +197,8 @@ class Master:
         self.real_names = [f"{c}.{v}" for (c, v) in real_slots]
         self.int_names = [f"{c}.{v}" for (c, v) in int_slots]
 
-    def _exchange_lines(self, rates: Dict[str, int], bindings: Dict[str, Any]) -> List[str]:
+    def _exchange_lines(self, rates: Dict[str, int], bindings: Dict[str, Any],
+                        ops: Optional[List[Dict[str, Any]]] = None) -> List[str]:
         """The straight-line code of one exchange at step ``k`` (unindented lines; ``bindings``
         receives the objects it uses).
 
@@ -203,7 +208,8 @@ class Master:
         conversion would cost as much as the call). A get writes into its slots of the master's
         buffer in place; a set whose sources are consecutive slots in the order of its inputs
         (every single-input set) passes those slots of the buffer as they are, other sets gather
-        them with one ``ndarray.take`` first. Each call's status is tested.
+        them with one ``ndarray.take`` first. Each call's status is tested. ``ops`` receives the
+        same calls as data, for the compiled loop (:mod:`orchestrator.stepper`).
         """
         lines: List[str] = []
         for action in self.actions:
@@ -231,11 +237,13 @@ class Master:
                         bindings[f"f{i}"] = (component.raw_get_boolean if kind == "Boolean"
                                              else component.raw_get_integer)
                     call = [f"s = f{i}(h{i}, vr{i}, n{i}, p{i})"]
+                    gather = None
                 else:
                     sources = [slots[self.links[(action.component, n)]] for n in group]
                     if sources == list(range(sources[0], sources[0] + len(sources))):
                         bindings[f"p{i}"] = _slots_view(buffer, c_type, sources[0], len(group))
                         call = []
+                        gather = None
                     else:
                         values = self.real_values if is_real else self.int_values
                         gathered = (c_type * len(group))()
@@ -244,6 +252,7 @@ class Master:
                         bindings[f"src{i}"] = np.array(sources, dtype=np.intp)
                         bindings[f"dst{i}"] = np.ctypeslib.as_array(gathered)
                         call = [f"take{i}(src{i}, out=dst{i})"]
+                        gather = bindings[f"src{i}"]
                     if is_real:
                         bindings[f"f{i}"] = component.raw_set_real
                     else:
@@ -251,6 +260,10 @@ class Master:
                                              else component.raw_set_integer)
                     call.append(f"s = f{i}(h{i}, vr{i}, n{i}, p{i})")
                 bindings[f"f{i}"] = _untyped(bindings[f"f{i}"])
+                if ops is not None:
+                    ops.append({"index": i, "function": bindings[f"f{i}"], "instance": component.handle,
+                                "vr": bindings[f"vr{i}"], "count": len(group), "values": bindings[f"p{i}"],
+                                "gather": gather, "source": buffer, "is_real": is_real, "rate": rate})
                 call.append(f"if s > 1: _fail({i}, s)")
                 if rate != 1:
                     lines.append(f"if k % {rate} == 0:")
@@ -259,8 +272,10 @@ class Master:
                     lines.extend(call)
         return lines
 
-    def _advance_lines(self, rates: Dict[str, int], h: float, bindings: Dict[str, Any]) -> List[str]:
-        """The code of ``doStep(t, rate h)`` of every component due at step ``k`` (unindented)."""
+    def _advance_lines(self, rates: Dict[str, int], h: float, bindings: Dict[str, Any],
+                       ops: Optional[List[Dict[str, Any]]] = None) -> List[str]:
+        """The code of ``doStep(t, rate h)`` of every component due at step ``k`` (unindented;
+        ``ops``: the same calls as data)."""
         lines: List[str] = ["ct.value = t"]
         bindings.update({"ct": ctypes.c_double(0.0), "true": ctypes.c_int(1)})
         for name, component in self.components.items():
@@ -270,6 +285,9 @@ class Master:
             bindings[f"f{i}"] = _untyped(component.raw_do_step)
             bindings[f"h{i}"] = ctypes.c_void_p(component.handle)
             bindings[f"dt{i}"] = ctypes.c_double(h * rate)
+            if ops is not None:
+                ops.append({"index": i, "function": component.raw_do_step, "instance": component.handle,
+                            "step": h * rate, "rate": rate, "do_step": True})
             call = [f"s = f{i}(h{i}, ct, dt{i}, true)", f"if s > 1: _fail({i}, s, t, {h * rate!r})"]
             if rate != 1:
                 lines.append(f"if k % {rate} == 0:")
@@ -313,10 +331,17 @@ class Master:
         """
         self._failures: List[Tuple[Component, str]] = []
         bindings: Dict[str, Any] = {"_fail": self._fail}
-        exchange_lines = self._exchange_lines(rates, bindings)
-        advance_lines = self._advance_lines(rates, h, bindings)
+        exchange_ops: List[Dict[str, Any]] = []
+        advance_ops: List[Dict[str, Any]] = []
+        exchange_lines = self._exchange_lines(rates, bindings, exchange_ops)
+        advance_lines = self._advance_lines(rates, h, bindings, advance_ops)
         exchange = self._generate("exchange", ["k"], ["    " + line for line in exchange_lines], bindings)
         times, blocks = recorder.pending_arrays()
+        compiled = None if self.loop_mode else stepper.load()
+        if (compiled is not None and len(blocks) == 2 and blocks[0][1] is self.real_values
+                and blocks[1][1] is self.int_values):
+            return exchange, self._compiled_steps(compiled, exchange_ops, advance_ops, h, t0, times, blocks,
+                                                  decimation, check_finite)
         bindings.update({"_exchange": exchange, "_iterate": self._iterate_loop, "_state": self._state,
                          "_t0": t0, "_h": h, "_times": times})
         body: List[str] = ["t = _t0 + k * _h"]
@@ -336,6 +361,56 @@ class Master:
         lines += ["    except BaseException:", "        _state[:] = (n, k, t)", "        raise", "    return n, -1"]
         steps = self._generate("steps", ["k0", "k1", "n"], lines, bindings)
         return exchange, steps
+
+    def _compiled_steps(self, function, exchange_ops, advance_ops, h: float, t0: float, times, blocks,
+                        decimation: int, check_finite: bool):
+        """``steps(k0, k1, n)`` of :meth:`_compile` running the compiled loop (stepper.c) on the
+        same calls (``exchange_ops``, ``advance_ops`` from :meth:`_exchange_lines` and
+        :meth:`_advance_lines`) and the same buffers and pending block."""
+        def address(obj) -> Optional[int]:
+            if obj is None:
+                return None
+            if isinstance(obj, np.ndarray):
+                return obj.ctypes.data
+            return ctypes.addressof(obj)
+
+        def table(specs):
+            array = (stepper.Op * max(1, len(specs)))()
+            for op, spec in zip(array, specs):
+                op.function = ctypes.cast(spec["function"], ctypes.c_void_p).value
+                op.instance = spec["instance"]
+                op.rate = spec["rate"]
+                if spec.get("do_step"):
+                    op.is_do_step, op.step = 1, spec["step"]
+                else:
+                    op.vr, op.count, op.values = address(spec["vr"]), spec["count"], address(spec["values"])
+                    op.gather, op.source, op.is_real = address(spec["gather"]), address(spec["source"]), spec["is_real"]
+            return array
+
+        specs = exchange_ops + advance_ops
+        exchange_table, advance_table = table(exchange_ops), table(advance_ops)
+        result = stepper.StepResult()
+        (real_rows, reals), (int_rows, ints) = blocks
+        arguments = (exchange_table, len(exchange_ops), advance_table, len(advance_ops))
+        tail = (t0, h, reals.ctypes.data, reals.shape[0], int(check_finite), decimation, times.ctypes.data,
+                real_rows.ctypes.data, ints.ctypes.data, ints.shape[0], int_rows.ctypes.data)
+        keep = (specs, exchange_table, advance_table, times, real_rows, int_rows, reals, ints)
+        state, fail = self._state, self._fail
+        reference = ctypes.byref(result)
+
+        def steps(k0: int, k1: int, n: int, _keep=keep):
+            function(*arguments, k0, k1, *tail, n, reference)
+            what = result.what
+            if what == 0:
+                return result.n, -1
+            k = result.k
+            if what == 2:
+                return result.n, k
+            t = t0 + k * h
+            state[:] = (result.n, k, t)
+            spec = specs[result.op]
+            fail(spec["index"], result.status, t, spec.get("step"))
+        return steps
 
     @staticmethod
     def _generate(name: str, arguments: List[str], lines: List[str], bindings: Dict[str, Any]):
