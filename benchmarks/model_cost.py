@@ -37,6 +37,9 @@ from ftc_fmu.fmi.build import available_scripts, ensure_built, has_kernels, load
 from orchestrator.component import Component, FmuDescription
 
 ROOT = Path(__file__).resolve().parents[1]
+#: The clock of every timing: CPU time of this process (``--clock cpu``, the default: the time
+#: slices other processes take on a shared machine do not count) or wall time (``--clock wall``).
+CLOCK = time.process_time
 
 
 def fmu_cost(name: str, steps: int, backend: str = "python", path: Optional[Path] = None) -> tuple:
@@ -46,11 +49,11 @@ def fmu_cost(name: str, steps: int, backend: str = "python", path: Optional[Path
         component.initialize(0.0, 1e9, {})
         h = description.default_step or 1e-3
         do_step, handle = component.raw_do_step, component.handle
-        start = time.perf_counter()
+        start = CLOCK()
         for k in range(steps):
             if do_step(handle, k * h, h, 1) > 1:
                 return float("nan"), h
-        return (time.perf_counter() - start) / steps * 1e6, h
+        return (CLOCK() - start) / steps * 1e6, h
     finally:
         component.close()
 
@@ -103,13 +106,14 @@ for line in sys.stdin:
         do_step = fmu.dll.fmi2DoStep
         handle = fmu.component
         cost = None
-        start = time.perf_counter()
+        clock = time.process_time if request.get("clock") == "cpu" else time.perf_counter
+        start = clock()
         for k in range(steps):
             if do_step(handle, k * h, h, 1) > 1:
                 cost = float("nan")
                 break
         if cost is None:
-            cost = (time.perf_counter() - start) / steps * 1e6
+            cost = (clock() - start) / steps * 1e6
         fmu.terminate()
         fmu.freeInstance()
         module = sys.modules.get("ftc_fmu")
@@ -137,7 +141,9 @@ class OldFmuTimer:
         """us per doStep of the FMU at ``path`` (fresh instance, defaults, ``steps`` steps), its
         inputs of these names set to ``inputs`` first (today's start values: the same work)."""
         inputs = {k: v for k, v in (inputs or {}).items() if isinstance(v, (bool, int, float))}
-        self._process.stdin.write(self._json.dumps({"path": str(path), "steps": steps, "inputs": inputs}) + "\n")
+        request = {"path": str(path), "steps": steps, "inputs": inputs,
+                   "clock": "cpu" if CLOCK is time.process_time else "wall"}
+        self._process.stdin.write(self._json.dumps(request) + "\n")
         self._process.stdin.flush()
         line = self._process.stdout.readline()
         if not line:
@@ -169,7 +175,7 @@ def block_cost(block_class: type, steps: int, h: float, inputs: Optional[Dict[st
     for name, value in (inputs or {}).items():
         if hasattr(block, name):
             block.set_input(name, value)
-    start = time.perf_counter()
+    start = CLOCK()
     try:
         for k in range(steps):
             block.step(k * h, h)
@@ -177,7 +183,7 @@ def block_cost(block_class: type, steps: int, h: float, inputs: Optional[Dict[st
         NOTES.append(f"{block_class.__module__}.{block_class.__name__} raised at step {k}: "
                      f"{type(exc).__name__}: {str(exc)[:160]}")
         return float("nan")
-    return (time.perf_counter() - start) / steps * 1e6
+    return (CLOCK() - start) / steps * 1e6
 
 
 #: Why a timing is NaN (printed after the table).
@@ -248,8 +254,12 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5, help="timings per variant (median), interleaved")
     parser.add_argument("--baseline-fmus", action="store_true",
                         help="also build the Python FMUs of --baseline (with that revision's builder) and time them")
+    parser.add_argument("--clock", choices=("cpu", "wall"), default="cpu",
+                        help="time by this process's CPU time (default) or by the wall clock")
     parser.add_argument("names", nargs="*")
     args = parser.parse_args()
+    global CLOCK
+    CLOCK = time.process_time if args.clock == "cpu" else time.perf_counter
     names = args.names or list(available_scripts())
     baseline = load_baseline(args.baseline) if args.baseline else None
     baseline_fmus: Dict[str, Path] = {}
@@ -321,9 +331,9 @@ def cost_row(name: str, args, baseline: Optional[str], baseline_fmus: Dict[str, 
             row.append(f"{native:10.2f}")
         if baseline_fmus:
             row += [f"{old:10.1f}", f"{python / old:7.2f}"]
-    row.append(f"{new:9.1f}")
+    row.append(f"{new:9.2f}")
     if baseline:
-        row += [f"{base:11.1f}", f"{new / base:8.2f}"]
+        row += [f"{base:11.2f}", f"{new / base:8.2f}"]
     return row
 
 

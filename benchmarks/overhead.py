@@ -28,7 +28,7 @@ The breakdown at the end splits (b)'s step into the Python loop, the ctypes call
 of the orchestrator's step (finite test, recording, chunk driver), by timing the orchestrator's
 own generated code with parts left out.
 
-Usage: python benchmarks/overhead.py [--repeats N] [--stop T] [--profile]
+Usage: python benchmarks/overhead.py [--repeats N] [--stop T] [--clock cpu|wall] [--profile python|native]
 """
 
 from __future__ import annotations
@@ -48,6 +48,10 @@ from ftc_fmu.sources.signal import SignalSource
 from orchestrator import System
 
 STEP = 1e-3
+#: The clock of every timing: this process's CPU time (``--clock cpu``, the default: the time
+#: slices other processes take on a shared machine do not count; libcosim's worker threads do)
+#: or the wall clock (``--clock wall``).
+CLOCK = time.process_time
 BACKENDS = ("python", "native")
 PARAMETERS = {
     "ref": ("signal_source", {"shape": "step", "amplitude": 1.0, "t_start": 1.0}),
@@ -93,7 +97,7 @@ class SteadyClock:
 
     def __call__(self, k: int, n: int) -> None:
         if k < n:
-            self.marks.append((k, time.perf_counter()))
+            self.marks.append((k, CLOCK()))
 
     def per_step(self) -> float:
         (k0, t0), (k1, t1) = self.marks[0], self.marks[-1]
@@ -175,7 +179,7 @@ def fmpy_loop(backend: str) -> Runner:
         ctrl_in, fault_in, plant_in = [vr["ctrl"]["r"], vr["ctrl"]["y"]], [vr["fault"]["u_1"]], [vr["plant"]["f"]]
         everyone = list(fmus.values())
         n = int(round(stop / STEP))
-        start = time.perf_counter()
+        start = CLOCK()
         for k in range(n):
             t = k * STEP
             r = ref.getReal(ref_y)[0]
@@ -187,7 +191,7 @@ def fmpy_loop(backend: str) -> Runner:
             plant.setReal(plant_in, [uf])
             for fmu in everyone:
                 fmu.doStep(currentCommunicationPoint=t, communicationStepSize=STEP)
-        per_step = (time.perf_counter() - start) / n * 1e6
+        per_step = (CLOCK() - start) / n * 1e6
         for fmu in everyone:
             fmu.terminate()
             fmu.freeInstance()
@@ -209,11 +213,11 @@ def libcosim_runner(backend: str) -> Optional[Runner]:
         original = CosimExecution.step
 
         def step(self, *args, **kwargs):
-            start = time.perf_counter()
+            start = CLOCK()
             try:
                 return original(self, *args, **kwargs)
             finally:
-                timings.append(time.perf_counter() - start)
+                timings.append(CLOCK() - start)
         CosimExecution.step = step
         try:
             run_libcosim(_system(stop, backend))
@@ -241,7 +245,7 @@ def container_runner(backend: str) -> Optional[Runner]:
         marks = []
 
         def step_finished(t, recorder) -> bool:  # FMPy calls it after each step: a clock
-            marks.append(time.perf_counter())
+            marks.append(CLOCK())
             return True
         fmpy.simulate_fmu(unzipped, stop_time=stop, step_size=STEP, output_interval=STEP,
                           step_finished=step_finished)
@@ -254,11 +258,11 @@ def difference(function: Callable[[float], None]) -> Runner:
     run (setup cancels; for a master without a clock inside its loop)."""
     def run(stop: float) -> float:
         short = stop / 10.0
-        start = time.perf_counter()
+        start = CLOCK()
         function(short)
-        middle = time.perf_counter()
+        middle = CLOCK()
         function(stop)
-        end = time.perf_counter()
+        end = CLOCK()
         return ((end - middle) - (middle - start)) / ((stop - short) / STEP) * 1e6
     return run
 
@@ -373,9 +377,9 @@ def breakdown_parts(backend: str, steps: int) -> Tuple[Dict[str, Callable[[], fl
     def timer(function) -> Callable[[], float]:
         def run() -> float:
             master.initialize()  # fresh (reset) components at t = 0
-            start = time.perf_counter()
+            start = CLOCK()
             function(0, steps)
-            return (time.perf_counter() - start) / steps * 1e6
+            return (CLOCK() - start) / steps * 1e6
         return run
 
     def whole() -> float:
@@ -423,16 +427,16 @@ def print_breakdown(args) -> None:
     if ("C: no call (loop, finite test, row)", "python") in m:
         c_all, c_none = "C: the compiled steps (all calls, test, row)", "C: no call (loop, finite test, row)"
         row("inside the FMUs (C all - C no call)", lambda b: m[(c_all, b)] - m[(c_none, b)])
-        row(f"their {calls} calls from C ({NULL} - no call)",
+        row(f"the {calls} calls themselves, from C (null - no call)",
             lambda b: m[(f"C: {calls} {NULL}", b)] - m[(c_none, b)])
         row("C loop, finite test, row into the pending block", lambda b: m[(c_none, b)])
         row("Python per chunk: driver, ctypes, recorder, flush", lambda b: m[(whole, b)] - m[(c_all, b)])
         row("share inside the FMUs (%)", lambda b: 100 * (m[(c_all, b)] - m[(c_none, b)]) / m[(whole, b)])
     bare = "Python: no call (for k, t = t0 + k h)"
     print("  with the Python loop instead (b\"):")
-    row(f"the {calls} calls through ctypes ({NULL} - no call)",
+    row(f"the {calls} calls themselves, via ctypes (null - no call)",
         lambda b: m[(f"Python: {calls} {NULL}", b)] - m[(bare, b)])
-    row("inside the FMUs (exchange + doSteps - the calls)",
+    row("inside the FMUs (exchange + doSteps - null)",
         lambda b: m[("Python: exchange + doSteps", b)] - m[(f"Python: {calls} {NULL}", b)])
 
 
@@ -466,7 +470,11 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5, help="rounds (every variant timed once per round)")
     parser.add_argument("--stop", type=float, default=10.0)
     parser.add_argument("--profile", choices=BACKENDS, help="instead: profile (b) on these FMUs with cProfile")
+    parser.add_argument("--clock", choices=("cpu", "wall"), default="cpu",
+                        help="time by this process's CPU time (default) or by the wall clock")
     args = parser.parse_args()
+    global CLOCK
+    CLOCK = time.process_time if args.clock == "cpu" else time.perf_counter
     if args.profile:
         profile(args.stop, args.profile)
         return
