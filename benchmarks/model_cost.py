@@ -12,8 +12,12 @@ new / baseline: the check that writing a block's math as kernels did not slow it
 ``--baseline-fmus`` (with ``--baseline``) also builds that revision's Python FMUs with its own
 builder (then pythonfmu's) and times their doStep beside today's Python FMUs (ratio py/old).
 
-Usage: python benchmarks/model_cost.py [--steps N] [--backend python|native|both]
-                                       [--baseline REV [--baseline-fmus]] [--blocks-only] [NAME ...]
+Timings are CPU time of the timing process by default (``--clock wall``: wall time), the median
+of ``--repeats`` interleaved timings.
+
+Usage: python benchmarks/model_cost.py [--steps N] [--backend python|native|both] [--repeats N]
+                                       [--baseline REV [--baseline-fmus]] [--blocks-only]
+                                       [--clock cpu|wall] [NAME ...]
 """
 
 from __future__ import annotations
