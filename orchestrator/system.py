@@ -14,6 +14,15 @@ Build one in Python::
 
 or from a TOML scenario file (:mod:`orchestrator.scenario`). :meth:`System.validate` checks
 everything before anything runs and raises :class:`ScenarioError` naming the file and entry.
+
+Unconnected inputs. An input that no connection feeds runs at a fixed value for the whole run.
+Giving that value in the system (``start={"r": 1.0}``, in a scenario ``start = { r = 1.0 }``)
+says it is meant, like a binding of an unconnected input in Modelica. An unconnected input left
+at its FMU's own start value is most often a forgotten connection: :meth:`System.run` reports
+all of them in one :class:`UnconnectedInputWarning` before the run, and with ``strict = True``
+(``strict = true`` in a scenario's ``[experiment]``) :meth:`System.validate` refuses them.
+Either way ``result.info["unconnected_inputs"]`` (``summary.json``) lists every unconnected
+input with its value and where the value came from.
 """
 
 from __future__ import annotations
@@ -21,12 +30,13 @@ from __future__ import annotations
 import difflib
 import math
 import re
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 
 from .component import FmuDescription
-from .errors import ScenarioError
+from .errors import ScenarioError, SimulationError
 
 ALGORITHMS = ("gauss-seidel", "jacobi")
 #: Backends of our own FMUs a system may run (see ``ftc-fmu build --backend``).
@@ -34,6 +44,17 @@ SYSTEM_BACKENDS = ("python", "native", "auto")
 DEFAULT_BACKEND = "auto"
 LOOP_SOLVERS = ("error", "fixed-point")
 _THROUGH = re.compile(r"^([A-Za-z_][\w]*)(?:\[(\d+)\])?$")
+
+
+class UnconnectedInputWarning(UserWarning):
+    """Inputs that no connection feeds run at their FMU's start value (most often a forgotten connection).
+
+    ``inputs`` holds their ``"component.input"`` names.
+    """
+
+    def __init__(self, message: str, inputs: Sequence[str] = ()) -> None:
+        super().__init__(message)
+        self.inputs = list(inputs)
 
 
 def _hint(name: str, candidates: Sequence[str]) -> str:
@@ -64,11 +85,58 @@ class ConnectionSpec:
 
 @dataclass
 class FigureSpec:
-    """A figure of the figure set: ``name``.png with one axis per panel (list of signals)."""
+    """A figure of the figure set: ``name.<format>`` with one axis per panel.
+
+    The panel keys (``signals``, ``labels``, ``style``, ``bounds``, ...) are described in
+    :mod:`orchestrator.plotting`.
+
+    Attributes
+    ----------
+    name : str
+        File name without suffix.
+    title : str
+        Figure title.
+    panels : list of dict
+        One table per axis.
+    fault_markers : bool
+        Mark the onsets of the recorded fault labels (``*.active_<i>``) on the time panels.
+    format : list of str
+        File formats written: ``png``, ``pdf``, ``svg``, ``eps``, ``jpg``.
+    dpi : float, optional
+        Resolution of raster output (dots per inch; default 110).
+    size : [float, float], optional
+        Width and height (inches).
+    colors : dict, optional
+        ``{component: colour}``: fixed colours (the others come from the colour cycle).
+    """
 
     name: str
     title: str = ""
     panels: List[Dict[str, Any]] = field(default_factory=list)
+    fault_markers: bool = True
+    format: List[str] = field(default_factory=lambda: ["png"])
+    dpi: Optional[float] = None
+    size: Optional[List[float]] = None
+    colors: Optional[Dict[str, str]] = None
+
+    def to_dict(self) -> Dict[str, Any]:
+        """The definition as a scenario-format table (JSON-serialisable; ``summary.json``)."""
+        table: Dict[str, Any] = {"name": self.name, "title": self.title, "panels": [dict(p) for p in self.panels],
+                                 "fault_markers": self.fault_markers, "format": list(self.format)}
+        if self.dpi is not None:
+            table["dpi"] = self.dpi
+        if self.size is not None:
+            table["size"] = list(self.size)
+        if self.colors:
+            table["colors"] = dict(self.colors)
+        return table
+
+    @classmethod
+    def from_dict(cls, table: Dict[str, Any]) -> "FigureSpec":
+        """The inverse of :meth:`to_dict`."""
+        return cls(table["name"], table.get("title", ""), list(table.get("panels", [])),
+                   table.get("fault_markers", True), list(table.get("format", ["png"])), table.get("dpi"),
+                   table.get("size"), table.get("colors"))
 
 
 class System:
@@ -91,11 +159,13 @@ class System:
         Where the description came from, used in error messages (a file path or ``"<python>"``).
     base_dir : Path, optional
         Folder against which relative FMU paths are resolved (the scenario file's folder).
+    strict : bool
+        Refuse unconnected inputs that have no start value in the system (default: warn).
     """
 
     def __init__(self, start: float = 0.0, stop: float = 1.0, step: float = 1e-3,
                  algorithm: str = "gauss-seidel", loop_solver: str = "error", source: str = "<python>",
-                 base_dir: Optional[Path] = None, backend: str = DEFAULT_BACKEND) -> None:
+                 base_dir: Optional[Path] = None, backend: str = DEFAULT_BACKEND, strict: bool = False) -> None:
         self.start = start
         self.stop = stop
         self.step = step
@@ -121,6 +191,11 @@ class System:
         #: (a shorter run, e.g. ``--stop``, leaves a metric past it without a value, null with a
         #: reason); None: the system's stop time
         self.metrics_stop: Optional[float] = None
+        self.strict = strict
+        #: result files written besides results.csv: "parquet", "mat" (see orchestrator.export)
+        self.result_formats: List[str] = ["csv"]
+        #: pass the FMUs' log messages to the ``orchestrator.fmu`` logger as they come (orchestrator.logs)
+        self.fmu_logging = False
         self._descriptions: Dict[str, FmuDescription] = {}
 
     # ------------------------------------------------------------------ building
@@ -250,6 +325,12 @@ class System:
                 if (name, input_name) not in connected and input_name not in spec.start and variable.start is None:
                     raise ScenarioError(f"input {name}.{input_name} is not connected and has no start value; "
                                         f"connect it or give start = {{ {input_name} = ... }}", src, spec.entry)
+        if self.strict:
+            implicit = self.implicit_unconnected_inputs()
+            if implicit:
+                raise ScenarioError(f"strict = true: {len(implicit)} input(s) are not connected and have no start "
+                                    f"value in the scenario: {', '.join(implicit)}; connect each, or give it an "
+                                    f"explicit value ({_start_hint(implicit)})", src, "experiment.strict")
         for signal in self.record or []:
             component, _, variable = signal.partition(".")
             self._check_signal((component, variable), None, "output.record")
@@ -265,41 +346,63 @@ class System:
                 self._check_signal((component, variable), "output", entry)
                 if self.record is not None and signal not in self.record:
                     raise ScenarioError(f"the metric reads {signal}, which is not in output.record", src, entry)
+        from .plotting import check_figure
+
+        def check_plotted(signal: str, entry: str) -> None:
+            component, _, variable = str(signal).partition(".")
+            self._check_signal((component, variable), None, entry)
+            if self.record is not None and signal not in self.record:
+                raise ScenarioError(f"the figure draws {signal}, which is not in output.record", src, entry)
+
         names_seen: Dict[str, int] = {}
         for index, figure in enumerate(self.figures):
             if not plain_file_name(figure.name):
                 raise ScenarioError(f"name = {figure.name!r} is not allowed: a figure name is a plain file name "
                                     f"(letters, digits, _ . + -, not starting with . or -, no / or \\), written as "
-                                    f"<name>.png inside the output folder", src, f"figures[{index}].name")
+                                    f"<name>.<format> inside the output folder", src, f"figures[{index}].name")
             if figure.name in names_seen:
-                raise ScenarioError(f"figure name {figure.name!r} is used twice (also figures[{names_seen[figure.name]}])",
-                                    src, f"figures[{index}].name")
+                raise ScenarioError(f"figure name {figure.name!r} is used twice (also figures[{names_seen[figure.name]}]); "
+                                    f"each writes {figure.name}.<format>", src, f"figures[{index}].name")
             names_seen[figure.name] = index
-            if not isinstance(figure.panels, list) or not all(isinstance(p, dict) for p in figure.panels):
-                raise ScenarioError("panels must be a list of tables { signals = [...] }", src,
-                                    f"figures.{figure.name}.panels")
-            for panel in figure.panels:
-                if not isinstance(panel.get("signals", []), list):
-                    raise ScenarioError("signals must be a list of 'component.variable' names", src,
-                                        f"figures.{figure.name}.signals")
-                xlim = panel.get("xlim")
-                if xlim is not None and (not isinstance(xlim, list) or len(xlim) != 2 or not all(
-                        isinstance(v, (int, float)) and not isinstance(v, bool) for v in xlim)):
-                    raise ScenarioError(f"xlim = {xlim!r} is not allowed: expected [low, high] in s", src,
-                                        f"figures.{figure.name}.xlim")
-                vlines = panel.get("vlines", [])
-                if not isinstance(vlines, list) or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
-                                                           for v in vlines):
-                    raise ScenarioError(f"vlines = {vlines!r} is not allowed: expected a list of times (s)", src,
-                                        f"figures.{figure.name}.vlines")
-                xs = panel.get("x", [])
-                xs = [xs] if isinstance(xs, str) else list(xs)
-                if xs and len(xs) not in (1, len(panel.get("signals", []))):
-                    raise ScenarioError(f"x has {len(xs)} entries for {len(panel.get('signals', []))} signals: give "
-                                        f"one x, or one per signal", self.source, f"figures.{figure.name}")
-                for signal in [*panel.get("signals", []), *xs]:
-                    component, _, variable = str(signal).partition(".")
-                    self._check_signal((component, variable), None, f"figures.{figure.name}")
+            check_figure(figure, check_plotted, src)
+
+    def unconnected_inputs(self) -> Dict[str, Dict[str, Any]]:
+        """Every input no connection feeds: ``{"comp.input": {"value": v, "from": "scenario" | "fmu"}}``.
+
+        ``"scenario"``: the value was given in the system (``start``, ``--set``): intentional;
+        ``"fmu"``: the FMU's own start value is used (see :class:`UnconnectedInputWarning`).
+        """
+        connected = {connection.target for connection in self.connections}
+        found: Dict[str, Dict[str, Any]] = {}
+        for name, spec in self.components.items():
+            description = self.description(name)
+            for input_name in description.names("input"):
+                if (name, input_name) in connected:
+                    continue
+                if input_name in spec.start:
+                    found[f"{name}.{input_name}"] = {"value": spec.start[input_name], "from": "scenario"}
+                else:
+                    variable = description.variables[input_name]
+                    found[f"{name}.{input_name}"] = {"value": _typed_start(variable.type, variable.start),
+                                                     "from": "fmu"}
+        return found
+
+    def implicit_unconnected_inputs(self) -> List[str]:
+        """Unconnected inputs without a start value in the system (they run at the FMU's start value)."""
+        return [name for name, entry in self.unconnected_inputs().items() if entry["from"] == "fmu"]
+
+    def warn_unconnected_inputs(self, ignore: Sequence[str] = (), stacklevel: int = 2) -> List[str]:
+        """Issue one :class:`UnconnectedInputWarning` listing the implicit unconnected inputs (not in
+        ``ignore``); return their names."""
+        implicit = [name for name in self.implicit_unconnected_inputs() if name not in ignore]
+        if implicit:
+            values = self.unconnected_inputs()
+            listed = ", ".join(f"{name} = {values[name]['value']!r}" for name in implicit)
+            warnings.warn(UnconnectedInputWarning(
+                f"{self.source}: {len(implicit)} input(s) are not connected and run at their FMU start value: "
+                f"{listed}; connect them, or give the value in the scenario ({_start_hint(implicit)}) if it is "
+                f"meant (strict = true in [experiment] makes this an error)", implicit), stacklevel=stacklevel + 1)
+        return implicit
 
     def _check_signal(self, signal: Tuple[str, str], causality: Optional[str], entry: str):
         component, variable = signal
@@ -365,11 +468,29 @@ class System:
 
     # ------------------------------------------------------------------ running
     def run(self, progress: Any = None, timeout: Optional[float] = None, stream_csv: Optional[Path] = None,
-            on_start: Any = None):
+            on_start: Any = None, out: Optional[Path] = None, plots: bool = True):
         """Validate, instantiate, simulate and return a :class:`~orchestrator.result.Result`.
 
-        ``stream_csv``: the CSV file to stream every recorded row into; ``on_start``: called once
-        the run is accepted (storage checked), just before the FMUs are initialized.
+        The result is the same as :func:`orchestrator.run_scenario`'s: ``result.metrics`` holds
+        the system's metrics (also on the partial result of a failed run; a metric without a value
+        is None, with its reason in ``result.metric_reasons``), ``result.figures`` the system's
+        figure definitions (draw them with ``result.plot_figures(folder)``).
+
+        Parameters
+        ----------
+        progress : callable, optional
+            ``progress(done_steps, total_steps)``, called during the run.
+        timeout : float, optional
+            Wall-clock limit (s).
+        stream_csv : Path, optional
+            CSV file the recorder streams every recorded row into during the run.
+        on_start : callable, optional
+            Called once the run is accepted (storage checked), just before the FMUs are initialized.
+        out : Path, optional
+            Write the outputs into this folder, as :func:`~orchestrator.run_scenario` does
+            (``results.csv`` streamed, figures, ``summary.json``).
+        plots : bool
+            With ``out``: draw the figures.
 
         Raises
         ------
@@ -379,18 +500,72 @@ class System:
         SimulationError
             If an FMU fails or the run times out; ``error.result`` holds what was recorded.
         """
+        if out is not None:
+            from .run import run_scenario
+
+            return run_scenario(self, out=Path(out), plots=plots, timeout=timeout, progress=progress)
+        from .logs import LOGGER, echo_fmu_logs
         from .master import Master, check_storage
 
+        LOGGER.debug("validating %s: %d components, %d connections", self.source, len(self.components),
+                     len(self.connections))
         self.validate()
         names, integers = self.recorded_signals()
         # before any FMU is instantiated: a refused run loads no FMU library
         check_storage(self, names, integers, int(round((self.stop - self.start) / self.step)) // self.decimation + 1,
                       stream_csv)
+        self.warn_unconnected_inputs()
+        unconnected = self.unconnected_inputs()
         master = Master(self)
+        LOGGER.debug("instantiated %s", ", ".join(f"{n} ({s.fmu})" for n, s in self.components.items()))
+        if self.fmu_logging:
+            echo_fmu_logs(master.components.values())
         try:
-            return master.run(progress=progress, timeout=timeout, stream_csv=stream_csv, on_start=on_start)
+            result = master.run(progress=progress, timeout=timeout, stream_csv=stream_csv, on_start=on_start)
+        except SimulationError as error:
+            if error.result is not None:
+                error.result.info["unconnected_inputs"] = unconnected
+                error.result.figures = list(self.figures)
+                self._evaluate_metrics(error.result)
+            raise
         finally:
             master.close()
+        result.info["unconnected_inputs"] = unconnected
+        result.figures = list(self.figures)
+        self._evaluate_metrics(result)
+        return result
+
+    def _evaluate_metrics(self, result) -> None:
+        """The system's metrics on ``result`` (a metric without a value: None and its reason)."""
+        from .metrics import evaluate_all
+
+        values, reasons = evaluate_all(self.metrics, result, self.source)
+        result.metrics.update(values)
+        result.metric_reasons.update(reasons)
+        result.metrics_evaluated = True  # run_scenario does not evaluate them again
+
+
+def _start_hint(names: Sequence[str]) -> str:
+    """``[components.plant] start = { f = ... }`` for the first component of ``names``."""
+    component = names[0].split(".", 1)[0]
+    inputs = [n.split(".", 1)[1] for n in names if n.split(".", 1)[0] == component]
+    return f"[components.{component}] start = {{ {', '.join(f'{i} = ...' for i in inputs)} }}"
+
+
+def _typed_start(fmi_type: str, text: Any) -> Any:
+    """An FMU start value (FMPy gives strings) as a number, bool or string."""
+    if text is None or not isinstance(text, str):
+        return text
+    try:
+        if fmi_type == "Real":
+            return float(text)
+        if fmi_type in ("Integer", "Enumeration"):
+            return int(text)
+        if fmi_type == "Boolean":
+            return text.strip().lower() in ("true", "1")
+    except ValueError:
+        pass
+    return text
 
 
 def _kind(fmi_type: str) -> str:
