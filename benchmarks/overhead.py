@@ -461,7 +461,8 @@ def profile(stop: float, backend: str) -> None:
     steps = stop / STEP
     stats = pstats.Stats(profiler)
     print(f"(b) on {backend} FMUs under cProfile, {steps:.0f} steps (profiling inflates the times; compare the "
-          f"shares; ctypes calls count as the generated function's own time):")
+          f"shares; the compiled loop, or the ctypes calls of the Python loop, count as the own time of "
+          f"master.py's steps):")
     stats.sort_stats("tottime").print_stats(15)
 
 

@@ -337,7 +337,9 @@ class Master:
         advance_lines = self._advance_lines(rates, h, bindings, advance_ops)
         exchange = self._generate("exchange", ["k"], ["    " + line for line in exchange_lines], bindings)
         times, blocks = recorder.pending_arrays()
-        compiled = None if self.loop_mode else stepper.load()
+        # the compiled loop calls FMI 2.0 functions (their signatures): only for FMI 2.0 instances
+        fmi2 = all(getattr(c.raw_do_step, "__name__", "") == "fmi2DoStep" for c in self.components.values())
+        compiled = None if self.loop_mode or not fmi2 else stepper.load()
         if (compiled is not None and len(blocks) == 2 and blocks[0][1] is self.real_values
                 and blocks[1][1] is self.int_values):
             return exchange, self._compiled_steps(compiled, exchange_ops, advance_ops, h, t0, times, blocks,

@@ -52,6 +52,20 @@ def test_the_compiled_loop_is_there_where_a_compiler_is():
     assert stepper.load() is not None
 
 
+def test_a_run_of_fmi2_fmus_uses_the_compiled_loop(monkeypatch):
+    if stepper.load() is None:
+        pytest.skip("no C compiler: the Python loop runs")
+    calls = []
+    original = Master._compiled_steps
+
+    def spy(self, *args, **kwargs):
+        calls.append(1)
+        return original(self, *args, **kwargs)
+
+    monkeypatch.setattr(Master, "_compiled_steps", spy)
+    assert len(loop_system(stop=0.1).run().time) == 101 and calls == [1]
+
+
 @pytest.mark.parametrize("backend", ["native", "python"])
 @pytest.mark.parametrize("algorithm, rate, decimation", [("gauss-seidel", 1, 1), ("gauss-seidel", 5, 7),
                                                          ("jacobi", 4, 1)])
