@@ -14,19 +14,20 @@ at 1 ms -- run by:
   (e) a container FMU of the same loop run by FMPy simulate_fmu (if the container export works)
 
 (b)-(e) each run the loop on the Python FMUs (``--backend python``: the blocks' Python code
-inside pythonfmu-style FMUs) and on the native FMUs (the blocks' kernels compiled to C), printed
-side by side. Every variant is timed once per round, the rounds interleaved (a change of the
-machine's load hits all alike); the table gives the median over rounds of microseconds per macro
-step and the ratios are medians of the per-round ratios. Each variant is timed in its steady
-state, setup and teardown left out: (b) between its first and last progress call inside the
-loop, (c) around its for loop, (d) around libcosim's ``execution.step``, (e) between FMPy's first
-and last ``step_finished`` call; (a) from the difference between a run of the full horizon and
-one of a tenth of it.
+inside our Python-FMU binary) and on the native FMUs (the blocks' kernels compiled to C), printed
+side by side; (b") is (b) with the master's generated Python loop instead of its compiled one
+(what runs where no C compiler is). Every variant is timed once per round, the rounds
+interleaved (a change of the machine's load hits all alike); the table gives the median over
+rounds of microseconds per macro step and the ratios are medians of the per-round ratios. Each
+variant is timed without its setup and teardown: (b) from its first progress call to its last
+(after the recorder's close), (c) around its for loop, (d) around libcosim's
+``execution.step``, (e) between FMPy's first and last ``step_finished`` call; (a) from the
+difference between a run of the full horizon and one of a tenth of it.
 
-The breakdown at the end splits (b)'s step into the Python loop, the ctypes calls themselves
-(the same number of FMI calls that have nothing to do), the work inside the FMUs, and the rest
-of the orchestrator's step (finite test, recording, chunk driver), by timing the orchestrator's
-own generated code with parts left out.
+The breakdown at the end splits (b)'s step into the work inside the FMUs, the FMI calls
+themselves (as many calls that have nothing to do), the C loop with its finite test and row, and
+the Python per chunk (driver, recorder), by timing the orchestrator's own code with parts left
+out; and the same for the Python loop (where the calls go through ctypes one by one).
 
 Usage: python benchmarks/overhead.py [--repeats N] [--stop T] [--clock cpu|wall] [--profile python|native]
 """
@@ -88,18 +89,20 @@ def _system(stop: float, backend: str, record_all: bool = False) -> System:
 
 
 class SteadyClock:
-    """The orchestrator's ``progress`` callback as a clock: the wall time between its first and
-    its last call during the loop (``k < n``; the final call comes after the recorder's close),
-    per step: the loop's steady cost, setup and teardown left out."""
+    """The orchestrator's ``progress`` callback as a clock: the time from its first call (after
+    step 0) to its last one (after the last step and the recorder's close, which writes the rows
+    still pending), per step: the loop's cost with all of its recording, setup and teardown of the
+    FMUs left out."""
 
     def __init__(self) -> None:
         self.marks: List[Tuple[int, float]] = []
 
     def __call__(self, k: int, n: int) -> None:
-        if k < n:
-            self.marks.append((k, CLOCK()))
+        self.marks.append((k, CLOCK()))
 
     def per_step(self) -> float:
+        if len(self.marks) < 2:
+            return float("nan")
         (k0, t0), (k1, t1) = self.marks[0], self.marks[-1]
         return (t1 - t0) / (k1 - k0) * 1e6
 
@@ -484,7 +487,7 @@ def main() -> None:
     table = runners()
     available = {key: runner for key, runner in table.items() if runner is not None}
     for runner in available.values():
-        runner(args.stop / 10.0)  # warm up: build, extract, import
+        runner(min(args.stop, 1.0))  # warm up: build, extract, import
     costs: Dict[Tuple[str, str], List[float]] = {key: [] for key in available}
     for _ in range(args.repeats):
         for key, runner in available.items():
