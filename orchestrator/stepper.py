@@ -95,7 +95,7 @@ def load():
             _failed = True
             return None
         function = ctypes.CDLL(str(path)).ftc_steps
-    except OSError:
+    except Exception:  # no cache folder (no home), a compiler that fails, a library that does not load
         _failed = True
         return None
     p = ctypes.c_void_p
