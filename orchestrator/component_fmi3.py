@@ -270,8 +270,8 @@ class Fmi3Component(Component):
 
         ``call`` is what the master generated for an FMI 2.0 FMU: its last line is the FMI call
         ``s = f{i}(h{i}, vr{i}, n{i}, p{i})`` (any lines before it, e.g. gathering the values to set
-        into ``dst{i}``, the numpy view of ``p{i}``, are kept). ``p{i}`` is, for a get, a pointer to
-        the group's first slot in the master's buffer, for a set the array of values to send.
+        into ``p{i}``, are kept). ``p{i}`` is, for a get, the group's slots in the master's buffer,
+        for a set the values to send (a ctypes array).
         A group of the type the master's buffer holds (Float64 or Int32) is one call with FMI 3.0's
         extra ``nValues`` argument; any other is one staged call per FMI 3.0 type in the group.
         Every line leaves the status in ``s``; the master checks the last one.
@@ -288,9 +288,14 @@ class Fmi3Component(Component):
             return call[:-1] + [f"s = f{i}(h{i}, vr{i}, n{i}, p{i}, n{i})"]
         lines = list(call[:-1])
         buffer_type = ctypes.c_double if orchestrator_type == "Real" else ctypes.c_int
-        if kind == "get":  # the group's slots in the master's buffer, as a numpy view
-            bindings[f"out{i}"] = np.ctypeslib.as_array(ctypes.cast(bindings[f"p{i}"], ctypes.POINTER(buffer_type)),
-                                                        shape=(len(group),))
+        # the values: for a get the group's slots in the master's buffer, for a set the values to
+        # send (the master's gathered copy, or its slots), as a numpy view
+        values = bindings[f"p{i}"]
+        if isinstance(values, ctypes.Array):
+            view = np.ctypeslib.as_array(values)
+        else:
+            view = np.ctypeslib.as_array(ctypes.cast(values, ctypes.POINTER(buffer_type)), shape=(len(group),))
+        bindings[f"out{i}" if kind == "get" else f"in{i}"] = view
         for j, (fmi_type, positions) in enumerate(by_type.items()):
             _, value_type, suffix = FMI3_TYPES[fmi_type]
             key = f"{i}_{j}"
@@ -310,7 +315,7 @@ class Fmi3Component(Component):
                     lines.append(f"if wide{key}(): _fail({i}, {ERROR})")
                 lines.append(f"out{i}.put(P{key}, B{key})")
             else:
-                lines.append(f"dst{i}.take(P{key}, out=B{key})")
+                lines.append(f"in{i}.take(P{key}, out=B{key})")
                 lines.append(f"s = f{key}(h{i}, vr{key}, n{key}, b{key}, n{key})")
                 lines.append(f"if s > 1: _fail({i}, s)")
         return lines
