@@ -121,9 +121,6 @@ class AgvVehicle(KernelBlock):
         (self.state_x, self.state_y, self.state_psi, self.state_vx, self.state_vy,
          self.state_gamma) = (float(v) for v in values)
 
-    def kernel_check(self, ops: Any) -> None:
-        ops.require(ops.logical_not(self.vx0 < 0.0), "vx0 = {:g} m/s must be >= 0", self.vx0)
-
     def kernel_init(self, ops: Any) -> None:
         self.state_x = self.x0
         self.state_y = self.y0
