@@ -317,7 +317,12 @@ class KernelBlock(Block):
                                                               "_generic_class": generic, "name": generic.name})
             _install_compiled_kernels(specialized, generic, dict(zip(names, key)))
             cache[key] = specialized
-        self.__class__ = specialized
+        if type(self) is not specialized:
+            self.__class__ = specialized
+            # CPython (3.11+) keeps an object's attributes inline, keyed by the class it was made by;
+            # under another class every attribute access takes the slow path (2.5x): a plain dict
+            # of its own keeps them fast
+            self.__dict__ = dict(self.__dict__)
 
     def reset(self, start_time: float = 0.0) -> None:
         self._select_kernels()
