@@ -128,6 +128,8 @@ def test_speed_loop_of_the_ppc_ftc_runs(runs, reference):
 
 
 # ---------------------------------------------------------------------------------------------- regression
+#: The speed-error figures that follow the bang-bang steering of the saturating runs (~2e-3 m/s).
+CHATTERING = ("rms_ev_t10", "max_ev_2nd_half")
 NUMERIC = ("max_ed", "rms_ed", "max_epsi", "rms_epsi", "max_ep", "rms_ep", "max_ev", "rms_ev", "rms_ed_t10",
            "rms_epsi_t10", "rms_ep_t10", "max_ed_2nd_half", "max_ep_2nd_half", "max_u", "frac_u_saturated",
            "max_delta", "max_Ta")
@@ -148,7 +150,10 @@ def test_every_run_reproduces_the_reference_implementation(runs, reference, case
     spin-out time 0.1 s. The speed-error figures of the second half are tiny (below 1e-5 m/s on the
     DLC with PPC-FTC and CBC-FTC, about 2e-3 m/s in the DLC runs whose steering saturates for 8-13 %
     of the time, where they follow the bang-bang steering through e_d kappa): they get an absolute
-    1e-6 m/s, and 5 % relative in those saturating runs (measured: up to 3 %).
+    1e-6 m/s, and 10 % relative in those saturating runs: they move by up to 6 % when 1 % of the
+    path table's curvature samples move by one ulp (measured for DLC + CBC over six random
+    choices of samples: -6.2 % to -0.5 % of the reference), and numpy's SIMD tanh/arctan give such
+    last-bit differences between CPUs (see test_the_checked_in_comparison_table_is_current).
     """
     m, ref = metrics(runs, *case), reference[case]
     diverged = case == ("dlc", "+", "PPC")
@@ -158,8 +163,8 @@ def test_every_run_reproduces_the_reference_implementation(runs, reference, case
     for key in NUMERIC:
         assert m[key] == pytest.approx(ref[key], rel=rel, abs=1e-12), key
     saturating = ref["frac_u_saturated"] > 0.01
-    for key in ("rms_ev_t10", "max_ev_2nd_half"):
-        assert m[key] == pytest.approx(ref[key], rel=0.05 if saturating else rel, abs=1e-6), key
+    for key in CHATTERING:
+        assert m[key] == pytest.approx(ref[key], rel=0.10 if saturating else rel, abs=1e-6), key
     assert m["ep_within_bounds"] == ref["ep_within_bounds"]
     assert m["ev_within_bounds"] == ref["ev_within_bounds"]
     if ref["first_ep_violation_t"] is None:
@@ -169,18 +174,36 @@ def test_every_run_reproduces_the_reference_implementation(runs, reference, case
 
 
 def test_the_checked_in_comparison_table_is_current(runs):
-    """scenarios/agv/comparison.csv and comparison.md (written by scenarios/agv/compare.py) hold these runs."""
+    """scenarios/agv/comparison.csv and comparison.md (written by scenarios/agv/compare.py) hold these runs.
+
+    Exactly (1e-9) for every run whose steering does not saturate. The three DLC runs whose steering
+    saturates (CBC, and PPC from IC -) amplify last-bit differences of the path table into their
+    figures: numpy computes the DLC table's tanh/arctan/power with the SIMD code it picks for the
+    CPU at run time (AVX-512 or AVX2), whose last bits differ. Measured between two such machines
+    (the table's and an AVX2-only one): 1e-15 relative on every non-saturating run, up to 1.3e-3 on
+    the saturating runs' figures and 5.7e-2 on their tiny speed-error figures (rms_ev_t10,
+    max_ev_2nd_half: ~2e-3 m/s following the bang-bang steering). Those runs are checked at 1e-2
+    (1e-1 for the speed-error pair), and their markdown lines, rounded to 4 digits, are not compared.
+    """
     rows = list(csv.DictReader((SCENARIO_DIR / "comparison.csv").open()))
     assert [(r["maneuver"], r["ic"], r["controller"]) for r in rows] == all_cases()
     assert list(rows[0]) == list(CSV_COLUMNS)
+    saturating = []
     for row in rows:
         m = metrics(runs, row["maneuver"], row["ic"], row["controller"])
+        saturating.append(m["frac_u_saturated"] > 0.01)
         for key in NUMERIC + ("rms_ev_t10", "t_end"):
-            assert float(row[key]) == pytest.approx(m[key], rel=1e-9, abs=1e-15), (row["controller"], key)
+            rel = 1e-9 if not saturating[-1] else (1e-1 if key in CHATTERING else 1e-2)
+            assert float(row[key]) == pytest.approx(m[key], rel=rel, abs=1e-15), (row["controller"], key)
         assert row["ep_within_bounds"] == str(m["ep_within_bounds"])
     table_rows = [dict(maneuver=c[0], ic=c[1], controller=c[2], **metrics(runs, *c)) for c in all_cases()]
     reference_rows = json.loads(SPEC_RESULTS.read_text())
-    assert (SCENARIO_DIR / "comparison.md").read_text().endswith(comparison_markdown(table_rows, reference_rows))
+    expected = comparison_markdown(table_rows, reference_rows).splitlines()
+    written = (SCENARIO_DIR / "comparison.md").read_text().splitlines()[-len(expected):]
+    assert written[:2] == expected[:2]  # the header
+    for line, (got, want) in enumerate(zip(written[2:], expected[2:])):
+        if not saturating[line]:
+            assert got == want, all_cases()[line]
 
 
 # ---------------------------------------------------------------------------------------------- robustness
