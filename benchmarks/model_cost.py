@@ -23,6 +23,7 @@ Usage: python benchmarks/model_cost.py [--steps N] [--backend python|native|both
 from __future__ import annotations
 
 import argparse
+import atexit
 import importlib.util
 import os
 import re
@@ -70,7 +71,7 @@ def fmu_cost(name: str, steps: int, backend: str = "python", path: Optional[Path
 #: (started outside the worktree, so ``''`` on sys.path is not the worktree) and reports which
 #: ftc_fmu their slaves ran. One timing per request, on a fresh instance, like :func:`fmu_cost`.
 _OLD_FMU_WORKER = r"""
-import ctypes, json, sys, time
+import atexit, ctypes, json, shutil, sys, time
 import fmpy
 from fmpy.fmi1 import calloc, free
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
@@ -88,6 +89,7 @@ for line in sys.stdin:
         description = fmpy.read_model_description(path)
         if path not in extracted:
             extracted[path] = fmpy.extract(path)
+            atexit.register(shutil.rmtree, extracted[path], True)
         fmu = FMU2Slave(guid=description.guid, unzipDirectory=extracted[path],
                         modelIdentifier=description.coSimulation.modelIdentifier, instanceName="old")
         fmu.instantiate(callbacks=callbacks, loggingOn=True)
@@ -205,6 +207,7 @@ def load_baseline(revision: str) -> str:
     archive = subprocess.run(["git", "archive", "--format=tar", revision, "ftc_fmu"], cwd=ROOT,
                              capture_output=True, check=True).stdout
     folder = Path(tempfile.mkdtemp(prefix="ftc_fmu_baseline_"))
+    atexit.register(shutil.rmtree, folder, True)
     with tarfile.open(fileobj=BytesIO(archive)) as tar:
         tar.extractall(folder)
     name = "ftc_fmu_baseline"
@@ -268,7 +271,9 @@ def main() -> None:
     baseline = load_baseline(args.baseline) if args.baseline else None
     baseline_fmus: Dict[str, Path] = {}
     if args.baseline and args.baseline_fmus:
-        baseline_fmus = build_baseline_fmus(args.baseline, names, Path(tempfile.mkdtemp(prefix="ftc_fmu_old_fmus_")))
+        old_fmus = Path(tempfile.mkdtemp(prefix="ftc_fmu_old_fmus_"))
+        atexit.register(shutil.rmtree, old_fmus, True)
+        baseline_fmus = build_baseline_fmus(args.baseline, names, old_fmus)
     columns = [f"{'FMU':30s}", f"{'step s':>8s}"]
     if not args.blocks_only:
         if args.backend in ("python", "both"):

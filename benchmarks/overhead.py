@@ -35,6 +35,8 @@ Usage: python benchmarks/overhead.py [--repeats N] [--stop T] [--clock cpu|wall]
 from __future__ import annotations
 
 import argparse
+import atexit
+import shutil
 import statistics
 import time
 from pathlib import Path
@@ -64,6 +66,15 @@ LINKS = [("ref.y", "ctrl.r"), ("plant.x", "ctrl.y"), ("ctrl.u", "fault.u_1"), ("
 
 #: A variant: run the loop for ``stop`` s, return its cost in us per step.
 Runner = Callable[[float], float]
+
+
+def _extract(path) -> str:
+    """``fmpy.extract`` of ``path`` into a temporary folder removed when the script ends."""
+    import fmpy
+
+    folder = fmpy.extract(str(path))
+    atexit.register(shutil.rmtree, folder, True)
+    return folder
 
 
 def floor(stop: float) -> None:
@@ -158,7 +169,7 @@ def fmpy_loop(backend: str) -> Runner:
 
     paths = dict(zip(PARAMETERS, ensure_built([f for f, _ in PARAMETERS.values()], backend=backend)))
     descriptions = {name: fmpy.read_model_description(str(path)) for name, path in paths.items()}
-    unzipped = {name: fmpy.extract(str(path)) for name, path in paths.items()}
+    unzipped = {name: _extract(path) for name, path in paths.items()}
 
     def run(stop: float) -> float:
         fmus, vr = {}, {}
@@ -242,7 +253,7 @@ def container_runner(backend: str) -> Optional[Runner]:
     except Exception as exc:  # shown as n/a with the reason
         print(f"(e) on {backend} FMUs not available: {type(exc).__name__}: {str(exc)[:200]}")
         return None
-    unzipped = fmpy.extract(str(container))
+    unzipped = _extract(container)
 
     def run(stop: float) -> float:
         marks = []

@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import atexit
+import shutil
+import tempfile
 from contextlib import contextmanager
 from ctypes import c_char_p, c_int, c_void_p
 from pathlib import Path
-from typing import Dict, Iterator, List
+from typing import Dict, Iterator, List, Tuple
 
 import fmpy
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
@@ -13,12 +16,34 @@ from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFr
 from fmpy.fmi1 import calloc, free
 
 
+#: FMUs extracted by this process: (path, mtime, size) -> folder; all under one folder removed at exit.
+_EXTRACTED: Dict[Tuple[str, int, int], str] = {}
+_EXTRACT_ROOT: List[str] = []
+
+
+def extracted(path) -> str:
+    """The folder of ``path`` extracted, once per FMU file (and version of it) per process.
+
+    Instantiating many times from one folder is what importers do; extracting per instance left
+    one folder per call in the temporary directory (tens of thousands per test run).
+    """
+    resolved = Path(path).resolve()
+    stat = resolved.stat()
+    key = (str(resolved), stat.st_mtime_ns, stat.st_size)
+    if key not in _EXTRACTED:
+        if not _EXTRACT_ROOT:
+            _EXTRACT_ROOT.append(tempfile.mkdtemp(prefix="ftc_fmu_tests_"))
+            atexit.register(shutil.rmtree, _EXTRACT_ROOT[0], True)
+        _EXTRACTED[key] = fmpy.extract(str(resolved), unzipdir=tempfile.mkdtemp(dir=_EXTRACT_ROOT[0]))
+    return _EXTRACTED[key]
+
+
 class OpenFmu:
     """An instantiated co-simulation FMU with value references by name and a captured log."""
 
     def __init__(self, path: Path, instance_name: str = "instance", unzip_dir: str | None = None) -> None:
         self.description = fmpy.read_model_description(str(path))
-        self.unzip_dir = unzip_dir or fmpy.extract(str(path))
+        self.unzip_dir = unzip_dir or extracted(path)
         self.vr: Dict[str, int] = {v.name: v.valueReference for v in self.description.modelVariables}
         self.types: Dict[str, str] = {v.name: v.type for v in self.description.modelVariables}
         self.log: List[str] = []

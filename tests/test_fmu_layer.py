@@ -17,7 +17,7 @@ from ftc_fmu.fmi.build import available_scripts, load_slave_class
 from ftc_fmu.plants.mass_spring_damper import MassSpringDamper, analytic_response
 from ftc_fmu.sources.signal import SignalSource
 
-from .fmi_helpers import bundled_module, open_fmu
+from .fmi_helpers import bundled_module, extracted, open_fmu
 
 ALL_FMUS = sorted(available_scripts())
 
@@ -197,7 +197,7 @@ def test_two_fmus_and_two_instances_of_one_fmu_side_by_side(fmu):
 
 def test_many_instances_of_one_fmu_in_one_process(fmu):
     """Regression (pythonfmu 0.7 dropped a reference to the slave module's globals per instance)."""
-    unzip = fmpy.extract(str(fmu("signal_source")))
+    unzip = extracted(fmu("signal_source"))
     for i in range(60):
         with open_fmu(fmu("signal_source"), f"i{i}", unzip_dir=unzip) as handle:
             handle.initialize(shape="ramp", slope=float(i))

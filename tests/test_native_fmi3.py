@@ -33,7 +33,7 @@ from fmpy.validation import validate_fmu
 
 from ftc_fmu.cli import main as cli_main
 from ftc_fmu.fmi.build import available_scripts, ensure_built, has_kernels, load_slave_class
-from tests.fmi_helpers import open_fmu
+from tests.fmi_helpers import extracted, open_fmu
 from tests.test_native_fmus import ALLOWED_LIBRARIES, _needed_libraries, _refused_values
 
 KERNEL_FMUS = [name for name in available_scripts() if has_kernels(name)]
@@ -65,7 +65,7 @@ def unzipped() -> Callable[[Path], str]:
 
     def get(path: Path) -> str:
         if path not in cache:
-            cache[path] = fmpy.extract(str(path))
+            cache[path] = extracted(path)
         return cache[path]
     return get
 

@@ -25,6 +25,8 @@ from typing import Callable, Dict, List, Sequence, Tuple
 import fmpy
 import numpy as np
 import pytest
+
+from tests.fmi_helpers import extracted
 from fmpy.validation import validate_fmu
 from scipy.integrate import solve_ivp
 
@@ -90,7 +92,7 @@ class _Derivatives:
 
     def __init__(self, path: Path, fmi_version: int, inputs: Dict[str, float]) -> None:
         description = fmpy.read_model_description(str(path))
-        self.unzipped = fmpy.extract(str(path))
+        self.unzipped = extracted(path)
         self.vr = {v.name: v.valueReference for v in description.modelVariables}
         self.n = description.numberOfContinuousStates
         self.ni = description.numberOfEventIndicators
