@@ -1,10 +1,11 @@
 """The authoring layer: every FMU validates, declares its variables correctly and runs in FMPy."""
 
 import subprocess
-from pathlib import Path
 import sys
-import zipfile
+import textwrap
 import xml.etree.ElementTree as ET
+import zipfile
+from pathlib import Path
 
 import fmpy
 import numpy as np
@@ -220,12 +221,24 @@ def test_out_of_range_parameter_through_fmi_is_an_error_at_set_time(fmu):
         handle.fmu.doStep(0.0, 0.01)
 
 
-def test_a_refused_parameter_raises_in_fmpy_simulate_fmu_with_the_message_logged(fmu, capsys):
-    with pytest.raises(FMICallException, match="fmi2SetReal failed with status 3"):
-        fmpy.simulate_fmu(str(fmu("mass_spring_damper")), start_values={"k": -1.0}, output_interval=1e-3)
-    printed = capsys.readouterr().out  # FMPy's default logger prints the FMU's messages
+def test_a_refused_parameter_raises_in_fmpy_simulate_fmu_with_the_message_logged(fmu):
+    """In a fresh FMPy process, as a user runs it. (In this test process, after the other tests of
+    an xdist worker, FMPy's default logger printed nothing here although the exception came: not
+    explained yet; see the issue note.)"""
+    code = textwrap.dedent(f"""
+        import fmpy
+        from fmpy.fmi1 import FMICallException
+        try:
+            fmpy.simulate_fmu({str(fmu("mass_spring_damper"))!r}, start_values={{"k": -1.0}}, output_interval=1e-3)
+        except FMICallException as exc:
+            print("raised:", exc)
+        """)
+    completed = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert completed.returncode == 0, completed.stderr
+    assert "raised: fmi2SetReal failed with status 3" in completed.stdout
+    # FMPy's default logger prints the FMU's messages
     assert "parameter MassSpringDamper.k = -1.0 N/m is not allowed: expected a finite float in [0, 1e+12] N/m" \
-        in printed
+        in completed.stdout
 
 
 def test_a_refused_parameter_relation_is_an_error_from_exit_initialization_mode(fmu):
