@@ -60,14 +60,8 @@ def fmi3_fmu() -> Callable[[str], Path]:
 
 @pytest.fixture(scope="session")
 def unzipped() -> Callable[[Path], str]:
-    """``unzipped(path)``: the FMU extracted once per session (instantiating many times is then cheap)."""
-    cache: Dict[Path, str] = {}
-
-    def get(path: Path) -> str:
-        if path not in cache:
-            cache[path] = extracted(path)
-        return cache[path]
-    return get
+    """``unzipped(path)``: the FMU extracted once per process (instantiating many times is then cheap)."""
+    return extracted
 
 
 class OpenFmu3:
