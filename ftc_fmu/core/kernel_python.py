@@ -17,8 +17,7 @@ import math
 from typing import Any, Callable, Dict, List, Optional, Tuple
 
 from .trace import (CondStatement, DelayPush, DelayReset, FoldStatement, Node, Region, Require, SeedRng, Store,
-                    TraceError,
-                    TraceNamespace, kernel_signatures, kernel_slots, mark_live, trace_kernel)
+                    TraceError, TraceNamespace, _walk, kernel_signatures, kernel_slots, mark_live, trace_kernel)
 
 _BINARY = {"+", "-", "*", "/", "%", "<", "<=", ">", ">=", "==", "!="}
 #: Operations whose Python value is a bool.
@@ -46,8 +45,10 @@ def _python_constant(value: Any) -> str:
 class PythonWriter:
     """Writes one traced kernel body as the body of a Python function."""
 
-    def __init__(self, block_class: type, namespace: Dict[str, Any], root: Region) -> None:
+    def __init__(self, block_class: type, namespace: Dict[str, Any], root: Region,
+                 integers: Optional["IntegerValues"] = None) -> None:
         self.block_class = block_class
+        self.integers = integers
         self.namespace = namespace
         self.names: Dict[int, str] = {}
         self.counter = 0
@@ -89,10 +90,10 @@ class PythonWriter:
                 self._use(item.condition, region)
                 self._count_uses(item.then)
                 self._count_uses(item.otherwise)
-                for value in item.then_values:
-                    self._use(value, item.then)
-                for value in item.otherwise_values:
-                    self._use(value, item.otherwise)
+                for phi, then_value, otherwise_value in zip(item.results, item.then_values, item.otherwise_values):
+                    if phi.live:
+                        self._use(then_value, item.then)
+                        self._use(otherwise_value, item.otherwise)
             elif isinstance(item, FoldStatement) and item.live:
                 self._use(item.count, region)
                 for value in item.initial:
@@ -138,6 +139,12 @@ class PythonWriter:
             return repr(other.choices[int(value)])
         return self.operand(value)
 
+    def as_int(self, value: Any) -> str:
+        """``value`` as a Python int (an index, a loop count): ``int(...)`` unless it is one."""
+        if self.integers is not None and self.integers.is_int(value):
+            return self.operand(value)
+        return f"int({self.operand(value)})"
+
     def truth(self, value: Any) -> str:
         """``value`` as a bool (comparisons and logical operations already are)."""
         if isinstance(value, Node) and value.op in _BOOLEAN:
@@ -166,7 +173,7 @@ class PythonWriter:
         if op == "call":
             return f"{_FUNCTIONS[args[0]]}({', '.join(self.operand(a) for a in args[1:])})"
         if op == "index":
-            return f"{self.constant(args[0])}[int({self.operand(args[1])})]"
+            return f"{self.constant(args[0])}[{self.as_int(args[1])}]"
         if op == "draw":
             function, rng = args
             generator = f"self.{self.block_class.kernel_rngs[rng]}"
@@ -219,27 +226,144 @@ class PythonWriter:
                 self.lines.append(f"{pad}if not {self.operand(item.condition)}:")
                 self.lines.append(f"{pad}    raise {error}(_message({item.template!r}, ({values})))")
             elif isinstance(item, CondStatement) and item.live:
-                results = [self.name(phi, "c") for phi in item.results]
-                self.lines.append(f"{pad}if {self.operand(item.condition)}:")
-                self.emit(item.then, indent + 1)
-                for name, value in zip(results, item.then_values):
-                    self.lines.append(f"{pad}    {name} = {self.operand(value)}")
-                self.lines.append(f"{pad}else:")
-                self.emit(item.otherwise, indent + 1)
-                for name, value in zip(results, item.otherwise_values):
-                    self.lines.append(f"{pad}    {name} = {self.operand(value)}")
+                self.emit_cond(item, indent)
             elif isinstance(item, FoldStatement) and item.live:
                 carries = [self.name(c, "f") for c in item.carries]
                 for name, value in zip(carries, item.initial):
                     self.lines.append(f"{pad}{name} = {self.operand(value)}")
                 counter = self.name(item.index, "j")
-                self.lines.append(f"{pad}for {counter} in range(int({self.operand(item.count)})):")
-                self.emit(item.body, indent + 1)
+                self.lines.append(f"{pad}for {counter} in range({self.as_int(item.count)}):")
+                stop = _stopping_branch(item)
+                if stop is not None:
+                    self.emit_cond(stop, indent + 1, otherwise_break=True)
+                else:
+                    self.emit(item.body, indent + 1)
                 if carries:
                     self.lines.append(f"{pad}    {', '.join(carries)}, = "
                                       f"{', '.join(self.operand(v) for v in item.next_values)},")
         if len(self.lines) == start:
             self.lines.append(f"{pad}pass")
+
+    def emit_cond(self, item: CondStatement, indent: int, otherwise_break: bool = False) -> None:
+        """``if``/``else`` assigning the branch's live results; ``otherwise_break``: the ``else``
+        leaves the enclosing loop instead (see :func:`_stopping_branch`)."""
+        pad = "    " * indent
+        live = [(self.name(phi, "c"), k) for k, phi in enumerate(item.results) if phi.live]
+        self.lines.append(f"{pad}if {self.operand(item.condition)}:")
+        self._emit_branch(item.then, indent + 1, bool(live))
+        for name, k in live:
+            self.lines.append(f"{pad}    {name} = {self.operand(item.then_values[k])}")
+        self.lines.append(f"{pad}else:")
+        if otherwise_break:
+            self.lines.append(f"{pad}    break")
+            return
+        self._emit_branch(item.otherwise, indent + 1, bool(live))
+        for name, k in live:
+            self.lines.append(f"{pad}    {name} = {self.operand(item.otherwise_values[k])}")
+
+
+    def _emit_branch(self, region: Region, indent: int, assigns: bool) -> None:
+        start = len(self.lines)
+        self.emit(region, indent)
+        if assigns and len(self.lines) == start + 1 and self.lines[-1].strip() == "pass":
+            self.lines.pop()  # the branch's assignments follow
+
+
+def _stopping_branch(fold: FoldStatement) -> Optional[CondStatement]:
+    """The branch of a loop body ``cond(going, step, lambda: carries)`` whose ``going`` is a carry.
+
+    Once ``going`` is false every later iteration leaves the carries as they are (the otherwise
+    branch computes nothing and returns the carries unchanged), so the Python loop may stop there:
+    the same values as running the remaining iterations (``ops.fold`` has a fixed count, as C's
+    loop). None if the body is not of that form.
+    """
+    live = [item for item in fold.body.body if getattr(item, "live", True) and not (
+        isinstance(item, Node) and item.op in ("phi", "loop_index"))]
+    if len(live) != 1 or not isinstance(live[0], CondStatement):
+        return None
+    branch = live[0]
+    if not (isinstance(branch.condition, Node) and branch.condition.op == "carry"
+            and branch.condition.args[0] is fold):
+        return None
+    if any(getattr(item, "live", True) for item in branch.otherwise.body):
+        return None
+    for carry, value in zip(fold.carries, fold.next_values):
+        if not (isinstance(value, Node) and value.op == "phi" and value.args[0] is branch
+                and branch.otherwise_values[value.args[1]] is carry):
+            return None
+    return branch
+
+
+class IntegerValues:
+    """Which traced values are Python ints when the generated functions run (so that indexing a
+    table and counting a loop need no ``int(...)``, which costs more than the arithmetic around it).
+
+    An int is: an int constant; an int parameter or input (their setters convert); ``floor``,
+    ``ceil``, ``rint`` (Python's return ints); a comparison or logical value (a bool); ``+ - * %``,
+    negation, ``min``/``max``, ``abs`` and branch results of ints; a loop counter; a loop carry whose
+    initial and next values are ints; and a kernel state every kernel stores only ints into (kernel
+    states are written by the kernels alone; ``get_state``/``set_state`` keep their types). Carries
+    and states are assumed ints until a value that is not one is stored (the largest consistent
+    assignment).
+    """
+
+    def __init__(self, block_class: type, roots: List[Region]) -> None:
+        self.int_slots = {p.name for p in block_class.parameters if p.kind is int and type(p.default) is int}
+        self.int_slots |= {i.name for i in block_class.inputs if i.kind is int}
+        continuous = {state.name for state in getattr(block_class, "continuous_states", ())}
+        stores: Dict[str, List[Any]] = {}
+        folds: List[FoldStatement] = []
+        for root in roots:
+            for item in _walk(root):
+                if isinstance(item, Store) and item.slot[0] == "s":
+                    stores.setdefault(item.name, []).append(item.value)
+                elif isinstance(item, FoldStatement):
+                    folds.append(item)
+        self.int_states = set(stores) - continuous
+        self.int_carries = {id(c) for fold in folds for c in fold.carries}
+        while True:
+            self.memo: Dict[int, bool] = {}
+            states = {name for name in self.int_states if all(self.is_int(v) for v in stores[name])}
+            carries = {id(c) for fold in folds for c, first, after in zip(fold.carries, fold.initial, fold.next_values)
+                       if id(c) in self.int_carries and self.is_int(first) and self.is_int(after)}
+            if states == self.int_states and carries == self.int_carries:
+                break
+            self.int_states, self.int_carries = states, carries
+
+    def is_int(self, value: Any) -> bool:
+        """True if ``value`` (a node or a constant) is a Python int (or bool) at run time."""
+        if not isinstance(value, Node):
+            return isinstance(value, int)
+        known = self.memo.get(id(value))
+        if known is None:
+            self.memo[id(value)] = False  # a cycle through a carry is settled by the carry's rule
+            known = self.memo[id(value)] = self._rule(value)
+        return known
+
+    def _rule(self, node: Node) -> bool:
+        op, args = node.op, node.args
+        if op == "load":
+            storage = args[0][0]
+            if storage == "v":
+                return node.name in self.int_slots
+            return storage == "s" and node.name in self.int_states
+        if op in _BOOLEAN or op == "one_of" or op == "loop_index":
+            return True
+        if op in ("+", "-", "*", "%", "where"):
+            operands = args if op != "where" else args[1:]
+            return all(self.is_int(a) for a in operands)
+        if op == "neg":
+            return self.is_int(args[0])
+        if op == "call":
+            if args[0] in ("floor", "ceil", "rint"):
+                return True
+            return args[0] in ("ftc_min", "ftc_max", "fabs") and all(self.is_int(a) for a in args[1:])
+        if op == "phi":
+            statement, k = args
+            return self.is_int(statement.then_values[k]) and self.is_int(statement.otherwise_values[k])
+        if op == "carry":
+            return id(node) in self.int_carries
+        return False
 
 
 def _sign(x: float) -> float:
@@ -267,7 +391,7 @@ def compile_kernels(block_class: type, constants: Optional[Dict[str, Any]] = Non
                                  "_numbers": parse_numbers, "_delay_line": FLOAT_OPS.delay_line,
                                  "_message": requirement_message,
                                  "_default_rng": FLOAT_OPS.default_rng, "_requirement": KernelRequirementError}
-    sources = []
+    traced = []
     for method, arguments, writable in kernel_signatures(block_class):
         def stand_in(tracer, writable=writable):
             return TraceNamespace(block_class, slots, rngs, writable, tracer, extra=constants)
@@ -276,7 +400,11 @@ def compile_kernels(block_class: type, constants: Optional[Dict[str, Any]] = Non
         except TraceError as exc:
             raise TraceError(f"{block_class.__name__}.{method}: {exc}") from None
         mark_live(root)
-        writer = PythonWriter(block_class, namespace, root)
+        traced.append((method, arguments, root))
+    integers = IntegerValues(block_class, [root for _, _, root in traced])
+    sources = []
+    for method, arguments, root in traced:
+        writer = PythonWriter(block_class, namespace, root, integers)
         for item in root.body:
             if isinstance(item, Node) and item.op == "arg":
                 writer.name(item)

@@ -309,10 +309,66 @@ class KernelBlock(Block):
     continuous_states: ClassVar[Tuple[ContinuousState, ...]] = ()
     event_indicators: ClassVar[Tuple[str, ...]] = ()
 
+    def __new__(cls, **parameter_values: Any) -> "KernelBlock":
+        # The class of the configuration's kernels is chosen here, before the instance exists:
+        # CPython (3.11+) keeps an object's attributes inline only under the class that made it,
+        # so an instance made by the generic class and switched later runs its kernels slower.
+        specialized = cls._specialized_class_for(parameter_values)
+        return object.__new__(specialized if specialized is not None else cls)
+
+    @classmethod
+    def _specialized_class_for(cls, parameter_values: Dict[str, Any]) -> Optional[type]:
+        """The specialised class of the configuration ``parameter_values`` give (defaults for the
+        rest); None where that is not known before construction (the instance then switches at
+        :meth:`reset`, which also checks the values)."""
+        if INTERPRET or "_generic_class" in cls.__dict__ or not cls._specializes():
+            return None
+        values = {p.name: p.default for p in cls.parameters}
+        try:
+            for name, value in parameter_values.items():
+                values[name] = cls._parameter_by_name[name].check(value, cls.name)
+        except Exception:  # an unknown name or an invalid value: __init__ raises the block's own error
+            return None
+        return cls._specialized_class(values)
+
+    @classmethod
+    def _specializes(cls) -> bool:
+        return bool(cls.configuration_parameters()) or (
+            cls.interprets_kernels.__func__ is not KernelBlock.interprets_kernels.__func__)
+
+    @classmethod
+    def interprets_kernels(cls, values: Dict[str, Any]) -> bool:
+        """True where the parameter ``values`` (by name) need the kernels run as written, with
+        :data:`FLOAT_OPS`, instead of the Python generated from their trace: e.g. where the
+        generated code holds a table of the default parameters as constants and ``values`` give
+        another. Override it for such a block (its native FMU refuses those values,
+        :attr:`native_options`); the default is False."""
+        return False
+
+    @classmethod
+    def _specialized_class(cls, values: Dict[str, Any]) -> type:
+        """The generic class ``cls``'s subclass for the parameter ``values`` (by name): its kernels
+        generated for the configuration they give (see :meth:`configuration_parameters`), or
+        interpreted (:meth:`interprets_kernels`); made once per configuration."""
+        names = cls.configuration_parameters()
+        interpreted = cls.interprets_kernels(values)
+        key = (*(values[n] for n in names), interpreted)
+        cache = cls.__dict__.get("_specialized")
+        if cache is None:
+            cache = {}
+            cls._specialized = cache
+        specialized = cache.get(key)
+        if specialized is None:
+            specialized = type(cls.__name__, (cls,), {"__module__": cls.__module__, "__qualname__": cls.__qualname__,
+                                                      "_generic_class": cls, "name": cls.name})
+            _install_compiled_kernels(specialized, cls, {n: values[n] for n in names}, interpreted)
+            cache[key] = specialized
+        return specialized
+
     def __init__(self, **parameter_values: Any) -> None:
         cls = type(self)
         # a block with a configuration gets its kernels per configuration (at reset); the others once
-        if "compiled_advance" not in cls.__dict__ and (INTERPRET or not cls.configuration_parameters()):
+        if "compiled_advance" not in cls.__dict__ and (INTERPRET or not cls._specializes()):
             _install_compiled_kernels(cls)
         super().__init__(**parameter_values)
 
@@ -334,26 +390,15 @@ class KernelBlock(Block):
         if INTERPRET:
             return
         generic = type(self).__dict__.get("_generic_class", type(self))
-        names = generic.configuration_parameters()
-        if not names:
+        if not generic._specializes():
             return
-        key = tuple(getattr(self, n) for n in names)
-        cache = generic.__dict__.get("_specialized")
-        if cache is None:
-            cache = {}
-            generic._specialized = cache
-        specialized = cache.get(key)
-        if specialized is None:
-            specialized = type(generic.__name__, (generic,), {"__module__": generic.__module__,
-                                                              "__qualname__": generic.__qualname__,
-                                                              "_generic_class": generic, "name": generic.name})
-            _install_compiled_kernels(specialized, generic, dict(zip(names, key)))
-            cache[key] = specialized
+        specialized = generic._specialized_class({p.name: getattr(self, p.name) for p in generic.parameters})
         if type(self) is not specialized:
+            # a configuration changed after construction (e.g. by an FMU's importer). CPython (3.11+)
+            # keeps attributes inline only under the class that made the object; under another
+            # class every attribute access takes the slow path (2.5x): a plain dict of its own is
+            # faster (about 1.3x the inline speed for a near-empty block)
             self.__class__ = specialized
-            # CPython (3.11+) keeps an object's attributes inline, keyed by the class it was made by;
-            # under another class every attribute access takes the slow path (2.5x): a plain dict
-            # of its own keeps them fast
             self.__dict__ = dict(self.__dict__)
 
     def reset(self, start_time: float = 0.0) -> None:
@@ -473,10 +518,11 @@ class KernelBlock(Block):
 
 
 def _install_compiled_kernels(cls: type, traced: Optional[type] = None,
-                              constants: Optional[Dict[str, Any]] = None) -> None:
+                              constants: Optional[Dict[str, Any]] = None, interpreted: bool = False) -> None:
     """Generate the kernel functions of ``traced`` (default ``cls``) with ``constants`` for some
-    parameters, and make them ``cls``'s methods."""
-    if INTERPRET:
+    parameters, and make them ``cls``'s methods (``interpreted``: the kernels called with
+    :data:`FLOAT_OPS` instead)."""
+    if INTERPRET or interpreted:
         functions = {name: getattr(KernelBlock, "compiled_" + name.split("_", 1)[1])
                      for name in ("kernel_check", "kernel_init", "kernel_outputs", "kernel_advance")}
     else:

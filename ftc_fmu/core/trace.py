@@ -686,7 +686,12 @@ def _mark(value: Any) -> None:
         return
     value.live = True
     _mark_enclosing(value.region)
-    if value.op in ("phi", "carry", "loop_index"):
+    if value.op == "phi":  # one result of a branch: the branch and this result's two values
+        statement, k = value.args
+        _mark_statement(statement)
+        _mark(statement.then_values[k])
+        _mark(statement.otherwise_values[k])
+    elif value.op in ("carry", "loop_index"):
         _mark_statement(value.args[0])
     elif value.op == "call":
         for argument in value.args[1:]:
@@ -712,11 +717,9 @@ def _mark_statement(statement: Any) -> None:
     if statement.live:
         return
     statement.live = True
-    if isinstance(statement, CondStatement):
+    if isinstance(statement, CondStatement):  # its results' values are marked per live result
         _mark_enclosing(statement.then.parent)
         _mark(statement.condition)
-        for value in (*statement.then_values, *statement.otherwise_values):
-            _mark(value)
     else:
         _mark_enclosing(statement.body.parent)
         _mark(statement.count)

@@ -206,17 +206,18 @@ class KernelWriter:
 
     def emit_cond(self, item: CondStatement, indent: int) -> None:
         pad = "    " * indent
-        results = [self.name(phi, "c") for phi in item.results]
+        live = [k for k, phi in enumerate(item.results) if phi.live]  # results something reads
+        results = [self.name(item.results[k], "c") for k in live]
         if results:
             self.lines.append(f"{pad}double {', '.join(results)};")
         self.lines.append(f"{pad}if {self.truth(item.condition)} {{")
         self.emit(item.then, indent + 1)
-        for name, value in zip(results, item.then_values):
-            self.lines.append(f"{pad}    {name} = {self.operand(value)};")
+        for name, k in zip(results, live):
+            self.lines.append(f"{pad}    {name} = {self.operand(item.then_values[k])};")
         self.lines.append(f"{pad}}} else {{")
         self.emit(item.otherwise, indent + 1)
-        for name, value in zip(results, item.otherwise_values):
-            self.lines.append(f"{pad}    {name} = {self.operand(value)};")
+        for name, k in zip(results, live):
+            self.lines.append(f"{pad}    {name} = {self.operand(item.otherwise_values[k])};")
         self.lines.append(f"{pad}}}")
 
     def emit_fold(self, item: FoldStatement, indent: int) -> None:

@@ -26,7 +26,7 @@ and refuses other geometry parameters (:attr:`AgvPathReference.native_options`).
 from __future__ import annotations
 
 import math
-from typing import Any, Callable, ClassVar, Dict, Sequence, Tuple
+from typing import Any, Callable, ClassVar, Dict, Optional, Sequence, Tuple
 
 from ..core import Experiment, Input, Output, Parameter, State
 from ..core.kernels import FLOAT_OPS, KernelBlock
@@ -71,30 +71,37 @@ def floor_divide(ops: Any, a: Any, b: Any) -> Any:
 
 
 def _descend(ops: Any, distance: Callable[[Any], Any], i: Any, best: Any, bound: Any, forward: bool,
-             budget: Any) -> Tuple[Any, Any]:
+             budget: Any, unmoved: Optional[Callable[[], Any]] = None) -> Any:
     """Move from sample ``i`` (squared distance ``best``) one sample at a time towards ``bound``
-    while the squared distance decreases, at most ``budget`` moves; returns the end sample and its
-    squared distance. Each attempt runs only if the previous one moved (branches, then a loop)."""
+    while the squared distance decreases, at most ``budget`` moves; returns the end sample, or
+    ``unmoved()`` if the first move is not made (default: ``i``). The first moves are nested
+    branches (each runs only if the previous one moved, and reads no sample outside the window),
+    the rest a loop."""
 
-    def attempt(i: Any, best: Any) -> Tuple[Any, Any, Any]:
-        inside = i < bound if forward else i > bound
-        candidate = ops.where(inside, i + 1 if forward else i - 1, i)  # stays inside the table
-        d = distance(candidate)
-        move = ops.logical_and(inside, ops.logical_not(d >= best))
-        return ops.where(move, candidate, i), ops.where(move, d, best), move
-
-    def loop(i: Any, best: Any) -> Tuple[Any, Any]:
+    def loop(i: Any, best: Any) -> Any:
         def body(j: Any, i: Any, best: Any, going: Any) -> Tuple[Any, Any, Any]:
-            return ops.cond(going, lambda: attempt(i, best), lambda: (i, best, going))
+            def step() -> Tuple[Any, Any, Any]:
+                inside = i < bound if forward else i > bound
+                candidate = ops.where(inside, i + 1 if forward else i - 1, i)  # stays inside the table
+                d = distance(candidate)
+                move = ops.logical_and(inside, ops.logical_not(d >= best))
+                return ops.where(move, candidate, i), ops.where(move, d, best), move
 
-        i, best, _ = ops.fold(budget - UNROLLED_MOVES, body, (i, best, True))
-        return i, best
+            return ops.cond(going, step, lambda: (i, best, going))
 
-    def after(moves: int, i: Any, best: Any) -> Tuple[Any, Any]:
+        return ops.fold(budget - UNROLLED_MOVES, body, (i, best, True))[0]
+
+    def after(moves: int, i: Any, best: Any) -> Any:
         if moves == UNROLLED_MOVES:
             return loop(i, best)
-        i, best, move = attempt(i, best)
-        return ops.cond(move, lambda: after(moves + 1, i, best), lambda: (i, best))
+        stay = unmoved if moves == 0 and unmoved is not None else (lambda: i)
+
+        def neighbour() -> Any:
+            candidate = i + 1 if forward else i - 1
+            d = distance(candidate)
+            return ops.cond(d >= best, stay, lambda: after(moves + 1, candidate, d))
+
+        return ops.cond(i < bound if forward else i > bound, neighbour, stay)
 
     return after(0, i, best)
 
@@ -114,13 +121,16 @@ def nearest_sample(ops: Any, path: PathTable, x: Any, y: Any, start: Any, back: 
         return dx * dx + dy * dy
 
     last = path.count - 1
-    lo = ops.where(start - back > 0, start - back, 0)
-    hi = ops.where(start + ahead < last, start + ahead, last)
+    highest = start + ahead
+    hi = ops.where(highest < last, highest, last)
     i = ops.where(start < hi, start, hi)
     best = distance(i)
-    forward, _ = _descend(ops, distance, i, best, hi, True, ahead)
-    return ops.cond(forward > i, lambda: forward,
-                    lambda: _descend(ops, distance, i, best, lo, False, back)[0])
+
+    def backward() -> Any:
+        lowest = start - back
+        return _descend(ops, distance, i, best, ops.where(lowest > 0, lowest, 0), False, back)
+
+    return _descend(ops, distance, i, best, hi, True, ahead, unmoved=backward)
 
 
 class AgvPathReference(KernelBlock):
@@ -189,28 +199,16 @@ class AgvPathReference(KernelBlock):
                     "reaches v_d^2 = {:g} <= 0; need v_d0^2 > s_alpha s_half_length^2 / 8",
                     self.v_d0, self.s_alpha, self.s_half_length, lowest)
 
+    @classmethod
+    def interprets_kernels(cls, values: Dict[str, Any]) -> bool:
+        # the generated kernels hold the default geometries' tables (as the native FMU does); a block
+        # with another geometry runs its kernels interpreted, on its own table
+        return any(values[name] != option[0][0] for name, option in cls.native_options.items())
+
     def initialize(self) -> None:
         self.path = path_of(self.maneuver, self.__getattribute__)
         self.path_tables = ((self.maneuver, self.path),)
-        # The generated kernels hold the default geometries' tables (as the native FMU does); a block
-        # with another geometry runs its kernels interpreted, on its own table.
-        self._own_geometry = any(getattr(self, name) != option[0][0] for name, option in self.native_options.items())
-        if self._own_geometry:
-            self.kernel_init(FLOAT_OPS)
-        else:
-            super().initialize()
-
-    def update_outputs(self) -> None:
-        if self._own_geometry:
-            self.kernel_outputs(FLOAT_OPS)
-        else:
-            self.compiled_outputs()
-
-    def advance(self, t: float, h: float) -> None:
-        if self._own_geometry:
-            self.kernel_advance(FLOAT_OPS, t, h)
-        else:
-            self.compiled_advance(t, h)
+        super().initialize()
 
     def kernel_init(self, ops: Any) -> None:
         self.last_index = 0
