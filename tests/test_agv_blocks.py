@@ -254,6 +254,7 @@ def test_descent_search_equals_the_windowed_nearest_sample():
     path = scurve_path()
     xs, ys = np.asarray(path.x), np.asarray(path.y)
     rng = np.random.default_rng(7)
+    block = AgvPathReference()
     for _ in range(300):
         i = int(rng.integers(0, path.count - 1))
         start = int(np.clip(i + rng.integers(-300, 600), 0, path.count - 1))
@@ -262,6 +263,9 @@ def test_descent_search_equals_the_windowed_nearest_sample():
         window = np.arange(lo, hi + 1)
         expected = window[np.argmin((xs[window] - px) ** 2 + (ys[window] - py) ** 2)]
         assert nearest_sample(OPS, path, px, py, start, 400, 800) == expected
+        block.last_index, block.x, block.y = start, px, py
+        block.advance(0.0, 1e-3)  # the kernel's generated Python
+        assert block.last_index == expected
 
 
 def test_path_reference_state_and_speed_plan():

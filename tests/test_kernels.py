@@ -118,3 +118,75 @@ def test_every_c_function_of_the_tracer_has_its_python_twin():
     from ftc_fmu.native.emit_c import _CALLS
 
     assert set(_CALLS) == set(_FUNCTIONS)
+
+
+_TABLE = (10.0, 11.0, 12.0, 13.0)
+
+
+class _Lookup(KernelBlock):
+    """Indexes a table with an int state, with a float-valued state, and searches in a loop."""
+
+    parameters = (Parameter("mode", "int", "", "how the state `i` is kept", choices=("int", "float")),
+                  Parameter("reach", 3, "", "largest move of the search", min=0, max=3, kind=int))
+    inputs = (Input("u", 0.0, "", "where the search goes"),)
+    outputs = (Output("y", "", "table at the state", depends_on=()),
+               Output("z", "", "table at the float state", depends_on=()))
+    kernel_states = ("i", "f")
+    default_experiment = Experiment(0.0, 1.0, 0.1)
+
+    def kernel_init(self, ops):
+        self.i = 0
+        self.f = 0.0  # a float: indexing it needs int() in the generated Python
+
+    def kernel_outputs(self, ops):
+        self.y = ops.index(_TABLE, self.i)
+        self.z = ops.index(_TABLE, self.f)
+
+    def kernel_advance(self, ops, t, h):
+        def body(j, i, going):
+            def move():
+                ahead = i + 1
+                better = ops.logical_and(ahead <= 3, ops.logical_not(ops.index(_TABLE, ops.min(ahead, 3)) > self.u))
+                return ops.where(better, ahead, i), better
+            return ops.cond(going, move, lambda: (i, going))
+
+        self.i = ops.fold(self.reach, body, (self.i, True))[0]
+        self.f = ops.where(ops.logical_and(self.u > 11.5, self.f < 3.0), self.f + 1.0, self.f)
+
+
+def test_generated_indexing_and_searching_equal_the_interpreted_kernels():
+    """An int state indexes without int(), a float state with it; a fold whose going-flag turns
+    false stops early in Python: the same values as running the kernels as written."""
+    source = kernel_source(_Lookup)
+    assert "[int((self.f))]" in source and "[(self.i)]" in source
+    assert "break" in source
+    for u in (9.0, 10.5, 11.7, 12.2, 20.0):
+        generated, interpreted = _Lookup(), _Lookup()
+        for k in range(4):
+            for block in (generated, interpreted):
+                block.u = u
+            generated.step(k * 0.1, 0.1)
+            interpreted.kernel_advance(FLOAT_OPS, k * 0.1, 0.1)
+            generated.update_outputs()
+            interpreted.kernel_outputs(FLOAT_OPS)
+            assert (generated.i, generated.f, generated.y, generated.z) == (
+                interpreted.i, interpreted.f, interpreted.y, interpreted.z)
+            assert type(generated.i) is type(interpreted.i)
+    assert generated.i == 3 and generated.y == 13.0 and generated.z == 13.0
+
+
+def test_a_configured_block_is_made_by_its_configurations_class():
+    """The class of the configuration's kernels is chosen at construction (CPython keeps the
+    attributes inline only under the class that made the object); a configuration set later
+    switches the class at the next reset."""
+    block = _Lookup(mode="float")
+    specialized = type(block)
+    assert specialized is not _Lookup and specialized.__dict__["_generic_class"] is _Lookup
+    assert type(_Lookup(mode="float")) is specialized
+    later = _Lookup()
+    assert type(later) is not specialized
+    later.set_parameter("mode", "float")
+    later.reset()
+    assert type(later) is specialized
+    with pytest.raises(Exception, match="mode"):
+        _Lookup(mode="neither")
