@@ -222,6 +222,9 @@ def load_baseline(revision: str) -> str:
 def build_baseline_fmus(revision: str, names, out: Path) -> Dict[str, Path]:
     """Python FMUs of ``names`` built by the project as it was at git ``revision`` (its own
     builder, in a subprocess), for timing them beside today's FMUs."""
+    if importlib.util.find_spec("pythonfmu") is None:
+        raise SystemExit(f"--baseline-fmus builds the Python FMUs of {revision} with that revision's builder, which "
+                         f"needs pythonfmu (not a dependency of today's ftc-fmu): pip install pythonfmu")
     archive = subprocess.run(["git", "archive", "--format=tar", revision, "ftc_fmu", "fmus"], cwd=ROOT,
                              capture_output=True, check=True).stdout
     source = out / "source"
