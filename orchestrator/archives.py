@@ -5,13 +5,22 @@ the archive with ``..`` (zip's "path traversal"), and :func:`extract` unpacks an
 new temporary folder, checking every member's CRC; when anything fails the folder is removed
 and :class:`~orchestrator.errors.FmuLoadError` (a :class:`ScenarioError`) names the archive,
 the member and what is allowed, so no half-extracted folder is left behind.
+
+A process removes its extracted folders when it exits; one killed (SIGKILL, a CI timeout) cannot.
+So a folder's name carries the host and the process id (``ftc_fmu_fmu_<host>-<pid>-...``), and
+each :func:`extract` first removes the folders of processes of this host that no longer exist
+(:func:`remove_orphaned_folders`; POSIX only).
 """
 
 from __future__ import annotations
 
+import hashlib
+import os
 import re
 import shutil
+import socket
 import tempfile
+import time
 import zipfile
 from pathlib import Path
 from typing import List, Optional
@@ -48,13 +57,75 @@ def check_members(archive: zipfile.ZipFile, path: Path, kind: str, source: Optio
     return names
 
 
+#: Prefixes whose orphaned folders this process has removed.
+_SWEPT: set = set()
+
+#: Seconds an orphaned folder is left alone (a process that just started may not be seen yet).
+ORPHAN_AGE = 60.0
+
+
+def _host_tag() -> str:
+    """Six hex digits of this host's name: process ids are compared only between folders of one
+    host (containers sharing a /tmp have their own process ids and, as a rule, their own names)."""
+    return hashlib.sha256(socket.gethostname().encode()).hexdigest()[:6]
+
+
+def _process_exists(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)  # signal 0: only asks whether the process exists
+    except ProcessLookupError:
+        return False
+    except OSError:  # exists, owned by someone else
+        return True
+    return True
+
+
+def remove_orphaned_folders(prefix: str, folder: Optional[str] = None) -> List[str]:
+    """Remove the folders ``<prefix><host>-<pid>-*`` in ``folder`` (default: the temporary folder)
+    whose process ``pid`` of this host has ended, which are ours and at least :data:`ORPHAN_AGE`
+    seconds old; return their paths. Nothing on Windows, where ``os.kill`` would end a process."""
+    if os.name != "posix":
+        return []
+    root = Path(folder or tempfile.gettempdir())
+    pattern = re.compile(re.escape(prefix + _host_tag()) + r"-(\d+)-")
+    removed = []
+    try:
+        entries = list(os.scandir(root))
+    except OSError:
+        return []
+    now = time.time()
+    for entry in entries:
+        match = pattern.match(entry.name)
+        if match is None or int(match.group(1)) == os.getpid():
+            continue
+        try:
+            info = entry.stat(follow_symlinks=False)
+            if not entry.is_dir(follow_symlinks=False) or info.st_uid != os.getuid() or now - info.st_mtime < ORPHAN_AGE:
+                continue
+        except OSError:
+            continue
+        if not _process_exists(int(match.group(1))):
+            shutil.rmtree(entry.path, ignore_errors=True)
+            removed.append(entry.path)
+    return removed
+
+
+def process_folder(prefix: str) -> str:
+    """A new temporary folder named for this host and process (see the module docstring), after
+    removing the orphaned folders of ``prefix`` (once per process)."""
+    if prefix not in _SWEPT:
+        _SWEPT.add(prefix)
+        remove_orphaned_folders(prefix)
+    return tempfile.mkdtemp(prefix=f"{prefix}{_host_tag()}-{os.getpid()}-")
+
+
 def extract(path: Path, kind: str, prefix: str, source: Optional[str] = None, entry: Optional[str] = None) -> str:
     """Extract the archive ``path`` into a new temporary folder and return the folder.
 
     Every member is checked (path and CRC-32); on any failure the folder is removed and
     :class:`FmuLoadError` names the archive and the member.
     """
-    folder = tempfile.mkdtemp(prefix=prefix)
+    folder = process_folder(prefix)
     try:
         with zipfile.ZipFile(path) as archive:
             for info in archive.infolist():

@@ -81,6 +81,60 @@ def test_rows_reach_the_csv_at_least_every_fraction_of_a_second_and_a_killed_run
     assert strict_json(out / "summary.json")["status"] == "running"  # what a killed run leaves
 
 
+def test_a_killed_runs_extracted_fmus_are_removed_by_the_next_run(tmp_path, native_lag):
+    """A SIGKILLed process cannot remove the folders it extracted its FMUs into; the next process
+    that extracts an FMU on this host removes the folders of processes that no longer exist."""
+    temporary = tmp_path / "tmp"
+    temporary.mkdir()
+    environment = {**os.environ, "TMPDIR": str(temporary)}
+    scenario = slow_scenario(tmp_path, native_lag)
+    csv = tmp_path / "killed" / "results.csv"
+    process = subprocess.Popen([*CLI, "run", str(scenario), "--out", str(csv.parent), "--no-plots"],
+                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=environment)
+    try:
+        deadline = time.time() + 60
+        while time.time() < deadline and not (csv.exists() and csv.stat().st_size > 0):
+            time.sleep(0.01)
+    finally:
+        process.send_signal(signal.SIGKILL)
+        process.wait()
+    orphans = [p for p in temporary.iterdir() if p.name.startswith("ftc_fmu_fmu_")]
+    assert len(orphans) == 1 and f"-{process.pid}-" in orphans[0].name
+    old = time.time() - 3600  # folders younger than ORPHAN_AGE are left alone
+    os.utime(orphans[0], (old, old))
+    short = slow_scenario(tmp_path, native_lag, busy=0.0, stop=0.01)
+    completed = subprocess.run([*CLI, "run", str(short), "--out", str(tmp_path / "next"), "--no-plots"],
+                               capture_output=True, text=True, env=environment)
+    assert completed.returncode == 0, completed.stderr
+    assert [p.name for p in temporary.iterdir() if p.name.startswith("ftc_fmu_fmu_")] == []
+
+
+def test_only_folders_of_ended_processes_of_this_host_are_removed(tmp_path):
+    from orchestrator.archives import _host_tag, remove_orphaned_folders
+
+    ended = subprocess.Popen([sys.executable, "-c", "pass"])
+    ended.wait()
+    running = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    try:
+        names = {"ended": f"ftc_fmu_fmu_{_host_tag()}-{ended.pid}-a", "running": f"ftc_fmu_fmu_{_host_tag()}-{running.pid}-b",
+                 "mine": f"ftc_fmu_fmu_{_host_tag()}-{os.getpid()}-c", "other host": f"ftc_fmu_fmu_zzzzzz-{ended.pid}-d",
+                 "other prefix": f"ftc_fmu_ssp_{_host_tag()}-{ended.pid}-e", "a file": f"ftc_fmu_fmu_{_host_tag()}-{ended.pid}-f"}
+        old = time.time() - 3600
+        for what, name in names.items():
+            path = tmp_path / name
+            path.write_text("") if what == "a file" else path.mkdir()
+            os.utime(path, (old, old))
+        young = tmp_path / f"ftc_fmu_fmu_{_host_tag()}-{ended.pid}-young"
+        young.mkdir()
+        removed = remove_orphaned_folders("ftc_fmu_fmu_", str(tmp_path))
+        assert removed == [str(tmp_path / names["ended"])]
+        assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
+            [young.name] + [n for w, n in names.items() if w != "ended"])
+    finally:
+        running.kill()
+        running.wait()
+
+
 def test_a_torn_last_line_is_not_read_as_a_row(tmp_path):
     path = tmp_path / "torn.csv"
     path.write_text('"time","a.y"\n0,1.5\n0.001,1.25\n0.002,1.2')  # cut inside the last number
