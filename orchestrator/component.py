@@ -125,10 +125,16 @@ class FmuDescription:
         kind = md.coSimulation if self.interface == "co-simulation" else md.modelExchange
         self.model_description = md
         self.model_identifier = kind.modelIdentifier
-        platforms = fmpy.supported_platforms(str(self.path))
-        if this_platform not in platforms:
-            raise FmuLoadError(f"{self.path} has binaries for {', '.join(platforms) or 'no platform'} only; "
-                               f"this machine needs {this_platform}", **where)
+        # FMI 2.0 names the platform folder "linux64", FMI 3.0 "x86_64-linux" (FMPy's platform_tuple)
+        folder = fmpy.platform_tuple if self.fmi_major == 3 else this_platform
+        binary = f"binaries/{folder}/{self.model_identifier}{fmpy.sharedLibraryExtension}"
+        if binary not in names:
+            present = sorted({n.split("/")[1] for n in names if n.startswith("binaries/") and n.count("/") >= 2})
+            has_sources = any(n.startswith("sources/") for n in names)
+            raise FmuLoadError(f"{self.path} has no binary for this machine: FMI {md.fmiVersion} needs {binary}; "
+                               f"its binaries are for {', '.join(present) or 'no platform'}"
+                               + (" (it has sources: `fmpy compile` builds the binary)" if has_sources else ""),
+                               **where)
         self.can_get_set_state = bool(kind.canGetAndSetFMUstate)
         self.variables: Dict[str, Variable] = {}
         #: variables the orchestrator cannot exchange (FMI 3.0 Binary, Clock, arrays), with the reason

@@ -67,3 +67,33 @@ def build_test_fmu(name: str, out_dir: Path) -> Path:
         archive.write(HERE / f"{name}.xml", "modelDescription.xml")
         archive.write(library, f"binaries/{platform}/{name}.so")
     return fmu
+
+
+#: Modelica's Reference FMUs (tests/reference_fmus: their sources, BSD 2-clause, vendored verbatim
+#: from github.com/modelica/Reference-FMUs at 1258711a): the standard foreign FMUs for a master.
+REFERENCE = Path(__file__).resolve().parent / "reference_fmus"
+
+
+def build_reference_fmu(model: str, fmi: int, out_dir: Path) -> Path:
+    """Compile Reference FMU ``model`` for FMI ``fmi`` (2 or 3) as their CMake build does
+    (``src/fmi<fmi>Functions.c``, ``src/cosimulation.c`` and the model's ``model.c``) and zip it
+    into ``out_dir/<model>.fmu`` with its model description, resources and sources."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    folder = REFERENCE / model
+    library = out_dir / f"{model}.so"
+    subprocess.run(["gcc", "-shared", "-fPIC", "-O2", f"-DFMI_VERSION={fmi}", "-DDISABLE_PREFIX",
+                    f"-I{REFERENCE / 'include'}", f"-I{folder}", str(REFERENCE / "src" / f"fmi{fmi}Functions.c"),
+                    str(REFERENCE / "src" / "cosimulation.c"), str(folder / "model.c"), "-o", str(library), "-lm"],
+                   check=True, capture_output=True, text=True)
+    fmu = out_dir / f"{model}.fmu"
+    platform = "linux64" if fmi == 2 else "x86_64-linux"
+    with zipfile.ZipFile(fmu, "w") as archive:
+        archive.write(folder / f"FMI{fmi}.xml", "modelDescription.xml")
+        archive.write(library, f"binaries/{platform}/{model}.so")
+        for source in (folder / "config.h", folder / "model.c", REFERENCE / "include" / "model.h",
+                       REFERENCE / "include" / "cosimulation.h", REFERENCE / "src" / f"fmi{fmi}Functions.c",
+                       REFERENCE / "src" / "cosimulation.c"):
+            archive.write(source, f"sources/{source.name}")
+        if (folder / "y.txt").exists():
+            archive.write(folder / "y.txt", "resources/y.txt")
+    return fmu

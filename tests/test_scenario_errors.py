@@ -135,7 +135,7 @@ def _variant(native_lag: Path, target: Path, edit, binaries=True) -> Path:
 def test_an_fmu_for_another_platform_only(tmp_path, native_lag):
     _variant(native_lag, tmp_path / "windows.fmu", lambda text: text, binaries=False)
     check(tmp_path, GOOD.replace('fmu = "mass_spring_damper"', 'fmu = "windows.fmu"'), "win64",
-          "this machine needs linux64", error=FmuLoadError)
+          "needs binaries/linux64/native_lag.so; its binaries are for win64", error=FmuLoadError)
 
 
 def test_a_model_exchange_only_fmu_run_as_co_simulation(tmp_path, native_lag):
