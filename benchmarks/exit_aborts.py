@@ -6,7 +6,7 @@ exit (SIGABRT, "corrupted double-linked list", "free(): corrupted unsorted chunk
 negative exit code. With ``--c-host`` it also runs the C host of ``tests/native/c_host.c`` on
 every FMU N times.
 
-    python benchmarks/exit_aborts.py [--runs 200] [--workers 2] [--c-host]
+    python benchmarks/exit_aborts.py [--runs 200] [--workers 2] [--c-host | --c-host-only] [--fmus NAME ...]
 
 pythonfmu 0.7's binary aborted in 13 of the 34 FMUs in the C host every time, and occasionally in
 Python hosts; the counts printed here are the regression measure (all must be 0).
@@ -22,7 +22,7 @@ import sys
 import tempfile
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
-from typing import Dict, List
+from typing import Dict, List, Optional
 
 ROOT = Path(__file__).resolve().parents[1]
 DEMO = ROOT / "scenarios" / "demo.toml"
@@ -44,8 +44,9 @@ def count_exit_codes(command: List[str], runs: int, workers: int, cwd: Path) -> 
     return dict(collections.Counter(codes))
 
 
-def c_host_counts(runs: int, workers: int, folder: Path) -> Dict[int, int]:
-    """Exit codes of the C host over ``runs`` runs of every FMU (plain environment)."""
+def c_host_counts(runs: int, workers: int, folder: Path, names: Optional[List[str]] = None) -> Dict[str, Dict[int, int]]:
+    """Exit codes of the C host over ``runs`` runs of each FMU (``names``, default every one;
+    plain environment), by FMU."""
     import fmpy
 
     from ftc_fmu.fmi.build import ensure_built
@@ -56,7 +57,7 @@ def c_host_counts(runs: int, workers: int, folder: Path) -> Dict[int, int]:
                     "-ldl"], check=True)
     env = {k: v for k, v in os.environ.items() if k not in ("LD_PRELOAD", "PYTHONPATH", "VIRTUAL_ENV")}
     jobs = []
-    for path in ensure_built():
+    for path in ensure_built(names or None, backend="python"):
         description = fmpy.read_model_description(str(path))
         unzip = fmpy.extract(str(path), unzipdir=str(folder / path.stem))
         inputs = [v for v in description.modelVariables if v.causality == "input" and v.type == "Real"]
@@ -64,13 +65,17 @@ def c_host_counts(runs: int, workers: int, folder: Path) -> Dict[int, int]:
         command = [str(host), unzip, description.coSimulation.modelIdentifier, description.guid, "0.001", "20",
                    str(inputs[0].valueReference) if inputs else "-",
                    ",".join(str(v.valueReference) for v in outputs) or "-"]
-        jobs += [command] * runs
+        jobs += [(path.stem, command)] * runs
 
-    def one(command: List[str]) -> int:
-        return subprocess.run(command, input="0.5\n" * 21, capture_output=True, text=True, env=env,
-                              timeout=600).returncode
+    def one(job) -> tuple:
+        name, command = job
+        return name, subprocess.run(command, input="0.5\n" * 21, capture_output=True, text=True, env=env,
+                                    timeout=600).returncode
+    counts: Dict[str, collections.Counter] = collections.defaultdict(collections.Counter)
     with ThreadPoolExecutor(max_workers=workers) as pool:
-        return dict(collections.Counter(pool.map(one, jobs)))
+        for name, code in pool.map(one, jobs):
+            counts[name][code] += 1
+    return {name: dict(counter) for name, counter in counts.items()}
 
 
 def main(argv: List[str] | None = None) -> int:
@@ -78,6 +83,8 @@ def main(argv: List[str] | None = None) -> int:
     parser.add_argument("--runs", type=int, default=200, help="runs of each command (default 200)")
     parser.add_argument("--workers", type=int, default=2, help="processes at a time (default 2)")
     parser.add_argument("--c-host", action="store_true", help="also run the C host on every FMU --runs times")
+    parser.add_argument("--c-host-only", action="store_true", help="only the C host runs (not the two commands)")
+    parser.add_argument("--fmus", nargs="+", help="the FMUs the C host runs (default: every one)")
     args = parser.parse_args(argv)
     from ftc_fmu.fmi.build import ensure_built
 
@@ -97,15 +104,22 @@ def main(argv: List[str] | None = None) -> int:
                                                    "--no-plots"],
         }
         for label, command in commands.items():
+            if args.c_host_only:
+                break
             counts = count_exit_codes(command, args.runs, args.workers, ROOT)
             bad = sum(n for code, n in counts.items() if code != 0)
             aborts += bad
             print(f"{label}: {args.runs} runs, exit codes {counts}, aborts/failures {bad}")
-        if args.c_host:
-            counts = c_host_counts(args.runs, args.workers, folder)
-            bad = sum(n for code, n in counts.items() if code != 0)
-            aborts += bad
-            print(f"C host, every FMU x {args.runs}: exit codes {counts}, aborts/failures {bad}")
+        if args.c_host or args.c_host_only:
+            by_fmu = c_host_counts(args.runs, args.workers, folder, args.fmus)
+            total: collections.Counter = collections.Counter()
+            for name, counts in sorted(by_fmu.items()):
+                total.update(counts)
+                bad = sum(n for code, n in counts.items() if code != 0)
+                aborts += bad
+                print(f"C host, {name} x {args.runs}: exit codes {counts}, aborts/failures {bad}", flush=True)
+            print(f"C host, {len(by_fmu)} FMUs x {args.runs}: exit codes {dict(total)}, "
+                  f"aborts/failures {sum(n for code, n in total.items() if code != 0)}")
     print(f"total aborts/failures: {aborts}")
     return 1 if aborts else 0
 

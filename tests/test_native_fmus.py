@@ -168,6 +168,25 @@ def test_native_refuses_what_the_python_fmu_refuses_with_the_same_message(fmu, n
     assert checked or not (block_class.parameters or block_class.inputs)
 
 
+def test_a_native_fmu_built_before_the_cross_compiler_was_installed_is_rebuilt(tmp_path, monkeypatch):
+    """The build adds binaries/win64 whenever MinGW-w64 is on PATH; an FMU built without it is out
+    of date once the compiler is there (it was kept, found up to date by its sources' times)."""
+    from ftc_fmu.fmi import build as build_module
+
+    path = build_module.fmu_path("pid_controller", tmp_path, "native")
+    path.parent.mkdir(parents=True)
+    with zipfile.ZipFile(path, "w") as archive:
+        archive.writestr("binaries/linux64/pid_controller.so", b"")
+    real_which = shutil.which
+    monkeypatch.setattr(shutil, "which", lambda name: None if "mingw" in name else real_which(name))
+    assert build_module.is_up_to_date("pid_controller", tmp_path, "native")
+    monkeypatch.setattr(shutil, "which", lambda name: "/usr/bin/" + name if "mingw" in name else real_which(name))
+    assert not build_module.is_up_to_date("pid_controller", tmp_path, "native")
+    with zipfile.ZipFile(path, "a") as archive:
+        archive.writestr("binaries/win64/pid_controller.dll", b"MZ")
+    assert build_module.is_up_to_date("pid_controller", tmp_path, "native")
+
+
 @pytest.mark.skipif(shutil.which("x86_64-w64-mingw32-gcc") is None,
                     reason="the MinGW-w64 cross compiler (Debian: gcc-mingw-w64-x86-64-win32) is not installed")
 def test_native_fmu_carries_a_win64_binary_when_the_cross_compiler_is_installed(native_fmu):

@@ -196,7 +196,26 @@ def is_up_to_date(name: str, out_dir: Optional[Path] = None, backend: str = "pyt
     newest = _source_mtime(script_for(name))
     if backend == "native":
         newest = max(newest, _native_sources_mtime())
+        if _lacks_windows_binary(path):  # built before the cross compiler was installed
+            return False
     return path.stat().st_mtime >= newest
+
+
+def _lacks_windows_binary(path: Path) -> bool:
+    """True if the MinGW-w64 cross compiler is installed and the native FMU ``path`` has no
+    Windows binary (the build adds one whenever the compiler is there)."""
+    import shutil
+    import zipfile
+
+    from ..native.build import MINGW_COMPILER
+
+    if shutil.which(MINGW_COMPILER) is None:
+        return False
+    try:
+        with zipfile.ZipFile(path) as archive:
+            return not any(n.startswith(("binaries/win64/", "binaries/x86_64-windows/")) for n in archive.namelist())
+    except (OSError, zipfile.BadZipFile):
+        return True
 
 
 @contextlib.contextmanager
