@@ -341,7 +341,8 @@ class Fmi3Component(Component):
 
         ``noSetFMUStatePriorToCurrentPoint`` is true; with ``terminateSimulation = true`` the step
         counts as refused (status discard), so the master ends the run as ``"terminated"`` at the
-        communication point before it, as for an FMI 2.0 FMU (:meth:`asks_to_terminate`).
+        communication point before it, or at the step's end where ``lastSuccessfulTime`` is that
+        end, as for an FMI 2.0 FMU (:meth:`asks_to_terminate`).
         """
         i = index
         bindings[f"f{i}"] = _untyped(self.raw_do_step)

@@ -127,10 +127,12 @@ def _interface_text(component) -> str:
 
 
 class _StepFailure(Exception):
-    def __init__(self, component: Component, what: str, status: int) -> None:
+    def __init__(self, component: Component, what: str, status: int, index: int = -1) -> None:
         self.component = component
         self.what = what
         self.status = status
+        #: the failing call's index in the master's call list (see ``Master._fail``)
+        self.index = index
 
 
 def _vr_array(vrs: List[int]):
@@ -292,12 +294,14 @@ class Master:
         return lines
 
     def _advance_lines(self, rates: Dict[str, int], h: float, bindings: Dict[str, Any],
-                       ops: Optional[List[Dict[str, Any]]] = None) -> List[str]:
-        """The code of ``doStep(t, rate h)`` of every component due at step ``k`` (unindented;
-        ``ops``: the same calls as data)."""
+                       ops: Optional[List[Dict[str, Any]]] = None, names: Optional[List[str]] = None) -> List[str]:
+        """The code of ``doStep(t, rate h)`` of every component (or of ``names``) due at step ``k``
+        (unindented; ``ops``: the same calls as data)."""
         lines: List[str] = ["ct.value = t"]
         bindings.update({"ct": ctypes.c_double(0.0), "true": ctypes.c_int(1)})
         for name, component in self.components.items():
+            if names is not None and name not in names:
+                continue
             i = len(self._failures)
             rate = rates[name]
             self._failures.append((component, "doStep"))
@@ -353,6 +357,16 @@ class Master:
         exchange_lines = self._exchange_lines(rates, bindings, exchange_ops)
         advance_lines = self._advance_lines(rates, h, bindings, advance_ops)
         exchange = self._generate("exchange", ["k"], ["    " + line for line in exchange_lines], bindings)
+        # after a doStep that completed its step and asked to end the run: the rest of that step
+        order = list(self.components)
+        self._steps_after: Dict[int, Callable[[int], None]] = {}
+        for position, name in enumerate(order):
+            index = next(i for i, (component, what) in enumerate(self._failures)
+                         if what == "doStep" and component is self.components[name])
+            lines = ["    t = _t0 + k * _h"] + ["    " + line for line in self._advance_lines(
+                rates, h, bindings, None, order[position + 1:])]
+            self._steps_after[index] = self._generate(f"steps_after_{position}", ["k"], lines,
+                                                      {**bindings, "_t0": t0, "_h": h})
         times, blocks = recorder.pending_arrays()
         # the compiled loop calls FMI 2.0 functions (their signatures): only for FMI 2.0 instances
         fmi2 = all(getattr(c.raw_do_step, "__name__", "") == "fmi2DoStep" and c.description.fmi_major == 2
@@ -444,7 +458,7 @@ class Master:
         component, what = self._failures[index]
         if what == "doStep":
             what = f"doStep({t:.9g}, {step:.9g})"
-        raise _StepFailure(component, what, status)
+        raise _StepFailure(component, what, status, index)
 
     # ------------------------------------------------------------------ run
     def initialize(self) -> None:
@@ -552,15 +566,25 @@ class Master:
             failed_component = component.name
             if failure.status == DISCARD and failure.what.startswith("doStep") and component.asks_to_terminate():
                 # fmi2Discard + fmi2Terminated: the FMU ends the simulation (FMI 2.0, 4.2.3); every
-                # row up to t is valid, the outputs after the refused step are not
+                # row up to t is valid, the outputs after the refused step are not - unless the
+                # FMU completed its step (its last successful time is t + h): then the others
+                # finish that step and its communication point is the run's last row
                 stop_reason = "terminated"
                 last_successful = component.last_successful_time()
                 how = {2: "fmi2Discard with fmi2Terminated = true", 3: "fmi3Discard with terminateSimulation = true"}[
                     component.description.fmi_major]
                 if component.description.interface == "model-exchange":
                     how = "terminateSimulation = true (Model Exchange)"
+                step_start = t
+                step_end = t0 + (k + 1) * h
+                if (rates[component.name] == 1 and last_successful is not None and k < n_steps
+                        and abs(last_successful - step_end) <= 1e-9 * max(1.0, abs(step_end))):
+                    t = self._finish_terminated_step(failure.index, k, t, step_end, exchange, recorder,
+                                                     check_finite)
+                completed = (f" after completing the step (last successful time {t:.9g} s, the run's last row)"
+                             if t != step_start else "")
                 message = (f"{component.name} ended the simulation at t = {t:.9g} s: {failure.what} returned "
-                           f"{how}; FMU log: {component.last_messages() or '(empty)'}")
+                           f"{how}{completed}; FMU log: {component.last_messages() or '(empty)'}")
             else:
                 stop_reason = "fmu_error"
                 message = (f"{component.name} failed {failure.what} at t = {t:.9g} s with status "
@@ -614,6 +638,27 @@ class Master:
         if stop_reason not in ("completed", "terminated"):
             raise SimulationError(message, failed_component, t, result)
         return result
+
+    def _finish_terminated_step(self, index: int, k: int, t: float, step_end: float, exchange, recorder,
+                                check_finite: bool) -> float:
+        """The rest of step ``k`` (from ``t`` to ``step_end``) after the doStep of call ``index``
+        completed it and asked to end the run: the later components' doSteps, then the exchange
+        of ``step_end`` and its row (if ``k + 1`` is a recorded step). Returns the run's last
+        communication point: ``step_end``, or ``t`` if any of that fails (nothing more is
+        recorded then)."""
+        try:
+            self._steps_after[index](k)
+            if self.loop_mode:
+                self._iterate_loop(exchange, k + 1)
+            else:
+                exchange(k + 1)
+            if check_finite and self.real_values.dot(np.zeros_like(self.real_values)) != 0.0:
+                return t
+        except (_StepFailure, SimulationError):
+            return t
+        if (k + 1) % self.system.decimation == 0:
+            recorder.append(step_end)
+        return step_end
 
     def _not_finite(self, t: float) -> SimulationError:
         """The error of a Real read at ``t`` that is not finite (the first of them named)."""

@@ -11,8 +11,8 @@ master, shown on them:
 * Model Exchange: our master integrates Dahlquist, VanDerPol and BouncingBall (state events) with
   CVode to their exact or high-accuracy solutions, and BouncingBall with RK4 (events handled at
   the end of the sub-step they fall in);
-* Stair's request to terminate ends the run as terminated (rows: the completed communication
-  points; FMPy also records the FMU's own last successful time);
+* Stair's request to terminate, in a step it completes, ends the run as terminated with that
+  step's row (as FMPy), also when other components share the step;
 * coupling: our native signal source drives Feedthrough (Float64, Int32 and Boolean variables);
   Gauss-Seidel passes each value through within the step, Jacobi one step later;
 * an FMU whose binary is for another platform folder is refused in one line naming the file it needs.
@@ -89,8 +89,6 @@ def test_co_simulation_gives_the_reference_results_and_fmpy_bit_for_bit(referenc
     stop, step = experiment(path)
     result = single(path, OUTPUTS[model]).run()
     reference = np.genfromtxt(REFERENCE / model / f"{model}_out.csv", delimiter=",", names=True)
-    if model == "Stair":  # it ends the run in its last step (below): the rows before it
-        reference = reference[reference["time"] <= result.time[-1] + 1e-9]
     fmpy_result = fmpy.simulate_fmu(str(path), stop_time=stop, step_size=step, output_interval=step)
     # rows at the reference's times (Resource's reference holds t = 0 and 1 only)
     rows = np.searchsorted(result.time, reference["time"])
@@ -104,18 +102,53 @@ def test_co_simulation_gives_the_reference_results_and_fmpy_bit_for_bit(referenc
     assert len(result.time) >= len(reference)
 
 
+@pytest.mark.parametrize("interface", ["co-simulation", "model-exchange"])
 @pytest.mark.parametrize("fmi", [2, 3])
-def test_stair_counts_the_seconds_and_its_request_to_terminate_ends_the_run(reference_fmus, fmi):
+def test_stair_ends_the_run_after_completing_its_last_step(reference_fmus, fmi, interface):
     """Stair counts 1, 2, ... at each whole second and asks to terminate when it reaches 10, in
-    its doStep from 8.8 to 9 s. The run ends as terminated; its rows are the system's completed
-    communication points (to 8.8 s); the FMU's own last successful time (9 s, where FMPy and the
-    reference results add a row with counter 10) is in the summary."""
-    result = single(reference_fmus["Stair", fmi], ["counter"]).run()
-    counter = result["model.counter"]
-    assert list(np.unique(counter)) == list(range(1, 10))
+    its step from 8.8 to 9 s, which it completes (fmi2Discard + fmi2Terminated with
+    fmi2LastSuccessfulTime = 9 s; FMI 3.0: lastSuccessfulTime; ME: the event at 9 s). The run
+    ends as terminated with the row of 9 s (counter 10), as FMPy and the reference results."""
+    keys = {"interface": interface} if interface == "model-exchange" else {}
+    result = single(reference_fmus["Stair", fmi], ["counter"], **keys).run()
     assert result.info["status"] == "terminated"
-    assert result.info["terminated_at"] == pytest.approx(8.8) and result.info["last_successful_time"] == 9.0
-    assert result.time[-1] == pytest.approx(8.8)
+    assert result.info["terminated_at"] == 9.0 and result.info["last_successful_time"] == 9.0
+    assert "after completing the step (last successful time 9 s, the run's last row)" in result.info["message"]
+    assert result.time[-1] == 9.0 and result["model.counter"][-1] == 10
+    assert list(np.unique(result["model.counter"])) == list(range(1, 11))
+
+
+@pytest.mark.parametrize("stair_first", [True, False])
+@pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])
+def test_a_completed_terminating_step_is_finished_by_the_other_components(reference_fmus, algorithm, stair_first):
+    """Stair's counter feeds Feedthrough's Int32 input. When Stair ends the run in its completed
+    step, the components after it in the step order still do theirs, and the last row (9 s) is a
+    full communication point: Gauss-Seidel passes counter 10 through in that row, Jacobi one
+    step later (so 9 there)."""
+    system = System(stop=10.0, step=0.2, algorithm=algorithm)
+    order = [("stair", "Stair"), ("through", "Feedthrough")]
+    for name, model in (order if stair_first else order[::-1]):
+        system.add(name, str(reference_fmus[model, 2]))
+    system.connect("stair.counter", "through.Int32_input")
+    system.record = ["stair.counter", "through.Int32_output"]
+    with pytest.warns(UserWarning, match="not connected"):
+        result = system.run()
+    assert result.info["status"] == "terminated" and result.time[-1] == 9.0
+    assert result["stair.counter"][-1] == 10
+    assert result["through.Int32_output"][-1] == (10 if algorithm == "gauss-seidel" else 9)
+
+
+def test_a_step_refused_with_a_request_to_terminate_ends_before_it(tmp_path):
+    """Our test FMU refuses the step that starts at terminate_at (last successful time = its
+    start): the run's last row stays the communication point before it."""
+    from tests.native_fmu import build_native_lag
+
+    system = System(stop=1.0, step=0.01)
+    system.add("lag", str(build_native_lag(tmp_path)), parameters={"terminate_at": 0.5}, start={"u": 1.0})
+    system.record = ["lag.y"]
+    result = system.run()
+    assert result.info["status"] == "terminated" and result.time[-1] == 0.5
+    assert result.info["last_successful_time"] == 0.5 and "after completing" not in result.info["message"]
 
 
 @pytest.mark.parametrize("fmi", [2, 3])
