@@ -184,7 +184,8 @@ def test_scenario_file_is_current_and_consistent_with_the_blocks(case):
 # ---------------------------------------------------------------------------------------------- orchestrator
 @pytest.fixture(scope="module")
 def orchestrator():
-    return pytest.importorskip("orchestrator")
+    import orchestrator as package
+    return package
 
 
 def test_every_scenario_validates_in_the_orchestrator(orchestrator, fmu):

@@ -24,7 +24,7 @@ import numpy as np
 import pytest
 
 from ftc_fmu.controllers.arm_ft_fuzzy_dsc import EstimatorEscapeError
-from ftc_fmu.core import Block, BlockDiagram, Input, Output, Parameter, State
+from ftc_fmu.core import Block, BlockDiagram
 from ftc_fmu.fmi.build import load_slave_class
 from ftc_fmu.plants.arm_one_link import ArmDivergedError
 
@@ -169,7 +169,7 @@ def test_scenario_file_is_consistent_with_the_fmus(name):
     assert {"states", "tracking_error", "control", "estimates"} <= names  # the paper's figure set
     experiment = data["experiment"]
     assert experiment["step"] == 1e-3 and experiment.get("algorithm", "gauss-seidel") == "gauss-seidel"
-    orchestrator = pytest.importorskip("orchestrator")
+    import orchestrator
     orchestrator.load_scenario(SCENARIOS / f"{name}.toml")
 
 
@@ -187,7 +187,7 @@ SPEC_72 = {1: dict(max_e_late="0.03474", rms_e_late="0.01911", rms_e="0.03467", 
 @pytest.mark.parametrize("case", [1, 2])
 def test_a1_to_a6_acceptance_criteria(case):
     result = run(f"case{case}")
-    t, e = result["time"], error(result)
+    t = result["time"]
     m = summary(result, T_CONV[case])
     assert m["max_e_late"] <= 0.05                                            # A1
     assert m["rms_e_late"] <= 0.03                                            # A2

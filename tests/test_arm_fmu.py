@@ -245,7 +245,7 @@ def test_orchestrator_runs_case1_with_the_fmus_and_meets_the_criteria(tmp_path):
     """The 4 FMUs under the project's orchestrator (spec §7.3 is stated for this closed loop):
     bit for bit the monolithic diagram, hence A1–A7 and the §7.2 co-sim numbers, written to
     summary.json, with the paper's figure set as PNGs."""
-    orchestrator = pytest.importorskip("orchestrator")
+    import orchestrator
     from .test_arm_closed_loop import SCENARIOS, close_to_printed, reference_trace, run
 
     result = orchestrator.run_scenario(SCENARIOS / "case1.toml", out=tmp_path)
@@ -295,7 +295,7 @@ def test_orchestrator_case1_with_the_native_fmus_equals_the_python_fmus_bit_for_
     """Case 1 (paper case: actuator fault from 5 s) through the orchestrator for 5.5 s, once with
     the native FMUs of every component that has kernels and once with the Python FMUs: the two
     results.csv files (every recorded signal as %.17g) are identical."""
-    orchestrator = pytest.importorskip("orchestrator")
+    import orchestrator
     from ftc_fmu.fmi.build import has_kernels
 
     from .test_arm_closed_loop import read_scenario

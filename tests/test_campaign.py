@@ -224,7 +224,7 @@ def test_local_process_pool_gives_the_serial_table_and_reuses_one_master_per_wor
 
 
 def test_dask_local_cluster_gives_the_serial_table(markov_file, serial_markov, tmp_path):
-    distributed = pytest.importorskip("distributed")
+    import distributed
     with distributed.LocalCluster(processes=True, n_workers=2, threads_per_worker=1, dashboard_address=None) as cluster:
         report = run_campaign(markov_file, out=tmp_path, scheduler=cluster.scheduler_address, progress=False, plot=False)
     assert report.where.startswith("the Dask cluster at tcp://127.0.0.1:")

@@ -12,9 +12,7 @@ k+1 (reference README), so forces and modes are compared one row shifted.
 from __future__ import annotations
 
 import functools
-import re
-from pathlib import Path
-from typing import Dict, Tuple
+from typing import Dict
 
 import numpy as np
 import pytest
@@ -40,17 +38,6 @@ ROAD = ("z0_f", "z0_r", "dz0_f", "dz0_r")
 
 
 # ---------------------------------------------------------------------------------------------- faults
-def faults_available() -> bool:
-    try:
-        from ftc_fmu.faults import actuator_fault_block  # noqa: F401
-    except ImportError:
-        return False
-    return True
-
-
-needs_faults = pytest.mark.skipif(not faults_available(), reason="the fault library (ftc_fmu.faults) is not there yet")
-
-
 def fault_parameters(case: str, seed: int = 0) -> Dict[str, object]:
     """Parameters of the fault library's two-channel actuator fault for a fault ``case``.
 
@@ -223,8 +210,9 @@ def assert_table_figures(case: str, measured: Dict[str, float]) -> None:
 
 def load_reference(case: str) -> Dict[str, np.ndarray]:
     path = HALFCAR_REFERENCE / f"{case}.csv"
-    if not path.is_file():
-        pytest.skip(f"reference trace {path} is not available")
+    # a missing trace fails (as the other systems' reference tests do): skipping would leave the
+    # comparison silently untested
+    assert path.is_file(), f"reference trace {path} is missing (the tests read ../shared/reference beside the checkout)"
     data = np.genfromtxt(path, delimiter=",", names=True)
     return {name: data[name] for name in data.dtype.names}
 
@@ -270,7 +258,6 @@ def test_fault_free_and_passive_runs_reproduce_the_reference(case):
     assert_table_figures(case, figures(result))
 
 
-@needs_faults
 @pytest.mark.parametrize("case", ["S1_active_faulty", "S2_active_faulty"])
 def test_faulty_seed0_runs_reproduce_the_reference_modes_and_figures(case):
     """Spec 7.3 B for the faulty seed-0 runs: identical mode sequences, figures within +-1 %."""
@@ -285,10 +272,7 @@ def test_faulty_seed0_runs_reproduce_the_reference_modes_and_figures(case):
 
 # ---------------------------------------------------------------------------------------------- A: paper level
 def active_cases():
-    cases = [(road, "faultfree", 0) for road in (1, 2)]
-    if faults_available():
-        cases += [(road, "markov", seed) for road in (1, 2) for seed in SEEDS]
-    return cases
+    return [(road, "faultfree", 0) for road in (1, 2)] + [(road, "markov", seed) for road in (1, 2) for seed in SEEDS]
 
 
 def case_id(case) -> str:
@@ -368,7 +352,6 @@ def test_rk4_substeps_and_solve_ivp_agree_with_the_reference_integration():
 
 
 # ---------------------------------------------------------------------------------------------- B: Markov statistics
-@needs_faults
 @pytest.mark.parametrize("seed", SEEDS)
 def test_markov_fault_statistics_match_the_generators(seed):
     """Spec 7.3 B: the fault block alone, DT = 1 ms, 1000 s: the share of time in mode 2 within +-0.05 of
@@ -394,7 +377,6 @@ def test_markov_fault_statistics_match_the_generators(seed):
         again.step(k * DT, DT)
 
 
-@needs_faults
 def test_markov_seed0_path_over_5s_matches_spec_4_1():
     """Spec 4.1: seed 0, DT = 1 ms, 5 s: front 61.2 % of the time in mode 2 with 7 switches, rear 22.9 % with 9.
 
@@ -419,7 +401,6 @@ def close_to(measured: float, printed: str) -> bool:
     return abs(measured - float(printed)) <= 0.01 * abs(float(printed)) + 0.5 * 10.0 ** (-decimals)
 
 
-@needs_faults
 def test_constant_loss_of_effectiveness_is_tolerated():
     """Spec 7.3 C (informational, checked to the 7.3 B tolerance): LOE 0.5 on both actuators.
 
@@ -443,7 +424,6 @@ def test_constant_loss_of_effectiveness_is_tolerated():
     assert s2["ctrl.m_hat"].max() == 900.0
 
 
-@needs_faults
 def test_dead_rear_actuator_is_a_negative_case():
     """Spec 7.3 C: with the rear actuator dead (u_r = 0, outside the paper's rho >= rho_min > 0), S1 fails
     A1 (z_c reaches 0.074 m) and A6 (front tyre-load ratio 2.7) and the front command saturates at 5 kN."""

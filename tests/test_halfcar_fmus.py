@@ -17,8 +17,8 @@ from fmpy.fmi1 import FMICallException
 from ftc_fmu.fmi.build import ensure_built, has_kernels, load_slave_class
 
 from .fmi_helpers import open_fmu
-from .test_halfcar_closed_loop import (BODY, DT, ROAD, build_diagram, fault_parameters, faults_available,
-                                       load_reference, needs_faults)
+from .test_halfcar_closed_loop import (BODY, DT, ROAD, build_diagram, fault_parameters,
+                                       load_reference)
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -137,7 +137,6 @@ def test_cosimulation_equals_the_monolithic_diagram_bit_for_bit(fmu, road_case, 
     assert np.max(np.abs(cosim["plant.z_c"] - reference["zc"][:steps + 1])) <= 1e-6
 
 
-@needs_faults
 def test_cosimulation_with_the_markov_fault_fmu_equals_the_diagram_and_the_reference_modes(fmu):
     """S1 with the fault library's two-channel Markov FMU, seed 0, full 5 s: bit for bit, same modes."""
     cosim = cosimulate(fmu, 1, "markov", 5000, seed=0)
@@ -208,9 +207,7 @@ def test_native_closed_loop_results_equal_the_python_ones_bit_for_bit(tmp_path):
     """S1 with Markov actuator faults through the orchestrator, first 0.6 s: every component whose block is
     written as kernels runs on its native FMU (the others stay on their Python FMU in both runs), and
     results.csv is byte for byte the one of the all-Python run."""
-    orchestrator = pytest.importorskip("orchestrator")
-    if not faults_available():
-        pytest.skip("the fault library is not there yet")
+    import orchestrator
 
     def run(backend: str):
         system = orchestrator.load_scenario(SCENARIO_DIR / f"{NATIVE_SCENARIO}.toml")
@@ -260,8 +257,6 @@ def test_scenario_names_match_the_fmus(path):
     assert (experiment["start"], experiment["stop"], experiment["step"]) == (0.0, 5.0, 0.001)
     components = {}
     for name, table in data["components"].items():
-        if table["fmu"] == FAULT_FMU and not faults_available():
-            pytest.skip("the fault library is not there yet")
         components[name] = ports_of(table["fmu"])
         parameters, inputs, _ = components[name]
         assert set(table.get("parameters", {})) <= parameters, (name, set(table.get("parameters", {})) - parameters)

@@ -13,9 +13,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from .test_halfcar_closed_loop import SEEDS, faults_available, figures, run_case
+import orchestrator
 
-orchestrator = pytest.importorskip("orchestrator")
+from .test_halfcar_closed_loop import SEEDS, figures, run_case
 
 SCENARIO_DIR = Path(__file__).resolve().parents[1] / "scenarios" / "halfcar"
 #: scenario stem -> (road case, diagram case)
@@ -29,13 +29,7 @@ COMPARED = ("plant.z_c", "plant.phi", "plant.ddz_c", "plant.ddphi", "plant.defl_
             "ctrl.nn_norm_heave", "ctrl.nn_norm_pitch")
 
 
-def needs_fault_fmu(stem: str) -> bool:
-    return SCENARIOS[stem][1] not in ("faultfree", "passive")
-
-
 def run(stem: str, tmp_path: Path, seed=None):
-    if needs_fault_fmu(stem) and not faults_available():
-        pytest.skip("the fault library is not there yet")
     overrides = {"fault.seed": seed} if seed is not None else None
     return orchestrator.run_scenario(SCENARIO_DIR / f"{stem}.toml", out=tmp_path / stem, overrides=overrides)
 
@@ -122,7 +116,6 @@ def test_scenario_runs_writes_its_figure_set_and_equals_the_diagram(stem, tmp_pa
         assert_spec_settling(stem, metrics, figures(mono))
 
 
-@pytest.mark.skipif(not faults_available(), reason="the fault library is not there yet")
 @pytest.mark.parametrize("seed", [s for s in SEEDS if s != 0])
 @pytest.mark.parametrize("stem", ["s1_active_faulty", "s2_active_faulty"])
 def test_faulty_scenarios_meet_the_paper_criteria_on_seeds_1_to_4(stem, seed, tmp_path):

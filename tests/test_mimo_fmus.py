@@ -243,7 +243,7 @@ def test_closed_loop_with_the_native_fmus_equals_the_python_fmus_bit_for_bit(fmu
     pend_loa over 3 s crosses the disturbance switch at 2.5 s; quad_mixed over 1 s has the three
     axes, Omega_r and the gyro noise in the loop.
     """
-    orchestrator = pytest.importorskip("orchestrator")
+    import orchestrator
     from ftc_fmu.fmi.build import has_kernels
 
     results = {}

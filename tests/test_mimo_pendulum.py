@@ -8,7 +8,6 @@ noise-free and once with the specified noise streams (seed 2015); the runs are c
 from __future__ import annotations
 
 import functools
-import math
 from typing import Dict, Optional
 
 import numpy as np

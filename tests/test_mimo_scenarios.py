@@ -148,7 +148,7 @@ ALL_SCENARIOS = PENDULUM_SCENARIOS + QUADROTOR_SCENARIOS
 @pytest.mark.parametrize("name", ALL_SCENARIOS)
 def test_scenario_file_is_valid_for_the_orchestrator(name):
     """Parses, and every FMU, parameter, connection, recorded and plotted signal exists (System.validate)."""
-    orchestrator = pytest.importorskip("orchestrator")
+    import orchestrator
     system = orchestrator.load_scenario(SCENARIO_DIR / f"{name}.toml")
     system.validate()
     assert system.step == 1e-3 and system.algorithm == "gauss-seidel"
@@ -186,7 +186,7 @@ def test_scenarios_cover_every_case_of_the_spec():
 
 
 def _cosim_against_monolithic(name: str, stop: float, record: Sequence[str], overrides=None) -> float:
-    orchestrator = pytest.importorskip("orchestrator")
+    import orchestrator
     result = orchestrator.run_scenario(SCENARIO_DIR / f"{name}.toml", stop=stop, write=False,
                                        overrides=overrides or {})
     mono = monolithic_run(name, overrides=overrides, stop=stop, record=record)
@@ -258,7 +258,6 @@ _QUAD_METRIC = re.compile(r"^(\w+?)_(phi|theta|psi)(_after_2s|_post_fault|_last_
 def file_metrics(name: str, noise: bool):
     """(the scenario file's [metrics] evaluated by the orchestrator on the monolithic run, the same run's
     spec columns from :func:`pendulum_metrics` / :func:`quadrotor_metrics` per loop)."""
-    orchestrator = pytest.importorskip("orchestrator")
     from orchestrator.metrics import evaluate
     from orchestrator.result import Result
 

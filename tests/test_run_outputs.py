@@ -105,7 +105,7 @@ def test_parquet_file_has_units_and_the_summary(demo_folder):
 
 
 def test_to_dataframe(demo_folder):
-    pd = pytest.importorskip("pandas")
+    import pandas as pd
     frame = Result.load(demo_folder).to_dataframe()
     assert isinstance(frame, pd.DataFrame) and frame.index.name == "time"
     assert list(frame.columns) == Result.from_csv(demo_folder / "results.csv").signals
