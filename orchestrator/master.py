@@ -357,16 +357,8 @@ class Master:
         exchange_lines = self._exchange_lines(rates, bindings, exchange_ops)
         advance_lines = self._advance_lines(rates, h, bindings, advance_ops)
         exchange = self._generate("exchange", ["k"], ["    " + line for line in exchange_lines], bindings)
-        # after a doStep that completed its step and asked to end the run: the rest of that step
-        order = list(self.components)
-        self._steps_after: Dict[int, Callable[[int], None]] = {}
-        for position, name in enumerate(order):
-            index = next(i for i, (component, what) in enumerate(self._failures)
-                         if what == "doStep" and component is self.components[name])
-            lines = ["    t = _t0 + k * _h"] + ["    " + line for line in self._advance_lines(
-                rates, h, bindings, None, order[position + 1:])]
-            self._steps_after[index] = self._generate(f"steps_after_{position}", ["k"], lines,
-                                                      {**bindings, "_t0": t0, "_h": h})
+        # what the rest of a step needs, should a doStep complete it and ask to end the run
+        self._step_rest = (rates, h, t0, bindings)
         times, blocks = recorder.pending_arrays()
         # the compiled loop calls FMI 2.0 functions (their signatures): only for FMI 2.0 instances
         fmi2 = all(getattr(c.raw_do_step, "__name__", "") == "fmi2DoStep" and c.description.fmi_major == 2
@@ -646,8 +638,13 @@ class Master:
         of ``step_end`` and its row (if ``k + 1`` is a recorded step). Returns the run's last
         communication point: ``step_end``, or ``t`` if any of that fails (nothing more is
         recorded then)."""
+        rates, h, t0, bindings = self._step_rest
+        order = list(self.components)
+        later = order[order.index(self._failures[index][0].name) + 1:]
+        lines = ["    t = _t0 + k * _h"] + ["    " + line for line in self._advance_lines(rates, h, bindings, None, later)]
+        steps_after = self._generate("steps_after", ["k"], lines, {**bindings, "_t0": t0, "_h": h})
         try:
-            self._steps_after[index](k)
+            steps_after(k)
             if self.loop_mode:
                 self._iterate_loop(exchange, k + 1)
             else:

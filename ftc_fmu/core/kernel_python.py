@@ -261,7 +261,6 @@ class PythonWriter:
         for name, k in live:
             self.lines.append(f"{pad}    {name} = {self.operand(item.otherwise_values[k])}")
 
-
     def _emit_branch(self, region: Region, indent: int, assigns: bool) -> None:
         start = len(self.lines)
         self.emit(region, indent)
