@@ -12,6 +12,7 @@ import math
 import re
 import shutil
 import subprocess
+import sys
 import zipfile
 from pathlib import Path
 from typing import Dict, List, Tuple
@@ -47,7 +48,7 @@ def test_native_binary_needs_only_the_c_library(native_fmu, name, tmp_path):
     undefined = subprocess.run(["nm", "-D", "--undefined-only", str(binary)], capture_output=True, text=True,
                                check=True).stdout
     assert "Py" not in undefined
-    assert f"sources/model.c" in members and "sources/fmi2_cosim.c" in members
+    assert "sources/model.c" in members and "sources/fmi2_cosim.c" in members
 
 
 @pytest.mark.parametrize("name", KERNEL_FMUS)
@@ -185,6 +186,31 @@ def test_a_native_fmu_built_before_the_cross_compiler_was_installed_is_rebuilt(t
     with zipfile.ZipFile(path, "a") as archive:
         archive.writestr("binaries/win64/pid_controller.dll", b"MZ")
     assert build_module.is_up_to_date("pid_controller", tmp_path, "native")
+
+
+@pytest.mark.skipif(shutil.which("cmake") is None, reason="`fmpy compile` needs CMake")
+@pytest.mark.parametrize("name", KERNEL_FMUS)
+def test_an_importer_rebuilds_the_binary_from_the_fmus_sources(native_fmu, name, tmp_path):
+    """What an importer on a platform without our binary does: ``fmpy compile x.fmu`` (FMPy's
+    CMake project, its own flags: Release, no -ffp-contract=off, no -fno-builtin) compiles the
+    FMU's ``<SourceFiles>`` from ``sources/`` into the FMU; the rebuilt FMU gives the shipped one's
+    outputs bit for bit (x86-64: no fused multiply-add in the base instruction set; elsewhere the
+    runtime header's FP_CONTRACT pragma keeps clang and MSVC from contracting)."""
+    rebuilt = tmp_path / f"{name}.fmu"
+    with zipfile.ZipFile(native_fmu(name)) as shipped, zipfile.ZipFile(rebuilt, "w") as archive:
+        for info in shipped.infolist():
+            if not info.filename.startswith("binaries/"):
+                archive.writestr(info, shipped.read(info))
+    completed = subprocess.run([sys.executable, "-m", "fmpy.cli", "compile", str(rebuilt)],
+                               capture_output=True, text=True)
+    assert completed.returncode == 0, completed.stdout[-3000:] + completed.stderr[-3000:]
+    with zipfile.ZipFile(rebuilt) as archive:
+        assert f"binaries/linux64/{name}.so" in archive.namelist()
+    time_shipped, shipped_outputs = _default_run(native_fmu(name))
+    time_rebuilt, rebuilt_outputs = _default_run(rebuilt)
+    assert np.array_equal(time_shipped, time_rebuilt)
+    for output, values in shipped_outputs.items():
+        assert values.tobytes() == rebuilt_outputs[output].tobytes(), f"{name}.{output} differs after the rebuild"
 
 
 @pytest.mark.skipif(shutil.which("x86_64-w64-mingw32-gcc") is None,

@@ -22,6 +22,16 @@
 #include "model.h"
 #include "ftc_rng.h"
 
+/* No fused multiply-add in the kernels: every operation rounds as Python's does. The build passes
+ * -ffp-contract=off (gcc ignores this pragma); the pragma keeps an importer's rebuild from the
+ * FMU's sources (clang contracts by default, e.g. on arm64 macOS; MSVC) exact as well. It holds to
+ * the end of each file that includes this header. */
+#if defined(__clang__)
+#pragma STDC FP_CONTRACT OFF
+#elif defined(_MSC_VER)
+#pragma fp_contract(off)
+#endif
+
 #ifndef FTC_MESSAGE_SIZE
 #define FTC_MESSAGE_SIZE 2048
 #endif
