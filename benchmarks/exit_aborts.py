@@ -1,12 +1,14 @@
-"""Count processes that abort at exit after using our Python FMUs.
+"""Count processes that abort at exit after using our FMUs.
 
 Runs ``ftc-fmu run scenarios/demo.toml`` and ``ftc-fmu run demo.ssp`` (the same scenario exported
 with ``ftc-fmu export-ssp``) N times each, in fresh processes, and counts exit codes: an abort at
 exit (SIGABRT, "corrupted double-linked list", "free(): corrupted unsorted chunks") shows as a
 negative exit code. With ``--c-host`` it also runs the C host of ``tests/native/c_host.c`` on
-every FMU N times.
+every FMU N times (plain environment: no ``LD_PRELOAD``, which the Python FMUs' binary does not
+need either). ``--backend`` chooses the build: Python FMUs (default), native FMUs, or both.
 
     python benchmarks/exit_aborts.py [--runs 200] [--workers 2] [--c-host | --c-host-only] [--fmus NAME ...]
+                                     [--backend python|native|both]
 
 pythonfmu 0.7's binary aborted in 13 of the 34 FMUs in the C host every time, and occasionally in
 Python hosts; the counts printed here are the regression measure (all must be 0).
@@ -44,9 +46,10 @@ def count_exit_codes(command: List[str], runs: int, workers: int, cwd: Path) -> 
     return dict(collections.Counter(codes))
 
 
-def c_host_counts(runs: int, workers: int, folder: Path, names: Optional[List[str]] = None) -> Dict[str, Dict[int, int]]:
+def c_host_counts(runs: int, workers: int, folder: Path, names: Optional[List[str]] = None,
+                  backend: str = "python") -> Dict[str, Dict[int, int]]:
     """Exit codes of the C host over ``runs`` runs of each FMU (``names``, default every one;
-    plain environment), by FMU."""
+    ``backend`` "python" or "native"; plain environment), by FMU."""
     import fmpy
 
     from ftc_fmu.fmi.build import ensure_built
@@ -57,9 +60,9 @@ def c_host_counts(runs: int, workers: int, folder: Path, names: Optional[List[st
                     "-ldl"], check=True)
     env = {k: v for k, v in os.environ.items() if k not in ("LD_PRELOAD", "PYTHONPATH", "VIRTUAL_ENV")}
     jobs = []
-    for path in ensure_built(names or None, backend="python"):
+    for path in ensure_built(names or None, backend=backend):
         description = fmpy.read_model_description(str(path))
-        unzip = fmpy.extract(str(path), unzipdir=str(folder / path.stem))
+        unzip = fmpy.extract(str(path), unzipdir=str(folder / backend / path.stem))
         inputs = [v for v in description.modelVariables if v.causality == "input" and v.type == "Real"]
         outputs = [v for v in description.modelVariables if v.causality == "output" and v.type == "Real"][:3]
         command = [str(host), unzip, description.coSimulation.modelIdentifier, description.guid, "0.001", "20",
@@ -85,41 +88,46 @@ def main(argv: List[str] | None = None) -> int:
     parser.add_argument("--c-host", action="store_true", help="also run the C host on every FMU --runs times")
     parser.add_argument("--c-host-only", action="store_true", help="only the C host runs (not the two commands)")
     parser.add_argument("--fmus", nargs="+", help="the FMUs the C host runs (default: every one)")
+    parser.add_argument("--backend", choices=("python", "native", "both"), default="python",
+                        help="which build of our FMUs the processes load (default: python)")
     args = parser.parse_args(argv)
     from ftc_fmu.fmi.build import ensure_built
 
-    ensure_built()
+    backends = ("python", "native") if args.backend == "both" else (args.backend,)
     aborts = 0
     with tempfile.TemporaryDirectory(prefix="ftc_fmu_exit_aborts_") as temp:
         folder = Path(temp)
-        ssp = folder / "demo.ssp"
         cli = [sys.executable, "-m", "ftc_fmu.cli"]
-        # Python FMUs (the native ones, the default, have no interpreter to finalize)
-        subprocess.run([*cli, "export-ssp", str(DEMO), str(ssp), "--backend", "python"], check=True,
-                       capture_output=True)
-        commands = {
-            "ftc-fmu run scenarios/demo.toml --backend python": [*cli, "run", str(DEMO), "--backend", "python",
-                                                                 "--out", str(folder / "toml_{run}"), "--no-plots"],
-            "ftc-fmu run demo.ssp (Python FMUs)": [*cli, "run", str(ssp), "--out", str(folder / "ssp_{run}"),
-                                                   "--no-plots"],
-        }
-        for label, command in commands.items():
-            if args.c_host_only:
-                break
-            counts = count_exit_codes(command, args.runs, args.workers, ROOT)
-            bad = sum(n for code, n in counts.items() if code != 0)
-            aborts += bad
-            print(f"{label}: {args.runs} runs, exit codes {counts}, aborts/failures {bad}")
-        if args.c_host or args.c_host_only:
-            by_fmu = c_host_counts(args.runs, args.workers, folder, args.fmus)
-            total: collections.Counter = collections.Counter()
-            for name, counts in sorted(by_fmu.items()):
-                total.update(counts)
+        for backend in backends:
+            ensure_built(backend=backend)
+            ssp = folder / f"demo_{backend}.ssp"
+            subprocess.run([*cli, "export-ssp", str(DEMO), str(ssp), "--backend", backend], check=True,
+                           capture_output=True)
+            commands = {
+                f"ftc-fmu run scenarios/demo.toml --backend {backend}":
+                    [*cli, "run", str(DEMO), "--backend", backend, "--out", str(folder / f"toml_{backend}_{{run}}"),
+                     "--no-plots"],
+                f"ftc-fmu run demo.ssp ({backend} FMUs)":
+                    [*cli, "run", str(ssp), "--out", str(folder / f"ssp_{backend}_{{run}}"), "--no-plots"],
+            }
+            for label, command in commands.items():
+                if args.c_host_only:
+                    break
+                counts = count_exit_codes(command, args.runs, args.workers, ROOT)
                 bad = sum(n for code, n in counts.items() if code != 0)
                 aborts += bad
-                print(f"C host, {name} x {args.runs}: exit codes {counts}, aborts/failures {bad}", flush=True)
-            print(f"C host, {len(by_fmu)} FMUs x {args.runs}: exit codes {dict(total)}, "
-                  f"aborts/failures {sum(n for code, n in total.items() if code != 0)}")
+                print(f"{label}: {args.runs} runs, exit codes {counts}, aborts/failures {bad}", flush=True)
+            if args.c_host or args.c_host_only:
+                by_fmu = c_host_counts(args.runs, args.workers, folder, args.fmus, backend)
+                total: collections.Counter = collections.Counter()
+                for name, counts in sorted(by_fmu.items()):
+                    total.update(counts)
+                    bad = sum(n for code, n in counts.items() if code != 0)
+                    aborts += bad
+                    print(f"C host, {backend} {name} x {args.runs}: exit codes {counts}, aborts/failures {bad}",
+                          flush=True)
+                print(f"C host, {len(by_fmu)} {backend} FMUs x {args.runs}: exit codes {dict(total)}, "
+                      f"aborts/failures {sum(n for code, n in total.items() if code != 0)}", flush=True)
     print(f"total aborts/failures: {aborts}")
     return 1 if aborts else 0
 
