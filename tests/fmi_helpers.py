@@ -85,7 +85,16 @@ class OpenFmu:
         return self.fmu.getReal([self.vr[n] for n in names])
 
     def close(self) -> None:
-        self.fmu.terminate()
+        """fmi2Terminate where FMI allows it, then fmi2FreeInstance (always).
+
+        A test may leave the instance instantiated or in the error state, where fmi2Terminate is
+        not allowed: its refusal is then dropped from the log (it is not what the test checks).
+        """
+        mark = len(self.log)
+        try:
+            self.fmu.terminate()
+        except Exception:
+            del self.log[mark:]
         self.fmu.freeInstance()
 
 

@@ -208,7 +208,8 @@ def test_many_instances_of_one_fmu_in_one_process(fmu):
 
 def test_out_of_range_parameter_through_fmi_is_an_error_at_set_time(fmu):
     """fmi2SetReal returns fmi2Error with a logged message naming variable, value and range; the
-    old value stays and the instance goes on consistently."""
+    old value stays (a getter reads it: FMI 2.0 allows the getters after an error, for diagnosis),
+    the instance is in FMI's error state until fmi2Reset, and runs as a new one after it."""
     with open_fmu(fmu("mass_spring_damper")) as handle:
         handle.fmu.setupExperiment(startTime=0.0)
         handle.fmu.enterInitializationMode()
@@ -216,9 +217,15 @@ def test_out_of_range_parameter_through_fmi_is_an_error_at_set_time(fmu):
             handle.set(m=-1.0)
         assert any("parameter MassSpringDamper.m = -1.0 kg is not allowed: expected a finite float in "
                    "[1e-09, 1e+09] kg" in line for line in handle.log), handle.log
-        handle.fmu.exitInitializationMode()
         assert handle.fmu.getReal([handle.vr["m"]]) == [1.0]  # the old value stays
+        with pytest.raises(FMICallException, match="fmi2ExitInitializationMode failed with status 3"):
+            handle.fmu.exitInitializationMode()
+        assert handle.log[-1] == ("fmi2ExitInitializationMode: not allowed in state 'error' (an earlier call "
+                                  "returned an error: call fmi2Reset or fmi2SetFMUstate first)")
+        handle.fmu.reset()
+        handle.initialize(m=2.0)
         handle.fmu.doStep(0.0, 0.01)
+        assert handle.fmu.getReal([handle.vr["m"]]) == [2.0]
 
 
 def test_a_refused_parameter_raises_in_fmpy_simulate_fmu_with_the_message_logged(fmu):
@@ -259,7 +266,11 @@ def test_non_finite_input_through_fmi_is_an_error_at_set_time(fmu):
         with pytest.raises(FMICallException, match="fmi2SetReal failed with status 3"):
             handle.set(y=float("nan"))
         assert any("input PID.y = nan is not allowed: expected a finite number" in line for line in handle.log)
-        handle.fmu.doStep(0.0, 0.01)  # the old value stayed: the instance goes on
+        with pytest.raises(FMICallException, match="fmi2DoStep failed with status 3"):  # FMI's error state
+            handle.fmu.doStep(0.0, 0.01)
+        handle.fmu.reset()  # ... until fmi2Reset
+        handle.initialize()
+        handle.fmu.doStep(0.0, 0.01)
 
 
 def test_failing_output_evaluation_is_an_error_from_get_real(fmu):
@@ -301,4 +312,5 @@ def test_exception_inside_a_block_becomes_a_logged_fmi_error(fmu):
             pid.advance = original
     message = [line for line in handle.log if "ZeroDivisionError" in line]
     assert message and "PID (instance 'ctrl')" in message[0] and "t = 0.1 s" in message[0]
-    assert "refusing doStep at t = 0.2 s after an earlier error" in handle.log[-1]
+    assert handle.log[-1] == ("fmi2DoStep: not allowed in state 'error' (an earlier call returned an error: call "
+                              "fmi2Reset or fmi2SetFMUstate first)")

@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import os
 import pickle
+import struct
 import subprocess
 import sys
 import zipfile
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -30,17 +32,54 @@ class _CreatesAFile:
         return (open, (self.path, "w"))
 
 
+#: The serialized header both binaries write (fmi2_python.c, ftc_instance.c): magic, format
+#: version, runtime (2: Python), payload size, CRC-32 (zlib's, of header with this field 0 and
+#: payload), 4 reserved bytes, GUID (64 bytes, NUL-padded); the Python FMU's payload is the FMI
+#: state (uint32) and then the state codec's bytes.
+HEADER = struct.Struct("<8sIIQII64s")
+
+
+def _serialized(guid: str, codec_bytes: bytes, mode: int = 2) -> bytes:
+    payload = struct.pack("<I", mode) + codec_bytes
+    header = HEADER.pack(b"FTCSTATE", 2, 2, len(payload), 0, 0, guid.encode())
+    crc = zlib.crc32(header + payload)
+    return HEADER.pack(b"FTCSTATE", 2, 2, len(payload), crc, 0, guid.encode()) + payload
+
+
 def test_a_pickle_payload_is_refused_by_deserialize_and_never_executed(fmu, tmp_path):
     target = tmp_path / "created_by_pickle"
     payload = pickle.dumps({"block": _CreatesAFile(str(target))})
     with open_fmu(fmu("pid_controller")) as handle:
         handle.initialize()
         with pytest.raises(FMICallException, match="fmi2DeSerializeFMUstate failed with status 3"):
-            handle.fmu.deSerializeFMUstate(payload)
-        handle.fmu.doStep(0.0, 0.01)  # the instance is untouched
+            handle.fmu.deSerializeFMUstate(payload)  # bare: no header
+        assert handle.log[-1] == ("fmi2DeSerializeFMUstate: not a serialized state of this FMU: it has no ftc-fmu "
+                                  "state header")
+        with pytest.raises(FMICallException, match="fmi2DeSerializeFMUstate failed with status 3"):
+            handle.fmu.deSerializeFMUstate(_serialized(handle.description.guid, payload))  # with a valid header
     assert not target.exists()
     message = [line for line in handle.log if "fmi2DeSerializeFMUstate failed" in line]
     assert message and "pickle data is never loaded" in message[0], handle.log
+
+
+def test_a_written_state_has_the_documented_header(fmu):
+    """The header's fields as HEADER reads them, its CRC-32 as zlib computes it (independent of the
+    binary), and one flipped bit anywhere is refused."""
+    with open_fmu(fmu("pid_controller")) as handle:
+        handle.initialize()
+        handle.fmu.doStep(0.0, 0.01)
+        data = bytes(handle.fmu.serializeFMUstate(handle.fmu.getFMUstate()))
+        magic, version, runtime, size, crc, _, guid = HEADER.unpack_from(data)
+        assert (magic, version, runtime, size) == (b"FTCSTATE", 2, 2, len(data) - HEADER.size)
+        assert guid.rstrip(b"\0").decode() == handle.description.guid
+        assert crc == zlib.crc32(data[:16] + b"\0" * 4 + data[20:])
+        assert data[HEADER.size + 4:].startswith(MAGIC)
+        for position in (0, 13, 30, HEADER.size + 1, len(data) - 1):
+            flipped = bytearray(data)
+            flipped[position] ^= 0x10
+            with pytest.raises(FMICallException):
+                handle.fmu.deSerializeFMUstate(bytes(flipped))
+            assert "fmi2DeSerializeFMUstate: not a serialized state of this FMU" in handle.log[-1]
 
 
 def test_the_codec_refuses_foreign_classes_and_tags(tmp_path):
@@ -83,7 +122,7 @@ def test_every_fmu_serializes_and_restores_its_state_bit_for_bit(built_fmus):
                 handle.fmu.doStep(k * h, h)
             state = handle.fmu.getFMUstate()
             data = handle.fmu.serializeFMUstate(state)
-            assert bytes(data).startswith(MAGIC), name
+            assert bytes(data)[HEADER.size + 4:].startswith(MAGIC), name
 
             def run():
                 trace = []

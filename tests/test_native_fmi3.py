@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -274,10 +275,11 @@ def test_fmi3_fmu_state_get_set_and_serialize_reproduce_the_rest_of_a_run(fmi3_f
         handle.fmu.freeFMUState(saved)
 
         tampered = bytearray(serialized)
-        tampered[20] ^= 0xFF  # in the header's instantiation token
+        tampered[40] ^= 0xFF  # in the header's instantiation token: the checksum no longer matches
         with pytest.raises(FMICallException):
             handle.fmu.deserializeFMUState(bytes(tampered))
-        assert "was not written by this FMU" in handle.log[-1]
+        assert "fmi3DeserializeFMUState: not a serialized state of this FMU: its checksum does not match" in \
+            handle.log[-1]
     with open_fmu3(path, unzip_dir, "other") as other:  # a new instance continues the serialized run
         other.fmu.enterInitializationMode(startTime=start)
         other.fmu.exitInitializationMode()
@@ -327,6 +329,12 @@ def _refusal_log3(path: Path, unzip_dir: str, name: str, value) -> Tuple[List[st
         return at_set, handle.log[len(at_set):], status
 
 
+def _version_free(lines: List[str]) -> List[str]:
+    """The messages with the FMI functions' names of either version written alike (the state
+    machine's refusals name the function: fmi2ExitInitializationMode, fmi3ExitInitializationMode)."""
+    return [re.sub(r"\bfmi[23](\w+)", r"fmi\1", line).replace("FMUState", "FMUstate") for line in lines]
+
+
 @pytest.mark.parametrize("name", KERNEL_FMUS)
 def test_fmi3_refuses_what_fmi2_refuses_with_fmi3_error_and_the_same_message(native_fmu, fmi3_fmu, unzipped, name):
     block_class = load_slave_class(name).block_class
@@ -338,7 +346,8 @@ def test_fmi3_refuses_what_fmi2_refuses_with_fmi3_error_and_the_same_message(nat
     for variable, value in probes:
         at_set2, at_step2 = _refusal_log2(fmi2, unzip2, variable, value)
         at_set3, at_step3, status = _refusal_log3(fmi3, unzip3, variable, value)
-        assert (at_set3, at_step3) == (at_set2, at_step2), f"{name}.{variable} = {value!r}"
+        assert _version_free(at_set3 + at_step3) == _version_free(at_set2 + at_step2), f"{name}.{variable} = {value!r}"
+        assert (len(at_set3), len(at_step3)) == (len(at_set2), len(at_step2)), f"{name}.{variable} = {value!r}"
         if at_set2:  # (some probes of a format are valid texts: accepted alike)
             assert status == [FMI3_ERROR], f"{name}.{variable} = {value!r}"
             refused += 1

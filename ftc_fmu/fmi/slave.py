@@ -22,7 +22,12 @@ failures through FMI statuses:
   ``ModelStructure/Outputs`` dependencies; a direct-feedthrough output is evaluated when read, from
   the inputs set last; a failing evaluation is fmi2Error from ``fmi2Get*`` (values read as NaN);
 * a Python exception in ``doStep`` is fmi2Error with a message naming the block, the instance,
-  the time and the cause; the instance then refuses further steps (until a state is restored);
+  the time and the cause; a step of ``h <= 0``, NaN or Inf, or from a point that is not the FMU's
+  time, is fmi2Error too; after any fmi2Error the binary keeps the instance in FMI's error state
+  (it refuses further steps until a state is restored or the instance reset);
+* setting an output, an unknown value reference, or a ``fixed`` parameter after
+  ``fmi2ExitInitializationMode`` is refused with a message naming the FMI function (the native
+  runtime's words: ``ftc_fmu/native/runtime/ftc_instance.c``);
 * ``getFMUstate``/``setFMUstate`` (and serialization in a data-only format, see
   :mod:`ftc_fmu.fmi.state_codec`) capture the whole block: integrator states, RNG state,
   filters, estimates, Markov modes.
@@ -30,6 +35,7 @@ failures through FMI statuses:
 
 from __future__ import annotations
 
+import math
 import sys
 from dataclasses import dataclass
 from typing import Any, Callable, ClassVar, Dict, List, Optional, Sequence, Tuple
@@ -41,6 +47,9 @@ from .state_codec import StateFormatError, decode_state, encode_state
 OK, WARNING, DISCARD, ERROR = 0, 1, 2, 3
 _TYPE_NAMES = {float: "Real", int: "Integer", bool: "Boolean", str: "String"}
 _CATEGORIES = {OK: "logAll", WARNING: "logStatusWarning", DISCARD: "logStatusDiscard", ERROR: "logStatusError"}
+#: A communication point is the FMU's time if it differs by at most this times max(1 s, |time|)
+#: (the native runtime's FTC_TIME_TOLERANCE: a master's t0 + k h against the FMU's sum of steps).
+TIME_TOLERANCE = 1e-9
 
 
 @dataclass(frozen=True)
@@ -163,8 +172,6 @@ class BlockSlave:
         self._outputs_stale = True
         self._needs_reset = False
         self._initialized = False
-        #: set by a failed initialization or doStep: the next doStep refuses with this message
-        self._failure: Optional[str] = None
         self.variables = fmi_variables(block_class)
         getters: Dict[str, Dict[int, Callable[[], Any]]] = {kind: {} for kind in _TYPE_NAMES.values()}
         setters: Dict[str, Dict[int, Callable[[Any], bool]]] = {kind: {} for kind in _TYPE_NAMES.values()}
@@ -267,8 +274,8 @@ class BlockSlave:
                 values = [getters[vr]() for vr in vrs]
             except KeyError:
                 bad = [vr for vr in vrs if vr not in getters]
-                self.log(f"{self._where()} refused reading value reference(s) {', '.join(map(str, bad))}: "
-                         f"not {kind} variables of this FMU", ERROR)
+                self.log(f"fmi2Get{kind}: no {kind} variable of this FMU has value reference{'s' if len(bad) > 1 else ''} "
+                         f"{', '.join(map(str, bad))}", ERROR)
                 return ERROR
             if status != OK:
                 return ERROR
@@ -276,14 +283,28 @@ class BlockSlave:
         return get
 
     def _typed_setter(self, setters: Dict[int, Callable[[Any], bool]], kind: str) -> Callable[..., int]:
-        """``set_<type>(vrs, values)``: OK, or ERROR if any value was refused (each is logged)."""
+        """``set_<type>(vrs, values)``: OK, or ERROR if any value was refused (each is logged).
+
+        Refused: a value reference no ``kind`` variable has, an output, a ``fixed`` parameter after
+        initialization (a ``tunable`` one stays settable), a value the variable does not allow.
+        """
+        function = f"fmi2Set{kind}"
+        of_kind = {v.value_reference: v for v in self.variables if v.type_name == kind}
+
         def set_values(vrs: Sequence[int], values: Sequence[Any]) -> int:
             status = OK
             for vr, value in zip(vrs, values):
                 setter = setters.get(vr)
-                if setter is None:
-                    self.log(f"{self._where()} refused setting value reference {vr}: it is not a settable "
-                             f"{kind} variable of this FMU", ERROR)
+                if setter is None or (self._initialized and of_kind[vr].variability == "fixed"):
+                    variable = of_kind.get(vr)
+                    if variable is None:
+                        why = f"no {kind} variable of this FMU has value reference {vr}"
+                    elif variable.causality == "output":
+                        why = f"value reference {vr} ({variable.name!r}) is an output: it cannot be set"
+                    else:
+                        why = (f"value reference {vr} ({variable.name!r}) is a fixed parameter: it cannot be set "
+                               f"after fmi2ExitInitializationMode")
+                    self.log(f"{function}: {why}", ERROR)
                     status = ERROR
                 elif not setter(value):
                     status = ERROR
@@ -306,24 +327,27 @@ class BlockSlave:
         try:
             self.block.reset(self._start_time)
         except Exception as exc:
-            self._failure = self._report("initializing", exc)
+            self._report("initializing", exc)
             return ERROR
         self._initialized = True
-        self._failure = None
         return OK
 
     def do_step(self, current_time: float, step_size: float) -> int:
-        if self._failure is not None:
-            self.log(f"{self._where()} refusing doStep at t = {current_time:.9g} s after an earlier error: "
-                     f"{self._failure}", ERROR)
+        """One step from ``current_time`` (s, the FMU's time) of ``step_size`` (s, finite, > 0)."""
+        if not (step_size > 0.0) or not math.isfinite(step_size):
+            self.log(f"fmi2DoStep: communicationStepSize = {step_size!r} s is not allowed: expected a finite "
+                     f"step > 0 s", ERROR)
+            return ERROR
+        time = self.block.time
+        if not (abs(current_time - time) <= TIME_TOLERANCE * max(1.0, abs(time))):
+            self.log(f"fmi2DoStep: currentCommunicationPoint = {current_time!r} s is not the FMU's time: "
+                     f"expected {time!r} s", ERROR)
             return ERROR
         try:
             self.block.step(current_time, step_size)
         except Exception as exc:
-            message = (f"{self._where()} failed in doStep at t = {current_time:.9g} s with h = {step_size:.9g} s: "
-                       f"{type(exc).__name__}: {exc}")
-            self.log(message, ERROR)
-            self._failure = message
+            self.log(f"{self._where()} failed in doStep at t = {current_time:.9g} s with h = {step_size:.9g} s: "
+                     f"{type(exc).__name__}: {exc}", ERROR)
             return ERROR
         self._outputs_stale = True
         return OK
@@ -334,20 +358,19 @@ class BlockSlave:
     # ------------------------------------------------------------------ state save/restore
     def _get_fmu_state(self) -> Dict[str, Any]:
         return {"block": self.block.get_state(), "outputs_stale": self._outputs_stale,
-                "failure": self._failure, "needs_reset": self._needs_reset,
-                "initialized": self._initialized, "start_time": self._start_time}
+                "needs_reset": self._needs_reset, "initialized": self._initialized, "start_time": self._start_time}
 
     def _set_fmu_state(self, state: Dict[str, Any]) -> int:
         try:
             block_state = state["block"]
-            flags = (bool(state["outputs_stale"]), state["failure"], bool(state["needs_reset"]),
-                     bool(state["initialized"]), float(state["start_time"]))
+            flags = (bool(state["outputs_stale"]), bool(state["needs_reset"]), bool(state["initialized"]),
+                     float(state["start_time"]))
         except (TypeError, KeyError, ValueError) as exc:
             self.log(f"{self._where()} refused setFMUstate: not a state of this FMU ({type(exc).__name__}: {exc})",
                      ERROR)
             return ERROR
         self.block.set_state(block_state)
-        self._outputs_stale, self._failure, self._needs_reset, self._initialized, self._start_time = flags
+        self._outputs_stale, self._needs_reset, self._initialized, self._start_time = flags
         return OK
 
     def _fmu_state_to_bytes(self, state: Dict[str, Any]) -> bytes:

@@ -21,6 +21,10 @@ from ..core.trace import (CondStatement, FoldStatement, Node, Region, Slot, Stor
 
 _TYPE_CODES = {"Real": "FTC_REAL", "Integer": "FTC_INTEGER", "Boolean": "FTC_BOOLEAN", "String": "FTC_STRING"}
 _CAUSALITY_CODES = {"parameter": "FTC_PARAMETER", "input": "FTC_INPUT", "output": "FTC_OUTPUT"}
+#: A variable's variability as the runtime's ftc_variability (a fixed parameter is refused after
+#: initialization; FMI's default variability is continuous).
+_VARIABILITY_CODES = {"fixed": "FTC_FIXED", "tunable": "FTC_TUNABLE", "discrete": "FTC_DISCRETE",
+                      "continuous": "FTC_CONTINUOUS"}
 
 
 class NativeModelError(TraceError):
@@ -36,6 +40,7 @@ class Variable:
     type_name: str
     causality: str
     declaration: object
+    variability: str = "continuous"
 
 
 #: FMI 3.0's variable elements by the FMI 2.0 type name the runtime uses.
@@ -57,7 +62,7 @@ def variables_from_model_description(root: Element, block_class: type[Block]) ->
             continue
         type_name = scalar[0].tag if scalar.tag == "ScalarVariable" else _FMI3_TYPES[scalar.tag]
         variables.append(Variable(int(scalar.get("valueReference")), name, type_name, scalar.get("causality"),
-                                  declarations[name]))
+                                  declarations[name], scalar.get("variability", "continuous")))
     variables.sort(key=lambda v: v.value_reference)
     if [v.value_reference for v in variables] != list(range(len(variables))):
         raise NativeModelError("the native runtime needs value references 0..N-1")
@@ -171,7 +176,8 @@ def _variable_entry(block_class: type[Block], variable: Variable, formats: "Form
              f"{_CAUSALITY_CODES[variable.causality]}, {has_min}, {has_max}, {c_double(minimum)}, {c_double(maximum)}, "
              f"{c_string(unit_text)}, {c_string(allowed_text)}, {n_choices}, {choices_name}, {n_spellings}, "
              f"{spellings_name}, {codes_name}, {allow_nonfinite}, {stage_set}, {numbers_slot}, {c_string(numbers_what)}, "
-             f"{rows}, {columns}, {length}, {check}, {c_string(default_text)}}},")
+             f"{rows}, {columns}, {length}, {check}, {c_string(default_text)}, "
+             f"{_VARIABILITY_CODES[variable.variability]}}},")
     return "\n".join(lines), entry
 
 

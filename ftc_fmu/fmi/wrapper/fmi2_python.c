@@ -12,6 +12,13 @@
  *   - no static C++ objects, no library constructor or destructor, and Python is never
  *     finalized by this library: nothing of ours runs at process exit or at dlclose;
  *   - a Python exception becomes fmi2Error with "Type: message" logged, never fmi2Fatal;
+ *   - FMI 2.0's state machine (2.1.3, co-simulation), as the native FMUs' runtime keeps it
+ *     (ftc_fmu/native/runtime/ftc_instance.c) with the same messages: a call in a state its
+ *     function is not allowed in, a NULL argument, and every call that returns fmi2Error leave the
+ *     instance in the error state, where only the getters, the FMU state functions, fmi2Reset and
+ *     fmi2FreeInstance are allowed; a NULL instance is fmi2Error;
+ *   - FMU states in a box that names this FMU (its GUID), serialized with a header (format
+ *     version, size, CRC-32, GUID): a state of another FMU, or with a flipped bit, is refused;
  *   - value references cached per instance as Python tuples: the hot path of fmi2GetReal builds
  *     no Python object for the value references (the orchestrator passes the same arrays each
  *     step).
@@ -32,6 +39,7 @@
 #include <dlfcn.h>
 #include <pthread.h>
 #include <stdarg.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -340,6 +348,13 @@ typedef struct {
     PyObject *tuple; /* tuple of int: the value references */
 } VrEntry;
 
+/* FMI 2.0's states (the native runtime's ftc_mode: the same numbers and names). */
+enum { INSTANTIATED = 0, INITIALIZATION_MODE = 1, STEP_COMPLETE = 2, TERMINATED = 5, ERROR_STATE = 6, N_MODES = 7 };
+#define IN(mode) (1u << (mode))
+#define ANY_MODE ((1u << N_MODES) - 1u)
+static const char *const mode_names[N_MODES] = {"instantiated", "initialization mode", "step complete", "event mode",
+                                                "continuous-time mode", "terminated", "error"};
+
 typedef struct {
     char *name;
     char *resources;
@@ -347,6 +362,7 @@ typedef struct {
     fmi2CallbackFunctions callbacks;
     int logging_on;
     int visible;
+    int mode;                   /* the FMI state (one of the enum above) */
     PyObject *slave;
     PyObject *log;
     PyObject *get[N_KINDS], *set[N_KINDS];
@@ -601,18 +617,182 @@ static int create_slave(Instance *c, char *error, size_t error_size) {
     return 0;
 }
 
-#define ENTER(c)                                            \
-    Instance *c = (Instance *)component;                    \
-    if (!c) return fmi2Error;                               \
-    if (!python_usable()) return fmi2Error;                 \
-    PyGILState_STATE gil_ = py.PyGILState_Ensure();         \
-    fmi2Status status_ = fmi2OK;                            \
+/* ---------------------------------------------------------------- the state machine */
+/* "<function>: <what>" as an error (the native runtime's ftc_refuse_call). */
+static void refuse_call(Instance *c, const char *function, const char *what) {
+    char text[3000];
+    snprintf(text, sizeof text, "%s: %s", function, what);
+    log_message(c, fmi2Error, text);
+}
+
+/* The calls that lead from one state to another, in the native runtime's order (ftc_transitions). */
+typedef struct { int from; const char *call; int to; } Transition;
+static const Transition transitions[] = {
+    {INSTANTIATED, "fmi2EnterInitializationMode", INITIALIZATION_MODE},
+    {INITIALIZATION_MODE, "fmi2ExitInitializationMode", STEP_COMPLETE},
+    {STEP_COMPLETE, "fmi2Terminate", TERMINATED},
+    {INITIALIZATION_MODE, "fmi2Reset", INSTANTIATED},
+    {STEP_COMPLETE, "fmi2Reset", INSTANTIATED},
+    {TERMINATED, "fmi2Reset", INSTANTIATED},
+};
+
+/* "call A first", "call A and B first", ...: the shortest way to one of `modes` (breadth first). */
+static void hint(const Instance *c, unsigned int modes, char *out, size_t size) {
+    int previous[N_MODES], via[N_MODES], queue[N_MODES], head = 0, tail = 0, found = -1, n_calls = 0;
+    const char *calls[N_MODES];
+    const int n_edges = (int)(sizeof transitions / sizeof *transitions);
+    for (int m = 0; m < N_MODES; m++) previous[m] = -2;
+    previous[c->mode] = -1;
+    queue[tail++] = c->mode;
+    while (head < tail && found < 0) {
+        int m = queue[head++];
+        for (int e = 0; e < n_edges; e++) {
+            int next = transitions[e].to;
+            if (transitions[e].from != m || previous[next] != -2) continue;
+            previous[next] = m;
+            via[next] = e;
+            if (modes & IN(next)) { found = next; break; }
+            queue[tail++] = next;
+        }
+    }
+    out[0] = '\0';
+    if (found < 0) return;
+    for (int m = found; m != c->mode; m = previous[m]) calls[n_calls++] = transitions[via[m]].call;
+    size_t length = (size_t)snprintf(out, size, "call ");
+    for (int k = n_calls - 1; k >= 0 && length < size; k--)
+        length += (size_t)snprintf(out + length, size - length, "%s%s", calls[k], k == 0 ? "" : (k == 1 ? " and " : ", "));
+    if (length < size) snprintf(out + length, size - length, " first");
+}
+
+/* 1 if `function` is allowed in the instance's state; else logs why, enters the error state, 0. */
+static int allowed(Instance *c, const char *function, unsigned int modes) {
+    char text[600], why[400];
+    if (modes & IN(c->mode)) return 1;
+    if (c->mode == ERROR_STATE)
+        snprintf(why, sizeof why, "an earlier call returned an error: call fmi2Reset or fmi2SetFMUstate first");
+    else
+        hint(c, modes, why, sizeof why);
+    snprintf(text, sizeof text, "not allowed in state '%s'%s%s%s", mode_names[c->mode], *why ? " (" : "", why,
+             *why ? ")" : "");
+    refuse_call(c, function, text);
+    c->mode = ERROR_STATE;
+    return 0;
+}
+
+/* 1 (logged, error state) if `pointer` is NULL. */
+static int null_argument(Instance *c, const char *function, const char *name, const void *pointer) {
+    char text[200];
+    if (pointer) return 0;
+    snprintf(text, sizeof text, "argument %s is NULL", name);
+    refuse_call(c, function, text);
+    c->mode = ERROR_STATE;
+    return 1;
+}
+
+/* 1 (logged, error state) if array `name` is NULL while its count n > 0. */
+static int null_array(Instance *c, const char *function, const char *name, const void *array,
+                      const char *count_name, size_t n) {
+    char text[300];
+    if (array || n == 0) return 0;
+    snprintf(text, sizeof text, "argument %s is NULL with %s = %lu", name, count_name, (unsigned long)n);
+    refuse_call(c, function, text);
+    c->mode = ERROR_STATE;
+    return 1;
+}
+
+#define M_INST IN(INSTANTIATED)
+#define M_INIT IN(INITIALIZATION_MODE)
+#define M_STEP IN(STEP_COMPLETE)
+#define M_TERM IN(TERMINATED)
+#define M_ERR IN(ERROR_STATE)
+#define MODES_GET (M_INIT | M_STEP | M_TERM | M_ERR)
+#define MODES_SET (M_INST | M_INIT | M_STEP)
+#define MODES_STATUS (M_STEP | M_TERM | M_ERR)
+
+/* The first lines of every function of an instance: a NULL instance is fmi2Error (nothing to
+ * log it with), a call in a state its function is not allowed in too. */
+#define CHECK(NAME, MODES)                                          \
+    Instance *c = (Instance *)component;                            \
+    const char *const function_ = NAME;                             \
+    if (!c) return fmi2Error;                                       \
+    if (!allowed(c, function_, (MODES))) return fmi2Error
+#define REFUSE()                                                    \
+    do { c->mode = ERROR_STATE; return fmi2Error; } while (0)
+/* Then the calls into Python, with the GIL held; LEAVE() ends them (an error: the error state). */
+#define ENTER()                                                     \
+    if (!python_usable()) REFUSE();                                 \
+    PyGILState_STATE gil_ = py.PyGILState_Ensure();                 \
+    fmi2Status status_ = fmi2OK;                                    \
     if (!c->slave) { log_message(c, fmi2Error, "the instance has no Python slave (a failed fmi2Reset)"); \
                      status_ = fmi2Error; goto leave_; }
-#define LEAVE()                         \
-    leave_:                             \
-    py.PyGILState_Release(gil_);        \
+#define LEAVE()                                                     \
+    leave_:                                                         \
+    if (status_ >= fmi2Error) c->mode = ERROR_STATE;                \
+    py.PyGILState_Release(gil_);                                    \
     return status_;
+
+/* ---------------------------------------------------------------- FMU state boxes and serialization */
+/* The first fields are the native runtime's (ftc_instance.c): a native state given to this FMU,
+ * or ours to a native FMU, is refused by its runtime field and GUID. */
+#define STATE_MAGIC 0x53435446u     /* "FTCS" */
+#define RUNTIME_PYTHON 2u
+#define SERIAL_MAGIC "FTCSTATE"
+#define SERIAL_VERSION 2u
+#define GUID_SIZE 64
+typedef struct {
+    uint32_t magic;
+    uint32_t runtime;
+    uint64_t size;                  /* 0: the payload is a Python object */
+    char guid[GUID_SIZE];
+    int mode;                       /* the FMI state when the state was taken */
+    PyObject *object;               /* the slave's state (a strong reference) */
+} StateBox;
+typedef struct {
+    char magic[8];
+    uint32_t version;
+    uint32_t runtime;
+    uint64_t size;                  /* bytes after the header: the mode (4 bytes), then the slave's bytes */
+    uint32_t crc;                   /* CRC-32 of header (this field 0) and payload */
+    uint32_t reserved;
+    char guid[GUID_SIZE];
+} SerialHeader;
+
+/* The box of `state` if it is an FMU state of this FMU, else NULL (logged). */
+static StateBox *own_box(Instance *c, const char *function, const void *state) {
+    const StateBox *box = (const StateBox *)state;
+    if (box->magic != STATE_MAGIC) {
+        refuse_call(c, function, "the FMU state is not one of this FMU's (not a state its get or deserialize "
+                                 "function returned, or one freed)");
+        return NULL;
+    }
+    if (box->runtime != RUNTIME_PYTHON || box->size != 0 || strncmp(box->guid, c->guid, GUID_SIZE) != 0) {
+        refuse_call(c, function, "the FMU state is not one of this FMU's (it was taken from another FMU)");
+        return NULL;
+    }
+    return (StateBox *)box;
+}
+
+static StateBox *new_box(const Instance *c) {
+    StateBox *box = calloc(1, sizeof *box);
+    if (!box) return NULL;
+    box->magic = STATE_MAGIC;
+    box->runtime = RUNTIME_PYTHON;
+    snprintf(box->guid, sizeof box->guid, "%s", c->guid);
+    return box;
+}
+
+/* CRC-32 (ISO-HDLC, zlib's crc32) of bytes[0..n), continuing from crc (0 to start). */
+static uint32_t crc32_of(uint32_t crc, const unsigned char *bytes, size_t n) {
+    uint32_t table[256];
+    for (uint32_t k = 0; k < 256; k++) {
+        uint32_t value = k;
+        for (int bit = 0; bit < 8; bit++) value = (value & 1u) ? 0xEDB88320u ^ (value >> 1) : value >> 1;
+        table[k] = value;
+    }
+    crc = ~crc;
+    for (size_t i = 0; i < n; i++) crc = table[(crc ^ bytes[i]) & 0xFFu] ^ (crc >> 8);
+    return ~crc;
+}
 
 /* ---------------------------------------------------------------- FMI 2.0: common functions */
 EXPORT const char *fmi2GetTypesPlatform(void) { return "default"; }
@@ -634,19 +814,29 @@ EXPORT fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, 
         log_to_host(functions, name, fmi2Error, NULL, error);
         return NULL;
     }
+    char *guid = config_value(resources, "guid");
+    if (!guid || !fmuGUID || strcmp(guid, fmuGUID) != 0) { /* the native FMUs' check and message */
+        log_to_host(functions, name, fmi2Error, "logStatusError",
+                    "fmi2Instantiate: the GUID does not match this FMU's modelDescription.xml");
+        free(guid);
+        free(resources);
+        return NULL;
+    }
     if (ensure_python(resources, error, sizeof error) != 0) {
         log_to_host(functions, name, fmi2Error, NULL, error);
+        free(guid);
         free(resources);
         return NULL;
     }
     Instance *c = calloc(1, sizeof *c);
-    if (!c) { free(resources); return NULL; }
+    if (!c) { free(guid); free(resources); return NULL; }
     c->name = copy_string(name);
     c->resources = resources;
-    c->guid = fmuGUID ? copy_string(fmuGUID) : NULL;
+    c->guid = guid;
     if (functions) c->callbacks = *functions;
     c->logging_on = loggingOn ? 1 : 0;
     c->visible = visible ? 1 : 0;
+    c->mode = INSTANTIATED;
     if (!python_usable()) {
         log_to_host(functions, name, fmi2Error, NULL, "fmi2Instantiate: the Python interpreter is finalizing");
         free(c->name); free(c->resources); free(c->guid); free(c);
@@ -685,43 +875,52 @@ EXPORT void fmi2FreeInstance(fmi2Component component) {
 
 EXPORT fmi2Status fmi2SetDebugLogging(fmi2Component component, fmi2Boolean loggingOn, size_t nCategories,
                                       const fmi2String categories[]) {
-    (void)nCategories; (void)categories;
-    Instance *c = (Instance *)component;
-    if (!c) return fmi2Error;
+    CHECK("fmi2SetDebugLogging", ANY_MODE);
+    if (null_array(c, function_, "categories", categories, "nCategories", nCategories)) return fmi2Error;
     c->logging_on = loggingOn ? 1 : 0;
     return fmi2OK;
 }
 
 EXPORT fmi2Status fmi2SetupExperiment(fmi2Component component, fmi2Boolean toleranceDefined, fmi2Real tolerance,
                                       fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime) {
-    ENTER(c)
+    CHECK("fmi2SetupExperiment", M_INST);
+    ENTER()
     PyObject *args[3] = {py.PyFloat_FromDouble(startTime),
                          stopTimeDefined ? py.PyFloat_FromDouble(stopTime) : (py.Py_IncRef(py.None), py.None),
                          toleranceDefined ? py.PyFloat_FromDouble(tolerance) : (py.Py_IncRef(py.None), py.None)};
     PyObject *result = (args[0] && args[1] && args[2]) ? call(c->setup_experiment, args, 3) : NULL;
     for (int i = 0; i < 3; i++) decref(args[i]);
-    status_ = status_of(c, result, "fmi2SetupExperiment");
+    status_ = status_of(c, result, function_);
     LEAVE()
 }
 
-static fmi2Status call_no_arguments(fmi2Component component, int which, const char *what) {
-    ENTER(c)
-    PyObject *method = which == 0 ? c->enter_initialization_mode : which == 1 ? c->exit_initialization_mode
-                                                                               : c->terminate;
-    status_ = status_of(c, call(method, NULL, 0), what);
+EXPORT fmi2Status fmi2EnterInitializationMode(fmi2Component component) {
+    CHECK("fmi2EnterInitializationMode", M_INST);
+    ENTER()
+    status_ = status_of(c, call(c->enter_initialization_mode, NULL, 0), function_);
+    if (status_ < fmi2Error) c->mode = INITIALIZATION_MODE;
     LEAVE()
 }
 
-EXPORT fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
-    return call_no_arguments(c, 0, "fmi2EnterInitializationMode");
+EXPORT fmi2Status fmi2ExitInitializationMode(fmi2Component component) {
+    CHECK("fmi2ExitInitializationMode", M_INIT);
+    ENTER()
+    status_ = status_of(c, call(c->exit_initialization_mode, NULL, 0), function_);
+    if (status_ < fmi2Error) c->mode = STEP_COMPLETE;
+    LEAVE()
 }
-EXPORT fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
-    return call_no_arguments(c, 1, "fmi2ExitInitializationMode");
+
+EXPORT fmi2Status fmi2Terminate(fmi2Component component) {
+    CHECK("fmi2Terminate", M_STEP);
+    ENTER()
+    status_ = status_of(c, call(c->terminate, NULL, 0), function_);
+    if (status_ < fmi2Error) c->mode = TERMINATED;
+    LEAVE()
 }
-EXPORT fmi2Status fmi2Terminate(fmi2Component c) { return call_no_arguments(c, 2, "fmi2Terminate"); }
 
 EXPORT fmi2Status fmi2Reset(fmi2Component component) {
-    ENTER(c)
+    CHECK("fmi2Reset", ANY_MODE);
+    ENTER()
     char error[4000] = "";
     release_slave(c);
     if (create_slave(c, error, sizeof error) != 0) {
@@ -731,6 +930,7 @@ EXPORT fmi2Status fmi2Reset(fmi2Component component) {
         status_ = fmi2Error;
     } else {
         drain_log(c);
+        c->mode = INSTANTIATED;
     }
     LEAVE()
 }
@@ -738,9 +938,11 @@ EXPORT fmi2Status fmi2Reset(fmi2Component component) {
 /* ---------------------------------------------------------------- getters and setters */
 static fmi2Status get_values(fmi2Component component, int kind, const fmi2ValueReference vr[], size_t nvr,
                              void *values, const char *what) {
-    if (nvr == 0) return component ? fmi2OK : fmi2Error;
-    if (!vr || !values) return fmi2Error;
-    ENTER(c)
+    CHECK(what, MODES_GET);
+    if (null_array(c, what, "vr", vr, "nvr", nvr) || null_array(c, what, "value", values, "nvr", nvr))
+        return fmi2Error;
+    if (nvr == 0) return fmi2OK;
+    ENTER()
     PyObject *vrs = vr_tuple(c, vr, nvr);
     PyObject *result = vrs ? call(c->get[kind], &vrs, 1) : NULL;
     if (!result) { status_ = report_exception(c, what); goto leave_; }
@@ -797,9 +999,11 @@ static fmi2Status get_values(fmi2Component component, int kind, const fmi2ValueR
 
 static fmi2Status set_values(fmi2Component component, int kind, const fmi2ValueReference vr[], size_t nvr,
                              const void *values, const char *what) {
-    if (nvr == 0) return component ? fmi2OK : fmi2Error;
-    if (!vr || !values) return fmi2Error;
-    ENTER(c)
+    CHECK(what, MODES_SET);
+    if (null_array(c, what, "vr", vr, "nvr", nvr) || null_array(c, what, "value", values, "nvr", nvr))
+        return fmi2Error;
+    if (nvr == 0) return fmi2OK;
+    ENTER()
     PyObject *vrs = vr_tuple(c, vr, nvr);
     PyObject *tuple = vrs ? py.PyTuple_New((Py_ssize_t)nvr) : NULL;
     if (!tuple) { status_ = report_exception(c, what); goto leave_; }
@@ -858,38 +1062,61 @@ static void forget_serialized(Instance *c) {
 }
 
 EXPORT fmi2Status fmi2GetFMUstate(fmi2Component component, fmi2FMUstate *state) {
-    if (!state) return fmi2Error;
-    ENTER(c)
-    PyObject *result = call(c->get_state, NULL, 0);
-    if (!result) { status_ = report_exception(c, "fmi2GetFMUstate"); goto leave_; }
-    if (*state) { /* a state returned earlier, to be overwritten */
-        if ((PyObject *)*state == c->serialized_state) forget_serialized(c);
-        decref((PyObject *)*state);
+    CHECK("fmi2GetFMUstate", ANY_MODE);
+    if (null_argument(c, function_, "FMUstate", state)) return fmi2Error;
+    StateBox *box = NULL;
+    if (*state) {
+        box = own_box(c, function_, *state);
+        if (!box) REFUSE();
     }
-    *state = result;
+    ENTER()
+    PyObject *result = call(c->get_state, NULL, 0);
+    if (!result) { status_ = report_exception(c, function_); goto leave_; }
+    if (!box) {
+        box = new_box(c);
+        if (!box) { decref(result); log_message(c, fmi2Error, "fmi2GetFMUstate: out of memory"); status_ = fmi2Error;
+                    goto leave_; }
+    } else { /* a state returned earlier, to be overwritten */
+        if (box->object == c->serialized_state) forget_serialized(c);
+        decref(box->object);
+    }
+    box->object = result;
+    box->mode = c->mode;
+    *state = box;
     drain_log(c);
     LEAVE()
 }
 
 EXPORT fmi2Status fmi2SetFMUstate(fmi2Component component, fmi2FMUstate state) {
-    ENTER(c)
-    if (!state) { log_message(c, fmi2Error, "fmi2SetFMUstate: the state is NULL"); status_ = fmi2Error; goto leave_; }
-    PyObject *argument = (PyObject *)state;
-    status_ = status_of(c, call(c->set_state, &argument, 1), "fmi2SetFMUstate");
+    CHECK("fmi2SetFMUstate", ANY_MODE);
+    if (null_argument(c, function_, "FMUstate", state)) return fmi2Error;
+    StateBox *box = own_box(c, function_, state);
+    if (!box) REFUSE();
+    ENTER()
+    PyObject *argument = box->object;
+    status_ = status_of(c, call(c->set_state, &argument, 1), function_);
+    if (status_ < fmi2Error) c->mode = box->mode;
     LEAVE()
 }
 
 EXPORT fmi2Status fmi2FreeFMUstate(fmi2Component component, fmi2FMUstate *state) {
-    if (!state || !*state) return component ? fmi2OK : fmi2Error;
-    ENTER(c)
-    if ((PyObject *)*state == c->serialized_state) forget_serialized(c);
-    decref((PyObject *)*state);
+    CHECK("fmi2FreeFMUstate", ANY_MODE);
+    if (!state || !*state) return fmi2OK; /* FMI: a NULL state is ignored */
+    StateBox *box = own_box(c, function_, *state);
+    if (!box) REFUSE();
+    ENTER()
+    if (box->object == c->serialized_state) forget_serialized(c);
+    decref(box->object);
+    box->magic = 0;
+    free(box);
     *state = NULL;
     LEAVE()
 }
 
-/* The serialized bytes of `state`, cached for the SerializedFMUstateSize/SerializeFMUstate pair. */
-static PyObject *serialized(Instance *c, PyObject *state) {
+/* The serialized payload of `box`'s state (the slave's bytes), cached for the
+ * SerializedFMUstateSize/SerializeFMUstate pair. */
+static PyObject *serialized(Instance *c, StateBox *box) {
+    PyObject *state = box->object;
     if (c->serialized_state == state && c->serialized_bytes) return c->serialized_bytes;
     PyObject *bytes = call(c->state_to_bytes, &state, 1);
     if (!bytes) return NULL;
@@ -901,111 +1128,223 @@ static PyObject *serialized(Instance *c, PyObject *state) {
 }
 
 EXPORT fmi2Status fmi2SerializedFMUstateSize(fmi2Component component, fmi2FMUstate state, size_t *size) {
-    if (!state || !size) return fmi2Error;
-    ENTER(c)
+    CHECK("fmi2SerializedFMUstateSize", ANY_MODE);
+    if (null_argument(c, function_, "FMUstate", state) || null_argument(c, function_, "size", size)) return fmi2Error;
+    StateBox *box = own_box(c, function_, state);
+    if (!box) REFUSE();
+    ENTER()
     char *data;
     Py_ssize_t length;
-    PyObject *bytes = serialized(c, (PyObject *)state);
+    PyObject *bytes = serialized(c, box);
     if (!bytes || py.PyBytes_AsStringAndSize(bytes, &data, &length) != 0) {
-        status_ = report_exception(c, "fmi2SerializedFMUstateSize");
+        status_ = report_exception(c, function_);
         goto leave_;
     }
-    *size = (size_t)length;
+    *size = sizeof(SerialHeader) + sizeof(uint32_t) + (size_t)length;
     drain_log(c);
     LEAVE()
 }
 
 EXPORT fmi2Status fmi2SerializeFMUstate(fmi2Component component, fmi2FMUstate state, fmi2Byte serializedState[],
                                         size_t size) {
-    if (!state || (!serializedState && size)) return fmi2Error;
-    ENTER(c)
+    CHECK("fmi2SerializeFMUstate", ANY_MODE);
+    if (null_argument(c, function_, "FMUstate", state) ||
+        null_argument(c, function_, "serializedState", serializedState))
+        return fmi2Error;
+    StateBox *box = own_box(c, function_, state);
+    if (!box) REFUSE();
+    ENTER()
     char *data;
     Py_ssize_t length;
-    PyObject *bytes = serialized(c, (PyObject *)state);
+    PyObject *bytes = serialized(c, box);
     if (!bytes || py.PyBytes_AsStringAndSize(bytes, &data, &length) != 0) {
-        status_ = report_exception(c, "fmi2SerializeFMUstate");
+        status_ = report_exception(c, function_);
         goto leave_;
     }
-    if ((size_t)length > size) {
-        log_message(c, fmi2Error, "fmi2SerializeFMUstate: the buffer is smaller than fmi2SerializedFMUstateSize");
+    size_t total = sizeof(SerialHeader) + sizeof(uint32_t) + (size_t)length;
+    if (size != total) {
+        char message[300];
+        snprintf(message, sizeof message, "size = %lu: the serialized state has %lu bytes", (unsigned long)size,
+                 (unsigned long)total);
+        refuse_call(c, function_, message);
         status_ = fmi2Error;
         goto leave_;
     }
-    memcpy(serializedState, data, (size_t)length);
+    SerialHeader header;
+    uint32_t mode = (uint32_t)box->mode;
+    memset(&header, 0, sizeof header);
+    memcpy(header.magic, SERIAL_MAGIC, sizeof header.magic);
+    header.version = SERIAL_VERSION;
+    header.runtime = RUNTIME_PYTHON;
+    header.size = sizeof mode + (uint64_t)length;
+    snprintf(header.guid, sizeof header.guid, "%s", c->guid);
+    memcpy(serializedState, &header, sizeof header);
+    memcpy(serializedState + sizeof header, &mode, sizeof mode);
+    memcpy(serializedState + sizeof header + sizeof mode, data, (size_t)length);
+    header.crc = crc32_of(0, (const unsigned char *)serializedState, size);
+    memcpy(serializedState, &header, sizeof header);
     drain_log(c);
     LEAVE()
 }
 
 EXPORT fmi2Status fmi2DeSerializeFMUstate(fmi2Component component, const fmi2Byte serializedState[], size_t size,
                                           fmi2FMUstate *state) {
-    if (!state || (!serializedState && size)) return fmi2Error;
-    ENTER(c)
-    PyObject *bytes = py.PyBytes_FromStringAndSize(serializedState, (Py_ssize_t)size);
+    CHECK("fmi2DeSerializeFMUstate", ANY_MODE);
+    if (null_argument(c, function_, "FMUstate", state) ||
+        null_array(c, function_, "serializedState", serializedState, "size", size))
+        return fmi2Error;
+    /* the header's checks, in the native runtime's order and words */
+    SerialHeader header;
+    char detail[300], message[500];
+    const char *problem = NULL;
+    uint32_t mode = 0;
+    const unsigned char *payload = (const unsigned char *)serializedState + sizeof header;
+    if (size < sizeof header) {
+        snprintf(detail, sizeof detail, "%lu bytes are fewer than its %lu-byte header", (unsigned long)size,
+                 (unsigned long)sizeof header);
+        problem = detail;
+    } else {
+        memcpy(&header, serializedState, sizeof header);
+        if (memcmp(header.magic, SERIAL_MAGIC, sizeof header.magic) != 0) {
+            problem = "it has no ftc-fmu state header";
+        } else if (header.version != SERIAL_VERSION) {
+            snprintf(detail, sizeof detail, "format version %lu, this FMU reads version %u",
+                     (unsigned long)header.version, SERIAL_VERSION);
+            problem = detail;
+        } else if (header.size != size - sizeof header) {
+            snprintf(detail, sizeof detail, "%lu bytes, its header says %llu", (unsigned long)size,
+                     (unsigned long long)header.size + sizeof header);
+            problem = detail;
+        } else {
+            uint32_t crc = header.crc;
+            header.crc = 0;
+            if (crc32_of(crc32_of(0, (const unsigned char *)&header, sizeof header), payload, size - sizeof header)
+                != crc)
+                problem = "its checksum does not match (the bytes were changed or damaged)";
+            else if (header.runtime != RUNTIME_PYTHON || strncmp(header.guid, c->guid, sizeof header.guid) != 0)
+                problem = "it was written by another FMU";
+            else if (header.size < sizeof mode)
+                problem = "its fields are not those of this FMU's state";
+            else {
+                memcpy(&mode, payload, sizeof mode);
+                if (mode >= N_MODES) problem = "its fields are not those of this FMU's state";
+            }
+        }
+    }
+    if (problem) {
+        snprintf(message, sizeof message, "not a serialized state of this FMU: %s", problem);
+        refuse_call(c, function_, message);
+        REFUSE();
+    }
+    StateBox *box = NULL;
+    if (*state) {
+        box = own_box(c, function_, *state);
+        if (!box) REFUSE();
+    }
+    ENTER()
+    PyObject *bytes = py.PyBytes_FromStringAndSize((const char *)payload + sizeof mode,
+                                                   (Py_ssize_t)(size - sizeof header - sizeof mode));
     PyObject *result = bytes ? call(c->state_from_bytes, &bytes, 1) : NULL;
     decref(bytes);
-    if (!result) { status_ = report_exception(c, "fmi2DeSerializeFMUstate"); goto leave_; }
-    *state = result;
+    if (!result) { status_ = report_exception(c, function_); goto leave_; }
+    if (!box) {
+        box = new_box(c);
+        if (!box) { decref(result); log_message(c, fmi2Error, "fmi2DeSerializeFMUstate: out of memory");
+                    status_ = fmi2Error; goto leave_; }
+    } else {
+        if (box->object == c->serialized_state) forget_serialized(c);
+        decref(box->object);
+    }
+    box->object = result;
+    box->mode = (int)mode;
+    *state = box;
     drain_log(c);
     LEAVE()
 }
 
 /* ---------------------------------------------------------------- not provided */
-static fmi2Status not_provided(fmi2Component component, const char *what) {
-    Instance *c = (Instance *)component;
-    if (!c) return fmi2Error;
-    char message[200];
-    snprintf(message, sizeof message, "%s is not provided by this FMU", what);
-    log_to_host(&c->callbacks, c->name, fmi2Error, NULL, message);
-    return fmi2Error;
+static fmi2Status not_provided(fmi2Component component, const char *function, const char *why) {
+    CHECK(function, ANY_MODE);
+    char message[300];
+    snprintf(message, sizeof message, "not provided (%s)", why);
+    refuse_call(c, function, message);
+    REFUSE();
 }
 
 EXPORT fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown_ref[],
                                                size_t nUnknown, const fmi2ValueReference vKnown_ref[],
                                                size_t nKnown, const fmi2Real dvKnown[], fmi2Real dvUnknown[]) {
     (void)vUnknown_ref; (void)nUnknown; (void)vKnown_ref; (void)nKnown; (void)dvKnown; (void)dvUnknown;
-    return not_provided(c, "fmi2GetDirectionalDerivative");
+    return not_provided(c, "fmi2GetDirectionalDerivative", "providesDirectionalDerivative is false");
 }
 EXPORT fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                               const fmi2Integer order[], const fmi2Real value[]) {
     (void)vr; (void)nvr; (void)order; (void)value;
-    return not_provided(c, "fmi2SetRealInputDerivatives");
+    return not_provided(c, "fmi2SetRealInputDerivatives", "canInterpolateInputs is false");
 }
 EXPORT fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                                const fmi2Integer order[], fmi2Real value[]) {
     (void)vr; (void)nvr; (void)order; (void)value;
-    return not_provided(c, "fmi2GetRealOutputDerivatives");
+    return not_provided(c, "fmi2GetRealOutputDerivatives", "maxOutputDerivativeOrder is 0");
 }
-EXPORT fmi2Status fmi2CancelStep(fmi2Component c) { return not_provided(c, "fmi2CancelStep (doStep is synchronous)"); }
-EXPORT fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value) {
-    (void)s; (void)value;
-    return c ? fmi2Discard : fmi2Error;
+EXPORT fmi2Status fmi2CancelStep(fmi2Component component) {
+    CHECK("fmi2CancelStep", ANY_MODE);
+    refuse_call(c, function_, "no step is in progress (fmi2DoStep never returns fmi2Pending)");
+    REFUSE();
 }
-EXPORT fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value) {
-    (void)s; (void)value;
-    return c ? fmi2Discard : fmi2Error;
+
+/* The status inquiries, as the native FMUs answer them: fmi2Discard for what this FMU never has
+ * (an asynchronous step, a discarded step); the last successful time and "not terminated". */
+EXPORT fmi2Status fmi2GetStatus(fmi2Component component, const fmi2StatusKind s, fmi2Status *value) {
+    (void)s;
+    CHECK("fmi2GetStatus", MODES_STATUS);
+    if (null_argument(c, function_, "value", value)) return fmi2Error;
+    return fmi2Discard;
 }
-EXPORT fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value) {
-    (void)s; (void)value;
-    return c ? fmi2Discard : fmi2Error;
+EXPORT fmi2Status fmi2GetRealStatus(fmi2Component component, const fmi2StatusKind s, fmi2Real *value) {
+    CHECK("fmi2GetRealStatus", MODES_STATUS);
+    if (null_argument(c, function_, "value", value)) return fmi2Error;
+    if (s != fmi2LastSuccessfulTime) return fmi2Discard;
+    ENTER()
+    PyObject *block = py.PyObject_GetAttrString(c->slave, "block");
+    PyObject *time = block ? py.PyObject_GetAttrString(block, "time") : NULL;
+    double t = time ? py.PyFloat_AsDouble(time) : -1.0;
+    if (!time || (t == -1.0 && py.PyErr_Occurred())) status_ = report_exception(c, function_);
+    else *value = t;
+    decref(time);
+    decref(block);
+    LEAVE()
 }
-EXPORT fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) {
-    (void)s; (void)value;
-    return c ? fmi2Discard : fmi2Error;
+EXPORT fmi2Status fmi2GetIntegerStatus(fmi2Component component, const fmi2StatusKind s, fmi2Integer *value) {
+    (void)s;
+    CHECK("fmi2GetIntegerStatus", MODES_STATUS);
+    if (null_argument(c, function_, "value", value)) return fmi2Error;
+    return fmi2Discard;
 }
-EXPORT fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value) {
-    (void)s; (void)value;
-    return c ? fmi2Discard : fmi2Error;
+EXPORT fmi2Status fmi2GetBooleanStatus(fmi2Component component, const fmi2StatusKind s, fmi2Boolean *value) {
+    CHECK("fmi2GetBooleanStatus", MODES_STATUS);
+    if (null_argument(c, function_, "value", value)) return fmi2Error;
+    if (s != fmi2Terminated) return fmi2Discard;
+    *value = fmi2False;
+    return fmi2OK;
+}
+EXPORT fmi2Status fmi2GetStringStatus(fmi2Component component, const fmi2StatusKind s, fmi2String *value) {
+    (void)s;
+    CHECK("fmi2GetStringStatus", MODES_STATUS);
+    if (null_argument(c, function_, "value", value)) return fmi2Error;
+    return fmi2Discard;
 }
 
 /* ---------------------------------------------------------------- stepping */
 EXPORT fmi2Status fmi2DoStep(fmi2Component component, fmi2Real currentCommunicationPoint,
                              fmi2Real communicationStepSize, fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
     (void)noSetFMUStatePriorToCurrentPoint;
-    ENTER(c)
+    CHECK("fmi2DoStep", M_STEP);
+    ENTER()
     PyObject *args[2] = {py.PyFloat_FromDouble(currentCommunicationPoint), py.PyFloat_FromDouble(communicationStepSize)};
     PyObject *result = (args[0] && args[1]) ? call(c->do_step, args, 2) : NULL;
     decref(args[0]);
     decref(args[1]);
-    status_ = status_of(c, result, "fmi2DoStep");
+    status_ = status_of(c, result, function_);
     LEAVE()
 }

@@ -17,6 +17,47 @@
 #include "ftc_runtime.h"
 
 static const char *const ftc_fmi2_type_names[] = {"Real", "Integer", "Boolean", "String"};
+/* FMI 2.0's names of the states (2.1.3 co-simulation, 3.2.3 Model Exchange), by ftc_mode. */
+static const char *const ftc_fmi2_mode_names[] = {"instantiated", "initialization mode", "step complete", "event mode",
+                                                  "continuous-time mode", "terminated", "error"};
+static const ftc_api ftc_fmi2_api = {
+    ftc_fmi2_type_names, ftc_fmi2_mode_names, "fmi2EnterInitializationMode", "fmi2ExitInitializationMode",
+#ifdef FTC_FMI2_MODEL_EXCHANGE
+    "fmi2EnterEventMode", "fmi2EnterContinuousTimeMode",
+#else
+    NULL, NULL,
+#endif
+    "fmi2Terminate", "fmi2Reset", "fmi2SetFMUstate",
+#ifdef FTC_FMI2_MODEL_EXCHANGE
+    FTC_EVENT_MODE
+#else
+    FTC_STEP_MODE
+#endif
+};
+
+/* The states each function is allowed in (FMI 2.0, 2.1.3 and 3.2.3; after an error only what
+   FMI allows then: the getters for diagnosis, the FMU state functions, fmi2Reset, fmi2FreeInstance). */
+#define FTC_ERR FTC_IN(FTC_ERROR_STATE)
+#define FTC_ANY FTC_ANY_MODE
+#define FTC_INST FTC_IN(FTC_INSTANTIATED)
+#define FTC_INIT FTC_IN(FTC_INITIALIZATION_MODE)
+#define FTC_STEP FTC_IN(FTC_STEP_MODE)
+#define FTC_EVENT FTC_IN(FTC_EVENT_MODE)
+#define FTC_CONT FTC_IN(FTC_CONTINUOUS_TIME_MODE)
+#define FTC_TERM FTC_IN(FTC_TERMINATED)
+#define FTC_MODES_GET (FTC_INIT | FTC_RUNNING | FTC_TERM | FTC_ERR)
+#define FTC_MODES_SET_REAL (FTC_INST | FTC_INIT | FTC_STEP | FTC_EVENT | FTC_CONT)
+#define FTC_MODES_SET_DISCRETE (FTC_INST | FTC_INIT | FTC_STEP | FTC_EVENT)
+#define FTC_MODES_TERMINATE (FTC_STEP | FTC_EVENT | FTC_CONT)
+
+/* The first lines of every function of an instance: a NULL instance is an error (nothing to log
+   it with), a call in a state the function is not allowed in too. */
+#define FTC_BEGIN(NAME, MODES)                                                                                   \
+    ftc_instance *inst = (ftc_instance *)c;                                                                      \
+    static const char *const ftc_function = NAME;                                                                \
+    if (inst == NULL) return fmi2Error;                                                                          \
+    if (!ftc_allowed(inst, ftc_function, (MODES))) return fmi2Error
+#define FTC_RETURN(STATUS) return (fmi2Status)ftc_end(inst, (STATUS))
 
 /* An FMI 2.0 instance: the generic one and the host's callbacks. */
 typedef struct {
@@ -47,9 +88,10 @@ const char *fmi2GetVersion(void) { return fmi2Version; }
 fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories,
                                const fmi2String categories[])
 {
-    (void)nCategories; (void)categories;
-    ((ftc_instance *)c)->logging_on = loggingOn;
-    return fmi2OK;
+    FTC_BEGIN("fmi2SetDebugLogging", FTC_ANY);
+    if (ftc_null_array(inst, ftc_function, "categories", categories, "nCategories", nCategories)) FTC_RETURN(FTC_ERROR);
+    inst->logging_on = loggingOn;
+    FTC_RETURN(FTC_OK);
 }
 
 fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
@@ -82,7 +124,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     inst = (ftc_fmi2_instance *)calloc(1, sizeof(ftc_fmi2_instance));
     if (inst == NULL) return NULL;
     inst->functions = functions;
-    if (ftc_instance_init(&inst->base, instanceName, ftc_fmi2_log, ftc_fmi2_type_names, loggingOn)) {
+    if (ftc_instance_init(&inst->base, instanceName, ftc_fmi2_log, &ftc_fmi2_api, loggingOn)) {
         free(inst);
         return NULL;
     }
@@ -102,28 +144,36 @@ void fmi2FreeInstance(fmi2Component c)
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
                                fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime)
 {
+    FTC_BEGIN("fmi2SetupExperiment", FTC_INST);
     (void)toleranceDefined; (void)tolerance; (void)stopTimeDefined; (void)stopTime;
-    ((ftc_instance *)c)->state.start_time = startTime;
-    return fmi2OK;
+    inst->state.start_time = startTime;
+    FTC_RETURN(FTC_OK);
 }
 
 fmi2Status fmi2EnterInitializationMode(fmi2Component c)
 {
-    ftc_enter_initialization((ftc_instance *)c);
-    return fmi2OK;
+    FTC_BEGIN("fmi2EnterInitializationMode", FTC_INST);
+    ftc_enter_initialization(inst);
+    FTC_RETURN(FTC_OK);
 }
 
 fmi2Status fmi2ExitInitializationMode(fmi2Component c)
 {
-    return (fmi2Status)ftc_exit_initialization((ftc_instance *)c);
+    FTC_BEGIN("fmi2ExitInitializationMode", FTC_INIT);
+    FTC_RETURN(ftc_exit_initialization(inst));
 }
 
-fmi2Status fmi2Terminate(fmi2Component c) { (void)c; return fmi2OK; }
+fmi2Status fmi2Terminate(fmi2Component c)
+{
+    FTC_BEGIN("fmi2Terminate", FTC_MODES_TERMINATE);
+    FTC_RETURN(ftc_terminate(inst));
+}
 
 fmi2Status fmi2Reset(fmi2Component c)
 {
-    ftc_new_block((ftc_instance *)c);
-    return fmi2OK;
+    FTC_BEGIN("fmi2Reset", FTC_ANY);
+    ftc_reset(inst);
+    FTC_RETURN(FTC_OK);
 }
 
 /* ---- values: each type's conversion from and to the doubles of ftc_state ------------------ */
@@ -152,89 +202,122 @@ static double ftc_load_boolean(const void *values, size_t i) { return ((const fm
 
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[])
 {
-    return (fmi2Status)ftc_get((ftc_instance *)c, vr, nvr, FTC_REAL, -1, value, ftc_store_real);
+    FTC_BEGIN("fmi2GetReal", FTC_MODES_GET);
+    if (ftc_null_array(inst, ftc_function, "vr", vr, "nvr", nvr) ||
+        ftc_null_array(inst, ftc_function, "value", value, "nvr", nvr))
+        FTC_RETURN(FTC_ERROR);
+    FTC_RETURN(ftc_get(inst, ftc_function, vr, nvr, FTC_REAL, -1, value, ftc_store_real));
 }
 
 fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Integer value[])
 {
-    return (fmi2Status)ftc_get((ftc_instance *)c, vr, nvr, FTC_INTEGER, -1, value, ftc_store_integer);
+    FTC_BEGIN("fmi2GetInteger", FTC_MODES_GET);
+    if (ftc_null_array(inst, ftc_function, "vr", vr, "nvr", nvr) ||
+        ftc_null_array(inst, ftc_function, "value", value, "nvr", nvr))
+        FTC_RETURN(FTC_ERROR);
+    FTC_RETURN(ftc_get(inst, ftc_function, vr, nvr, FTC_INTEGER, -1, value, ftc_store_integer));
 }
 
 fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Boolean value[])
 {
-    return (fmi2Status)ftc_get((ftc_instance *)c, vr, nvr, FTC_BOOLEAN, -1, value, ftc_store_boolean);
+    FTC_BEGIN("fmi2GetBoolean", FTC_MODES_GET);
+    if (ftc_null_array(inst, ftc_function, "vr", vr, "nvr", nvr) ||
+        ftc_null_array(inst, ftc_function, "value", value, "nvr", nvr))
+        FTC_RETURN(FTC_ERROR);
+    FTC_RETURN(ftc_get(inst, ftc_function, vr, nvr, FTC_BOOLEAN, -1, value, ftc_store_boolean));
 }
 
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2String value[])
 {
-    return (fmi2Status)ftc_get((ftc_instance *)c, vr, nvr, FTC_STRING, -1, (void *)value, ftc_store_string);
+    FTC_BEGIN("fmi2GetString", FTC_MODES_GET);
+    if (ftc_null_array(inst, ftc_function, "vr", vr, "nvr", nvr) ||
+        ftc_null_array(inst, ftc_function, "value", value, "nvr", nvr))
+        FTC_RETURN(FTC_ERROR);
+    FTC_RETURN(ftc_get(inst, ftc_function, vr, nvr, FTC_STRING, -1, (void *)value, ftc_store_string));
 }
 
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[])
 {
-    return (fmi2Status)ftc_set((ftc_instance *)c, vr, nvr, FTC_REAL, value, ftc_load_real);
+    FTC_BEGIN("fmi2SetReal", FTC_MODES_SET_REAL);
+    if (ftc_null_array(inst, ftc_function, "vr", vr, "nvr", nvr) ||
+        ftc_null_array(inst, ftc_function, "value", value, "nvr", nvr))
+        FTC_RETURN(FTC_ERROR);
+    FTC_RETURN(ftc_set(inst, ftc_function, vr, nvr, FTC_REAL, value, ftc_load_real));
 }
 
 fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Integer value[])
 {
-    return (fmi2Status)ftc_set((ftc_instance *)c, vr, nvr, FTC_INTEGER, value, ftc_load_integer);
+    FTC_BEGIN("fmi2SetInteger", FTC_MODES_SET_DISCRETE);
+    if (ftc_null_array(inst, ftc_function, "vr", vr, "nvr", nvr) ||
+        ftc_null_array(inst, ftc_function, "value", value, "nvr", nvr))
+        FTC_RETURN(FTC_ERROR);
+    FTC_RETURN(ftc_set(inst, ftc_function, vr, nvr, FTC_INTEGER, value, ftc_load_integer));
 }
 
 fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Boolean value[])
 {
-    return (fmi2Status)ftc_set((ftc_instance *)c, vr, nvr, FTC_BOOLEAN, value, ftc_load_boolean);
+    FTC_BEGIN("fmi2SetBoolean", FTC_MODES_SET_DISCRETE);
+    if (ftc_null_array(inst, ftc_function, "vr", vr, "nvr", nvr) ||
+        ftc_null_array(inst, ftc_function, "value", value, "nvr", nvr))
+        FTC_RETURN(FTC_ERROR);
+    FTC_RETURN(ftc_set(inst, ftc_function, vr, nvr, FTC_BOOLEAN, value, ftc_load_boolean));
 }
 
 fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2String value[])
 {
-    return (fmi2Status)ftc_set((ftc_instance *)c, vr, nvr, FTC_STRING, value, NULL);
+    FTC_BEGIN("fmi2SetString", FTC_MODES_SET_DISCRETE);
+    if (ftc_null_array(inst, ftc_function, "vr", vr, "nvr", nvr) ||
+        ftc_null_array(inst, ftc_function, "value", value, "nvr", nvr))
+        FTC_RETURN(FTC_ERROR);
+    FTC_RETURN(ftc_set(inst, ftc_function, vr, nvr, FTC_STRING, value, NULL));
 }
 
 /* ---- FMU state: a copy of the instance's ftc_state ------------------------------------ */
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
 {
-    return (fmi2Status)ftc_get_state((ftc_instance *)c, FMUstate);
+    FTC_BEGIN("fmi2GetFMUstate", FTC_ANY);
+    FTC_RETURN(ftc_get_state(inst, ftc_function, FMUstate));
 }
 
 fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate)
 {
-    return (fmi2Status)ftc_set_state((ftc_instance *)c, FMUstate);
+    FTC_BEGIN("fmi2SetFMUstate", FTC_ANY);
+    FTC_RETURN(ftc_set_state(inst, ftc_function, FMUstate));
 }
 
 fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
 {
-    (void)c;
-    ftc_free_state(FMUstate);
-    return fmi2OK;
+    FTC_BEGIN("fmi2FreeFMUstate", FTC_ANY);
+    FTC_RETURN(ftc_free_state(inst, ftc_function, FMUstate));
 }
 
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, size_t *size)
 {
-    (void)c; (void)FMUstate;
-    *size = ftc_serialized_state_size();
-    return fmi2OK;
+    FTC_BEGIN("fmi2SerializedFMUstateSize", FTC_ANY);
+    FTC_RETURN(ftc_serialized_state_size(inst, ftc_function, FMUstate, size));
 }
 
 fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byte serializedState[], size_t size)
 {
-    (void)c;
-    return (fmi2Status)ftc_serialize_state(FMUstate, (unsigned char *)serializedState, size);
+    FTC_BEGIN("fmi2SerializeFMUstate", FTC_ANY);
+    FTC_RETURN(ftc_serialize_state(inst, ftc_function, FMUstate, (unsigned char *)serializedState, size));
 }
 
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[], size_t size,
                                    fmi2FMUstate *FMUstate)
 {
-    return (fmi2Status)ftc_deserialize_state((ftc_instance *)c, (const unsigned char *)serializedState, size,
-                                             FMUstate);
+    FTC_BEGIN("fmi2DeSerializeFMUstate", FTC_ANY);
+    FTC_RETURN(ftc_deserialize_state(inst, ftc_function, (const unsigned char *)serializedState, size, FMUstate));
 }
 
 fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown_ref[], size_t nUnknown,
                                         const fmi2ValueReference vKnown_ref[], size_t nKnown,
                                         const fmi2Real dvKnown[], fmi2Real dvUnknown[])
 {
+    FTC_BEGIN("fmi2GetDirectionalDerivative", FTC_ANY);
     (void)vUnknown_ref; (void)nUnknown; (void)vKnown_ref; (void)nKnown; (void)dvKnown; (void)dvUnknown;
-    ftc_refuse((ftc_instance *)c, "fmi2GetDirectionalDerivative: providesDirectionalDerivative is false");
-    return fmi2Error;
+    ftc_refuse_call(inst, ftc_function, "not provided (providesDirectionalDerivative is false)");
+    FTC_RETURN(FTC_ERROR);
 }
 
 /* ---- co-simulation (fmi2_me.c includes this file for everything above) ------------------- */
@@ -242,37 +325,52 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
 fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                        const fmi2Integer order[], const fmi2Real value[])
 {
+    FTC_BEGIN("fmi2SetRealInputDerivatives", FTC_ANY);
     (void)vr; (void)nvr; (void)order; (void)value;
-    ftc_refuse((ftc_instance *)c, "fmi2SetRealInputDerivatives: canInterpolateInputs is false");
-    return fmi2Error;
+    ftc_refuse_call(inst, ftc_function, "not provided (canInterpolateInputs is false)");
+    FTC_RETURN(FTC_ERROR);
 }
 
 fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                         const fmi2Integer order[], fmi2Real value[])
 {
+    FTC_BEGIN("fmi2GetRealOutputDerivatives", FTC_ANY);
     (void)vr; (void)nvr; (void)order; (void)value;
-    ftc_refuse((ftc_instance *)c, "fmi2GetRealOutputDerivatives: maxOutputDerivativeOrder is 0");
-    return fmi2Error;
+    ftc_refuse_call(inst, ftc_function, "not provided (maxOutputDerivativeOrder is 0)");
+    FTC_RETURN(FTC_ERROR);
 }
 
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
                       fmi2Boolean noSetFMUStatePriorToCurrentPoint)
 {
+    FTC_BEGIN("fmi2DoStep", FTC_STEP);
     (void)noSetFMUStatePriorToCurrentPoint;
-    return (fmi2Status)ftc_do_step((ftc_instance *)c, currentCommunicationPoint, communicationStepSize);
+    FTC_RETURN(ftc_do_step(inst, ftc_function, currentCommunicationPoint, communicationStepSize));
 }
 
-fmi2Status fmi2CancelStep(fmi2Component c) { (void)c; return fmi2Error; }
+fmi2Status fmi2CancelStep(fmi2Component c)
+{
+    FTC_BEGIN("fmi2CancelStep", FTC_ANY);
+    ftc_refuse_call(inst, ftc_function, "no step is in progress (fmi2DoStep never returns fmi2Pending)");
+    FTC_RETURN(FTC_ERROR);
+}
+
+/* The status inquiries: fmi2Discard for what this FMU never has (an asynchronous step, a
+   discarded step), as FMI 2.0 asks; the last successful time and "not terminated" are known. */
+#define FTC_MODES_STATUS (FTC_STEP | FTC_TERM | FTC_ERR)
 
 fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value)
 {
-    (void)c; (void)s; (void)value;
+    FTC_BEGIN("fmi2GetStatus", FTC_MODES_STATUS);
+    (void)s;
+    if (ftc_null_argument(inst, ftc_function, "value", value)) FTC_RETURN(FTC_ERROR);
     return fmi2Discard;
 }
 
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value)
 {
-    ftc_instance *inst = (ftc_instance *)c;
+    FTC_BEGIN("fmi2GetRealStatus", FTC_MODES_STATUS);
+    if (ftc_null_argument(inst, ftc_function, "value", value)) FTC_RETURN(FTC_ERROR);
     if (s == fmi2LastSuccessfulTime) {
         *value = inst->state.time;
         return fmi2OK;
@@ -282,13 +380,16 @@ fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *
 
 fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value)
 {
-    (void)c; (void)s; (void)value;
+    FTC_BEGIN("fmi2GetIntegerStatus", FTC_MODES_STATUS);
+    (void)s;
+    if (ftc_null_argument(inst, ftc_function, "value", value)) FTC_RETURN(FTC_ERROR);
     return fmi2Discard;
 }
 
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value)
 {
-    (void)c;
+    FTC_BEGIN("fmi2GetBooleanStatus", FTC_MODES_STATUS);
+    if (ftc_null_argument(inst, ftc_function, "value", value)) FTC_RETURN(FTC_ERROR);
     if (s == fmi2Terminated) {
         *value = fmi2False;
         return fmi2OK;
@@ -298,7 +399,9 @@ fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boo
 
 fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value)
 {
-    (void)c; (void)s; (void)value;
+    FTC_BEGIN("fmi2GetStringStatus", FTC_MODES_STATUS);
+    (void)s;
+    if (ftc_null_argument(inst, ftc_function, "value", value)) FTC_RETURN(FTC_ERROR);
     return fmi2Discard;
 }
 #endif /* FTC_FMI2_MODEL_EXCHANGE */

@@ -32,6 +32,47 @@ typedef char ftc_fmi3_value_reference_is_unsigned_int[sizeof(fmi3ValueReference)
 #define FTC_TIME_VR ((long)FTC_N_VALUES)
 
 static const char *const ftc_fmi3_type_names[] = {"Float64", "Int32", "Boolean", "String"};
+/* FMI 3.0's names of the states (3.0, 4.2 co-simulation, 3.2 Model Exchange), by ftc_mode. */
+static const char *const ftc_fmi3_mode_names[] = {"instantiated", "initialization mode", "step mode", "event mode",
+                                                  "continuous-time mode", "terminated", "error"};
+static const ftc_api ftc_fmi3_api = {
+    ftc_fmi3_type_names, ftc_fmi3_mode_names, "fmi3EnterInitializationMode", "fmi3ExitInitializationMode",
+#ifdef FTC_FMI3_MODEL_EXCHANGE
+    "fmi3EnterEventMode", "fmi3EnterContinuousTimeMode",
+#else
+    NULL, NULL,
+#endif
+    "fmi3Terminate", "fmi3Reset", "fmi3SetFMUState",
+#ifdef FTC_FMI3_MODEL_EXCHANGE
+    FTC_EVENT_MODE
+#else
+    FTC_STEP_MODE
+#endif
+};
+
+/* The states each function is allowed in (FMI 3.0; after an error only what FMI allows then:
+   the getters for diagnosis, the FMU state functions, fmi3Reset, fmi3FreeInstance). */
+#define FTC_ERR FTC_IN(FTC_ERROR_STATE)
+#define FTC_ANY FTC_ANY_MODE
+#define FTC_INST FTC_IN(FTC_INSTANTIATED)
+#define FTC_INIT FTC_IN(FTC_INITIALIZATION_MODE)
+#define FTC_STEP FTC_IN(FTC_STEP_MODE)
+#define FTC_EVENT FTC_IN(FTC_EVENT_MODE)
+#define FTC_CONT FTC_IN(FTC_CONTINUOUS_TIME_MODE)
+#define FTC_TERM FTC_IN(FTC_TERMINATED)
+#define FTC_MODES_GET (FTC_INST | FTC_INIT | FTC_RUNNING | FTC_TERM | FTC_ERR)
+#define FTC_MODES_SET_FLOAT (FTC_INST | FTC_INIT | FTC_STEP | FTC_EVENT | FTC_CONT)
+#define FTC_MODES_SET_DISCRETE (FTC_INST | FTC_INIT | FTC_STEP | FTC_EVENT)
+#define FTC_MODES_TERMINATE (FTC_STEP | FTC_EVENT | FTC_CONT)
+
+/* The first lines of every function of an instance: a NULL instance is an error (nothing to log
+   it with), a call in a state the function is not allowed in too. */
+#define FTC_BEGIN(NAME, MODES)                                                                                   \
+    ftc_instance *inst = (ftc_instance *)instance;                                                               \
+    static const char *const ftc_function = NAME;                                                                \
+    if (inst == NULL) return fmi3Error;                                                                          \
+    if (!ftc_allowed(inst, ftc_function, (MODES))) return fmi3Error
+#define FTC_RETURN(STATUS) return (fmi3Status)ftc_end(inst, (STATUS))
 
 /* An FMI 3.0 instance: the generic one and the host's logger. */
 typedef struct {
@@ -46,11 +87,13 @@ static void ftc_fmi3_log(ftc_instance *inst, ftc_status status, const char *cate
     if (fmi3->log_message != NULL) fmi3->log_message(fmi3->environment, (fmi3Status)status, category, message);
 }
 
-/* Refuses a call the capability flags exclude: logs "<Block> (instance ...) refused <what>". */
+/* Refuses a call the capability flags exclude: logs "<Block> (instance ...) refused <what>" (an
+   error: the instance is then in the error state). */
 static fmi3Status ftc_fmi3_refuse(fmi3Instance instance, const char *what)
 {
-    if (instance != NULL) ftc_refuse((ftc_instance *)instance, what);
-    return fmi3Error;
+    if (instance == NULL) return fmi3Error;
+    ftc_refuse((ftc_instance *)instance, what);
+    return (fmi3Status)ftc_end((ftc_instance *)instance, FTC_ERROR);
 }
 
 /* Refuses a call with arrays of values: nValues must equal nValueReferences (scalars only). */
@@ -58,10 +101,9 @@ static int ftc_fmi3_sizes_differ(fmi3Instance instance, const char *function, si
 {
     char what[300];
     if (nValues == nValueReferences) return 0;
-    snprintf(what, sizeof what, "%s with %lu value reference(s) and %lu value(s): this FMU has scalar variables "
-             "only, nValues must equal nValueReferences", function, (unsigned long)nValueReferences,
-             (unsigned long)nValues);
-    ftc_refuse((ftc_instance *)instance, what);
+    snprintf(what, sizeof what, "%lu value reference(s) and %lu value(s): this FMU has scalar variables "
+             "only, nValues must equal nValueReferences", (unsigned long)nValueReferences, (unsigned long)nValues);
+    ftc_refuse_call((ftc_instance *)instance, function, what);
     return 1;
 }
 
@@ -71,9 +113,10 @@ const char *fmi3GetVersion(void) { return fmi3Version; }
 fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean loggingOn, size_t nCategories,
                                const fmi3String categories[])
 {
-    (void)nCategories; (void)categories;
-    ((ftc_instance *)instance)->logging_on = loggingOn;
-    return fmi3OK;
+    FTC_BEGIN("fmi3SetDebugLogging", FTC_ANY);
+    if (ftc_null_array(inst, ftc_function, "categories", categories, "nCategories", nCategories)) FTC_RETURN(FTC_ERROR);
+    inst->logging_on = loggingOn;
+    FTC_RETURN(FTC_OK);
 }
 
 #ifndef FTC_FMI3_MODEL_EXCHANGE
@@ -107,7 +150,7 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
     if (inst == NULL) return NULL;
     inst->environment = instanceEnvironment;
     inst->log_message = logMessage;
-    if (ftc_instance_init(&inst->base, instanceName, ftc_fmi3_log, ftc_fmi3_type_names, loggingOn)) {
+    if (ftc_instance_init(&inst->base, instanceName, ftc_fmi3_log, &ftc_fmi3_api, loggingOn)) {
         free(inst);
         return NULL;
     }
@@ -156,16 +199,17 @@ void fmi3FreeInstance(fmi3Instance instance)
 fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean toleranceDefined, fmi3Float64 tolerance,
                                        fmi3Float64 startTime, fmi3Boolean stopTimeDefined, fmi3Float64 stopTime)
 {
-    ftc_instance *inst = (ftc_instance *)instance;
+    FTC_BEGIN("fmi3EnterInitializationMode", FTC_INST);
     (void)toleranceDefined; (void)tolerance; (void)stopTimeDefined; (void)stopTime;
     inst->state.start_time = startTime;
     ftc_enter_initialization(inst);
-    return fmi3OK;
+    FTC_RETURN(FTC_OK);
 }
 
 fmi3Status fmi3ExitInitializationMode(fmi3Instance instance)
 {
-    return (fmi3Status)ftc_exit_initialization((ftc_instance *)instance);
+    FTC_BEGIN("fmi3ExitInitializationMode", FTC_INIT);
+    FTC_RETURN(ftc_exit_initialization(inst));
 }
 
 #ifndef FTC_FMI3_MODEL_EXCHANGE
@@ -175,12 +219,17 @@ fmi3Status fmi3EnterEventMode(fmi3Instance instance)
 }
 
 #endif /* FTC_FMI3_MODEL_EXCHANGE */
-fmi3Status fmi3Terminate(fmi3Instance instance) { (void)instance; return fmi3OK; }
+fmi3Status fmi3Terminate(fmi3Instance instance)
+{
+    FTC_BEGIN("fmi3Terminate", FTC_MODES_TERMINATE);
+    FTC_RETURN(ftc_terminate(inst));
+}
 
 fmi3Status fmi3Reset(fmi3Instance instance)
 {
-    ftc_new_block((ftc_instance *)instance);
-    return fmi3OK;
+    FTC_BEGIN("fmi3Reset", FTC_ANY);
+    ftc_reset(inst);
+    FTC_RETURN(FTC_OK);
 }
 
 /* ---- values: each type's conversion from and to the doubles of ftc_state ------------------ */
@@ -210,64 +259,89 @@ static double ftc_load_boolean(const void *values, size_t i) { return ((const fm
 fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                           fmi3Float64 values[], size_t nValues)
 {
-    if (ftc_fmi3_sizes_differ(instance, "fmi3GetFloat64", nValueReferences, nValues)) return fmi3Error;
-    return (fmi3Status)ftc_get((ftc_instance *)instance, valueReferences, nValueReferences, FTC_REAL, FTC_TIME_VR,
-                               values, ftc_store_float64);
+    FTC_BEGIN("fmi3GetFloat64", FTC_MODES_GET);
+    if (ftc_null_array(inst, ftc_function, "valueReferences", valueReferences, "nValueReferences", nValueReferences) ||
+        ftc_null_array(inst, ftc_function, "values", values, "nValues", nValues) ||
+        ftc_fmi3_sizes_differ(instance, ftc_function, nValueReferences, nValues))
+        FTC_RETURN(FTC_ERROR);
+    FTC_RETURN(ftc_get(inst, ftc_function, valueReferences, nValueReferences, FTC_REAL, FTC_TIME_VR, values, ftc_store_float64));
 }
 
 fmi3Status fmi3GetInt32(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                         fmi3Int32 values[], size_t nValues)
 {
-    if (ftc_fmi3_sizes_differ(instance, "fmi3GetInt32", nValueReferences, nValues)) return fmi3Error;
-    return (fmi3Status)ftc_get((ftc_instance *)instance, valueReferences, nValueReferences, FTC_INTEGER, -1, values,
-                               ftc_store_int32);
+    FTC_BEGIN("fmi3GetInt32", FTC_MODES_GET);
+    if (ftc_null_array(inst, ftc_function, "valueReferences", valueReferences, "nValueReferences", nValueReferences) ||
+        ftc_null_array(inst, ftc_function, "values", values, "nValues", nValues) ||
+        ftc_fmi3_sizes_differ(instance, ftc_function, nValueReferences, nValues))
+        FTC_RETURN(FTC_ERROR);
+    FTC_RETURN(ftc_get(inst, ftc_function, valueReferences, nValueReferences, FTC_INTEGER, -1, values, ftc_store_int32));
 }
 
 fmi3Status fmi3GetBoolean(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                           fmi3Boolean values[], size_t nValues)
 {
-    if (ftc_fmi3_sizes_differ(instance, "fmi3GetBoolean", nValueReferences, nValues)) return fmi3Error;
-    return (fmi3Status)ftc_get((ftc_instance *)instance, valueReferences, nValueReferences, FTC_BOOLEAN, -1, values,
-                               ftc_store_boolean);
+    FTC_BEGIN("fmi3GetBoolean", FTC_MODES_GET);
+    if (ftc_null_array(inst, ftc_function, "valueReferences", valueReferences, "nValueReferences", nValueReferences) ||
+        ftc_null_array(inst, ftc_function, "values", values, "nValues", nValues) ||
+        ftc_fmi3_sizes_differ(instance, ftc_function, nValueReferences, nValues))
+        FTC_RETURN(FTC_ERROR);
+    FTC_RETURN(ftc_get(inst, ftc_function, valueReferences, nValueReferences, FTC_BOOLEAN, -1, values, ftc_store_boolean));
 }
 
 fmi3Status fmi3GetString(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                          fmi3String values[], size_t nValues)
 {
-    if (ftc_fmi3_sizes_differ(instance, "fmi3GetString", nValueReferences, nValues)) return fmi3Error;
-    return (fmi3Status)ftc_get((ftc_instance *)instance, valueReferences, nValueReferences, FTC_STRING, -1,
-                               (void *)values, ftc_store_string);
+    FTC_BEGIN("fmi3GetString", FTC_MODES_GET);
+    if (ftc_null_array(inst, ftc_function, "valueReferences", valueReferences, "nValueReferences", nValueReferences) ||
+        ftc_null_array(inst, ftc_function, "values", values, "nValues", nValues) ||
+        ftc_fmi3_sizes_differ(instance, ftc_function, nValueReferences, nValues))
+        FTC_RETURN(FTC_ERROR);
+    FTC_RETURN(ftc_get(inst, ftc_function, valueReferences, nValueReferences, FTC_STRING, -1, (void *)values, ftc_store_string));
 }
 
 fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                           const fmi3Float64 values[], size_t nValues)
 {
-    if (ftc_fmi3_sizes_differ(instance, "fmi3SetFloat64", nValueReferences, nValues)) return fmi3Error;
-    return (fmi3Status)ftc_set((ftc_instance *)instance, valueReferences, nValueReferences, FTC_REAL, values,
-                               ftc_load_float64);
+    FTC_BEGIN("fmi3SetFloat64", FTC_MODES_SET_FLOAT);
+    if (ftc_null_array(inst, ftc_function, "valueReferences", valueReferences, "nValueReferences", nValueReferences) ||
+        ftc_null_array(inst, ftc_function, "values", values, "nValues", nValues) ||
+        ftc_fmi3_sizes_differ(instance, ftc_function, nValueReferences, nValues))
+        FTC_RETURN(FTC_ERROR);
+    FTC_RETURN(ftc_set(inst, ftc_function, valueReferences, nValueReferences, FTC_REAL, values, ftc_load_float64));
 }
 
 fmi3Status fmi3SetInt32(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                         const fmi3Int32 values[], size_t nValues)
 {
-    if (ftc_fmi3_sizes_differ(instance, "fmi3SetInt32", nValueReferences, nValues)) return fmi3Error;
-    return (fmi3Status)ftc_set((ftc_instance *)instance, valueReferences, nValueReferences, FTC_INTEGER, values,
-                               ftc_load_int32);
+    FTC_BEGIN("fmi3SetInt32", FTC_MODES_SET_DISCRETE);
+    if (ftc_null_array(inst, ftc_function, "valueReferences", valueReferences, "nValueReferences", nValueReferences) ||
+        ftc_null_array(inst, ftc_function, "values", values, "nValues", nValues) ||
+        ftc_fmi3_sizes_differ(instance, ftc_function, nValueReferences, nValues))
+        FTC_RETURN(FTC_ERROR);
+    FTC_RETURN(ftc_set(inst, ftc_function, valueReferences, nValueReferences, FTC_INTEGER, values, ftc_load_int32));
 }
 
 fmi3Status fmi3SetBoolean(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                           const fmi3Boolean values[], size_t nValues)
 {
-    if (ftc_fmi3_sizes_differ(instance, "fmi3SetBoolean", nValueReferences, nValues)) return fmi3Error;
-    return (fmi3Status)ftc_set((ftc_instance *)instance, valueReferences, nValueReferences, FTC_BOOLEAN, values,
-                               ftc_load_boolean);
+    FTC_BEGIN("fmi3SetBoolean", FTC_MODES_SET_DISCRETE);
+    if (ftc_null_array(inst, ftc_function, "valueReferences", valueReferences, "nValueReferences", nValueReferences) ||
+        ftc_null_array(inst, ftc_function, "values", values, "nValues", nValues) ||
+        ftc_fmi3_sizes_differ(instance, ftc_function, nValueReferences, nValues))
+        FTC_RETURN(FTC_ERROR);
+    FTC_RETURN(ftc_set(inst, ftc_function, valueReferences, nValueReferences, FTC_BOOLEAN, values, ftc_load_boolean));
 }
 
 fmi3Status fmi3SetString(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                          const fmi3String values[], size_t nValues)
 {
-    if (ftc_fmi3_sizes_differ(instance, "fmi3SetString", nValueReferences, nValues)) return fmi3Error;
-    return (fmi3Status)ftc_set((ftc_instance *)instance, valueReferences, nValueReferences, FTC_STRING, values, NULL);
+    FTC_BEGIN("fmi3SetString", FTC_MODES_SET_DISCRETE);
+    if (ftc_null_array(inst, ftc_function, "valueReferences", valueReferences, "nValueReferences", nValueReferences) ||
+        ftc_null_array(inst, ftc_function, "values", values, "nValues", nValues) ||
+        ftc_fmi3_sizes_differ(instance, ftc_function, nValueReferences, nValues))
+        FTC_RETURN(FTC_ERROR);
+    FTC_RETURN(ftc_set(inst, ftc_function, valueReferences, nValueReferences, FTC_STRING, values, NULL));
 }
 
 /* The types this FMU has no variables of: any value reference is refused. */
@@ -275,10 +349,17 @@ static fmi3Status ftc_fmi3_no_such_type(fmi3Instance instance, const char *funct
                                         const fmi3ValueReference valueReferences[], size_t nValueReferences)
 {
     char what[300];
+    ftc_instance *inst = (ftc_instance *)instance;
+    if (inst == NULL) return fmi3Error;
+    if (!ftc_allowed(inst, function, strncmp(function, "fmi3Get", 7) == 0 ? FTC_MODES_GET : FTC_MODES_SET_DISCRETE))
+        return fmi3Error;
     if (nValueReferences == 0) return fmi3OK;
-    snprintf(what, sizeof what, "%s of value reference %u: this FMU has no %s variables", function,
+    if (ftc_null_array(inst, function, "valueReferences", valueReferences, "nValueReferences", nValueReferences))
+        return fmi3Error;
+    snprintf(what, sizeof what, "no %s variable of this FMU has value reference %u (it has no %s variables)", type,
              (unsigned)valueReferences[0], type);
-    return ftc_fmi3_refuse(instance, what);
+    ftc_refuse_call(inst, function, what);
+    return (fmi3Status)ftc_end(inst, FTC_ERROR);
 }
 
 #define FTC_NO_SUCH_TYPE(TYPE)                                                                                   \
@@ -352,39 +433,40 @@ fmi3Status fmi3GetVariableDependencies(fmi3Instance instance, fmi3ValueReference
 /* ---- FMU state: a copy of the instance's ftc_state ------------------------------------ */
 fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *FMUState)
 {
-    return (fmi3Status)ftc_get_state((ftc_instance *)instance, FMUState);
+    FTC_BEGIN("fmi3GetFMUState", FTC_ANY);
+    FTC_RETURN(ftc_get_state(inst, ftc_function, FMUState));
 }
 
 fmi3Status fmi3SetFMUState(fmi3Instance instance, fmi3FMUState FMUState)
 {
-    return (fmi3Status)ftc_set_state((ftc_instance *)instance, FMUState);
+    FTC_BEGIN("fmi3SetFMUState", FTC_ANY);
+    FTC_RETURN(ftc_set_state(inst, ftc_function, FMUState));
 }
 
 fmi3Status fmi3FreeFMUState(fmi3Instance instance, fmi3FMUState *FMUState)
 {
-    (void)instance;
-    ftc_free_state(FMUState);
-    return fmi3OK;
+    FTC_BEGIN("fmi3FreeFMUState", FTC_ANY);
+    FTC_RETURN(ftc_free_state(inst, ftc_function, FMUState));
 }
 
 fmi3Status fmi3SerializedFMUStateSize(fmi3Instance instance, fmi3FMUState FMUState, size_t *size)
 {
-    (void)instance; (void)FMUState;
-    *size = ftc_serialized_state_size();
-    return fmi3OK;
+    FTC_BEGIN("fmi3SerializedFMUStateSize", FTC_ANY);
+    FTC_RETURN(ftc_serialized_state_size(inst, ftc_function, FMUState, size));
 }
 
 fmi3Status fmi3SerializeFMUState(fmi3Instance instance, fmi3FMUState FMUState, fmi3Byte serializedState[],
                                  size_t size)
 {
-    (void)instance;
-    return (fmi3Status)ftc_serialize_state(FMUState, serializedState, size);
+    FTC_BEGIN("fmi3SerializeFMUState", FTC_ANY);
+    FTC_RETURN(ftc_serialize_state(inst, ftc_function, FMUState, serializedState, size));
 }
 
 fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte serializedState[], size_t size,
                                    fmi3FMUState *FMUState)
 {
-    return (fmi3Status)ftc_deserialize_state((ftc_instance *)instance, serializedState, size, FMUState);
+    FTC_BEGIN("fmi3DeserializeFMUState", FTC_ANY);
+    FTC_RETURN(ftc_deserialize_state(inst, ftc_function, serializedState, size, FMUState));
 }
 
 /* ---- what the capability flags exclude ---------------------------------------------------- */
@@ -528,14 +610,19 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
                       fmi3Boolean noSetFMUStatePriorToCurrentPoint, fmi3Boolean *eventHandlingNeeded,
                       fmi3Boolean *terminateSimulation, fmi3Boolean *earlyReturn, fmi3Float64 *lastSuccessfulTime)
 {
-    ftc_instance *inst = (ftc_instance *)instance;
     ftc_status status;
+    FTC_BEGIN("fmi3DoStep", FTC_STEP);
     (void)noSetFMUStatePriorToCurrentPoint;
-    status = ftc_do_step(inst, currentCommunicationPoint, communicationStepSize);
-    if (eventHandlingNeeded) *eventHandlingNeeded = fmi3False;
-    if (terminateSimulation) *terminateSimulation = fmi3False;
-    if (earlyReturn) *earlyReturn = fmi3False;
-    if (lastSuccessfulTime) *lastSuccessfulTime = inst->state.time;
-    return (fmi3Status)status;
+    if (ftc_null_argument(inst, ftc_function, "eventHandlingNeeded", eventHandlingNeeded) ||
+        ftc_null_argument(inst, ftc_function, "terminateSimulation", terminateSimulation) ||
+        ftc_null_argument(inst, ftc_function, "earlyReturn", earlyReturn) ||
+        ftc_null_argument(inst, ftc_function, "lastSuccessfulTime", lastSuccessfulTime))
+        FTC_RETURN(FTC_ERROR);
+    status = ftc_do_step(inst, ftc_function, currentCommunicationPoint, communicationStepSize);
+    *eventHandlingNeeded = fmi3False;
+    *terminateSimulation = fmi3False;
+    *earlyReturn = fmi3False;
+    *lastSuccessfulTime = inst->state.time;
+    FTC_RETURN(status);
 }
 #endif /* FTC_FMI3_MODEL_EXCHANGE */

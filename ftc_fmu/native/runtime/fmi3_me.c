@@ -27,7 +27,7 @@ fmi3Instance fmi3InstantiateModelExchange(fmi3String instanceName, fmi3String in
     if (inst == NULL) return NULL;
     inst->environment = instanceEnvironment;
     inst->log_message = logMessage;
-    if (ftc_instance_init(&inst->base, instanceName, ftc_fmi3_log, ftc_fmi3_type_names, loggingOn)) {
+    if (ftc_instance_init(&inst->base, instanceName, ftc_fmi3_log, &ftc_fmi3_api, loggingOn)) {
         free(inst);
         return NULL;
     }
@@ -53,78 +53,124 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
     return NULL;
 }
 
-fmi3Status fmi3EnterEventMode(fmi3Instance instance) { (void)instance; return fmi3OK; }
+/* FMI 3.0, 3.2: the Model Exchange functions and the states they are allowed in. */
+#define FTC_MODES_ME_GET (FTC_INIT | FTC_EVENT | FTC_CONT | FTC_TERM | FTC_ERR)
+
+fmi3Status fmi3EnterEventMode(fmi3Instance instance)
+{
+    FTC_BEGIN("fmi3EnterEventMode", FTC_EVENT | FTC_CONT);
+    inst->state.mode = FTC_EVENT_MODE;
+    FTC_RETURN(FTC_OK);
+}
 
 fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *discreteStatesNeedUpdate,
                                     fmi3Boolean *terminateSimulation, fmi3Boolean *nominalsOfContinuousStatesChanged,
                                     fmi3Boolean *valuesOfContinuousStatesChanged, fmi3Boolean *nextEventTimeDefined,
                                     fmi3Float64 *nextEventTime)
 {
-    ftc_status status = ftc_me_event_update((ftc_instance *)instance);
-    if (discreteStatesNeedUpdate) *discreteStatesNeedUpdate = fmi3False;
-    if (terminateSimulation) *terminateSimulation = fmi3False;
-    if (nominalsOfContinuousStatesChanged) *nominalsOfContinuousStatesChanged = fmi3False;
-    if (valuesOfContinuousStatesChanged) *valuesOfContinuousStatesChanged = fmi3False;
-    if (nextEventTimeDefined) *nextEventTimeDefined = fmi3False;
-    if (nextEventTime) *nextEventTime = 0.0;
-    return (fmi3Status)status;
+    ftc_status status;
+    FTC_BEGIN("fmi3UpdateDiscreteStates", FTC_EVENT);
+    if (ftc_null_argument(inst, ftc_function, "discreteStatesNeedUpdate", discreteStatesNeedUpdate) ||
+        ftc_null_argument(inst, ftc_function, "terminateSimulation", terminateSimulation) ||
+        ftc_null_argument(inst, ftc_function, "nominalsOfContinuousStatesChanged", nominalsOfContinuousStatesChanged) ||
+        ftc_null_argument(inst, ftc_function, "valuesOfContinuousStatesChanged", valuesOfContinuousStatesChanged) ||
+        ftc_null_argument(inst, ftc_function, "nextEventTimeDefined", nextEventTimeDefined) ||
+        ftc_null_argument(inst, ftc_function, "nextEventTime", nextEventTime))
+        FTC_RETURN(FTC_ERROR);
+    status = ftc_me_event_update(inst);
+    *discreteStatesNeedUpdate = fmi3False;
+    *terminateSimulation = fmi3False;
+    *nominalsOfContinuousStatesChanged = fmi3False;
+    *valuesOfContinuousStatesChanged = fmi3False;
+    *nextEventTimeDefined = fmi3False;
+    *nextEventTime = 0.0;
+    FTC_RETURN(status);
 }
 
-fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance instance) { (void)instance; return fmi3OK; }
+fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance instance)
+{
+    FTC_BEGIN("fmi3EnterContinuousTimeMode", FTC_EVENT);
+    inst->state.mode = FTC_CONTINUOUS_TIME_MODE;
+    FTC_RETURN(FTC_OK);
+}
 
 fmi3Status fmi3CompletedIntegratorStep(fmi3Instance instance, fmi3Boolean noSetFMUStatePriorToCurrentPoint,
                                        fmi3Boolean *enterEventMode, fmi3Boolean *terminateSimulation)
 {
-    (void)instance; (void)noSetFMUStatePriorToCurrentPoint;
-    if (enterEventMode) *enterEventMode = fmi3False;
-    if (terminateSimulation) *terminateSimulation = fmi3False;
-    return fmi3OK;
+    FTC_BEGIN("fmi3CompletedIntegratorStep", FTC_CONT);
+    (void)noSetFMUStatePriorToCurrentPoint;
+    if (ftc_null_argument(inst, ftc_function, "enterEventMode", enterEventMode) ||
+        ftc_null_argument(inst, ftc_function, "terminateSimulation", terminateSimulation))
+        FTC_RETURN(FTC_ERROR);
+    *enterEventMode = fmi3False;
+    *terminateSimulation = fmi3False;
+    FTC_RETURN(FTC_OK);
 }
 
 fmi3Status fmi3SetTime(fmi3Instance instance, fmi3Float64 time)
 {
-    return (fmi3Status)ftc_me_set_time((ftc_instance *)instance, time);
+    FTC_BEGIN("fmi3SetTime", FTC_EVENT | FTC_CONT);
+    FTC_RETURN(ftc_me_set_time(inst, ftc_function, time));
 }
 
 fmi3Status fmi3SetContinuousStates(fmi3Instance instance, const fmi3Float64 continuousStates[],
                                    size_t nContinuousStates)
 {
-    return (fmi3Status)ftc_me_set_states((ftc_instance *)instance, continuousStates, nContinuousStates);
+    FTC_BEGIN("fmi3SetContinuousStates", FTC_CONT);
+    if (ftc_null_array(inst, ftc_function, "continuousStates", continuousStates, "nContinuousStates",
+                       nContinuousStates))
+        FTC_RETURN(FTC_ERROR);
+    FTC_RETURN(ftc_me_set_states(inst, ftc_function, continuousStates, nContinuousStates));
 }
 
 fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance instance, fmi3Float64 derivatives[],
                                              size_t nContinuousStates)
 {
-    return (fmi3Status)ftc_me_get_derivatives((ftc_instance *)instance, derivatives, nContinuousStates);
+    FTC_BEGIN("fmi3GetContinuousStateDerivatives", FTC_MODES_ME_GET);
+    if (ftc_null_array(inst, ftc_function, "derivatives", derivatives, "nContinuousStates", nContinuousStates))
+        FTC_RETURN(FTC_ERROR);
+    FTC_RETURN(ftc_me_get_derivatives(inst, ftc_function, derivatives, nContinuousStates));
 }
 
 fmi3Status fmi3GetEventIndicators(fmi3Instance instance, fmi3Float64 eventIndicators[], size_t nEventIndicators)
 {
-    return (fmi3Status)ftc_me_get_event_indicators((ftc_instance *)instance, eventIndicators, nEventIndicators);
+    FTC_BEGIN("fmi3GetEventIndicators", FTC_MODES_ME_GET);
+    if (ftc_null_array(inst, ftc_function, "eventIndicators", eventIndicators, "nEventIndicators", nEventIndicators))
+        FTC_RETURN(FTC_ERROR);
+    FTC_RETURN(ftc_me_get_event_indicators(inst, ftc_function, eventIndicators, nEventIndicators));
 }
 
 fmi3Status fmi3GetContinuousStates(fmi3Instance instance, fmi3Float64 continuousStates[], size_t nContinuousStates)
 {
-    return (fmi3Status)ftc_me_get_states((ftc_instance *)instance, continuousStates, nContinuousStates);
+    FTC_BEGIN("fmi3GetContinuousStates", FTC_MODES_ME_GET);
+    if (ftc_null_array(inst, ftc_function, "continuousStates", continuousStates, "nContinuousStates",
+                       nContinuousStates))
+        FTC_RETURN(FTC_ERROR);
+    FTC_RETURN(ftc_me_get_states(inst, ftc_function, continuousStates, nContinuousStates));
 }
 
 fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance instance, fmi3Float64 nominals[], size_t nContinuousStates)
 {
-    return (fmi3Status)ftc_me_get_nominals((ftc_instance *)instance, nominals, nContinuousStates);
+    FTC_BEGIN("fmi3GetNominalsOfContinuousStates", FTC_INST | FTC_MODES_ME_GET);
+    if (ftc_null_array(inst, ftc_function, "nominals", nominals, "nContinuousStates", nContinuousStates))
+        FTC_RETURN(FTC_ERROR);
+    FTC_RETURN(ftc_me_get_nominals(inst, ftc_function, nominals, nContinuousStates));
 }
 
 fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance, size_t *nEventIndicators)
 {
-    (void)instance;
+    FTC_BEGIN("fmi3GetNumberOfEventIndicators", FTC_ANY);
+    if (ftc_null_argument(inst, ftc_function, "nEventIndicators", nEventIndicators)) FTC_RETURN(FTC_ERROR);
     *nEventIndicators = FTC_N_EVENT_INDICATORS;
-    return fmi3OK;
+    FTC_RETURN(FTC_OK);
 }
 
 fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance instance, size_t *nContinuousStates)
 {
-    (void)instance;
+    FTC_BEGIN("fmi3GetNumberOfContinuousStates", FTC_ANY);
+    if (ftc_null_argument(inst, ftc_function, "nContinuousStates", nContinuousStates)) FTC_RETURN(FTC_ERROR);
     *nContinuousStates = FTC_N_CONTINUOUS;
-    return fmi3OK;
+    FTC_RETURN(FTC_OK);
 }
 
 /* ---- co-simulation: not this FMU's interface ---------------------------------------------- */

@@ -10,13 +10,12 @@
 
 #include "ftc_me.h"
 
-static int ftc_me_count(ftc_instance *inst, const char *function, size_t given, size_t expected)
+static int ftc_me_count(ftc_instance *inst, const char *function, const char *what, size_t given, size_t expected)
 {
-    char what[300];
+    char text[300];
     if (given == expected) return 0;
-    snprintf(what, sizeof what, "%s with %lu values: this FMU has %lu", function, (unsigned long)given,
-             (unsigned long)expected);
-    ftc_refuse(inst, what);
+    snprintf(text, sizeof text, "%lu %s: this FMU has %lu", (unsigned long)given, what, (unsigned long)expected);
+    ftc_refuse_call(inst, function, text);
     return 1;
 }
 
@@ -63,48 +62,55 @@ static int ftc_me_extra_real(ftc_instance *inst, unsigned int vr, double *value)
 
 void ftc_me_init(ftc_instance *inst) { inst->extra_real = ftc_me_extra_real; }
 
-ftc_status ftc_me_set_time(ftc_instance *inst, double time)
+ftc_status ftc_me_set_time(ftc_instance *inst, const char *function, double time)
 {
+    if (!isfinite(time)) {
+        char shown[64], text[200];
+        ftc_python_repr(time, 0, shown, sizeof shown);
+        snprintf(text, sizeof text, "time = %s s is not allowed: expected a finite time", shown);
+        ftc_refuse_call(inst, function, text);
+        return FTC_ERROR;
+    }
     inst->state.time = time;
     inst->state.outputs_stale = 1;
     return FTC_OK;
 }
 
-ftc_status ftc_me_set_states(ftc_instance *inst, const double x[], size_t n)
+ftc_status ftc_me_set_states(ftc_instance *inst, const char *function, const double x[], size_t n)
 {
-    if (ftc_me_count(inst, "setting the continuous states", n, FTC_N_CONTINUOUS)) return FTC_ERROR;
+    if (ftc_me_count(inst, function, "continuous states", n, FTC_N_CONTINUOUS)) return FTC_ERROR;
     if (ftc_ensure_reset(inst, "setting the continuous states")) return FTC_ERROR;
     for (size_t k = 0; k < n; ++k) inst->state.states[ftc_continuous_slots[k]] = x[k];
     inst->state.outputs_stale = 1;
     return FTC_OK;
 }
 
-ftc_status ftc_me_get_states(ftc_instance *inst, double x[], size_t n)
+ftc_status ftc_me_get_states(ftc_instance *inst, const char *function, double x[], size_t n)
 {
-    if (ftc_me_count(inst, "reading the continuous states", n, FTC_N_CONTINUOUS)) return FTC_ERROR;
+    if (ftc_me_count(inst, function, "continuous states", n, FTC_N_CONTINUOUS)) return FTC_ERROR;
     if (ftc_ensure_reset(inst, "reading the continuous states")) return FTC_ERROR;
     for (size_t k = 0; k < n; ++k) x[k] = inst->state.states[ftc_continuous_slots[k]];
     return FTC_OK;
 }
 
-ftc_status ftc_me_get_nominals(ftc_instance *inst, double nominals[], size_t n)
+ftc_status ftc_me_get_nominals(ftc_instance *inst, const char *function, double nominals[], size_t n)
 {
-    if (ftc_me_count(inst, "reading the nominals of the continuous states", n, FTC_N_CONTINUOUS)) return FTC_ERROR;
+    if (ftc_me_count(inst, function, "continuous states", n, FTC_N_CONTINUOUS)) return FTC_ERROR;
     for (size_t k = 0; k < n; ++k) nominals[k] = 1.0;
     return FTC_OK;
 }
 
-ftc_status ftc_me_get_derivatives(ftc_instance *inst, double dx[], size_t n)
+ftc_status ftc_me_get_derivatives(ftc_instance *inst, const char *function, double dx[], size_t n)
 {
-    if (ftc_me_count(inst, "reading the derivatives", n, FTC_N_CONTINUOUS)) return FTC_ERROR;
+    if (ftc_me_count(inst, function, "continuous states", n, FTC_N_CONTINUOUS)) return FTC_ERROR;
     if (ftc_me_run(inst, ftc_model_derivatives, "evaluating the derivatives")) return FTC_ERROR;
     for (size_t k = 0; k < n; ++k) dx[k] = inst->state.states[FTC_DERIVATIVE_SLOT + k];
     return FTC_OK;
 }
 
-ftc_status ftc_me_get_event_indicators(ftc_instance *inst, double z[], size_t n)
+ftc_status ftc_me_get_event_indicators(ftc_instance *inst, const char *function, double z[], size_t n)
 {
-    if (ftc_me_count(inst, "reading the event indicators", n, FTC_N_EVENT_INDICATORS)) return FTC_ERROR;
+    if (ftc_me_count(inst, function, "event indicators", n, FTC_N_EVENT_INDICATORS)) return FTC_ERROR;
     if (n == 0) return FTC_OK;
     if (ftc_me_run(inst, ftc_model_event_indicators, "evaluating the event indicators")) return FTC_ERROR;
     for (size_t k = 0; k < n; ++k) z[k] = inst->state.states[FTC_INDICATOR_SLOT + k];

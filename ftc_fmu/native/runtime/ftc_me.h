@@ -24,12 +24,13 @@ int ftc_model_event_update(ftc_instance *inst, double t);
 
 /* ---- Model Exchange (ftc_me.c) ------------------------------------------------------ */
 void ftc_me_init(ftc_instance *inst);                 /* after ftc_instance_init */
-ftc_status ftc_me_set_time(ftc_instance *inst, double time);
-ftc_status ftc_me_set_states(ftc_instance *inst, const double x[], size_t n);
-ftc_status ftc_me_get_states(ftc_instance *inst, double x[], size_t n);
-ftc_status ftc_me_get_nominals(ftc_instance *inst, double nominals[], size_t n);
-ftc_status ftc_me_get_derivatives(ftc_instance *inst, double dx[], size_t n);
-ftc_status ftc_me_get_event_indicators(ftc_instance *inst, double z[], size_t n);
+/* Each in FMI function `function` (its name in the messages); a wrong count is refused. */
+ftc_status ftc_me_set_time(ftc_instance *inst, const char *function, double time);
+ftc_status ftc_me_set_states(ftc_instance *inst, const char *function, const double x[], size_t n);
+ftc_status ftc_me_get_states(ftc_instance *inst, const char *function, double x[], size_t n);
+ftc_status ftc_me_get_nominals(ftc_instance *inst, const char *function, double nominals[], size_t n);
+ftc_status ftc_me_get_derivatives(ftc_instance *inst, const char *function, double dx[], size_t n);
+ftc_status ftc_me_get_event_indicators(ftc_instance *inst, const char *function, double z[], size_t n);
 /* The event update (discrete states, e.g. a latched flag); at an event and after initialization. */
 ftc_status ftc_me_event_update(ftc_instance *inst);
 
