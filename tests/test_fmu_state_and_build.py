@@ -72,7 +72,7 @@ def test_a_written_state_has_the_documented_header(fmu):
         magic, version, runtime, size, crc, _, guid = HEADER.unpack_from(data)
         assert (magic, version, runtime, size) == (b"FTCSTATE", 2, 2, len(data) - HEADER.size)
         assert guid.rstrip(b"\0").decode() == handle.description.guid
-        assert crc == zlib.crc32(data[:16] + b"\0" * 4 + data[20:])
+        assert crc == zlib.crc32(data[:24] + b"\0" * 4 + data[28:])  # the crc field: bytes 24..28
         assert data[HEADER.size + 4:].startswith(MAGIC)
         for position in (0, 13, 30, HEADER.size + 1, len(data) - 1):
             flipped = bytearray(data)
