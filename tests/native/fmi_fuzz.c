@@ -19,7 +19,7 @@
  *   SPEC: a file, one variable a line: "<R|I|B|S> <vr> <p|i|o|c|l|x> <start>" (type, value
  *   reference, causality: parameter, input, output, calculated parameter, local, independent;
  *   the start value, "-" if none), and the lines "nx <n>", "nz <n>" (Model Exchange sizes).
- * Prints "calls <n> instances <n> states <n> refusals <n>" at the end, exit code 0.
+ * Prints "calls <n> instances <n> states <n> refusals <n> steps <n>" at the end, exit code 0.
  */
 #include <dlfcn.h>
 #include <math.h>
@@ -161,7 +161,7 @@ static size_t pick_vrs(char type, unsigned *vrs, const Variable **of, size_t mos
 }
 
 /* ------------------------------------------------------------------------ bookkeeping */
-static unsigned long calls, instances_made, states_made, refusals;
+static unsigned long calls, instances_made, states_made, refusals, steps;
 static const char *library_path;
 
 static void finding(const char *what, const char *function)
@@ -317,7 +317,7 @@ int main(int argc, char **argv)
             continue;
         }
         /* the life cycle: mostly the next legal call, sometimes any */
-        if (action < 22) {
+        if (action < 40) {
             unsigned which = chance(85) ? (unsigned)mode : below(6);
             ++calls;
             switch (which) {
@@ -326,7 +326,7 @@ int main(int argc, char **argv)
                 s = ENTER_INIT(instance, start_time);
                 if (mode == INSTANTIATED && s < ERROR) { mode = INIT; time = start_time; }
                 else if (mode != INSTANTIATED && s != ERROR) finding("enter initialization mode accepted out of state", "EnterInitializationMode");
-                else if (s >= ERROR) mode = ERROR_STATE;
+                else if (s >= ERROR) (void)(mode = ERROR_STATE, ++refusals);
                 break;
             case INIT:
 #if FUZZ_FMI == 2
@@ -336,23 +336,23 @@ int main(int argc, char **argv)
 #endif
                 if (mode == INIT && s < ERROR) mode = RUNNING;
                 else if (mode != INIT && s != ERROR) finding("exit initialization mode accepted out of state", "ExitInitializationMode");
-                else mode = ERROR_STATE;
+                else (void)(mode = ERROR_STATE, ++refusals);
                 if (mode == RUNNING && me) {
 #if FUZZ_FMI == 2
                     fmi2EventInfo info;
                     if (fmi2NewDiscreteStates(instance, &info) >= ERROR || fmi2EnterContinuousTimeMode(instance) >= ERROR)
-                        mode = ERROR_STATE;
+                        (void)(mode = ERROR_STATE, ++refusals);
 #else
                     fmi3Boolean a, b, c, d, e; fmi3Float64 t;
                     if (fmi3UpdateDiscreteStates(instance, &a, &b, &c, &d, &e, &t) >= ERROR ||
                         fmi3EnterContinuousTimeMode(instance) >= ERROR)
-                        mode = ERROR_STATE;
+                        (void)(mode = ERROR_STATE, ++refusals);
 #endif
                     calls += 2;
                 }
                 break;
             case RUNNING:
-                if (chance(90)) {
+                if (chance(97)) {
                     /* a step (co-simulation) or an integrator step (Model Exchange) */
                     double h = chance(92) ? 1e-3 * (1 + below(20)) : any_double(-1.0);
                     double t = chance(95) ? time : any_double(time);
@@ -363,10 +363,15 @@ int main(int argc, char **argv)
                         fmi3Boolean a, b, c; fmi3Float64 last;
                         s = fmi3DoStep(instance, t, h, fmi3True, &a, &b, &c, &last);
 #endif
-                        int legal = mode == RUNNING && h > 0.0 && isfinite(h) && t == time;
-                        if (!legal && s != ERROR) finding("an illegal doStep was accepted", "DoStep");
-                        if (s < ERROR) time = t + h;
-                        else mode = ERROR_STATE;
+                        /* FMI lets the FMU accept a point within a small relative epsilon of its time */
+                        int legal = mode == RUNNING && h > 0.0 && isfinite(h) &&
+                                    !(fabs(t - time) > 1e-6 * fmax(1.0, fabs(time)));
+                        if (!legal && s != ERROR) {
+                            printf("doStep(t = %.17g, h = %.17g) in our state %d, time %.17g\n", t, h, mode, time);
+                            finding("an illegal doStep was accepted", "DoStep");
+                        }
+                        if (s < ERROR) { time = t + h; ++steps; }
+                        else (void)(mode = ERROR_STATE, ++refusals);
                     } else {
                         size_t n = chance(95) ? nx : below(300);
                         if (n > 256) n = 256;
@@ -387,8 +392,8 @@ int main(int argc, char **argv)
                         if (s < ERROR) s = fmi3CompletedIntegratorStep(instance, fmi3True, &enter, &stop);
 #endif
                         calls += 4;
-                        if (s < ERROR) time += h;
-                        else mode = ERROR_STATE;
+                        if (s < ERROR) { time += h; ++steps; }
+                        else (void)(mode = ERROR_STATE, ++refusals);
                     }
                 } else {
 #if FUZZ_FMI == 2
@@ -397,7 +402,7 @@ int main(int argc, char **argv)
                     s = fmi3Terminate(instance);
 #endif
                     if (mode == RUNNING && s < ERROR) mode = TERMINATED;
-                    else mode = ERROR_STATE;
+                    else (void)(mode = ERROR_STATE, ++refusals);
                 }
                 break;
             case TERMINATED:
@@ -435,14 +440,35 @@ int main(int argc, char **argv)
             continue;
         }
         /* getters and setters of every type */
-        if (action < 70) {
+        if (action < 75) {
             char type = "RIBS"[below(4)];
-            size_t n = pick_vrs(type, vrs, of, chance(90) ? 4 : 64);
             int set = chance(50);
-            const unsigned *vr_array = chance(2) ? NULL : vrs;
+            int legal = chance(80);   /* a well-formed call: known variables, settable ones, good values */
+            size_t n;
+            const unsigned *vr_array = (!legal && chance(5)) ? NULL : vrs;
             ++calls;
+            if (legal) {
+                n = 0;
+                for (int i = 0; i < n_variables && n < 8; ++i) {
+                    const Variable *v = &variables[i];
+                    int settable = v->causality == 'i' || (v->causality == 'p' && (mode == INSTANTIATED || mode == INIT));
+                    if (v->type != type || (set && !settable) || chance(50)) continue;
+                    vrs[n] = v->vr;
+                    of[n++] = v;
+                }
+            } else {
+                n = pick_vrs(type, vrs, of, chance(90) ? 4 : 64);
+            }
             for (size_t k = 0; k < n; ++k) {
                 double start = of[k] ? of[k]->start : 0.0;
+                int input = of[k] && of[k]->causality == 'i';
+                if (legal) {
+                    reals[k] = input ? start + (uniform() - 0.5) * 0.2 : start;
+                    ints[k] = (int)start;
+                    bools[k] = (char)(input ? below(2) : start != 0.0);
+                    texts[k] = of[k]->start_text ? of[k]->start_text : "";
+                    continue;
+                }
                 reals[k] = chance(70) ? start + (chance(50) ? 0.0 : (uniform() - 0.5) * 0.1) : any_double(start);
                 ints[k] = chance(60) ? (int)start : any_int();
                 bools[k] = (char)below(2);
@@ -479,12 +505,12 @@ int main(int argc, char **argv)
             if (!set && type == 'S' && s < ERROR)
                 for (size_t k = 0; k < n; ++k) if (texts[k]) (void)strlen(texts[k]);
 #endif
-            if (s >= ERROR) mode = ERROR_STATE;
+            if (s >= ERROR) (void)(mode = ERROR_STATE, ++refusals);
             if (mode == NONE || mode == TERMINATED) { /* nothing */ }
             continue;
         }
         /* Model Exchange calls in any state, with any sizes */
-        if (me && action < 78) {
+        if (me && action < 80) {
             size_t n = chance(80) ? nx : below(300);
             if (n > 256) n = 256;
             ++calls;
@@ -508,7 +534,7 @@ int main(int argc, char **argv)
             default: s = chance(50) ? fmi3EnterEventMode(instance) : fmi3EnterContinuousTimeMode(instance); break;
 #endif
             }
-            if (s >= ERROR) mode = ERROR_STATE;
+            if (s >= ERROR) (void)(mode = ERROR_STATE, ++refusals);
             continue;
         }
         /* FMU states: get, set, serialize (and flip a bit), free */
@@ -527,7 +553,7 @@ int main(int argc, char **argv)
                     state_modes[slot] = mode;
                     state_times[slot] = time;
                 } else {
-                    mode = ERROR_STATE;
+                    (void)(mode = ERROR_STATE, ++refusals);
                 }
                 break;
             case 2:
@@ -542,7 +568,7 @@ int main(int argc, char **argv)
                         mode = state_modes[slot];
                         time = state_times[slot];
                     } else {
-                        mode = ERROR_STATE;
+                        (void)(mode = ERROR_STATE, ++refusals);
                     }
                 }
                 break;
@@ -562,7 +588,7 @@ int main(int argc, char **argv)
 #else
                     s = fmi3SerializedFMUStateSize(instance, states[slot], &size);
 #endif
-                    if (s >= ERROR || size == 0 || size > (1u << 26)) { mode = ERROR_STATE; break; }
+                    if (s >= ERROR || size == 0 || size > (1u << 26)) { (void)(mode = ERROR_STATE, ++refusals); break; }
                     if (size > bytes_size) {
                         free(bytes);
                         bytes = malloc(size);
@@ -574,7 +600,7 @@ int main(int argc, char **argv)
                     s = fmi3SerializeFMUState(instance, states[slot], bytes, size);
 #endif
                     calls += 2;
-                    if (s >= ERROR) { mode = ERROR_STATE; break; }
+                    if (s >= ERROR) { (void)(mode = ERROR_STATE, ++refusals); break; }
                     int flipped = chance(60);
                     size_t length = chance(90) ? size : below((unsigned)size);
                     if (flipped && length > 0) bytes[below((unsigned)length)] ^= (unsigned char)(1u << below(8));
@@ -597,7 +623,7 @@ int main(int argc, char **argv)
                         states[slot] = loaded;  /* the same FMI state and time as the one serialized */
                         ++states_made;
                     } else {
-                        mode = ERROR_STATE;
+                        (void)(mode = ERROR_STATE, ++refusals);
                     }
                 }
                 break;
@@ -621,6 +647,7 @@ int main(int argc, char **argv)
     }
     free(bytes);
     for (int i = 0; i < n_variables; ++i) free(variables[i].start_text);
-    printf("calls %lu instances %lu states %lu refusals %lu\n", calls, instances_made, states_made, refusals);
+    printf("calls %lu instances %lu states %lu refusals %lu steps %lu\n", calls, instances_made, states_made, refusals,
+           steps);
     return 0;
 }

@@ -456,6 +456,14 @@ ftc_status ftc_set_value(ftc_instance *inst, const char *function, unsigned int 
         ftc_refuse_call(inst, function, what);
         return FTC_ERROR;
     }
+    if (ftc_variables[vr].causality == FTC_PARAMETER && inst->state.mode == FTC_CONTINUOUS_TIME_MODE) {
+        /* FMI 2.0, 3.2.3; FMI 3.0, 3.2: in continuous-time mode only continuous inputs change */
+        snprintf(what, sizeof what, "value reference %u ('%s') is a parameter: it cannot be set in state '%s' "
+                 "(call %s first)", vr, ftc_variables[vr].name, inst->api->mode_names[FTC_CONTINUOUS_TIME_MODE],
+                 inst->api->enter_event_mode);
+        ftc_refuse_call(inst, function, what);
+        return FTC_ERROR;
+    }
     v = &ftc_variables[vr];
     if (v->causality == FTC_PARAMETER) {
         if (!ftc_check_parameter(inst, v, value, string_value, &converted)) return FTC_ERROR;
