@@ -110,7 +110,7 @@ class KernelWriter:
             table, index = args
             if table not in self.tables:
                 self.tables.append(table)
-            return f"ftc_table_{self.tables.index(table)}[(long){self.operand(index)}]"
+            return f"ftc_table_at(ftc_table_{self.tables.index(table)}, {len(table)}, {self.operand(index)})"
         if op == "draw":
             function, rng = args
             return f"{function}(&inst->rngs[{rng}])"
@@ -119,7 +119,7 @@ class KernelWriter:
             table = tuple(1.0 if m else 0.0 for m in members)
             if table not in self.tables:
                 self.tables.append(table)
-            return f"ftc_table_{self.tables.index(table)}[(long){self.operand(value)}]"
+            return f"ftc_table_at(ftc_table_{self.tables.index(table)}, {len(table)}, {self.operand(value)})"
         if op == "delay_read":
             return f"ftc_delay_read(&inst->state.delays[{args[0]}], {self.operand(args[1])})"
         if op == "delay_count":
@@ -188,7 +188,7 @@ class KernelWriter:
             precision, kind = match.group(2), match.group(3)
             if isinstance(value, Node) and value.op == "load" and value.choices:
                 storage, index = value.args[0]
-                text = f"ftc_variables[{index}].choices[(int){self.operand(value)}]"
+                text = f"ftc_choice_text(&ftc_variables[{index}], {self.operand(value)})"
                 self.lines.append(f"{pad}    ftc_message_string(inst, {text}, {int(conversion == 'r')});")
             elif isinstance(value, Node) and value.op == "load" and value.args[0][1] in self.numbers_slots:
                 text = f"inst->state.numbers[{self.numbers_slots[value.args[0][1]]}].text"

@@ -306,6 +306,18 @@ static inline void ftc_delay_push(ftc_delay *line, double value)
     line->values[line->count % FTC_DELAY_CAPACITY] = value;
     ++line->count;
 }
+/* table[(long)index] of a constant table of n values; NaN for an index outside it (a value
+   restored from a forged FMU state, say): never a read outside the table. The same value as
+   table[(long)index] for every index in (-1, n). */
+static inline double ftc_table_at(const double *table, long n, double index)
+{
+    return (index > -1.0 && index < (double)n) ? table[(long)index] : NAN;
+}
+/* The text of choice `code` of a String (or enumerated) variable; "" outside its choices. */
+static inline const char *ftc_choice_text(const ftc_variable *v, double code)
+{
+    return (code > -1.0 && code < (double)v->n_choices) ? v->choices[(long)code] : "";
+}
 /* the value pushed n pushes ago (1 <= n <= min(count, capacity)), else 0 */
 static inline double ftc_delay_read(const ftc_delay *line, double pushes_ago)
 {
