@@ -46,7 +46,7 @@ def main() -> int:
     from ftc_fmu.fmi.build import ensure_built
     from orchestrator import System
     from orchestrator.campaign import load_campaign, run_campaign, worker_context
-    from orchestrator.campaign_worker import clear_cache, run_one
+    from orchestrator.campaign.worker import clear_cache, run_one
 
     fmu_path = ensure_built([FMU])[0]
     values = [1.0 + 9.0 * i / max(1, args.runs - 1) for i in range(args.runs)]  # k in N/m, 1 .. 10

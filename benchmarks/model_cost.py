@@ -39,7 +39,7 @@ from pathlib import Path
 from typing import Any, Dict, Optional
 
 from ftc_fmu.fmi.build import available_scripts, ensure_built, has_kernels, load_slave_class, script_for
-from orchestrator.component import Component, FmuDescription
+from orchestrator.fmu.component import Component, FmuDescription
 
 ROOT = Path(__file__).resolve().parents[1]
 #: The clock of every timing: CPU time of this process (``--clock cpu``, the default: the time

@@ -145,7 +145,7 @@ def streaming(backend: str, flush_interval: float) -> Runner:
     ``flush_interval`` s of wall time (``inf``: in 4096-row blocks only, the clock never decides)."""
     import tempfile
 
-    from orchestrator import recorder
+    from orchestrator.sim import recorder
 
     folder = Path(tempfile.mkdtemp(prefix="overhead_csv_"))
 
@@ -214,7 +214,7 @@ def fmpy_loop(backend: str) -> Runner:
 
 
 def libcosim_runner(backend: str) -> Optional[Runner]:
-    from orchestrator.libcosim import libcosim_missing, run_libcosim
+    from orchestrator.interop.libcosim import libcosim_missing, run_libcosim
 
     if libcosim_missing():
         return None
@@ -245,7 +245,7 @@ def container_runner(backend: str) -> Optional[Runner]:
     import tempfile
 
     import fmpy
-    from orchestrator.container import export_container
+    from orchestrator.interop.container import export_container
 
     folder = Path(tempfile.mkdtemp(prefix="overhead_container_"))
     try:
@@ -317,7 +317,7 @@ def _median_ratio(costs: Dict[Tuple[str, str], List[float]], top: Tuple[str, str
 
 # --------------------------------------------------------------------------- breakdown
 def _loop_function(name: str, body: List[str], bindings: Dict, h: float):
-    from orchestrator.master import Master
+    from orchestrator.sim.master import Master
 
     lines = ["    for k in range(k0, k1):", "        t = _t0 + k * _h"] + ["        " + line for line in body]
     return Master._generate(name, ["k0", "k1"], lines, {**bindings, "_t0": 0.0, "_h": h})
@@ -335,9 +335,9 @@ def breakdown_parts(backend: str, steps: int) -> Tuple[Dict[str, Callable[[], fl
     test and row). Returns the timers, the count of FMI calls per step, and a closer."""
     import ctypes
 
-    from orchestrator import stepper
-    from orchestrator.master import Master, _untyped
-    from orchestrator.recorder import Recorder
+    from orchestrator.sim import stepper
+    from orchestrator.sim.master import Master, _untyped
+    from orchestrator.sim.recorder import Recorder
 
     system = _system(steps * STEP, backend)
     system.validate()
@@ -459,7 +459,7 @@ def profile(stop: float, backend: str) -> None:
     import cProfile
     import pstats
 
-    from orchestrator.master import Master
+    from orchestrator.sim.master import Master
 
     system = _system(stop, backend)
     system.validate()

@@ -25,8 +25,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from orchestrator import Result, load_scenario  # noqa: E402
-from orchestrator.libcosim import libcosim_missing, with_consistent_inputs  # noqa: E402
-from orchestrator.ssp import export_ssp  # noqa: E402
+from orchestrator.interop.libcosim import libcosim_missing, with_consistent_inputs  # noqa: E402
+from orchestrator.interop.ssp import export_ssp  # noqa: E402
 
 
 def main() -> int:

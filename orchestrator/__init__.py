@@ -8,10 +8,10 @@ Jacobi fixed-step algorithms), ``recorder`` (arrays, streamed CSV), ``result``, 
 """
 
 from .errors import FmuLoadError, ScenarioError, SimulationError
-from .result import Result
-from .run import run_scenario
-from .scenario import load_scenario, parse_scenario
-from .system import System, UnconnectedInputWarning
+from .results.result import Result
+from .sim.run import run_scenario
+from .sim.scenario import load_scenario, parse_scenario
+from .sim.system import System, UnconnectedInputWarning
 
 __all__ = ["System", "Result", "load_scenario", "parse_scenario", "run_scenario", "ScenarioError",
            "SimulationError", "FmuLoadError", "UnconnectedInputWarning"]

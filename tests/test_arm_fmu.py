@@ -279,7 +279,7 @@ ARM_KERNEL_FMUS = {PLANT, REFERENCE, CONTROLLER}
 def scenario_on_backend(name: str, backend: str):
     """Scenario ``name`` as an orchestrator ``System`` whose components with kernels run their
     ``backend`` FMU; the others (e.g. fault blocks not yet ported) run their Python FMU."""
-    from orchestrator.scenario import load_scenario
+    from orchestrator.sim.scenario import load_scenario
 
     from ftc_fmu.fmi.build import ensure_built, has_kernels
     from .test_arm_closed_loop import SCENARIOS

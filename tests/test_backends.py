@@ -8,8 +8,8 @@ from pathlib import Path
 
 import pytest
 
-from orchestrator.backends import compare_backends, scenario_files
-from orchestrator.scenario import load_scenario
+from orchestrator.interop.compare_backends import compare_backends, scenario_files
+from orchestrator.sim.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = scenario_files([ROOT / "scenarios"])

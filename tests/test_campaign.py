@@ -20,7 +20,7 @@ import pytest
 
 from orchestrator import ScenarioError
 from orchestrator.campaign import load_campaign, run_campaign
-from orchestrator.campaign_results import RunLog, read_csv
+from orchestrator.campaign.results import RunLog, read_csv
 
 from .native_fmu import HERE as NATIVE_DIR
 from .native_fmu import build_native_lag
@@ -188,9 +188,9 @@ def test_markov_campaign_serial_reference(serial_markov):
 
 def test_campaign_runs_equal_fresh_single_runs_bit_for_bit(markov_file, serial_markov):
     """Instance reuse (fmi2Reset between runs) gives exactly what a freshly instantiated system gives."""
-    from orchestrator.campaign_worker import compute_metrics
-    from orchestrator.run import apply_overrides
-    from orchestrator.scenario import load_scenario
+    from orchestrator.campaign.worker import compute_metrics
+    from orchestrator.sim.run import apply_overrides
+    from orchestrator.sim.scenario import load_scenario
 
     rows = {r["seed"]: r for r in serial_markov.rows}
     for seed in (0, 17, 49):

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from orchestrator.campaign import parse_campaign, run_campaign
-from orchestrator.campaign_results import factor_figure, read_csv
+from orchestrator.campaign.results import factor_figure, read_csv
 
 ROOT = Path(__file__).resolve().parents[1]
 CAMPAIGN = f"""

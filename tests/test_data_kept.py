@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 
 from orchestrator import Result, ScenarioError, SimulationError, System, run_scenario
-from orchestrator import recorder as recorder_module
-from orchestrator.metrics import evaluate
-from orchestrator.outputs import OutputBusyError, OutputLock
+from orchestrator.sim import recorder as recorder_module
+from orchestrator.results.metrics import evaluate
+from orchestrator.sim.output_folder import OutputBusyError, OutputLock
 
 from .native_fmu import build_native_lag
 
@@ -110,7 +110,7 @@ def test_a_killed_runs_extracted_fmus_are_removed_by_the_next_run(tmp_path, nati
 
 
 def test_only_folders_of_ended_processes_of_this_host_are_removed(tmp_path):
-    from orchestrator.archives import _host_tag, remove_orphaned_folders
+    from orchestrator.fmu.archives import _host_tag, remove_orphaned_folders
 
     ended = subprocess.Popen([sys.executable, "-c", "pass"])
     ended.wait()
@@ -187,7 +187,7 @@ def test_a_long_streamed_run_keeps_bounded_memory_and_exact_metrics(tmp_path, mo
     thinned = full["ctrl.e"][::result.info["in_memory_every"]]
     assert np.array_equal(result["ctrl.e"], thinned)
     # the CSV read back block by block gives the same numbers up to the summation order
-    monkeypatch.setattr("orchestrator.metrics.CSV_CHUNK_ROWS", 1000)
+    monkeypatch.setattr("orchestrator.results.metrics.CSV_CHUNK_ROWS", 1000)
     again = evaluate(system.metrics["rms"], result, "rms")
     assert again == pytest.approx(result.metrics["rms"], rel=1e-14, abs=0)
     for name in ("peak", "settle", "limit"):
@@ -319,7 +319,7 @@ def test_a_second_run_into_the_same_folder_fails_at_once_naming_the_folder_and_t
 
 def test_campaigns_and_exports_lock_their_outputs(tmp_path):
     from orchestrator.campaign import run_campaign
-    from orchestrator.ssp import export_ssp
+    from orchestrator.interop.ssp import export_ssp
 
     campaign = DEMO.parents[1] / "campaigns" / "markov_actuator.toml"
     with OutputLock(tmp_path / "campaign"):

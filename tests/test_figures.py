@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 
 from orchestrator import Result, ScenarioError, run_scenario
-from orchestrator.plotting import BOUND_STYLE, check_figure, draw_figure, fault_onsets, plot_figure
-from orchestrator.plot_cli import plot_runs
-from orchestrator.system import FigureSpec
+from orchestrator.figures.plotting import BOUND_STYLE, check_figure, draw_figure, fault_onsets, plot_figure
+from orchestrator.cli.plot import plot_runs
+from orchestrator.sim.system import FigureSpec
 
 ROOT = Path(__file__).resolve().parents[1]
 DEMO = ROOT / "scenarios" / "demo.toml"
@@ -182,7 +182,7 @@ def demo_runs(tmp_path_factory):
 def test_plot_command_overlays_runs_with_one_legend_entry_per_run(demo_runs, tmp_path, monkeypatch):
     a, b = demo_runs
     captured = {}
-    import orchestrator.plotting as plotting
+    import orchestrator.figures.plotting as plotting
 
     original = plotting.draw_figure
 

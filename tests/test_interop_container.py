@@ -22,8 +22,8 @@ from fmpy.validation import validate_fmu
 
 from ftc_fmu.fmi.validation import validate
 from orchestrator import Result, ScenarioError, System
-from orchestrator.container import connection_order, export_container
-from orchestrator.libcosim import clone_system, with_consistent_inputs
+from orchestrator.interop.container import connection_order, export_container
+from orchestrator.interop.libcosim import clone_system, with_consistent_inputs
 
 from .test_interop_libcosim import SYSTEM_RUNS, TOLERANCE, assert_agree, short_fault_free
 

@@ -23,8 +23,8 @@ import numpy as np
 import pytest
 
 from orchestrator import load_scenario
-from orchestrator.libcosim import with_consistent_inputs
-from orchestrator.ssp import PARAMETER_SET, export_ssp
+from orchestrator.interop.libcosim import with_consistent_inputs
+from orchestrator.interop.ssp import PARAMETER_SET, export_ssp
 
 DEMO = Path(__file__).resolve().parents[1] / "scenarios" / "demo.toml"
 

@@ -12,8 +12,8 @@ import pytest
 from lxml import etree
 
 from ftc_fmu.cli import main
-from orchestrator.scenario import load_scenario
-from orchestrator.ssp import import_ssp
+from orchestrator.sim.scenario import load_scenario
+from orchestrator.interop.ssp import import_ssp
 from tests.native_fmu import build_test_fmu
 
 
@@ -186,7 +186,7 @@ fmu = "{test_fmus['lag3'].as_posix()}"
 
 def test_libcosim_refuses_fmi3_and_me_components(test_fmus, tmp_path):
     from orchestrator.errors import ScenarioError
-    from orchestrator.libcosim import libcosim_missing, run_libcosim
+    from orchestrator.interop.libcosim import libcosim_missing, run_libcosim
 
     if libcosim_missing():
         pytest.skip(libcosim_missing())

@@ -30,8 +30,8 @@ import numpy as np
 import pytest
 
 from orchestrator import Result, ScenarioError, load_scenario
-from orchestrator.libcosim import clone_system, libcosim_missing, run_libcosim, with_consistent_inputs
-from orchestrator.ssp import export_ssp
+from orchestrator.interop.libcosim import clone_system, libcosim_missing, run_libcosim, with_consistent_inputs
+from orchestrator.interop.ssp import export_ssp
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "scenarios"

@@ -194,7 +194,7 @@ def test_model_exchange_bouncing_ball_bounces_at_the_state_events(reference_fmus
     np.testing.assert_allclose(h[after], v_up * tau - g * tau ** 2 / 2.0, atol=1e-6)
 
 
-@pytest.mark.filterwarnings("ignore::orchestrator.system.UnconnectedInputWarning")  # its other inputs
+@pytest.mark.filterwarnings("ignore::orchestrator.sim.system.UnconnectedInputWarning")  # its other inputs
 @pytest.mark.parametrize("algorithm, delay", [("gauss-seidel", 0), ("jacobi", 1)])
 @pytest.mark.parametrize("fmi", [2, 3])
 def test_feedthrough_passes_our_signal_through(reference_fmus, fmi, algorithm, delay):

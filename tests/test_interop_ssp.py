@@ -13,7 +13,7 @@ import pytest
 from lxml import etree
 
 from orchestrator import Result, ScenarioError, System, load_scenario, run_scenario
-from orchestrator.ssp import NS, export_ssp, import_ssp, schema_problems, si_base_unit
+from orchestrator.interop.ssp import NS, export_ssp, import_ssp, schema_problems, si_base_unit
 
 from .native_fmu import build_native_lag
 from .test_interop_libcosim import SYSTEM_RUNS, short_fault_free

@@ -258,8 +258,8 @@ _QUAD_METRIC = re.compile(r"^(\w+?)_(phi|theta|psi)(_after_2s|_post_fault|_last_
 def file_metrics(name: str, noise: bool):
     """(the scenario file's [metrics] evaluated by the orchestrator on the monolithic run, the same run's
     spec columns from :func:`pendulum_metrics` / :func:`quadrotor_metrics` per loop)."""
-    from orchestrator.metrics import evaluate
-    from orchestrator.result import Result
+    from orchestrator.results.metrics import evaluate
+    from orchestrator.results.result import Result
 
     data = scenario_data(name)
     run = monolithic_run(name, noise=noise)

@@ -16,8 +16,8 @@ import pytest
 from lxml import etree
 
 from orchestrator import ScenarioError, System, load_scenario, run_scenario
-from orchestrator.container import export_container
-from orchestrator.ssp import FTC_ANNOTATION, NS, export_ssp, import_ssp
+from orchestrator.interop.container import export_container
+from orchestrator.interop.ssp import FTC_ANNOTATION, NS, export_ssp, import_ssp
 
 from .native_fmu import build_native_lag, with_enumeration
 
@@ -280,7 +280,7 @@ def test_an_imported_ssp_output_folder_must_stay_inside_the_working_directory(tm
 
 # ------------------------------------------------------------------------------------------ item 10
 def test_no_command_leaves_a_temporary_folder(tmp_path, native_lag, demo_ssp, built_fmus):
-    from orchestrator.libcosim import libcosim_missing
+    from orchestrator.interop.libcosim import libcosim_missing
 
     temp = tmp_path / "temp"
     temp.mkdir()
@@ -314,7 +314,7 @@ def test_no_command_leaves_a_temporary_folder(tmp_path, native_lag, demo_ssp, bu
         return
     for code, args in [(0, [str(demo_ssp), str(tmp_path / "lc.csv"), "--stop", "0.05", "--consistent"]),
                        (1, [str(tmp_path / "crc.toml"), str(tmp_path / "lc2.csv")])]:
-        completed = run_cli(*args, tmpdir=temp, module="orchestrator.libcosim")
+        completed = run_cli(*args, tmpdir=temp, module="orchestrator.interop.libcosim")
         assert completed.returncode == code, (args, completed.stderr)
         assert not list(temp.iterdir()), (args, list(temp.iterdir()))
 
@@ -343,7 +343,7 @@ def test_an_enumeration_without_declared_type_is_refused_up_front(tmp_path, nati
 
 def test_a_container_that_fails_its_validation_leaves_nothing_at_the_output_path(tmp_path, native_lag, monkeypatch):
     from ftc_fmu.fmi import validation
-    from orchestrator.container import ContainerValidationError
+    from orchestrator.interop.container import ContainerValidationError
 
     def failing(path, simulate=True):
         verdict = validation.Verdict(Path(path))

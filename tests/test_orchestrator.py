@@ -239,7 +239,7 @@ def test_demo_runs_end_to_end(tmp_path):
 
 
 def test_one_master_serves_many_runs_with_reset():
-    from orchestrator.master import Master
+    from orchestrator.sim.master import Master
 
     system = closed_loop_system(stop=1.0, step_time=0.0)
     system.validate()
@@ -260,7 +260,7 @@ def test_one_master_serves_many_runs_with_reset():
 
 
 def test_metrics_against_their_definitions():
-    from orchestrator.metrics import evaluate, max_abs, rms, settling_time, violations
+    from orchestrator.results.metrics import evaluate, max_abs, rms, settling_time, violations
 
     time = np.linspace(0.0, 1.0, 11)
     signal = np.array([0.0, 1.0, -2.0, 0.5, 0.1, 0.05, 0.01, 0.0, 0.0, 0.0, 0.0])

@@ -22,7 +22,7 @@ import pytest
 
 from orchestrator import System
 from orchestrator.errors import FmuLoadError, ScenarioError, SimulationError
-from orchestrator.scenario import load_scenario
+from orchestrator.sim.scenario import load_scenario
 from tests.native_fmu import build_native_lag, build_test_fmu
 
 STEP = 1e-3
@@ -145,7 +145,7 @@ def test_me_failure_stops_the_run_with_the_fmu_message(test_fmus):
 
 def test_an_me_component_runs_again_after_reset(test_fmus):
     """A master reused for a second run (campaigns) resets and re-initializes the ME FMU."""
-    from orchestrator.master import Master
+    from orchestrator.sim.master import Master
 
     system = pid_loop(str(test_fmus["msd_me2"]), stop=0.5, interface="model-exchange", solver="cvode")
     system.validate()

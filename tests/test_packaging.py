@@ -15,8 +15,8 @@ def test_both_packages_ship_py_typed(tmp_path):
                                 "--build-lib", str(tmp_path)], cwd=ROOT, capture_output=True, text=True)
     assert completed.returncode == 0, completed.stderr
     assert (tmp_path / "ftc_fmu" / "py.typed").is_file() and (tmp_path / "orchestrator" / "py.typed").is_file()
-    assert (tmp_path / "orchestrator" / "plot_cli.py").is_file() and (tmp_path / "fmus").is_dir()
-    assert (tmp_path / "orchestrator" / "stepper.c").is_file()  # the compiled step loop's source
+    assert (tmp_path / "orchestrator" / "cli" / "plot.py").is_file() and (tmp_path / "fmus").is_dir()
+    assert (tmp_path / "orchestrator" / "sim" / "stepper.c").is_file()  # the compiled step loop's source
 
 
 def test_changelog_follows_keep_a_changelog():

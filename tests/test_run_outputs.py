@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from orchestrator import Result, SimulationError, System, load_scenario, run_scenario
-from orchestrator.export import MATLAB_NAME_LENGTH, check_formats, mat_layout, matlab_name
+from orchestrator.results.formats import MATLAB_NAME_LENGTH, check_formats, mat_layout, matlab_name
 
 ROOT = Path(__file__).resolve().parents[1]
 DEMO = ROOT / "scenarios" / "demo.toml"

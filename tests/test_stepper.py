@@ -1,11 +1,12 @@
-"""The master's compiled step loop (orchestrator/stepper.c) against its generated Python loop:
+"""The master's compiled step loop (orchestrator/sim/stepper.c) against its generated Python loop:
 the same rows byte for byte (multi-rate, decimation, Jacobi, Integer/Boolean outputs, CSV
 streaming), the same failures at the same step with the same rows kept."""
 
 import pytest
 
-from orchestrator import SimulationError, System, stepper
-from orchestrator.master import Master
+from orchestrator import SimulationError, System
+from orchestrator.sim import stepper
+from orchestrator.sim.master import Master
 
 from .native_fmu import build_native_lag
 

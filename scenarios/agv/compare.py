@@ -34,7 +34,7 @@ from pathlib import Path
 from ftc_fmu.controllers.agv_comparison import (CONTROLLERS, MANEUVERS, STEP, all_cases, case_metrics, case_name,
                                                 comparison_markdown, write_comparison_csv)
 from orchestrator import Result, SimulationError, run_scenario
-from orchestrator.plot_cli import plot_runs
+from orchestrator.cli.plot import plot_runs
 
 HERE = Path(__file__).resolve().parent
 REFERENCE_JSON = HERE.parents[2] / "shared" / "specs" / "agv_path_following_reference_results.json"
