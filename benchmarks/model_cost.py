@@ -39,7 +39,8 @@ from pathlib import Path
 from typing import Any, Dict, Optional
 
 from ftc_fmu.fmi.build import available_scripts, ensure_built, has_kernels, load_slave_class, script_for
-from orchestrator.fmu.component import Component, FmuDescription
+from orchestrator.fmu.component import Component
+from orchestrator.fmu.description import FmuDescription
 
 ROOT = Path(__file__).resolve().parents[1]
 #: The clock of every timing: CPU time of this process (``--clock cpu``, the default: the time

@@ -336,7 +336,8 @@ def breakdown_parts(backend: str, steps: int) -> Tuple[Dict[str, Callable[[], fl
     import ctypes
 
     from orchestrator.sim import stepper
-    from orchestrator.sim.master import Master, _untyped
+    from orchestrator.fmu.status import status_function
+    from orchestrator.sim.master import Master
     from orchestrator.sim.recorder import Recorder
 
     system = _system(steps * STEP, backend)
@@ -351,7 +352,7 @@ def breakdown_parts(backend: str, steps: int) -> Tuple[Dict[str, Callable[[], fl
     calls = len(exchange_ops) + len(advance_ops)
     first = next(iter(master.components.values()))
     null_values = (ctypes.c_double * 1)()
-    bindings.update({"_null": _untyped(first.raw_get_real), "_nh": ctypes.c_void_p(first.handle),
+    bindings.update({"_null": status_function(first.raw_get_real), "_nh": ctypes.c_void_p(first.handle),
                      "_nvr": (ctypes.c_uint * 1)(0), "_n0": ctypes.c_size_t(0), "_np": null_values})
     null_op = {"index": 0, "function": first.raw_get_real, "instance": first.handle, "vr": bindings["_nvr"],
                "count": 0, "values": null_values, "gather": None, "source": null_values, "is_real": True,

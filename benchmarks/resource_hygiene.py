@@ -17,7 +17,7 @@ import tempfile
 from pathlib import Path
 
 from orchestrator import System
-from orchestrator.fmu.component import remove_extracted
+from orchestrator.fmu.archives import remove_extracted
 
 
 def rss_megabytes() -> float:

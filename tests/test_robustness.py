@@ -16,7 +16,7 @@ from hypothesis import given, settings, strategies as st
 
 from ftc_fmu.core import Parameter, ParameterError
 from orchestrator import Result, ScenarioError, SimulationError, System, parse_scenario, run_scenario
-from orchestrator.fmu.component import remove_extracted
+from orchestrator.fmu.archives import remove_extracted
 
 from .fmi_helpers import bundled_module, open_fmu
 from .native_fmu import build_native_lag

@@ -10,20 +10,25 @@ A process removes its extracted folders when it exits; one killed (SIGKILL, a CI
 So a folder's name carries the host and the process id (``ftc_fmu_fmu_<host>-<pid>-...``), and
 each :func:`extract` first removes the folders of processes of this host that no longer exist
 (:func:`remove_orphaned_folders`; POSIX only).
+
+:func:`extract_fmu` extracts an FMU once per process (every component of it shares the folder);
+:func:`remove_extracted` deletes those folders (at exit, or before ``os._exit``).
 """
 
 from __future__ import annotations
 
+import atexit
 import hashlib
 import os
 import re
 import shutil
 import socket
 import tempfile
+import threading
 import time
 import zipfile
 from pathlib import Path
-from typing import List, Optional
+from typing import Dict, List, Optional, Tuple
 
 from ..errors import FmuLoadError
 
@@ -146,3 +151,29 @@ def extract(path: Path, kind: str, prefix: str, source: Optional[str] = None, en
         shutil.rmtree(folder, ignore_errors=True)
         raise
     return folder
+
+
+_EXTRACTED: Dict[Tuple[str, float], str] = {}
+_EXTRACT_LOCK = threading.Lock()
+
+
+def extract_fmu(path: Path) -> str:
+    """Extract ``path`` once per process (keyed by path and modification time).
+
+    The folders are removed when the process exits, so repeated runs leave no temporary folders.
+    """
+    key = (str(path.resolve()), path.stat().st_mtime)
+    with _EXTRACT_LOCK:
+        if key not in _EXTRACTED:
+            if not _EXTRACTED:
+                atexit.register(remove_extracted)
+            _EXTRACTED[key] = extract(path, "FMU", "ftc_fmu_fmu_")  # paths and CRCs checked; nothing left on failure
+        return _EXTRACTED[key]
+
+
+def remove_extracted() -> None:
+    """Delete every folder this process extracted FMUs into."""
+    with _EXTRACT_LOCK:
+        for folder in _EXTRACTED.values():
+            shutil.rmtree(folder, ignore_errors=True)
+        _EXTRACTED.clear()

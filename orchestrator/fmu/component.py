@@ -1,8 +1,8 @@
 """One FMI 2.0 co-simulation FMU instance, loaded with FMPy, with batched typed access.
 
-(:class:`FmuDescription` reads FMI 2.0 and 3.0 FMUs, co-simulation or Model Exchange; the
-components of the other kinds are in ``component_fmi3.py`` and ``model_exchange.py``, chosen by
-``interfaces.make_component``.)
+(:class:`~orchestrator.fmu.description.FmuDescription` reads FMI 2.0 and 3.0 FMUs, co-simulation or
+Model Exchange; the components of the other kinds are in ``component_fmi3.py`` and
+``model_exchange.py``, chosen by ``interfaces.make_component``.)
 
 ``Component`` resolves value references once and calls the FMU's C functions directly through
 ctypes with preallocated arrays, so the master's hot loop does no per-step lookups or
@@ -11,172 +11,15 @@ allocations. Log messages of the FMU are captured and attached to errors.
 
 from __future__ import annotations
 
-import atexit
 import ctypes
 import math
-import shutil
-import threading
-import zipfile
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Dict, List, Optional, Sequence, Tuple
+from typing import Any, Dict, List, Optional, Tuple
 
-from ..errors import FmuLoadError, ScenarioError
-
-#: FMI 2.0 status codes
-OK, WARNING, DISCARD, ERROR, FATAL = range(5)
-_UNTYPED_PROTOTYPE = ctypes.CFUNCTYPE(ctypes.c_int)
-
-
-def _UNTYPED_STEP(function):
-    """The C function without ``argtypes`` (called with ctypes objects, no conversion per call)."""
-    return ctypes.cast(function, _UNTYPED_PROTOTYPE)
-STATUS_NAMES = ("ok", "warning", "discard", "error", "fatal")
-
-_EXTRACTED: Dict[Tuple[str, float], str] = {}
-_EXTRACT_LOCK = threading.Lock()
-
-
-@dataclass(frozen=True)
-class Variable:
-    """What the orchestrator needs to know of one model variable."""
-
-    name: str
-    value_reference: int
-    type: str  # Real, Integer, Boolean, String, Enumeration
-    causality: str
-    variability: str
-    unit: str
-    start: Any
-    min: Optional[float]
-    max: Optional[float]
-    description: str
-    #: for outputs: names of the inputs it depends on directly (None: depends on every input)
-    dependencies: Optional[Tuple[str, ...]] = None
-    #: the type as the FMU declares it (FMI 2.0: as ``type``; FMI 3.0: Float64, Int8, ...)
-    fmi_type: str = ""
-
-
-def _extract(path: Path) -> str:
-    """Extract ``path`` once per process (keyed by path and modification time).
-
-    The folders are removed when the process exits, so repeated runs leave no temporary folders.
-    """
-    from .archives import extract
-
-    key = (str(path.resolve()), path.stat().st_mtime)
-    with _EXTRACT_LOCK:
-        if key not in _EXTRACTED:
-            if not _EXTRACTED:
-                atexit.register(remove_extracted)
-            _EXTRACTED[key] = extract(path, "FMU", "ftc_fmu_fmu_")  # paths and CRCs checked; nothing left on failure
-        return _EXTRACTED[key]
-
-
-def remove_extracted() -> None:
-    """Delete every folder this process extracted FMUs into."""
-    with _EXTRACT_LOCK:
-        for folder in _EXTRACTED.values():
-            shutil.rmtree(folder, ignore_errors=True)
-        _EXTRACTED.clear()
-
-
-class FmuDescription:
-    """The model description of an FMU file, checked for FMI 2.0 or 3.0 on this platform.
-
-    ``interface``: ``"co-simulation"`` or ``"model-exchange"`` (None: co-simulation if the FMU has
-    it, else Model Exchange); see :func:`orchestrator.interfaces.select_interface`.
-    """
-
-    def __init__(self, path: Path, source: Optional[str] = None, entry: Optional[str] = None,
-                 interface: Optional[str] = None) -> None:
-        import fmpy
-        from fmpy import platform as this_platform
-
-        from .interfaces import select_interface
-
-        self.path = Path(path)
-        where = dict(source=source, entry=entry)
-        if not self.path.is_file():
-            raise FmuLoadError(f"FMU file {self.path} does not exist", **where)
-        if not zipfile.is_zipfile(self.path):
-            raise FmuLoadError(f"{self.path} is not an FMU: it is not a zip archive", **where)
-        from .archives import check_members
-
-        try:
-            with zipfile.ZipFile(self.path) as archive:
-                names = check_members(archive, self.path, "FMU", **where)
-        except zipfile.BadZipFile as exc:
-            raise FmuLoadError(f"{self.path} is a corrupt zip archive: {exc}", **where) from None
-        if "modelDescription.xml" not in names:
-            raise FmuLoadError(f"{self.path} is not an FMU: it has no modelDescription.xml", **where)
-        try:
-            md = fmpy.read_model_description(str(self.path))
-        except Exception as exc:
-            reason = " ".join(str(exc).split())  # FMPy's schema findings come on several lines
-            raise FmuLoadError(f"{self.path}: modelDescription.xml cannot be read: {reason}", **where) from None
-        if not str(md.fmiVersion).startswith(("2.", "3.")):
-            raise FmuLoadError(f"{self.path} is an FMI {md.fmiVersion} FMU; FMI 2.0 and 3.0 FMUs (co-simulation or "
-                               f"Model Exchange) can be orchestrated", **where)
-        #: 2 or 3
-        self.fmi_major = int(str(md.fmiVersion)[0])
-        #: "co-simulation" or "model-exchange": the interface the orchestrator runs
-        self.interface = select_interface(md, interface, self.path, source, entry)
-        kind = md.coSimulation if self.interface == "co-simulation" else md.modelExchange
-        self.model_description = md
-        self.model_identifier = kind.modelIdentifier
-        # FMI 2.0 names the platform folder "linux64", FMI 3.0 "x86_64-linux" (FMPy's platform_tuple)
-        folder = fmpy.platform_tuple if self.fmi_major == 3 else this_platform
-        binary = f"binaries/{folder}/{self.model_identifier}{fmpy.sharedLibraryExtension}"
-        if binary not in names:
-            present = sorted({n.split("/")[1] for n in names if n.startswith("binaries/") and n.count("/") >= 2})
-            has_sources = any(n.startswith("sources/") for n in names)
-            raise FmuLoadError(f"{self.path} has no binary for this machine: FMI {md.fmiVersion} needs {binary}; "
-                               f"its binaries are for {', '.join(present) or 'no platform'}"
-                               + (" (it has sources: `fmpy compile` builds the binary)" if has_sources else ""),
-                               **where)
-        self.can_get_set_state = bool(kind.canGetAndSetFMUstate)
-        self.variables: Dict[str, Variable] = {}
-        #: variables the orchestrator cannot exchange (FMI 3.0 Binary, Clock, arrays), with the reason
-        self.unsupported: Dict[str, str] = {}
-        if self.fmi_major == 3:
-            from .component_fmi3 import fmi3_variables
-
-            self.variables, self.unsupported = fmi3_variables(md)
-        inputs = [v.name for v in md.modelVariables if v.causality == "input"]
-        deps: Dict[str, Optional[Tuple[str, ...]]] = {}
-        for unknown in md.outputs:
-            if unknown.dependencies is None:
-                deps[unknown.variable.name] = None
-            else:
-                deps[unknown.variable.name] = tuple(d.name for d in unknown.dependencies if d.causality == "input")
-        for v in md.modelVariables if self.fmi_major == 2 else ():
-            dependencies = None
-            if v.causality == "output":
-                dependencies = deps.get(v.name)
-                if dependencies is None:  # no dependencies attribute: depends on every input
-                    dependencies = tuple(inputs)
-            self.variables[v.name] = Variable(
-                name=v.name, value_reference=v.valueReference, type=v.type, causality=v.causality,
-                variability=v.variability, unit=(v.unit or (v.declaredType.unit if v.declaredType else None) or ""),
-                start=v.start, min=_number(v.min), max=_number(v.max), description=v.description or "",
-                dependencies=dependencies, fmi_type=v.type)
-        experiment = md.defaultExperiment
-        self.default_step = _number(experiment.stepSize) if experiment else None
-        self.default_stop = _number(experiment.stopTime) if experiment else None
-
-    def names(self, causality: str) -> List[str]:
-        """Variable names with ``causality`` (input, output, parameter, ...), in file order."""
-        return [v.name for v in self.variables.values() if v.causality == causality]
-
-
-def _number(value: Any) -> Optional[float]:
-    if value is None:
-        return None
-    try:
-        return float(value)
-    except (TypeError, ValueError):
-        return None
+from ..errors import ScenarioError
+from .archives import extract_fmu
+from .description import FmuDescription
+from .status import ERROR, OK, status_function
 
 
 def code_copy(path: Path) -> Optional[Dict[str, Any]]:
@@ -224,7 +67,7 @@ class Component:
         self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
         self.fmu = self._fmpy_class(FMU2Slave)(guid=description.model_description.guid,
-                                               unzipDirectory=_extract(description.path),
+                                               unzipDirectory=extract_fmu(description.path),
                                                modelIdentifier=description.model_identifier, instanceName=name)
         self.fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
         self.handle = self.fmu.component
@@ -258,7 +101,7 @@ class Component:
         """The master's lines for ``fmi2DoStep(t, step)`` (``ct``: the communication point as a
         ``c_double``), leaving the status in ``s``."""
         i = index
-        bindings[f"f{i}"] = _UNTYPED_STEP(self.raw_do_step)
+        bindings[f"f{i}"] = status_function(self.raw_do_step)
         bindings[f"h{i}"] = ctypes.c_void_p(self.handle)
         bindings[f"dt{i}"] = ctypes.c_double(step)
         bindings[f"nsp{i}"] = ctypes.c_int(1)

@@ -32,7 +32,10 @@ dependencies come from the FMI 3.0 ``ModelStructure`` (``<Output dependencies=".
 references, resolved by FMPy); an output without ``dependencies`` depends on every input.
 
 The master's generated ``exchange``/``advance`` functions call :meth:`Fmi3Component.adapt_access`
-and :meth:`Fmi3Component.step_lines` to get this component's calls (see ``master.py``).
+and :meth:`Fmi3Component.step_lines` to get this component's calls (see ``sim/master.py``). The
+table of types (:data:`~orchestrator.fmu.description.FMI3_TYPES`) and the reading of the variables
+(:func:`~orchestrator.fmu.description.fmi3_variables`) are in ``description.py``; the FMI 3.0 Model
+Exchange component is in ``model_exchange.py``.
 """
 
 from __future__ import annotations
@@ -44,99 +47,21 @@ from typing import Any, Dict, List, Optional, Tuple
 
 import numpy as np
 
-from .component import ERROR, Component, FmuDescription, Variable, _extract, _number, code_copy
 from ..errors import FmuLoadError
-from .model_exchange import _ModelExchange
+from .archives import extract_fmu
+from .component import Component, code_copy
+from .description import FMI3_TYPES, FmuDescription
+from .status import ERROR, status_function
 
-#: FMI 3.0 type -> (orchestrator type, ctypes type of one value, FMI function suffix)
-FMI3_TYPES: Dict[str, Tuple[str, Any, str]] = {
-    "Float64": ("Real", ctypes.c_double, "Float64"),
-    "Float32": ("Real", ctypes.c_float, "Float32"),
-    "Int8": ("Integer", ctypes.c_int8, "Int8"),
-    "UInt8": ("Integer", ctypes.c_uint8, "UInt8"),
-    "Int16": ("Integer", ctypes.c_int16, "Int16"),
-    "UInt16": ("Integer", ctypes.c_uint16, "UInt16"),
-    "Int32": ("Integer", ctypes.c_int32, "Int32"),
-    "UInt32": ("Integer", ctypes.c_uint32, "UInt32"),
-    "Int64": ("Integer", ctypes.c_int64, "Int64"),
-    "UInt64": ("Integer", ctypes.c_uint64, "UInt64"),
-    "Enumeration": ("Enumeration", ctypes.c_int64, "Int64"),
-    "Boolean": ("Boolean", ctypes.c_bool, "Boolean"),
-    "String": ("String", ctypes.c_char_p, "String"),
-}
 #: The FMI 3.0 type the master's buffer holds as it is, per orchestrator type (one call, no staging).
 _DIRECT = {"Real": "Float64", "Integer": "Int32"}
 #: Integer types whose values may not fit the master's 32-bit integer buffer (checked when read).
 _WIDE = ("UInt32", "Int64", "UInt64", "Enumeration")
-#: Implicit ranges of the integer types (used when the variable declares no min/max).
-_INTEGER_RANGES = {"Int8": (-2**7, 2**7 - 1), "UInt8": (0, 2**8 - 1), "Int16": (-2**15, 2**15 - 1),
-                   "UInt16": (0, 2**16 - 1), "Int32": (-2**31, 2**31 - 1), "UInt32": (0, 2**32 - 1),
-                   "Int64": (-2**63, 2**63 - 1), "UInt64": (0, 2**64 - 1)}
 _INT32 = (-2**31, 2**31 - 1)
-
-_UNTYPED = ctypes.CFUNCTYPE(ctypes.c_int)
-
-
-def _untyped(function):
-    """The C function without ``argtypes`` (called with ctypes objects, no conversion per call)."""
-    return ctypes.cast(function, _UNTYPED)
-
-
-def fmi3_variables(md) -> Tuple[Dict[str, Variable], Dict[str, str]]:
-    """The variables of an FMI 3.0 model description, and those left out with the reason.
-
-    Returns
-    -------
-    (variables, unsupported)
-        ``variables``: name -> :class:`Variable` (``type`` the orchestrator type, ``fmi_type`` the
-        FMI 3.0 type); ``unsupported``: name -> why it is not offered (Binary, Clock, arrays).
-    """
-    variables: Dict[str, Variable] = {}
-    unsupported: Dict[str, str] = {}
-    inputs = [v.name for v in md.modelVariables if v.causality == "input" and _supported(v) is None]
-    deps: Dict[str, Optional[Tuple[str, ...]]] = {}
-    for unknown in md.outputs:
-        if unknown.dependencies is None:
-            deps[unknown.variable.name] = None
-        else:
-            deps[unknown.variable.name] = tuple(d.name for d in unknown.dependencies if d.causality == "input")
-    for v in md.modelVariables:
-        reason = _supported(v)
-        if reason is not None:
-            unsupported[v.name] = reason
-            continue
-        kind = FMI3_TYPES[v.type][0]
-        dependencies = None
-        if v.causality == "output":
-            dependencies = deps.get(v.name)
-            if dependencies is None:  # no dependencies attribute: depends on every input
-                dependencies = tuple(inputs)
-        low, high = _number(v.min), _number(v.max)
-        if v.type in _INTEGER_RANGES:
-            implicit = _INTEGER_RANGES[v.type]
-            low = implicit[0] if low is None else low
-            high = implicit[1] if high is None else high
-        unit = v.unit or (v.declaredType.unit if v.declaredType is not None and hasattr(v.declaredType, "unit") else None)
-        variables[v.name] = Variable(
-            name=v.name, value_reference=v.valueReference, type=kind, causality=v.causality,
-            variability=v.variability, unit=unit or "", start=v.start, min=low, max=high,
-            description=v.description or "", dependencies=dependencies, fmi_type=v.type)
-    return variables, unsupported
-
-
-def _supported(v) -> Optional[str]:
-    """None if variable ``v`` can be exchanged, else why not."""
-    if v.type not in FMI3_TYPES:
-        return f"FMI 3.0 {v.type} variables are not supported by the orchestrator"
-    if v.dimensions:
-        return "FMI 3.0 array variables (<Dimension>) are not supported by the orchestrator"
-    if v.causality == "independent":
-        return "the independent variable (time)"
-    return None
 
 
 @functools.lru_cache(maxsize=None)
-def _with_fmi2_names(base):
+def with_fmi2_names(base):
     """FMPy's FMI 3.0 class ``base`` with the FMI 2.0 lifecycle names that :class:`Component` calls:
     ``setupExperiment`` keeps the start and stop time, ``enterInitializationMode()`` passes them on."""
 
@@ -196,8 +121,8 @@ class Fmi3Component(Component):
     def _instantiate(self):
         from fmpy.fmi3 import FMU3Slave
 
-        fmu = _with_fmi2_names(FMU3Slave)(guid=self.description.model_description.guid,
-                                          unzipDirectory=_extract(self.description.path),
+        fmu = with_fmi2_names(FMU3Slave)(guid=self.description.model_description.guid,
+                                          unzipDirectory=extract_fmu(self.description.path),
                                           modelIdentifier=self.description.model_identifier, instanceName=self.name)
         try:
             fmu.instantiate(loggingOn=True, eventModeUsed=False, earlyReturnAllowed=False, logMessage=self._on_log3)
@@ -284,7 +209,7 @@ class Fmi3Component(Component):
         prefix = "get" if kind == "get" else "set"
         if list(by_type) == [_DIRECT.get(orchestrator_type)]:
             function = getattr(self.fmu.dll, f"fmi3{prefix.capitalize()}{_DIRECT[orchestrator_type]}")
-            bindings[f"f{i}"] = _untyped(function)
+            bindings[f"f{i}"] = status_function(function)
             return call[:-1] + [f"s = f{i}(h{i}, vr{i}, n{i}, p{i}, n{i})"]
         lines = list(call[:-1])
         buffer_type = ctypes.c_double if orchestrator_type == "Real" else ctypes.c_int
@@ -300,7 +225,7 @@ class Fmi3Component(Component):
             _, value_type, suffix = FMI3_TYPES[fmi_type]
             key = f"{i}_{j}"
             stage = (value_type * len(positions))()
-            bindings[f"f{key}"] = _untyped(getattr(self.fmu.dll, f"fmi3{prefix.capitalize()}{suffix}"))
+            bindings[f"f{key}"] = status_function(getattr(self.fmu.dll, f"fmi3{prefix.capitalize()}{suffix}"))
             bindings[f"vr{key}"] = (ctypes.c_uint * len(positions))(
                 *[self.variables[group[p]].value_reference for p in positions])
             bindings[f"n{key}"] = ctypes.c_size_t(len(positions))
@@ -345,7 +270,7 @@ class Fmi3Component(Component):
         end, as for an FMI 2.0 FMU (:meth:`asks_to_terminate`).
         """
         i = index
-        bindings[f"f{i}"] = _untyped(self.raw_do_step)
+        bindings[f"f{i}"] = status_function(self.raw_do_step)
         bindings[f"h{i}"] = ctypes.c_void_p(self.handle)
         bindings[f"dt{i}"] = ctypes.c_double(step)
         bindings[f"nsp{i}"] = ctypes.c_bool(True)
@@ -356,28 +281,3 @@ class Fmi3Component(Component):
         bindings[f"tv{i}"] = self._terminate
         return [f"s = f{i}(h{i}, ct, dt{i}, nsp{i}, ev{i}, te{i}, er{i}, ls{i})",
                 f"if tv{i}.value and s < 2: s = 2"]
-
-
-class ModelExchange3Component(_ModelExchange, Fmi3Component):
-    """An FMI 3.0 Model Exchange FMU run as a component (FMPy's ``FMU3Model``), integrated by the
-    orchestrator (:mod:`orchestrator.model_exchange`)."""
-
-    fmi_major = 3
-
-    def __init__(self, name: str, description: FmuDescription, spec: Any = None) -> None:
-        super().__init__(name, description)
-        self._setup_solver(spec)
-
-    def _instantiate(self):
-        from fmpy.fmi3 import FMU3Model
-
-        fmu = _with_fmi2_names(FMU3Model)(guid=self.description.model_description.guid,
-                                          unzipDirectory=_extract(self.description.path),
-                                          modelIdentifier=self.description.model_identifier, instanceName=self.name)
-        try:
-            fmu.instantiate(loggingOn=True, logMessage=self._on_log3)
-        except Exception:
-            fmu.freeLibrary()
-            raise FmuLoadError(f"{self.description.path}: fmi3InstantiateModelExchange failed for component "
-                               f"{self.name}: {self.last_messages() or 'the FMU logged nothing'}") from None
-        return fmu

@@ -61,8 +61,12 @@ from typing import Any, Dict, List, Optional
 
 import numpy as np
 
-from .component import DISCARD, ERROR, OK, STATUS_NAMES, Component, FmuDescription, _UNTYPED_STEP
-from ..errors import ScenarioError
+from ..errors import FmuLoadError, ScenarioError
+from .archives import extract_fmu
+from .component import Component
+from .component_fmi3 import Fmi3Component, with_fmi2_names
+from .description import FmuDescription
+from .status import DISCARD, ERROR, OK, STATUS_NAMES, status_function
 
 #: The values of an ME component's ``solver`` key.
 SOLVERS = ("rk4", "cvode")
@@ -133,12 +137,12 @@ class _ModelExchange:
         dll = self.fmu.dll
         prefix = f"fmi{self.fmi_major}"
         derivatives = "fmi2GetDerivatives" if self.fmi_major == 2 else "fmi3GetContinuousStateDerivatives"
-        self._set_time = _UNTYPED_STEP(getattr(dll, f"{prefix}SetTime"))
-        self._set_x = _UNTYPED_STEP(getattr(dll, f"{prefix}SetContinuousStates"))
-        self._get_x = _UNTYPED_STEP(getattr(dll, f"{prefix}GetContinuousStates"))
-        self._get_dx = _UNTYPED_STEP(getattr(dll, derivatives))
-        self._get_z = _UNTYPED_STEP(getattr(dll, f"{prefix}GetEventIndicators"))
-        self._completed = _UNTYPED_STEP(getattr(dll, f"{prefix}CompletedIntegratorStep"))
+        self._set_time = status_function(getattr(dll, f"{prefix}SetTime"))
+        self._set_x = status_function(getattr(dll, f"{prefix}SetContinuousStates"))
+        self._get_x = status_function(getattr(dll, f"{prefix}GetContinuousStates"))
+        self._get_dx = status_function(getattr(dll, derivatives))
+        self._get_z = status_function(getattr(dll, f"{prefix}GetEventIndicators"))
+        self._completed = status_function(getattr(dll, f"{prefix}CompletedIntegratorStep"))
         self._h = ctypes.c_void_p(self.handle)
         n = max(1, self.nx)
         self._x = (ctypes.c_double * n)()
@@ -387,10 +391,32 @@ class ModelExchange2Component(_ModelExchange, Component):
         return FMU2Model
 
 
+class ModelExchange3Component(_ModelExchange, Fmi3Component):
+    """An FMI 3.0 Model Exchange FMU run as a component (FMPy's ``FMU3Model``)."""
+
+    fmi_major = 3
+
+    def __init__(self, name: str, description: FmuDescription, spec: Any = None) -> None:
+        super().__init__(name, description)
+        self._setup_solver(spec)
+
+    def _instantiate(self):
+        from fmpy.fmi3 import FMU3Model
+
+        fmu = with_fmi2_names(FMU3Model)(guid=self.description.model_description.guid,
+                                          unzipDirectory=extract_fmu(self.description.path),
+                                          modelIdentifier=self.description.model_identifier, instanceName=self.name)
+        try:
+            fmu.instantiate(loggingOn=True, logMessage=self._on_log3)
+        except Exception:
+            fmu.freeLibrary()
+            raise FmuLoadError(f"{self.description.path}: fmi3InstantiateModelExchange failed for component "
+                               f"{self.name}: {self.last_messages() or 'the FMU logged nothing'}") from None
+        return fmu
+
+
 def model_exchange_component(name: str, description: FmuDescription, spec: Any = None):
     """The ME component of ``description``'s FMU (FMI 2.0 or 3.0), with ``spec``'s solver settings."""
     if description.fmi_major == 2:
         return ModelExchange2Component(name, description, spec)
-    from .component_fmi3 import ModelExchange3Component
-
     return ModelExchange3Component(name, description, spec)

@@ -335,7 +335,7 @@ def _exit(code: int) -> None:
     import os
     import sys
 
-    from ..fmu.component import remove_extracted
+    from ..fmu.archives import remove_extracted
     from .ssp import remove_extracted_ssps
 
     for cleanup in (remove_extracted, remove_extracted_ssps):

@@ -47,20 +47,12 @@ import numpy as np
 
 from ftc_fmu.core.schedule import Action, AlgebraicLoopError, Ports, gauss_seidel_schedule
 
-from ..fmu.component import DISCARD, STATUS_NAMES, Component
 from ..errors import ScenarioError, SimulationError
-from . import stepper
+from ..fmu.component import Component
 from ..fmu.interfaces import make_component
+from ..fmu.status import DISCARD, STATUS_NAMES, status_function
+from . import stepper
 from .recorder import Recorder, RecordingError, csv_size_estimate, human_bytes, memory_estimate
-
-
-
-_UNTYPED = ctypes.CFUNCTYPE(ctypes.c_int)
-
-
-def _untyped(function):
-    """The same C function without ``argtypes``: called with ctypes objects, no conversion per call."""
-    return ctypes.cast(function, _UNTYPED)
 
 
 def _type_groups(variables, names: List[str]) -> List[List[str]]:
@@ -279,7 +271,7 @@ class Master:
                         bindings[f"f{i}"] = (component.raw_set_boolean if kind == "Boolean"
                                              else component.raw_set_integer)
                     call.append(f"s = f{i}(h{i}, vr{i}, n{i}, p{i})")
-                bindings[f"f{i}"] = _untyped(bindings[f"f{i}"])
+                bindings[f"f{i}"] = status_function(bindings[f"f{i}"])
                 call = component.adapt_access(i, action.kind, group, call, bindings)  # FMI 3.0: its calls
                 if ops is not None:  # (used only when every component is an FMI 2.0 co-simulation FMU)
                     ops.append({"index": i, "function": bindings[f"f{i}"], "instance": component.handle,

@@ -35,7 +35,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 
-from ..fmu.component import FmuDescription
+from ..fmu.description import FmuDescription
 from ..errors import ScenarioError, SimulationError
 from ..fmu.model_exchange import check_solver_settings
 
