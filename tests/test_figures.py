@@ -14,7 +14,7 @@ import pytest
 from orchestrator import Result, ScenarioError, run_scenario
 from orchestrator.figures.plotting import BOUND_STYLE, check_figure, draw_figure, fault_onsets, plot_figure
 from orchestrator.cli.plot import plot_runs
-from orchestrator.sim.system import FigureSpec
+from orchestrator.figures.schema import FigureSpec
 
 ROOT = Path(__file__).resolve().parents[1]
 DEMO = ROOT / "scenarios" / "demo.toml"

@@ -51,7 +51,8 @@ def plot_runs(folders: Sequence[Path], figures: Optional[Sequence[str]] = None, 
     """
     from dataclasses import replace
 
-    from ..figures.plotting import _formats, plot_figure
+    from ..figures.plotting import plot_figure
+    from ..figures.schema import figure_formats
     from ..results.result import Result
 
     folders = [Path(f) for f in folders]
@@ -86,7 +87,7 @@ def plot_runs(folders: Sequence[Path], figures: Optional[Sequence[str]] = None, 
         figure = by_name[name]
         changes = {}
         if formats:
-            changes["format"] = _formats(list(formats), None, "--format")
+            changes["format"] = figure_formats(list(formats), None, "--format")
         if dpi is not None:
             changes["dpi"] = dpi
         if title is not None:

@@ -68,7 +68,7 @@ def run_command(scenario, out: Optional[Path], stop: Optional[float], step: Opti
     returns the exit code (0: completed or terminated by an FMU, 1: stopped early). ``label``
     names it in the messages (default: the scenario path)."""
     from ..errors import SimulationError
-    from ..sim.run import run_scenario
+    from ..sim.scenario import run_scenario
 
     label = Path(label or scenario)
     progress = _Progress(label.stem)

@@ -1,7 +1,7 @@
 """Figures of results with matplotlib (Agg backend, no screen needed): a scenario's figure set,
 paper-ready, for one run or overlaying several runs.
 
-A figure (``[[figures]]`` of a scenario, :class:`~orchestrator.system.FigureSpec`) has one axis
+A figure (``[[figures]]`` of a scenario, :class:`~orchestrator.figures.schema.FigureSpec`) has one axis
 per panel. What a panel and a figure take (checked by :func:`check_figure` before a run):
 
 ``signals``
@@ -48,16 +48,11 @@ from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple, Union
 import numpy as np
 
 from ..errors import ScenarioError
+from .schema import DEFAULT_DPI, FORMATS, PANEL_KEYS, STYLE_KEYS, FigureSpec, figure_formats
 
-FORMATS = ("png", "pdf", "svg", "eps", "jpg")
-DEFAULT_DPI = 110
 LINESTYLES = ("-", "--", "-.", ":")
 BOUND_STYLE = {"color": "0.45", "linestyle": "--", "linewidth": 0.9}
 MARKER_STYLE = {"color": "0.15", "linestyle": ":", "linewidth": 1.0}
-STYLE_KEYS = ("color", "linestyle", "linewidth", "marker", "markersize", "alpha")
-PANEL_KEYS = {"signals", "labels", "style", "bounds", "ylabel", "title", "x", "xlabel", "equal_aspect", "xlim",
-              "ylim", "vlines", "legend"}
-FIGURE_KEYS = {"name", "title", "panels", "fault_markers", "format", "dpi", "size", "colors"}
 #: At most this many onset markers per fault label (a Markov fault can switch hundreds of times).
 MAX_ONSETS = 50
 _FAULT_LABEL = re.compile(r"^(?P<component>[A-Za-z_]\w*)\.active_\d+$")
@@ -154,17 +149,6 @@ def _by_signal(panel: Dict[str, Any], key: str, signals: Sequence[str], source: 
     raise ScenarioError(f"{key} must be a list (one per signal) or a table by signal name", source, f"{entry}.{key}")
 
 
-def _formats(value: Any, source: str, entry: str) -> List[str]:
-    formats = [value] if isinstance(value, str) else value
-    if not isinstance(formats, list) or not formats or not all(isinstance(f, str) for f in formats):
-        raise ScenarioError(f"format = {value!r} is not allowed: expected one of {', '.join(FORMATS)} or a list "
-                            f"of them", source, entry)
-    for fmt in formats:
-        if fmt.lower() not in FORMATS:
-            raise ScenarioError(f"format {fmt!r} is not allowed: expected {', '.join(FORMATS)}", source, entry)
-    return [f.lower() for f in dict.fromkeys(formats)]
-
-
 def check_figure(figure, check_signal: Callable[[str, str], Any], source: str) -> None:
     """Check one figure definition before a run; raise :class:`ScenarioError` naming the entry.
 
@@ -174,7 +158,7 @@ def check_figure(figure, check_signal: Callable[[str, str], Any], source: str) -
     if figure.fault_markers not in (True, False):
         raise ScenarioError(f"fault_markers = {figure.fault_markers!r} is not allowed: expected true or false",
                             source, f"{entry}.fault_markers")
-    figure.format = _formats(figure.format, source, f"{entry}.format")
+    figure.format = figure_formats(figure.format, source, f"{entry}.format")
     if figure.dpi is not None and not (_is_number(figure.dpi) and 10 <= figure.dpi <= 2400):
         raise ScenarioError(f"dpi = {figure.dpi!r} is not allowed: expected a number in [10, 2400]", source,
                             f"{entry}.dpi")
@@ -465,8 +449,6 @@ def plot_figure(runs: Union[Any, Runs], figure, folder: Path, source: str = "",
 
 def plot_panels(result, path: Path, panels: List[Dict[str, Any]], title: str = "") -> Path:
     """One axis per panel (see the module docstring for the panel keys), written to ``path`` (PNG)."""
-    from ..sim.system import FigureSpec
-
     path = Path(path)
     figure = FigureSpec(path.stem, title, list(panels))
     return save_figure(draw_figure(result, figure), path.with_suffix(""), [path.suffix.lstrip(".") or "png"])[0]

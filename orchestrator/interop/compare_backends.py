@@ -46,7 +46,7 @@ class BackendComparison:
 
 
 def _run(scenario: Path, backend: str, stop: Optional[float], folder: Path) -> tuple:
-    from ..sim.run import run_scenario
+    from ..sim.scenario import run_scenario
 
     try:
         result = run_scenario(scenario, out=folder, stop=stop, plots=False, backend=backend)

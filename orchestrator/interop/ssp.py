@@ -51,7 +51,8 @@ from typing import Any, Dict, Iterable, List, Optional, Tuple, Union
 
 from ..errors import ScenarioError
 from ..sim.output_folder import OutputLock, check_file_target
-from ..sim.system import FigureSpec, System
+from ..figures.schema import FigureSpec
+from ..sim.system import System
 
 NS = {
     "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
@@ -864,6 +865,6 @@ def _unit_of(system: System, components, element: str, connector: str) -> str:
 
 def run_ssp(path: Union[str, Path], **kwargs: Any):
     """Import an SSP and run it with :func:`orchestrator.run_scenario` (same keyword arguments)."""
-    from ..sim.run import run_scenario
+    from ..sim.scenario import run_scenario
 
     return run_scenario(import_ssp(path, stop=kwargs.pop("stop", None), step=kwargs.pop("step", None)), **kwargs)

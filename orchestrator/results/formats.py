@@ -1,10 +1,8 @@
-"""Result files beside ``results.csv``: units, Parquet and MATLAB ``.mat``.
+"""Result files beside ``results.csv``: Parquet and MATLAB ``.mat``.
 
-A run always streams ``results.csv`` (time first, one quoted column per signal). After the run:
+A run always streams ``results.csv`` (time first, one quoted column per signal) and writes its
+units sidecar ``results.units.json`` (:mod:`orchestrator.results.units`). After the run:
 
-* ``results.units.json``: ``{"time": "s", "plant.x": "m", ...}``, the unit of every column from
-  the FMUs' modelDescription (``""`` for none); :meth:`Result.from_csv
-  <orchestrator.result.Result.from_csv>` reads it back;
 * with ``--format parquet`` (or ``[output] format = ["parquet"]``): ``results.parquet``, one
   column per signal with its unit in the field metadata (``b"unit"``) and the run's summary in
   the schema metadata (``b"ftc_fmu"``, JSON); needs pyarrow;
@@ -29,9 +27,9 @@ from typing import Any, Dict, List, Optional, Sequence
 import numpy as np
 
 from ..errors import ScenarioError
+from .result import Result
 
 RESULT_FORMATS = ("csv", "parquet", "mat")
-UNITS_FILE = "results.units.json"
 #: MATLAB's reserved words (``iskeyword``): not allowed as variable or field names.
 MATLAB_KEYWORDS = frozenset("break case catch classdef continue else elseif end for function global if otherwise "
                             "parfor persistent return spmd switch try while".split())
@@ -56,34 +54,6 @@ def check_formats(value: Any, source: Optional[str] = None, entry: Optional[str]
     if "parquet" in formats:
         _pyarrow()  # before anything runs: a clear error when pyarrow is missing
     return ["csv"] + [f for f in dict.fromkeys(formats) if f != "csv"]
-
-
-def write_units(units: Dict[str, str], names: Sequence[str], path: Path) -> Path:
-    """The units sidecar: ``time`` and every name, in column order."""
-    path = Path(path)
-    table = {"time": "s"}
-    table.update({name: units.get(name, "") for name in names})
-    path.write_text(json.dumps(table, indent=1) + "\n", encoding="utf-8")
-    return path
-
-
-def read_units(csv_path: Path) -> Dict[str, str]:
-    """The units beside ``csv_path`` (``results.units.json``), or ``{}``."""
-    path = Path(csv_path).with_name(UNITS_FILE) if Path(csv_path).name == "results.csv" else \
-        Path(csv_path).with_suffix(".units.json")
-    if not path.is_file():
-        return {}
-    try:
-        table = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, json.JSONDecodeError):
-        return {}
-    return {str(k): str(v) for k, v in table.items()} if isinstance(table, dict) else {}
-
-
-def units_path(csv_path: Path) -> Path:
-    """Where the units of ``csv_path`` live."""
-    csv_path = Path(csv_path)
-    return csv_path.with_name(UNITS_FILE) if csv_path.name == "results.csv" else csv_path.with_suffix(".units.json")
 
 
 # ---------------------------------------------------------------------------------------- MATLAB
@@ -198,8 +168,6 @@ def write_parquet(result, path: Path, summary: Optional[Dict[str, Any]] = None) 
 def convert_results(folder: Path, formats: Sequence[str]) -> List[Path]:
     """Write ``results.<format>`` for each non-CSV format from ``folder/results.csv`` (with its units
     sidecar and ``summary.json``); return the files written."""
-    from .result import Result
-
     folder = Path(folder)
     wanted = [f for f in check_formats(list(formats)) if f != "csv"]
     if not wanted:

@@ -4,11 +4,17 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Any, Dict, List, Optional
+from typing import Any, Dict, List, Optional, Sequence
 
 import numpy as np
 
-from ..sim.recorder import csv_header
+from ..figures.schema import FigureSpec
+from .units import read_units
+
+
+def csv_header(names: Sequence[str]) -> str:
+    """The header line of our CSV files: ``"time"`` first, every name quoted (FMI cross-check style)."""
+    return ",".join(f'"{n}"' for n in ["time", *names])
 
 
 class Result:
@@ -30,7 +36,7 @@ class Result:
         self.metric_reasons: Dict[str, str] = {}
         #: the CSV file the run streamed into, if any (metrics read it when rows were thinned out in memory)
         self.csv_path: Optional[Path] = None
-        #: the figure definitions of the system that produced it (:class:`~orchestrator.system.FigureSpec`)
+        #: the figure definitions of the system that produced it (:class:`~orchestrator.figures.schema.FigureSpec`)
         self.figures: List[Any] = []
 
     @property
@@ -79,8 +85,6 @@ class Result:
         A last line without its newline (a writer killed in the middle of a row) is left out:
         every returned row is complete.
         """
-        from .formats import read_units
-
         path = Path(path)
         with open(path) as stream:
             header = [h.strip().strip('"') for h in stream.readline().strip().split(",")]
@@ -97,8 +101,6 @@ class Result:
     def load(cls, folder: Path) -> "Result":
         """A run's output folder read back: ``results.csv`` (with its units), and from
         ``summary.json`` the run information, metrics and figure definitions."""
-        from ..sim.system import FigureSpec
-
         folder = Path(folder)
         csv = folder / "results.csv"
         if not csv.is_file():

@@ -27,6 +27,8 @@ import numpy as np
 
 from ftc_fmu.core.errors import FtcFmuError
 
+from ..results.result import csv_header
+
 #: Bytes per value in the CSV size estimate: ``%.17g`` of a Real ("-1.2345678901234567e-05",
 #: 17 significant digits, sign, point, exponent) with its separator; Integers/Booleans are short.
 REAL_BYTES = 24
@@ -35,11 +37,6 @@ INTEGER_BYTES = 4
 MEMORY_BUDGET = 128 * 2**20
 #: Default longest wall time (s) between two writes of a streaming recorder.
 FLUSH_INTERVAL = 0.2
-
-
-def csv_header(names: Sequence[str]) -> str:
-    """The header line of our CSV files: ``"time"`` first, every name quoted (FMI cross-check style)."""
-    return ",".join(f'"{n}"' for n in ["time", *names])
 
 
 def csv_size_estimate(names: Sequence[str], rows: int, integer_columns: int = 0) -> int:

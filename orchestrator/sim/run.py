@@ -1,22 +1,30 @@
-"""Running a scenario end to end: validate, simulate, write CSV, figures and summary.json."""
+"""Running a validated :class:`~orchestrator.sim.system.System`: in memory, or into an output folder.
+
+:func:`run_system` (what :meth:`System.run` does): validate, check that the results fit, warn of
+unconnected inputs, instantiate the FMUs (:class:`~orchestrator.sim.master.Master`), simulate, and
+evaluate the system's metrics on the result. :func:`run_in_folder` (what ``run_scenario`` and
+``System.run(out=...)`` do): the same with the folder locked and ``results.csv`` streamed into it,
+then the metrics, figures, ``summary.json`` and result files written (:func:`write_outputs`), also
+for a run that stopped early. Reading scenario files and applying the command line's overrides is
+:func:`orchestrator.sim.scenario.run_scenario`'s; this module knows no file format.
+"""
 
 from __future__ import annotations
 
 import os
 import time
 from pathlib import Path
-from typing import Any, Callable, Dict, Optional, Sequence, Union
+from typing import Any, Callable, Dict, Optional
 
 from ..errors import ScenarioError, SimulationError
-from ..logs import LOGGER
+from ..logs import LOGGER, echo_fmu_logs
 from ..results.metrics import evaluate_all
-from .output_folder import OutputLock, check_folder
 from ..results.result import SUMMARY_RESERVE, Result, write_json
-from .scenario import load_scenario
-from .system import System
+from .master import Master, check_storage
+from .output_folder import OutputLock, check_folder
 
 
-def apply_overrides(system: System, overrides: Dict[str, Any]) -> None:
+def apply_overrides(system, overrides: Dict[str, Any]) -> None:
     """Set ``{"comp.param": value}`` parameter (or input start) overrides on ``system``."""
     for key, value in overrides.items():
         component, _, name = key.partition(".")
@@ -32,7 +40,7 @@ def apply_overrides(system: System, overrides: Dict[str, Any]) -> None:
             spec.parameters[name] = value
 
 
-def write_outputs(system: System, result: Result, folder: Path, plots: bool = True) -> Optional[str]:
+def write_outputs(system, result: Result, folder: Path, plots: bool = True) -> Optional[str]:
     """CSV (unless streamed), metrics, figures and summary.json of ``result`` into ``folder``
     (also for a partial result).
 
@@ -61,7 +69,8 @@ def write_outputs(system: System, result: Result, folder: Path, plots: bool = Tr
     except OSError as exc:
         return f"{folder / 'summary.json'} could not be written: {exc.strerror or exc}"
     try:  # after summary.json: the parquet and mat files carry it
-        from ..results.formats import convert_results, units_path, write_units
+        from ..results.formats import convert_results
+        from ..results.units import units_path, write_units
 
         write_units(result.units, result.signals, units_path(csv))
         convert_results(folder, getattr(system, "result_formats", ["csv"]))
@@ -74,83 +83,64 @@ def write_outputs(system: System, result: Result, folder: Path, plots: bool = Tr
     return None
 
 
-def _reserve_summary(folder: Path, system: System) -> None:
+def _reserve_summary(folder: Path, system) -> None:
     """summary.json of a run that has started: status "running" (what a killed run leaves), padded
     so that the final summary can be written into the same disk blocks even on a full disk."""
     write_json(folder / "summary.json", {"status": "running", "pid": os.getpid(), "source": system.source,
                                          "started": time.strftime("%Y-%m-%dT%H:%M:%S")}, reserve=SUMMARY_RESERVE)
 
 
-def run_scenario(scenario: Union[str, Path, System], out: Optional[Path] = None, stop: Optional[float] = None,
-                 step: Optional[float] = None, overrides: Optional[Dict[str, Any]] = None,
-                 write: bool = True, plots: bool = True, timeout: Optional[float] = None,
-                 progress: Optional[Callable[[int, int], None]] = None, backend: Optional[str] = None,
-                 formats: Optional[Sequence[str]] = None, fmu_logging: bool = False) -> Result:
-    """Run a scenario file (or a :class:`System`); by default write its outputs.
+def evaluate_metrics(system, result: Result) -> None:
+    """The system's metrics on ``result`` (a metric without a value: None and its reason)."""
+    values, reasons = evaluate_all(system.metrics, result, system.source)
+    result.metrics.update(values)
+    result.metric_reasons.update(reasons)
+    result.metrics_evaluated = True  # write_outputs does not evaluate them again
 
-    Parameters
-    ----------
-    scenario
-        Path of a TOML scenario or a System.
-    out : Path, optional
-        Output folder (default: the scenario's ``output.folder``, else ``results/<scenario name>``).
-        It is locked for the run: a second run into the same folder fails at once.
-    stop, step : float, optional
-        Override the experiment's stop time and base step (s).
-    overrides : dict, optional
-        ``{"component.parameter": value}``.
-    write, plots : bool
-        Write CSV / summary.json (and PNG figures).
-    timeout : float, optional
-        Wall-clock limit (s); the run stops cleanly between steps.
-    backend : str, optional
-        Override the scenario's ``experiment.backend`` (``python``, ``native`` or ``auto``).
-    formats : sequence of str, optional
-        Result files besides ``results.csv``: ``"parquet"``, ``"mat"`` (default: the scenario's
-        ``output.format``); see :mod:`orchestrator.export`.
-    fmu_logging : bool
-        Pass the FMUs' own log messages to the ``orchestrator.fmu`` logger as they come
-        (:mod:`orchestrator.logs`).
 
-    Returns
-    -------
-    Result
-        ``info["status"]`` is ``"completed"``, or ``"terminated"`` when an FMU ended the
-        simulation early (fmi2Discard with fmi2Terminated; ``info["terminated_at"]``, s).
-        ``info["summary_error"]`` says why summary.json could not be written, if so.
-
-    Raises
-    ------
-    ScenarioError
-        The scenario is invalid (nothing ran).
-    OutputError
-        The output folder cannot be written or is in use by another process (nothing ran).
-    SimulationError
-        The run stopped early; its outputs up to the failure are written before raising
-        (``error.result.info["summary_error"]``: why summary.json could not be, if so).
-    """
-    system = scenario if isinstance(scenario, System) else load_scenario(Path(scenario))
-    if stop is not None:
-        system.stop = stop
-    if step is not None:
-        system.step = step
-    if backend is not None:
-        system.backend = backend
-    if overrides:
-        apply_overrides(system, overrides)
-    if fmu_logging:
-        system.fmu_logging = True
-    if formats is not None:
-        from ..results.formats import check_formats
-
-        system.result_formats = check_formats(list(formats))
-    if not write:
-        return system.run(progress=progress, timeout=timeout)
-    if not out and system.output_folder_error is not None:
-        raise system.output_folder_error
-    folder = Path(out) if out else (system.output_folder or Path("results") / Path(system.source).stem)
+def run_system(system, progress: Any = None, timeout: Optional[float] = None, stream_csv: Optional[Path] = None,
+               on_start: Any = None) -> Result:
+    """Validate, instantiate, simulate ``system`` and return its :class:`~orchestrator.results.result.Result`
+    (:meth:`System.run <orchestrator.sim.system.System.run>` without ``out``; see there)."""
+    LOGGER.debug("validating %s: %d components, %d connections", system.source, len(system.components),
+                 len(system.connections))
     system.validate()
-    check_folder(folder, "--out" if out else "--out (or output.folder)")
+    names, integers = system.recorded_signals()
+    # before any FMU is instantiated: a refused run loads no FMU library
+    check_storage(system, names, integers,
+                  int(round((system.stop - system.start) / system.step)) // system.decimation + 1, stream_csv)
+    system.warn_unconnected_inputs(stacklevel=3)  # the warning names System.run's caller
+    unconnected = system.unconnected_inputs()
+    master = Master(system)
+    LOGGER.debug("instantiated %s", ", ".join(f"{n} ({s.fmu})" for n, s in system.components.items()))
+    if system.fmu_logging:
+        echo_fmu_logs(master.components.values())
+    try:
+        result = master.run(progress=progress, timeout=timeout, stream_csv=stream_csv, on_start=on_start)
+    except SimulationError as error:
+        if error.result is not None:
+            error.result.info["unconnected_inputs"] = unconnected
+            error.result.figures = list(system.figures)
+            evaluate_metrics(system, error.result)
+        raise
+    finally:
+        master.close()
+    result.info["unconnected_inputs"] = unconnected
+    result.figures = list(system.figures)
+    evaluate_metrics(system, result)
+    return result
+
+
+def run_in_folder(system, folder: Path, option: str = "--out", plots: bool = True, timeout: Optional[float] = None,
+                  progress: Optional[Callable[[int, int], None]] = None) -> Result:
+    """Run ``system`` into ``folder``: locked for the run (a second run into it fails at once),
+    ``results.csv`` streamed, then metrics, figures, ``summary.json`` and result files written, also
+    for a run that stopped early (see :func:`orchestrator.sim.scenario.run_scenario`).
+
+    ``option`` names the folder's origin in the messages (``"--out"``, ``"--out (or output.folder)"``).
+    """
+    system.validate()
+    check_folder(folder, option)
     LOGGER.info("running %s (%s to %s s, step %s s, %s) -> %s", system.source, system.start, system.stop, system.step,
                 system.algorithm, folder)
     with OutputLock(folder, option="--out"):

@@ -1,4 +1,5 @@
-"""TOML scenario files: the human-writable form of a :class:`~orchestrator.system.System`.
+"""TOML scenario files, the human-writable form of a :class:`~orchestrator.sim.system.System`, and
+running one end to end (:func:`run_scenario`).
 
 ```toml
 [experiment]
@@ -49,12 +50,15 @@ from __future__ import annotations
 import difflib
 import sys
 from pathlib import Path
-from typing import Any, Dict, Iterable, Optional
+from typing import Any, Callable, Dict, Iterable, Optional, Sequence, Union
 
 from ..errors import ScenarioError
+from ..figures.schema import FIGURE_KEYS, PANEL_KEYS, FigureSpec
+from ..results.formats import check_formats
+from ..results.result import Result
 from .output_folder import FIGURE_NAME_RULE, plain_file_name
-from ..figures.plotting import FIGURE_KEYS, PANEL_KEYS
-from .system import FigureSpec, System
+from .run import apply_overrides, run_in_folder
+from .system import System
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -118,8 +122,6 @@ def parse_scenario(text: str, source: str = "<string>", base_dir: Optional[Path]
         system.record = record
     system.decimation = output.get("decimation", 1)
     if "format" in output:
-        from ..results.formats import check_formats
-
         system.result_formats = check_formats(output["format"], source, "output.format")
     figure_format = output.get("figure_format", ["png"])
     figure_dpi = output.get("figure_dpi")
@@ -182,3 +184,73 @@ def load_scenario(path: Path) -> System:
     if not path.is_file():
         raise ScenarioError(f"scenario file {path} does not exist")
     return parse_scenario(path.read_text(encoding="utf-8"), str(path), path.resolve().parent)
+
+
+def run_scenario(scenario: Union[str, Path, System], out: Optional[Path] = None, stop: Optional[float] = None,
+                 step: Optional[float] = None, overrides: Optional[Dict[str, Any]] = None,
+                 write: bool = True, plots: bool = True, timeout: Optional[float] = None,
+                 progress: Optional[Callable[[int, int], None]] = None, backend: Optional[str] = None,
+                 formats: Optional[Sequence[str]] = None, fmu_logging: bool = False) -> Result:
+    """Run a scenario file (or a :class:`System`); by default write its outputs.
+
+    Parameters
+    ----------
+    scenario
+        Path of a TOML scenario or a System.
+    out : Path, optional
+        Output folder (default: the scenario's ``output.folder``, else ``results/<scenario name>``).
+        It is locked for the run: a second run into the same folder fails at once.
+    stop, step : float, optional
+        Override the experiment's stop time and base step (s).
+    overrides : dict, optional
+        ``{"component.parameter": value}``.
+    write, plots : bool
+        Write CSV / summary.json (and PNG figures).
+    timeout : float, optional
+        Wall-clock limit (s); the run stops cleanly between steps.
+    backend : str, optional
+        Override the scenario's ``experiment.backend`` (``python``, ``native`` or ``auto``).
+    formats : sequence of str, optional
+        Result files besides ``results.csv``: ``"parquet"``, ``"mat"`` (default: the scenario's
+        ``output.format``); see :mod:`orchestrator.results.formats`.
+    fmu_logging : bool
+        Pass the FMUs' own log messages to the ``orchestrator.fmu`` logger as they come
+        (:mod:`orchestrator.logs`).
+
+    Returns
+    -------
+    Result
+        ``info["status"]`` is ``"completed"``, or ``"terminated"`` when an FMU ended the
+        simulation early (fmi2Discard with fmi2Terminated; ``info["terminated_at"]``, s).
+        ``info["summary_error"]`` says why summary.json could not be written, if so.
+
+    Raises
+    ------
+    ScenarioError
+        The scenario is invalid (nothing ran).
+    OutputError
+        The output folder cannot be written or is in use by another process (nothing ran).
+    SimulationError
+        The run stopped early; its outputs up to the failure are written before raising
+        (``error.result.info["summary_error"]``: why summary.json could not be, if so).
+    """
+    system = scenario if isinstance(scenario, System) else load_scenario(Path(scenario))
+    if stop is not None:
+        system.stop = stop
+    if step is not None:
+        system.step = step
+    if backend is not None:
+        system.backend = backend
+    if overrides:
+        apply_overrides(system, overrides)
+    if fmu_logging:
+        system.fmu_logging = True
+    if formats is not None:
+        system.result_formats = check_formats(list(formats))
+    if not write:
+        return system.run(progress=progress, timeout=timeout)
+    if not out and system.output_folder_error is not None:
+        raise system.output_folder_error
+    folder = Path(out) if out else (system.output_folder or Path("results") / Path(system.source).stem)
+    return run_in_folder(system, folder, "--out" if out else "--out (or output.folder)", plots=plots, timeout=timeout,
+                         progress=progress)

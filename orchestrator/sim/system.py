@@ -35,9 +35,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 
+from ..errors import ScenarioError
+from ..figures.schema import FigureSpec
 from ..fmu.description import FmuDescription
-from ..errors import ScenarioError, SimulationError
 from ..fmu.model_exchange import check_solver_settings
+from .run import run_in_folder, run_system
 
 ALGORITHMS = ("gauss-seidel", "jacobi")
 #: Backends of our own FMUs a system may run (see ``ftc-fmu build --backend``).
@@ -91,62 +93,6 @@ class ConnectionSpec:
     source: Tuple[str, str]
     target: Tuple[str, str]
     entry: str = ""
-
-
-@dataclass
-class FigureSpec:
-    """A figure of the figure set: ``name.<format>`` with one axis per panel.
-
-    The panel keys (``signals``, ``labels``, ``style``, ``bounds``, ...) are described in
-    :mod:`orchestrator.plotting`.
-
-    Attributes
-    ----------
-    name : str
-        File name without suffix.
-    title : str
-        Figure title.
-    panels : list of dict
-        One table per axis.
-    fault_markers : bool
-        Mark the onsets of the recorded fault labels (``*.active_<i>``) on the time panels.
-    format : list of str
-        File formats written: ``png``, ``pdf``, ``svg``, ``eps``, ``jpg``.
-    dpi : float, optional
-        Resolution of raster output (dots per inch; default 110).
-    size : [float, float], optional
-        Width and height (inches).
-    colors : dict, optional
-        ``{component: colour}``: fixed colours (the others come from the colour cycle).
-    """
-
-    name: str
-    title: str = ""
-    panels: List[Dict[str, Any]] = field(default_factory=list)
-    fault_markers: bool = True
-    format: List[str] = field(default_factory=lambda: ["png"])
-    dpi: Optional[float] = None
-    size: Optional[List[float]] = None
-    colors: Optional[Dict[str, str]] = None
-
-    def to_dict(self) -> Dict[str, Any]:
-        """The definition as a scenario-format table (JSON-serialisable; ``summary.json``)."""
-        table: Dict[str, Any] = {"name": self.name, "title": self.title, "panels": [dict(p) for p in self.panels],
-                                 "fault_markers": self.fault_markers, "format": list(self.format)}
-        if self.dpi is not None:
-            table["dpi"] = self.dpi
-        if self.size is not None:
-            table["size"] = list(self.size)
-        if self.colors:
-            table["colors"] = dict(self.colors)
-        return table
-
-    @classmethod
-    def from_dict(cls, table: Dict[str, Any]) -> "FigureSpec":
-        """The inverse of :meth:`to_dict`."""
-        return cls(table["name"], table.get("title", ""), list(table.get("panels", [])),
-                   table.get("fault_markers", True), list(table.get("format", ["png"])), table.get("dpi"),
-                   table.get("size"), table.get("colors"))
 
 
 class System:
@@ -559,48 +505,8 @@ class System:
             If an FMU fails or the run times out; ``error.result`` holds what was recorded.
         """
         if out is not None:
-            from .run import run_scenario
-
-            return run_scenario(self, out=Path(out), plots=plots, timeout=timeout, progress=progress)
-        from ..logs import LOGGER, echo_fmu_logs
-        from .master import Master, check_storage
-
-        LOGGER.debug("validating %s: %d components, %d connections", self.source, len(self.components),
-                     len(self.connections))
-        self.validate()
-        names, integers = self.recorded_signals()
-        # before any FMU is instantiated: a refused run loads no FMU library
-        check_storage(self, names, integers, int(round((self.stop - self.start) / self.step)) // self.decimation + 1,
-                      stream_csv)
-        self.warn_unconnected_inputs()
-        unconnected = self.unconnected_inputs()
-        master = Master(self)
-        LOGGER.debug("instantiated %s", ", ".join(f"{n} ({s.fmu})" for n, s in self.components.items()))
-        if self.fmu_logging:
-            echo_fmu_logs(master.components.values())
-        try:
-            result = master.run(progress=progress, timeout=timeout, stream_csv=stream_csv, on_start=on_start)
-        except SimulationError as error:
-            if error.result is not None:
-                error.result.info["unconnected_inputs"] = unconnected
-                error.result.figures = list(self.figures)
-                self._evaluate_metrics(error.result)
-            raise
-        finally:
-            master.close()
-        result.info["unconnected_inputs"] = unconnected
-        result.figures = list(self.figures)
-        self._evaluate_metrics(result)
-        return result
-
-    def _evaluate_metrics(self, result) -> None:
-        """The system's metrics on ``result`` (a metric without a value: None and its reason)."""
-        from ..results.metrics import evaluate_all
-
-        values, reasons = evaluate_all(self.metrics, result, self.source)
-        result.metrics.update(values)
-        result.metric_reasons.update(reasons)
-        result.metrics_evaluated = True  # run_scenario does not evaluate them again
+            return run_in_folder(self, Path(out), "--out", plots=plots, timeout=timeout, progress=progress)
+        return run_system(self, progress=progress, timeout=timeout, stream_csv=stream_csv, on_start=on_start)
 
 
 def _start_hint(names: Sequence[str]) -> str:
