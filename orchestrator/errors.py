@@ -1,8 +1,13 @@
-"""Errors of the orchestrator. Each message names the place and says what is allowed."""
+"""Errors of the orchestrator. Each message names the place and says what is allowed.
+
+:func:`did_you_mean` and :func:`check_keys` word the commonest of them (a misspelt name, an unknown
+key of a scenario or campaign file's table) alike everywhere.
+"""
 
 from __future__ import annotations
 
-from typing import Any, Optional
+import difflib
+from typing import Any, Iterable, Optional
 
 from ftc_fmu.core.errors import FtcFmuError
 
@@ -50,3 +55,26 @@ class SimulationError(FtcFmuError, RuntimeError):
         self.time = time
         self.result = result
         super().__init__(message)
+
+
+def did_you_mean(name: str, candidates: Iterable[str]) -> str:
+    """``" (did you mean 'x'?)"`` with the closest of ``candidates`` to ``name`` (difflib), or ``""``."""
+    close = difflib.get_close_matches(name, list(candidates), n=1)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def check_keys(table: Any, allowed: Iterable[str], source: Optional[str], entry: str) -> None:
+    """Refuse a TOML table (of a scenario or campaign file) that is not a table or has a key not in ``allowed``.
+
+    Raises
+    ------
+    ScenarioError
+        Naming ``entry.key`` (``key`` at the top level, ``entry == ""``), the closest allowed key
+        and every allowed one.
+    """
+    if not isinstance(table, dict):
+        raise ScenarioError(f"expected a table, found {type(table).__name__}", source, entry or None)
+    for key in table:
+        if key not in allowed:
+            raise ScenarioError(f"unknown key {key!r}{did_you_mean(key, allowed)}; allowed: "
+                                f"{', '.join(sorted(allowed))}", source, f"{entry}.{key}" if entry else key)

@@ -53,7 +53,6 @@ parameter values).
 
 from __future__ import annotations
 
-import difflib
 import hashlib
 import itertools
 import json
@@ -61,11 +60,11 @@ import math
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Dict, Iterable, List, Optional, Tuple
+from typing import Any, Dict, List, Optional, Tuple
 
 import numpy as np
 
-from ..errors import ScenarioError
+from ..errors import ScenarioError, check_keys, did_you_mean
 from ..results.metrics import check_definition
 from ..sim.run import apply_overrides
 from ..sim.scenario import parse_scenario
@@ -86,20 +85,6 @@ _LHS = {"samples", "seed", "ranges"}
 VIOLATION_FIELDS = ("count", "first_time", "worst_excess")
 #: The scenario name of runs when the design has no ``[design.scenarios]``.
 BASE_SCENARIO = "base"
-
-
-def _hint(name: str, candidates: Iterable[str]) -> str:
-    close = difflib.get_close_matches(name, list(candidates), n=1)
-    return f" (did you mean {close[0]!r}?)" if close else ""
-
-
-def _check_keys(table: Any, allowed: Iterable[str], source: str, entry: str) -> None:
-    if not isinstance(table, dict):
-        raise ScenarioError(f"expected a table, found {type(table).__name__}", source, entry or None)
-    for key in table:
-        if key not in allowed:
-            raise ScenarioError(f"unknown key {key!r}{_hint(key, allowed)}; allowed: {', '.join(sorted(allowed))}",
-                                source, f"{entry}.{key}" if entry else key)
 
 
 def _is_number(value: Any) -> bool:
@@ -339,13 +324,13 @@ class _Checker:
         components = self.system.components
         if component not in components:
             raise ScenarioError(f"{name!r}: the base scenario has no component {component!r}"
-                                f"{_hint(component, components)}; components: {', '.join(components)}",
+                                f"{did_you_mean(component, components)}; components: {', '.join(components)}",
                                 self.source, entry)
         variables = self.system.description(component).variables
         settable = [v for v, d in variables.items() if d.causality in ("parameter", "input")]
         if variable not in settable:
             raise ScenarioError(f"component {component!r} has no parameter or input {variable!r}"
-                                f"{_hint(variable, settable)}; its parameters and inputs: {', '.join(settable)}",
+                                f"{did_you_mean(variable, settable)}; its parameters and inputs: {', '.join(settable)}",
                                 self.source, entry)
         return variables[variable]
 
@@ -355,7 +340,7 @@ class _Checker:
         original = self.system.source
         self.system.source = self.source
         try:
-            self.system._check_value(component, variable, value, ("parameter", "input"), entry)
+            self.system.check_value(component, variable, value, ("parameter", "input"), entry)
         finally:
             self.system.source = original
 
@@ -366,7 +351,7 @@ class _Checker:
         original = self.system.source
         self.system.source = self.source
         try:
-            found = self.system._check_signal((component, variable), "output", entry)
+            found = self.system.check_signal((component, variable), "output", entry)
         finally:
             self.system.source = original
         if found.type == "String":
@@ -395,7 +380,7 @@ def parse_campaign(text: str, source: str = "<string>", base_dir: Optional[Path]
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"malformed TOML: {exc}", source) from None
-    _check_keys(data, _TOP, source, "")
+    check_keys(data, _TOP, source, "")
     base_dir = Path(base_dir) if base_dir else Path.cwd()
     if "base" not in data:
         raise ScenarioError("missing base = 'path/to/scenario.toml' (relative to the campaign file)", source, "base")
@@ -415,7 +400,7 @@ def parse_campaign(text: str, source: str = "<string>", base_dir: Optional[Path]
     system.validate()  # the base scenario must be valid as it is; errors name the base file
 
     experiment = data.get("experiment", {})
-    _check_keys(experiment, _EXPERIMENT, source, "experiment")
+    check_keys(experiment, _EXPERIMENT, source, "experiment")
     experiment = dict(experiment)
     timeout = experiment.pop("timeout", None)
     if timeout is not None and not (_is_number(timeout) and timeout > 0):
@@ -425,7 +410,7 @@ def parse_campaign(text: str, source: str = "<string>", base_dir: Optional[Path]
         setattr(system, key, value)
 
     design = data.get("design", {})
-    _check_keys(design, _DESIGN, source, "design")
+    check_keys(design, _DESIGN, source, "design")
     checker = _Checker(system, source)
     fixed = _flatten(design.get("fixed", {}), source, "design.fixed")
     for key, value in fixed.items():
@@ -481,7 +466,7 @@ def parse_campaign(text: str, source: str = "<string>", base_dir: Optional[Path]
 
     if "lhs" in design:
         lhs = design["lhs"]
-        _check_keys(lhs, _LHS, source, "design.lhs")
+        check_keys(lhs, _LHS, source, "design.lhs")
         samples = lhs.get("samples")
         if not (_is_int(samples) and samples >= 1):
             raise ScenarioError(f"samples = {samples!r} is not allowed: expected an integer >= 1", source,
@@ -511,7 +496,7 @@ def parse_campaign(text: str, source: str = "<string>", base_dir: Optional[Path]
 
     if "seeds" in design:
         seeds = design["seeds"]
-        _check_keys(seeds, _SEEDS, source, "design.seeds")
+        check_keys(seeds, _SEEDS, source, "design.seeds")
         if "values" in seeds:
             if "count" in seeds or "first" in seeds:
                 raise ScenarioError("give either values = [...] or count (and first), not both", source,
@@ -563,7 +548,7 @@ def parse_campaign(text: str, source: str = "<string>", base_dir: Optional[Path]
     campaign.metrics = metrics
 
     output = data.get("output", {})
-    _check_keys(output, _OUTPUT, source, "output")
+    check_keys(output, _OUTPUT, source, "output")
     if "folder" in output:
         if not isinstance(output["folder"], str):
             raise ScenarioError("folder must be a string (a path)", source, "output.folder")

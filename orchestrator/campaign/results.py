@@ -358,14 +358,14 @@ def factor_figure(name: str, rows: List[Dict[str, Any]], factors: Sequence[Tuple
     factors or completed runs)."""
     import numpy as np
 
-    from ..figures.plotting import _palette, _pyplot
+    from ..figures.plotting import color_cycle, pyplot
 
     columns = _plotted_metrics(metric_columns)
     completed = [r for r in rows if r["status"] == COMPLETED]
     if not factors or not columns or not completed:
         return None
-    plt = _pyplot()
-    palette = _palette()
+    plt = pyplot()
+    palette = color_cycle()
     scenarios = _scenarios(completed)
     figure, axes = plt.subplots(len(columns), len(factors), squeeze=False,
                                 figsize=(4.2 * len(factors), 3.0 * len(columns)))
@@ -414,7 +414,7 @@ def summary_plot(name: str, rows: List[Dict[str, Any]], metric_columns: Sequence
     """Box plots of every metric per scenario (completed runs, points overlaid); None if nothing to plot."""
     import numpy as np
 
-    from ..figures.plotting import _pyplot
+    from ..figures.plotting import pyplot
 
     columns = _plotted_metrics(metric_columns)
     completed = [r for r in rows if r["status"] == COMPLETED]
@@ -424,7 +424,7 @@ def summary_plot(name: str, rows: List[Dict[str, Any]], metric_columns: Sequence
     for row in rows:
         if row["scenario"] not in scenarios:
             scenarios.append(row["scenario"])
-    plt = _pyplot()
+    plt = pyplot()
     n = len(columns)
     ncols = min(3, n)
     nrows = (n + ncols - 1) // ncols

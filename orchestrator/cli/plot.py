@@ -14,7 +14,7 @@ import argparse
 from pathlib import Path
 from typing import List, Optional, Sequence
 
-from ..errors import ScenarioError
+from ..errors import ScenarioError, did_you_mean
 from .options import comma_separated
 
 
@@ -70,12 +70,8 @@ def plot_runs(folders: Sequence[Path], figures: Optional[Sequence[str]] = None, 
     names = list(figures) if figures else list(by_name)
     for name in names:
         if name not in by_name:
-            import difflib
-
-            close = difflib.get_close_matches(name, list(by_name), n=1)
-            hint = f" (did you mean {close[0]!r}?)" if close else ""
-            raise ScenarioError(f"--figure {name!r}: {folders[0]} has no such figure{hint}; its figures: "
-                                f"{', '.join(by_name)}")
+            raise ScenarioError(f"--figure {name!r}: {folders[0]} has no such figure{did_you_mean(name, by_name)}; "
+                                f"its figures: {', '.join(by_name)}")
     out_file = out is not None and Path(out).suffix != ""
     if out_file and len(names) != 1:
         raise ScenarioError(f"--out {out} is a file, but {len(names)} figures are drawn: pick one with --figure, or "

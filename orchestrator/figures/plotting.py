@@ -58,7 +58,8 @@ MAX_ONSETS = 50
 _FAULT_LABEL = re.compile(r"^(?P<component>[A-Za-z_]\w*)\.active_\d+$")
 
 
-def _pyplot():
+def pyplot():
+    """``matplotlib.pyplot`` on the Agg backend (files only, no screen needed)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -236,7 +237,8 @@ def fault_onsets(result) -> Dict[str, List[float]]:
 
 
 # ---------------------------------------------------------------------------------------- drawing
-def _palette() -> List[str]:
+def color_cycle() -> List[str]:
+    """The colours of matplotlib's colour cycle (``axes.prop_cycle``), in order."""
     import matplotlib
 
     return list(matplotlib.rcParams["axes.prop_cycle"].by_key().get("color", ["C0", "C1", "C2", "C3"]))
@@ -246,7 +248,7 @@ def component_colors(panels: Sequence[Dict[str, Any]], fixed: Optional[Dict[str,
     """One colour per component: ``fixed`` ones, the others from the colour cycle (skipping the
     fixed colours) in the order in which the panels first name them."""
     colors: Dict[str, str] = dict(fixed or {})
-    palette = [c for c in _palette() if c not in colors.values()] or _palette()
+    palette = [c for c in color_cycle() if c not in colors.values()] or color_cycle()
     used = 0
     for panel in panels:
         for signal in panel.get("signals", []):
@@ -270,7 +272,7 @@ def draw_figure(runs: Union[Any, Runs], figure, source: str = ""):
     With one run the legend names the signals; with several, each run has one colour and one
     legend entry, and the signals of a panel are told apart by line style.
     """
-    plt = _pyplot()
+    plt = pyplot()
     from matplotlib.lines import Line2D
 
     if not isinstance(runs, (list, tuple)):
@@ -283,7 +285,7 @@ def draw_figure(runs: Union[Any, Runs], figure, source: str = ""):
     size = tuple(figure.size) if getattr(figure, "size", None) else (9, 2.2 + (3.2 if xy else 2.0) * len(panels))
     fig, axes = plt.subplots(len(panels), 1, sharex=shared, squeeze=False, figsize=size)
     colors = component_colors(panels, getattr(figure, "colors", None))
-    palette = _palette()
+    palette = color_cycle()
     run_colors = [palette[i % len(palette)] for i in range(len(runs))]
     onsets = [fault_onsets(result) if getattr(figure, "fault_markers", True) else {} for _, result in runs]
     for index, (axis, panel) in enumerate(zip(axes[:, 0], panels)):
@@ -418,7 +420,7 @@ def draw_figure(runs: Union[Any, Runs], figure, source: str = ""):
 
 def save_figure(fig, stem: Path, formats: Sequence[str] = ("png",), dpi: Optional[float] = None) -> List[Path]:
     """Write ``fig`` as ``stem.<format>`` for each format; close it; return the paths."""
-    plt = _pyplot()
+    plt = pyplot()
     stem = Path(stem)
     stem.parent.mkdir(parents=True, exist_ok=True)
     paths = []

@@ -10,7 +10,7 @@ from typing import Any, Dict, List, Optional, Tuple, Union
 
 import numpy as np
 
-from ..errors import ScenarioError
+from ..errors import ScenarioError, did_you_mean
 
 Bound = Union[float, np.ndarray, None]
 
@@ -103,8 +103,6 @@ def check_definition(name: str, definition: Any, source: str = "") -> List[Tuple
 
     Raises :class:`ScenarioError` naming ``metrics.<name>`` and what is allowed.
     """
-    import difflib
-
     entry = f"metrics.{name}"
     if not isinstance(definition, dict):
         raise ScenarioError("expected a table { kind = ..., signal = ... }", source, entry)
@@ -115,9 +113,7 @@ def check_definition(name: str, definition: Any, source: str = "") -> List[Tuple
     allowed = REQUIRED_KEYS[kind] | OPTIONAL_KEYS[kind] | {"kind"}
     for key in definition:
         if key not in allowed:
-            close = difflib.get_close_matches(key, list(allowed), n=1)
-            hint = f" (did you mean {close[0]!r}?)" if close else ""
-            raise ScenarioError(f"unknown key {key!r}{hint}; a {kind} metric takes {', '.join(sorted(allowed))}",
+            raise ScenarioError(f"unknown key {key!r}{did_you_mean(key, allowed)}; a {kind} metric takes {', '.join(sorted(allowed))}",
                                 source, f"{entry}.{key}")
     for key in sorted(REQUIRED_KEYS[kind]):
         if key not in definition:

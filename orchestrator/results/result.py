@@ -8,6 +8,7 @@ from typing import Any, Dict, List, Optional, Sequence
 
 import numpy as np
 
+from ..errors import ScenarioError, did_you_mean
 from ..figures.schema import FigureSpec
 from .units import read_units
 
@@ -50,11 +51,7 @@ class Result:
         try:
             return self._signals[name]
         except KeyError:
-            import difflib
-
-            close = difflib.get_close_matches(name, self._signals, n=1)
-            hint = f" (did you mean {close[0]!r}?)" if close else ""
-            raise KeyError(f"{name!r} was not recorded{hint}") from None
+            raise KeyError(f"{name!r} was not recorded{did_you_mean(name, self._signals)}") from None
 
     def __contains__(self, name: str) -> bool:
         return name == "time" or name in self._signals
@@ -104,8 +101,6 @@ class Result:
         folder = Path(folder)
         csv = folder / "results.csv"
         if not csv.is_file():
-            from ..errors import ScenarioError
-
             raise ScenarioError(f"{folder} holds no results.csv: not the output folder of a run")
         result = cls.from_csv(csv)
         summary_path = folder / "summary.json"

@@ -47,12 +47,11 @@ rms_e = { kind = "rms", signal = "ctrl.e", after = 1.0 }
 
 from __future__ import annotations
 
-import difflib
 import sys
 from pathlib import Path
-from typing import Any, Callable, Dict, Iterable, Optional, Sequence, Union
+from typing import Any, Callable, Dict, Optional, Sequence, Union
 
-from ..errors import ScenarioError
+from ..errors import ScenarioError, check_keys
 from ..figures.schema import FIGURE_KEYS, PANEL_KEYS, FigureSpec
 from ..results.formats import check_formats
 from ..results.result import Result
@@ -75,26 +74,15 @@ _FIGURE = FIGURE_KEYS
 _PANEL = PANEL_KEYS
 
 
-def _check_keys(table: Dict[str, Any], allowed: Iterable[str], source: str, entry: str) -> None:
-    if not isinstance(table, dict):
-        raise ScenarioError(f"expected a table, found {type(table).__name__}", source, entry)
-    for key in table:
-        if key not in allowed:
-            close = difflib.get_close_matches(key, list(allowed), n=1)
-            hint = f" (did you mean {close[0]!r}?)" if close else ""
-            raise ScenarioError(f"unknown key {key!r}{hint}; allowed: {', '.join(sorted(allowed))}", source,
-                                f"{entry}.{key}" if entry else key)
-
-
 def parse_scenario(text: str, source: str = "<string>", base_dir: Optional[Path] = None) -> System:
     """Build a :class:`System` from scenario TOML ``text`` (not yet validated against the FMUs)."""
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"malformed TOML: {exc}", source) from None
-    _check_keys(data, _TOP, source, "")
+    check_keys(data, _TOP, source, "")
     experiment = data.get("experiment", {})
-    _check_keys(experiment, _EXPERIMENT, source, "experiment")
+    check_keys(experiment, _EXPERIMENT, source, "experiment")
     for key in ("stop", "step"):
         if key not in experiment:
             raise ScenarioError(f"missing {key} (s)", source, f"experiment.{key}")
@@ -112,7 +100,7 @@ def parse_scenario(text: str, source: str = "<string>", base_dir: Optional[Path]
     system.strict = strict
 
     output = data.get("output", {})
-    _check_keys(output, _OUTPUT, source, "output")
+    check_keys(output, _OUTPUT, source, "output")
     if "folder" in output:
         system.output_folder = Path(output["folder"])
     if "record" in output:
@@ -134,7 +122,7 @@ def parse_scenario(text: str, source: str = "<string>", base_dir: Optional[Path]
         raise ScenarioError("a scenario needs at least one [components.NAME] table", source, "components")
     for name, table in components.items():
         entry = f"components.{name}"
-        _check_keys(table, _COMPONENT, source, entry)
+        check_keys(table, _COMPONENT, source, entry)
         if "fmu" not in table:
             raise ScenarioError("missing fmu = 'name or path.fmu'", source, f"{entry}.fmu")
         for key in ("parameters", "start"):
@@ -149,7 +137,7 @@ def parse_scenario(text: str, source: str = "<string>", base_dir: Optional[Path]
         raise ScenarioError("connections must be an array of tables ([[connections]])", source, "connections")
     for index, table in enumerate(connections):
         entry = f"connections[{index}]"
-        _check_keys(table, _CONNECTION, source, entry)
+        check_keys(table, _CONNECTION, source, entry)
         for key in ("from", "to"):
             if key not in table:
                 raise ScenarioError(f"missing {key} = 'component.variable'", source, f"{entry}.{key}")
@@ -157,11 +145,11 @@ def parse_scenario(text: str, source: str = "<string>", base_dir: Optional[Path]
 
     for index, table in enumerate(data.get("figures", [])):
         entry = f"figures[{index}]"
-        _check_keys(table, _FIGURE, source, entry)
+        check_keys(table, _FIGURE, source, entry)
         if "name" not in table:
             raise ScenarioError("missing name (the PNG file name)", source, f"{entry}.name")
         for panel_index, panel in enumerate(table.get("panels", [])):
-            _check_keys(panel, _PANEL, source, f"{entry}.panels[{panel_index}]")
+            check_keys(panel, _PANEL, source, f"{entry}.panels[{panel_index}]")
         if table.get("colors") is not None and not isinstance(table["colors"], dict):
             raise ScenarioError("colors must be a table { component = 'colour' }", source, f"{entry}.colors")
         if not plain_file_name(table["name"]):

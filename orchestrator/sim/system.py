@@ -27,7 +27,6 @@ input with its value and where the value came from.
 
 from __future__ import annotations
 
-import difflib
 import math
 import re
 import warnings
@@ -35,7 +34,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 
-from ..errors import ScenarioError
+from ..errors import ScenarioError, did_you_mean
 from ..figures.schema import FigureSpec
 from ..fmu.description import FmuDescription
 from ..fmu.model_exchange import check_solver_settings
@@ -58,11 +57,6 @@ class UnconnectedInputWarning(UserWarning):
     def __init__(self, message: str, inputs: Sequence[str] = ()) -> None:
         super().__init__(message)
         self.inputs = list(inputs)
-
-
-def _hint(name: str, candidates: Sequence[str]) -> str:
-    close = difflib.get_close_matches(name, list(candidates), n=1)
-    return f" (did you mean {close[0]!r}?)" if close else ""
 
 
 @dataclass
@@ -224,7 +218,7 @@ class System:
         names = available_scripts()
         if text not in names:
             raise ScenarioError(f"fmu = {text!r} is neither a path to an .fmu file nor one of our FMUs"
-                                f"{_hint(text, names)}; our FMUs: {', '.join(names)}", self.source,
+                                f"{did_you_mean(text, names)}; our FMUs: {', '.join(names)}", self.source,
                                 f"{spec.entry}.fmu")
         if self.backend not in SYSTEM_BACKENDS:
             raise ScenarioError(f"backend = {self.backend!r} is not allowed: expected one of "
@@ -301,13 +295,13 @@ class System:
             description = self.description(name)
             check_solver_settings(spec, description.interface, src)
             for key, value in spec.parameters.items():
-                self._check_value(name, key, value, ("parameter",), f"{spec.entry}.parameters.{key}")
+                self.check_value(name, key, value, ("parameter",), f"{spec.entry}.parameters.{key}")
             for key, value in spec.start.items():
-                self._check_value(name, key, value, ("input",), f"{spec.entry}.start.{key}")
+                self.check_value(name, key, value, ("input",), f"{spec.entry}.start.{key}")
         connected: Dict[Tuple[str, str], str] = {}
         for connection in self.connections:
-            src_var = self._check_signal(connection.source, "output", connection.entry + ".from")
-            dst_var = self._check_signal(connection.target, "input", connection.entry + ".to")
+            src_var = self.check_signal(connection.source, "output", connection.entry + ".from")
+            dst_var = self.check_signal(connection.target, "input", connection.entry + ".to")
             if connection.target in connected:
                 raise ScenarioError(f"input {'.'.join(connection.target)} is connected twice (also by "
                                     f"{connected[connection.target]}); an input takes one source", src,
@@ -329,10 +323,10 @@ class System:
             if implicit:
                 raise ScenarioError(f"strict = true: {len(implicit)} input(s) are not connected and have no start "
                                     f"value in the scenario: {', '.join(implicit)}; connect each, or give it an "
-                                    f"explicit value ({_start_hint(implicit)})", src, "experiment.strict")
+                                    f"explicit value ({_startdid_you_mean(implicit)})", src, "experiment.strict")
         for signal in self.record or []:
             component, _, variable = signal.partition(".")
-            self._check_signal((component, variable), None, "output.record")
+            self.check_signal((component, variable), None, "output.record")
         from ..results.metrics import check_definition, check_window
         from .output_folder import FIGURE_NAME_RULE, plain_file_name
 
@@ -342,14 +336,14 @@ class System:
                          float(self.stop if self.metrics_stop is None else self.metrics_stop), src)
             for entry, signal in reads:
                 component, _, variable = signal.partition(".")
-                self._check_signal((component, variable), "output", entry)
+                self.check_signal((component, variable), "output", entry)
                 if self.record is not None and signal not in self.record:
                     raise ScenarioError(f"the metric reads {signal}, which is not in output.record", src, entry)
         from ..figures.plotting import check_figure
 
         def check_plotted(signal: str, entry: str) -> None:
             component, _, variable = str(signal).partition(".")
-            self._check_signal((component, variable), None, entry)
+            self.check_signal((component, variable), None, entry)
             if self.record is not None and signal not in self.record:
                 raise ScenarioError(f"the figure draws {signal}, which is not in output.record", src, entry)
 
@@ -398,14 +392,16 @@ class System:
             listed = ", ".join(f"{name} = {values[name]['value']!r}" for name in implicit)
             warnings.warn(UnconnectedInputWarning(
                 f"{self.source}: {len(implicit)} input(s) are not connected and run at their FMU start value: "
-                f"{listed}; connect them, or give the value in the scenario ({_start_hint(implicit)}) if it is "
+                f"{listed}; connect them, or give the value in the scenario ({_startdid_you_mean(implicit)}) if it is "
                 f"meant (strict = true in [experiment] makes this an error)", implicit), stacklevel=stacklevel + 1)
         return implicit
 
-    def _check_signal(self, signal: Tuple[str, str], causality: Optional[str], entry: str):
+    def check_signal(self, signal: Tuple[str, str], causality: Optional[str], entry: str):
+        """The :class:`~orchestrator.fmu.description.Variable` of ``signal`` (``(component, variable)``),
+        of ``causality`` if given; else a :class:`ScenarioError` naming ``entry`` and the candidates."""
         component, variable = signal
         if component not in self.components:
-            raise ScenarioError(f"unknown component {component!r}{_hint(component, self.components)}; "
+            raise ScenarioError(f"unknown component {component!r}{did_you_mean(component, self.components)}; "
                                 f"components: {', '.join(self.components)}", self.source, entry)
         variables = self.description(component).variables
         unsupported = getattr(self.description(component), "unsupported", {})
@@ -413,7 +409,7 @@ class System:
             raise ScenarioError(f"{component}.{variable}: {unsupported[variable]}", self.source, entry)
         if variable not in variables:
             pool = [v for v, d in variables.items() if causality is None or d.causality == causality]
-            raise ScenarioError(f"component {component!r} has no variable {variable!r}{_hint(variable, pool)}; "
+            raise ScenarioError(f"component {component!r} has no variable {variable!r}{did_you_mean(variable, pool)}; "
                                 f"its {causality or 'variable'}s: {', '.join(pool)}", self.source, entry)
         found = variables[variable]
         if causality and found.causality != causality:
@@ -421,14 +417,16 @@ class System:
                                 f"go from an output to an input", self.source, entry)
         return found
 
-    def _check_value(self, component: str, name: str, value: Any, causalities: Sequence[str], entry: str) -> None:
+    def check_value(self, component: str, name: str, value: Any, causalities: Sequence[str], entry: str) -> None:
+        """Check that ``component.name`` is a variable of one of ``causalities`` and ``value`` suits its
+        type and range; else a :class:`ScenarioError` naming ``entry``."""
         variables = self.description(component).variables
         pool = [v for v, d in variables.items() if d.causality in causalities]
         unsupported = getattr(self.description(component), "unsupported", {})
         if name not in variables and name in unsupported:
             raise ScenarioError(f"{component}.{name}: {unsupported[name]}", self.source, entry)
         if name not in variables or variables[name].causality not in causalities:
-            raise ScenarioError(f"component {component!r} has no {causalities[0]} {name!r}{_hint(name, pool)}; "
+            raise ScenarioError(f"component {component!r} has no {causalities[0]} {name!r}{did_you_mean(name, pool)}; "
                                 f"its {causalities[0]}s: {', '.join(pool) or 'none'}", self.source, entry)
         variable = variables[name]
         kind = variable.type
@@ -509,7 +507,7 @@ class System:
         return run_system(self, progress=progress, timeout=timeout, stream_csv=stream_csv, on_start=on_start)
 
 
-def _start_hint(names: Sequence[str]) -> str:
+def _startdid_you_mean(names: Sequence[str]) -> str:
     """``[components.plant] start = { f = ... }`` for the first component of ``names``."""
     component = names[0].split(".", 1)[0]
     inputs = [n.split(".", 1)[1] for n in names if n.split(".", 1)[0] == component]
