@@ -12,8 +12,9 @@ import numpy as np
 import pytest
 from lxml import etree
 
+from ftc_fmu.fmi.units import base_unit
 from orchestrator import Result, ScenarioError, System, load_scenario, run_scenario
-from orchestrator.interop.ssp import NS, export_ssp, import_ssp, schema_problems, si_base_unit
+from orchestrator.interop.ssp import NS, export_ssp, import_ssp, schema_problems
 
 from .native_fmu import build_native_lag
 from .test_interop_libcosim import SYSTEM_RUNS, short_fault_free
@@ -206,10 +207,12 @@ def test_ssv_values_in_other_units_are_refused(tmp_path, fmu):
 
 
 def test_si_base_units_of_unit_strings():
-    assert si_base_unit("N.s/m") == ({"kg": 1, "s": -1}, 1.0)
-    assert si_base_unit("m/s2") == ({"m": 1, "s": -2}, 1.0)
-    assert si_base_unit("kg.m2") == ({"kg": 1, "m": 2}, 1.0)
-    assert si_base_unit("furlong") is None
+    """The SSP's Units use the FMUs' own unit parser (ftc_fmu's, also for modelDescription.xml)."""
+    assert base_unit("N.s/m") == ({"kg": 1, "s": -1}, 1.0)
+    assert base_unit("m/s2") == ({"m": 1, "s": -2}, 1.0)
+    assert base_unit("kg.m2") == ({"kg": 1, "m": 2}, 1.0)
+    assert base_unit("1/(m2.s)") == ({"m": -2, "s": -1}, 1.0)  # a parenthesised denominator
+    assert base_unit("furlong") is None
 
 
 def test_cli_export_ssp_then_run_the_ssp(tmp_path):

@@ -42,16 +42,17 @@ import atexit
 import json
 import math
 import os
-import re
 import shutil
 import tempfile
 import zipfile
 from pathlib import Path
 from typing import Any, Dict, Iterable, List, Optional, Tuple, Union
 
+from ftc_fmu.fmi.units import base_unit
+
 from ..errors import ScenarioError
-from ..sim.output_folder import OutputLock, check_file_target
 from ..figures.schema import FigureSpec
+from ..sim.output_folder import OutputLock, check_file_target
 from ..sim.system import System
 
 NS = {
@@ -109,50 +110,6 @@ def schema_problems(document, schema: str = "SystemStructureDescription.xsd") ->
     if validator.validate(document):
         return []
     return [f"line {entry.line}: {entry.message}" for entry in validator.error_log]
-
-
-# ---------------------------------------------------------------------------------------- units
-#: SI base-unit exponents (kg, m, s, A, K, mol, cd, rad) and factor of the unit symbols we use.
-_UNIT_SYMBOLS: Dict[str, Tuple[Tuple[int, ...], float]] = {
-    "kg": ((1, 0, 0, 0, 0, 0, 0, 0), 1.0), "g": ((1, 0, 0, 0, 0, 0, 0, 0), 1e-3),
-    "m": ((0, 1, 0, 0, 0, 0, 0, 0), 1.0), "mm": ((0, 1, 0, 0, 0, 0, 0, 0), 1e-3),
-    "cm": ((0, 1, 0, 0, 0, 0, 0, 0), 1e-2), "km": ((0, 1, 0, 0, 0, 0, 0, 0), 1e3),
-    "s": ((0, 0, 1, 0, 0, 0, 0, 0), 1.0), "ms": ((0, 0, 1, 0, 0, 0, 0, 0), 1e-3),
-    "min": ((0, 0, 1, 0, 0, 0, 0, 0), 60.0), "h": ((0, 0, 1, 0, 0, 0, 0, 0), 3600.0),
-    "A": ((0, 0, 0, 1, 0, 0, 0, 0), 1.0), "K": ((0, 0, 0, 0, 1, 0, 0, 0), 1.0),
-    "mol": ((0, 0, 0, 0, 0, 1, 0, 0), 1.0), "cd": ((0, 0, 0, 0, 0, 0, 1, 0), 1.0),
-    "rad": ((0, 0, 0, 0, 0, 0, 0, 1), 1.0), "deg": ((0, 0, 0, 0, 0, 0, 0, 1), math.pi / 180.0),
-    "N": ((1, 1, -2, 0, 0, 0, 0, 0), 1.0), "J": ((1, 2, -2, 0, 0, 0, 0, 0), 1.0),
-    "W": ((1, 2, -3, 0, 0, 0, 0, 0), 1.0), "Pa": ((1, -1, -2, 0, 0, 0, 0, 0), 1.0),
-    "Hz": ((0, 0, -1, 0, 0, 0, 0, 0), 1.0), "V": ((1, 2, -3, -1, 0, 0, 0, 0), 1.0),
-    "Ohm": ((1, 2, -3, -2, 0, 0, 0, 0), 1.0), "1": ((0,) * 8, 1.0),
-}
-_BASE_NAMES = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
-_FACTOR = re.compile(r"^([A-Za-z]+|1)(-?\d+)?$")
-
-
-def si_base_unit(unit: str) -> Optional[Tuple[Dict[str, int], float]]:
-    """SI base-unit exponents and factor of a unit string such as ``"N.s/m"`` or ``"m/s2"``.
-
-    Returns None if a symbol is unknown (the unit is then only named, not declared).
-    """
-    text = unit.strip()
-    if not text:
-        return None
-    exponents = [0] * 8
-    factor = 1.0
-    numerator, *denominators = text.split("/")
-    groups = [(numerator, 1)] + [(d, -1) for d in denominators]
-    for group, sign in groups:
-        for token in group.split("."):
-            match = _FACTOR.match(token.strip())
-            if not match or match.group(1) not in _UNIT_SYMBOLS:
-                return None
-            base, scale = _UNIT_SYMBOLS[match.group(1)]
-            power = sign * int(match.group(2) or 1)
-            exponents = [e + power * b for e, b in zip(exponents, base)]
-            factor *= scale ** power
-    return {name: e for name, e in zip(_BASE_NAMES, exponents) if e}, factor
 
 
 # ---------------------------------------------------------------------------------------- export
@@ -244,7 +201,7 @@ def build_ssd(system: System, fmu_sources: Dict[str, str], parameter_files: bool
             typed = etree.SubElement(connector, _q("ssc", variable.type))
             if variable.type == "Real" and variable.unit:
                 typed.set("unit", variable.unit)
-                base = si_base_unit(variable.unit)
+                base = base_unit(variable.unit)
                 if base is not None:
                     units[variable.unit] = base
         values = dict(spec.parameters)
