@@ -479,98 +479,8 @@ def import_ssp(path: Union[str, Path], stop: Optional[float] = None, step: Optio
     system_name = ssd_system.get("name")
     where = f"System {system_name!r}"
 
-    # ---- experiment
-    experiment = root.find(_q("ssd", "DefaultExperiment"))
-    start, stop_time = 0.0, None
-    if experiment is not None:
-        start = _number(experiment.get("startTime", "0"), source, "ssd:DefaultExperiment@startTime", "a time (s)")
-        if experiment.get("stopTime"):
-            stop_time = _number(experiment.get("stopTime"), source, "ssd:DefaultExperiment@stopTime", "a time (s)")
-    settings: Dict[str, Any] = {}
-    extras: Dict[str, Any] = {}
-    for annotation in _annotations(root, FTC_ANNOTATION):
-        scenario = _child(annotation, "ftc", "Scenario")
-        if scenario is not None:
-            settings, extras = _scenario_annotation(scenario, source)
-    base_step = settings.get("step")
-    if base_step is None and experiment is not None:
-        for annotation in _annotations(experiment, OSP_ANNOTATION):
-            algorithm = _child(annotation, "osp", "Algorithm")
-            fixed = _child(algorithm, "osp", "FixedStepAlgorithm") if algorithm is not None else None
-            if fixed is not None and fixed.get("baseStepSize"):
-                base_step = _number(fixed.get("baseStepSize"), source,
-                                    f"ssd:DefaultExperiment/{OSP_ANNOTATION}/osp:FixedStepAlgorithm@baseStepSize",
-                                    "a step (s)", positive=True)
-
-    # ---- structure
-    elements = ssd_system.find(_q("ssd", "Elements"))
-    if elements is None or not len(elements):
-        raise ScenarioError(f"{where} has no elements", source, "ssd:System/ssd:Elements")
-    components: Dict[str, Dict[str, Any]] = {}
-    for element in elements:
-        if not isinstance(element.tag, str):
-            continue
-        tag = element.tag.split("}")[-1]
-        entry = f"ssd:{tag} {element.get('name')!r}"
-        if tag == "System":
-            raise ScenarioError("nested systems are not supported: flatten the SSP into one system of FMU "
-                                "components", source, entry)
-        if tag != "Component":
-            raise ScenarioError(f"ssd:{tag} elements are not supported (only FMU components)", source, entry)
-        if element.get("type", FMU_TYPE) != FMU_TYPE:
-            raise ScenarioError(f"component type {element.get('type')!r} is not supported: only {FMU_TYPE}",
-                                source, entry)
-        implementation = element.get("implementation", "any")
-        if implementation == "ScheduledExecution":
-            raise ScenarioError("implementation = 'ScheduledExecution' is not supported: the orchestrator runs "
-                                "co-simulation and Model Exchange FMUs", source, entry)
-        interface = {"CoSimulation": "co-simulation", "ModelExchange": "model-exchange"}.get(implementation)
-        fmu = _resolve_uri(base, element.get("source"), source, entry)
-        if not fmu.is_file():
-            raise ScenarioError(f"source = {element.get('source')!r}: no such FMU in the SSP", source, entry)
-        rate = 1
-        solver_keys: Dict[str, Any] = {}
-        for annotation in _annotations(element, FTC_ANNOTATION):
-            ours = _child(annotation, "ftc", "Component")
-            if ours is not None and ours.get("rate"):
-                rate = _integer(ours.get("rate"), source, f"{entry}/{FTC_ANNOTATION}/ftc:Component@rate",
-                                "an integer >= 1 (base steps per step of this component)", minimum=1)
-            if ours is not None and ours.get("solver"):  # checked with the FMU (System.validate)
-                solver_keys["solver"] = ours.get("solver")
-                if ours.get("substeps"):
-                    solver_keys["substeps"] = _integer(ours.get("substeps"), source,
-                                                       f"{entry}/{FTC_ANNOTATION}/ftc:Component@substeps",
-                                                       "an integer >= 1 (RK4 sub-steps per step)", minimum=1)
-                if ours.get("tolerance"):
-                    solver_keys["tolerance"] = _number(ours.get("tolerance"), source,
-                                                       f"{entry}/{FTC_ANNOTATION}/ftc:Component@tolerance",
-                                                       "CVode's relative tolerance", positive=True)
-        hint = None
-        for annotation in _annotations(element, OSP_ANNOTATION):
-            hint_element = _child(annotation, "osp", "StepSizeHint")
-            if hint_element is not None:
-                hint = _number(hint_element.get("value"), source, f"{entry}/{OSP_ANNOTATION}/osp:StepSizeHint@value",
-                               "a step (s)", positive=True)
-        connectors = {}
-        for connector in element.iterfind(f"{_q('ssd', 'Connectors')}/{_q('ssd', 'Connector')}"):
-            connectors[connector.get("name")] = (connector.get("kind"),) + _connector_type(connector)
-        bindings = []
-        for index, binding in enumerate(element.iterfind(f"{_q('ssd', 'ParameterBindings')}/"
-                                                         f"{_q('ssd', 'ParameterBinding')}")):
-            bindings += _parameter_values(binding, base, source, f"{entry}/ssd:ParameterBinding[{index}]")
-        components[element.get("name")] = dict(fmu=fmu, rate=rate, hint=hint, connectors=connectors,
-                                                bindings=bindings, entry=entry, interface=interface,
-                                                solver_keys=solver_keys)
-    for index, binding in enumerate(ssd_system.iterfind(f"{_q('ssd', 'ParameterBindings')}/"
-                                                        f"{_q('ssd', 'ParameterBinding')}")):
-        entry = f"{where}/ssd:ParameterBinding[{index}]"
-        for name, kind, value, unit in _parameter_values(binding, base, source, entry):
-            component, _, variable = name.partition(".")
-            if component not in components or not variable:
-                raise ScenarioError(f"system parameter {name!r}: expected 'component.variable' with one of the "
-                                    f"components {', '.join(components)}", source, entry)
-            components[component]["bindings"].append((variable, kind, value, unit))
-
+    start, stop_time, base_step, settings, extras = _read_experiment(root, source)
+    components = _read_elements(ssd_system, base, source, where)
     declared_stop = stop_time
     if stop is not None:
         stop_time = stop
@@ -600,7 +510,123 @@ def import_ssp(path: Union[str, Path], stop: Optional[float] = None, step: Optio
                                 "ssd:DefaultExperiment")
         system.step = min(steps)
 
-    # ---- connectors, parameter values and rates checked against the FMUs
+    _check_against_fmus(system, components, source)
+    _connect(system, ssd_system, components, source)
+    _apply_extras(system, extras, source)
+    return system
+
+
+def _read_experiment(root, source: str) -> Tuple[float, Optional[float], Optional[float], Dict[str, Any],
+                                                    Dict[str, Any]]:
+    """``(start, stop, base step, settings, extras)`` of the SSD: ``ssd:DefaultExperiment`` (stop and
+    step None where it gives none), our ``org.ftc-fmu.scenario`` annotation (settings: step,
+    algorithm, loop solver, ...; extras: output, figures, metrics), libcosim's
+    ``osp:FixedStepAlgorithm`` step."""
+    experiment = root.find(_q("ssd", "DefaultExperiment"))
+    start, stop_time = 0.0, None
+    if experiment is not None:
+        start = _number(experiment.get("startTime", "0"), source, "ssd:DefaultExperiment@startTime", "a time (s)")
+        if experiment.get("stopTime"):
+            stop_time = _number(experiment.get("stopTime"), source, "ssd:DefaultExperiment@stopTime", "a time (s)")
+    settings: Dict[str, Any] = {}
+    extras: Dict[str, Any] = {}
+    for annotation in _annotations(root, FTC_ANNOTATION):
+        scenario = _child(annotation, "ftc", "Scenario")
+        if scenario is not None:
+            settings, extras = _scenario_annotation(scenario, source)
+    base_step = settings.get("step")
+    if base_step is None and experiment is not None:
+        for annotation in _annotations(experiment, OSP_ANNOTATION):
+            algorithm = _child(annotation, "osp", "Algorithm")
+            fixed = _child(algorithm, "osp", "FixedStepAlgorithm") if algorithm is not None else None
+            if fixed is not None and fixed.get("baseStepSize"):
+                base_step = _number(fixed.get("baseStepSize"), source,
+                                    f"ssd:DefaultExperiment/{OSP_ANNOTATION}/osp:FixedStepAlgorithm@baseStepSize",
+                                    "a step (s)", positive=True)
+    return start, stop_time, base_step, settings, extras
+
+
+def _read_elements(ssd_system, base: Path, source: str, where: str) -> Dict[str, Dict[str, Any]]:
+    """The FMU components of ``ssd:System`` as read from the SSD (name -> FMU, rate, step hint,
+    connectors, parameter values, interface and solver keys), with the system-level parameter values
+    added to their components."""
+    elements = ssd_system.find(_q("ssd", "Elements"))
+    if elements is None or not len(elements):
+        raise ScenarioError(f"{where} has no elements", source, "ssd:System/ssd:Elements")
+    components: Dict[str, Dict[str, Any]] = {}
+    for element in elements:
+        if isinstance(element.tag, str):
+            components[element.get("name")] = _read_component(element, base, source)
+    for index, binding in enumerate(ssd_system.iterfind(f"{_q('ssd', 'ParameterBindings')}/"
+                                                        f"{_q('ssd', 'ParameterBinding')}")):
+        entry = f"{where}/ssd:ParameterBinding[{index}]"
+        for name, kind, value, unit in _parameter_values(binding, base, source, entry):
+            component, _, variable = name.partition(".")
+            if component not in components or not variable:
+                raise ScenarioError(f"system parameter {name!r}: expected 'component.variable' with one of the "
+                                    f"components {', '.join(components)}", source, entry)
+            components[component]["bindings"].append((variable, kind, value, unit))
+    return components
+
+
+def _read_component(element, base: Path, source: str) -> Dict[str, Any]:
+    """One ``ssd:Component`` element: its FMU, rate, step hint, connectors, parameter values, interface
+    and solver keys (checked against the FMU later, by :func:`_check_against_fmus`)."""
+    tag = element.tag.split("}")[-1]
+    entry = f"ssd:{tag} {element.get('name')!r}"
+    if tag == "System":
+        raise ScenarioError("nested systems are not supported: flatten the SSP into one system of FMU "
+                            "components", source, entry)
+    if tag != "Component":
+        raise ScenarioError(f"ssd:{tag} elements are not supported (only FMU components)", source, entry)
+    if element.get("type", FMU_TYPE) != FMU_TYPE:
+        raise ScenarioError(f"component type {element.get('type')!r} is not supported: only {FMU_TYPE}",
+                            source, entry)
+    implementation = element.get("implementation", "any")
+    if implementation == "ScheduledExecution":
+        raise ScenarioError("implementation = 'ScheduledExecution' is not supported: the orchestrator runs "
+                            "co-simulation and Model Exchange FMUs", source, entry)
+    interface = {"CoSimulation": "co-simulation", "ModelExchange": "model-exchange"}.get(implementation)
+    fmu = _resolve_uri(base, element.get("source"), source, entry)
+    if not fmu.is_file():
+        raise ScenarioError(f"source = {element.get('source')!r}: no such FMU in the SSP", source, entry)
+    rate = 1
+    solver_keys: Dict[str, Any] = {}
+    for annotation in _annotations(element, FTC_ANNOTATION):
+        ours = _child(annotation, "ftc", "Component")
+        if ours is not None and ours.get("rate"):
+            rate = _integer(ours.get("rate"), source, f"{entry}/{FTC_ANNOTATION}/ftc:Component@rate",
+                            "an integer >= 1 (base steps per step of this component)", minimum=1)
+        if ours is not None and ours.get("solver"):  # checked with the FMU (System.validate)
+            solver_keys["solver"] = ours.get("solver")
+            if ours.get("substeps"):
+                solver_keys["substeps"] = _integer(ours.get("substeps"), source,
+                                                   f"{entry}/{FTC_ANNOTATION}/ftc:Component@substeps",
+                                                   "an integer >= 1 (RK4 sub-steps per step)", minimum=1)
+            if ours.get("tolerance"):
+                solver_keys["tolerance"] = _number(ours.get("tolerance"), source,
+                                                   f"{entry}/{FTC_ANNOTATION}/ftc:Component@tolerance",
+                                                   "CVode's relative tolerance", positive=True)
+    hint = None
+    for annotation in _annotations(element, OSP_ANNOTATION):
+        hint_element = _child(annotation, "osp", "StepSizeHint")
+        if hint_element is not None:
+            hint = _number(hint_element.get("value"), source, f"{entry}/{OSP_ANNOTATION}/osp:StepSizeHint@value",
+                           "a step (s)", positive=True)
+    connectors = {}
+    for connector in element.iterfind(f"{_q('ssd', 'Connectors')}/{_q('ssd', 'Connector')}"):
+        connectors[connector.get("name")] = (connector.get("kind"),) + _connector_type(connector)
+    bindings = []
+    for index, binding in enumerate(element.iterfind(f"{_q('ssd', 'ParameterBindings')}/"
+                                                     f"{_q('ssd', 'ParameterBinding')}")):
+        bindings += _parameter_values(binding, base, source, f"{entry}/ssd:ParameterBinding[{index}]")
+    return dict(fmu=fmu, rate=rate, hint=hint, connectors=connectors, bindings=bindings, entry=entry,
+                interface=interface, solver_keys=solver_keys)
+
+
+def _check_against_fmus(system: System, components: Dict[str, Dict[str, Any]], source: str) -> None:
+    """Connectors, parameter values and step hints of ``components`` checked against their FMUs, the
+    values and rates set on ``system``."""
     for name, info in components.items():
         description = system.description(name)
         spec = system.components[name]
@@ -644,6 +670,10 @@ def import_ssp(path: Union[str, Path], stop: Optional[float] = None, step: Optio
             else:
                 spec.parameters[variable_name] = value
 
+
+def _connect(system: System, ssd_system, components: Dict[str, Dict[str, Any]], source: str) -> None:
+    """The ``ssd:Connections`` of the SSD, checked (component to component, no transformation, same
+    unit), as connections of ``system``."""
     connections = ssd_system.find(_q("ssd", "Connections"))
     for index, connection in enumerate(connections if connections is not None else []):
         if not isinstance(connection.tag, str):
@@ -673,6 +703,9 @@ def import_ssp(path: Union[str, Path], stop: Optional[float] = None, step: Optio
                                     f"supported", source, entry)
         system.connect(f"{start_element}.{start_connector}", f"{end_element}.{end_connector}", entry=entry)
 
+
+def _apply_extras(system: System, extras: Dict[str, Any], source: str) -> None:
+    """What our annotation carries besides the experiment: recording, output folder, figures, metrics."""
     output = extras.get("output") or {}
     if output.get("record"):
         system.record = list(output["record"])
@@ -684,7 +717,6 @@ def import_ssp(path: Union[str, Path], stop: Optional[float] = None, step: Optio
             system.output_folder_error = error
     system.figures = [FigureSpec.from_dict(f) for f in extras.get("figures", [])]
     system.metrics = dict(extras.get("metrics") or {})
-    return system
 
 
 def _output_folder(text: str, source: str) -> Path:
