@@ -60,7 +60,7 @@ import math
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Dict, List, Optional, Tuple
+from typing import Any, Callable, Dict, List, Optional, Tuple
 
 import numpy as np
 
@@ -382,14 +382,7 @@ def parse_campaign(text: str, source: str = "<string>", base_dir: Optional[Path]
         raise ScenarioError(f"malformed TOML: {exc}", source) from None
     check_keys(data, _TOP, source, "")
     base_dir = Path(base_dir) if base_dir else Path.cwd()
-    if "base" not in data:
-        raise ScenarioError("missing base = 'path/to/scenario.toml' (relative to the campaign file)", source, "base")
-    if not isinstance(data["base"], str):
-        raise ScenarioError("base must be a string: the path of the base scenario", source, "base")
-    base_path = Path(data["base"])
-    base_path = (base_path if base_path.is_absolute() else base_dir / base_path).resolve()
-    if not base_path.is_file():
-        raise ScenarioError(f"base = {data['base']!r}: the scenario file {base_path} does not exist", source, "base")
+    base_path = _base_path(data, source, base_dir)
     name = data.get("name", Path(source).stem if source != "<string>" else "campaign")
     if not isinstance(name, str) or not name or any(c in name for c in "/\\"):
         raise ScenarioError(f"name = {name!r} is not allowed: expected a non-empty name without slashes", source,
@@ -434,108 +427,15 @@ def parse_campaign(text: str, source: str = "<string>", base_dir: Optional[Path]
                                 source, entry)
         owner[parameter] = where
 
-    scenarios: Dict[str, Dict[str, Any]] = {}
-    if "scenarios" in design:
-        table = design["scenarios"]
-        if not isinstance(table, dict) or not table:
-            raise ScenarioError("design.scenarios must hold at least one [design.scenarios.NAME] table", source,
-                                "design.scenarios")
-        for scenario_name, overrides in table.items():
-            entry = f"design.scenarios.{scenario_name}"
-            flat = _flatten(overrides, source, entry)
-            for key, value in flat.items():
-                checker.value(key, value, f"{entry}.{key}")
-                claim(key, "design.scenarios", f"{entry}.{key}")
-            scenarios[scenario_name] = flat
-    else:
-        scenarios[BASE_SCENARIO] = {}
-
-    grid: Dict[str, List[Any]] = {}
-    for key, values in _flatten(design.get("grid", {}), source, "design.grid").items():
-        entry = f"design.grid.{key}"
-        checker.variable(key, entry)
-        if not isinstance(values, list) or not values:
-            raise ScenarioError(f"expected a non-empty list of values, e.g. {key} = [1.0, 2.0]", source, entry)
-        for index, value in enumerate(values):
-            checker.value(key, value, f"{entry}[{index}]")
-        claim(key, "design.grid", entry)
-        grid[key] = list(values)
-
+    scenarios = _scenarios(design, checker, claim, source)
+    grid = _grid(design, checker, claim, source)
     campaign = Campaign(source=source, name=name, base_path=base_path, base_text=base_text, system=system,
                         experiment=experiment, timeout=timeout, fixed=fixed, scenarios=scenarios, grid=grid)
 
     if "lhs" in design:
-        lhs = design["lhs"]
-        check_keys(lhs, _LHS, source, "design.lhs")
-        samples = lhs.get("samples")
-        if not (_is_int(samples) and samples >= 1):
-            raise ScenarioError(f"samples = {samples!r} is not allowed: expected an integer >= 1", source,
-                                "design.lhs.samples")
-        seed = lhs.get("seed", 0)
-        if not (_is_int(seed) and seed >= 0):
-            raise ScenarioError(f"seed = {seed!r} is not allowed: expected an integer >= 0", source, "design.lhs.seed")
-        ranges = _flatten(lhs.get("ranges", {}), source, "design.lhs.ranges")
-        if not ranges:
-            raise ScenarioError('design.lhs needs ranges = { "component.parameter" = [low, high], ... }', source,
-                                "design.lhs.ranges")
-        for key, bounds in ranges.items():
-            entry = f"design.lhs.ranges.{key}"
-            variable = checker.variable(key, entry)
-            if variable.type != "Real":
-                raise ScenarioError(f"{key} is {variable.type}; Latin hypercube sampling takes Real parameters "
-                                    f"(use design.grid for the others)", source, entry)
-            if not (isinstance(bounds, list) and len(bounds) == 2 and all(_is_number(b) for b in bounds)
-                    and bounds[0] < bounds[1]):
-                raise ScenarioError(f"{key} = {bounds!r} is not allowed: expected [low, high] with low < high", source,
-                                    entry)
-            checker.value(key, float(bounds[0]), entry)
-            checker.value(key, float(bounds[1]), entry)
-            claim(key, "design.lhs", entry)
-            campaign.lhs_ranges[key] = (float(bounds[0]), float(bounds[1]))
-        campaign.lhs_samples, campaign.lhs_seed = samples, seed
-
+        campaign.lhs_samples, campaign.lhs_seed, campaign.lhs_ranges = _lhs(design["lhs"], checker, claim, source)
     if "seeds" in design:
-        seeds = design["seeds"]
-        check_keys(seeds, _SEEDS, source, "design.seeds")
-        if "values" in seeds:
-            if "count" in seeds or "first" in seeds:
-                raise ScenarioError("give either values = [...] or count (and first), not both", source,
-                                    "design.seeds")
-            values = seeds["values"]
-            if not (isinstance(values, list) and values and all(_is_int(v) and v >= 0 for v in values)):
-                raise ScenarioError(f"values = {values!r} is not allowed: expected a non-empty list of integers >= 0",
-                                    source, "design.seeds.values")
-            if len(set(values)) != len(values):
-                raise ScenarioError("values has repeated seeds; each seed must appear once", source,
-                                    "design.seeds.values")
-        else:
-            count, first = seeds.get("count"), seeds.get("first", 0)
-            if not (_is_int(count) and count >= 1):
-                raise ScenarioError(f"count = {count!r} is not allowed: expected an integer >= 1 (or give values)",
-                                    source, "design.seeds.count")
-            if not (_is_int(first) and first >= 0):
-                raise ScenarioError(f"first = {first!r} is not allowed: expected an integer >= 0", source,
-                                    "design.seeds.first")
-            values = list(range(first, first + count))
-        parameters = seeds.get("parameters")
-        if isinstance(parameters, list):
-            parameters = {p: 0 for p in parameters} if all(isinstance(p, str) for p in parameters) else None
-        elif isinstance(parameters, dict):
-            parameters = _flatten(parameters, source, "design.seeds.parameters")
-        if not parameters:
-            raise ScenarioError('design.seeds needs parameters = ["component.seed", ...] (or a table of '
-                                'name = offset)', source, "design.seeds.parameters")
-        for key, offset in parameters.items():
-            entry = f"design.seeds.parameters.{key}"
-            if not _is_int(offset):
-                raise ScenarioError(f"offset {offset!r} is not allowed: expected an integer", source, entry)
-            variable = checker.variable(key, entry)
-            if variable.type not in ("Integer", "Enumeration"):
-                raise ScenarioError(f"{key} is {variable.type}; a seed parameter must be an Integer", source, entry)
-            for seed in (min(values), max(values)):
-                checker.value(key, seed + offset, entry)
-            claim(key, "design.seeds", entry)
-        campaign.seeds, campaign.seed_parameters = values, dict(parameters)
+        campaign.seeds, campaign.seed_parameters = _seeds(design["seeds"], checker, claim, source)
 
     metrics_source = source if "metrics" in data else str(base_path)
     metrics, signals = _check_metrics(data.get("metrics", system.metrics), _Checker(system, metrics_source),
@@ -547,24 +447,8 @@ def parse_campaign(text: str, source: str = "<string>", base_dir: Optional[Path]
                                 f"at {system.stop:g} s", metrics_source, f"metrics.{metric_name}.after")
     campaign.metrics = metrics
 
-    output = data.get("output", {})
-    check_keys(output, _OUTPUT, source, "output")
-    if "folder" in output:
-        if not isinstance(output["folder"], str):
-            raise ScenarioError("folder must be a string (a path)", source, "output.folder")
-        campaign.output_folder = Path(output["folder"])
-    timeseries = output.get("timeseries", False)
-    if isinstance(timeseries, list):
-        timeseries = [checker.output(s, f"output.timeseries[{i}]") for i, s in enumerate(timeseries)]
-    elif not isinstance(timeseries, bool):
-        raise ScenarioError(f"timeseries = {timeseries!r} is not allowed: expected true, false or a list of "
-                            f"'component.output'", source, "output.timeseries")
-    campaign.timeseries = timeseries
-    decimation = output.get("decimation", 1)
-    if not (_is_int(decimation) and decimation >= 1):
-        raise ScenarioError(f"decimation = {decimation!r} is not allowed: expected an integer >= 1", source,
-                            "output.decimation")
-    campaign.decimation = decimation
+    campaign.output_folder, campaign.timeseries, campaign.decimation = _output(data.get("output", {}), checker, source)
+    timeseries = campaign.timeseries
 
     # One warning for inputs left at their FMU start value (the ones the design sets are not left).
     system.warn_unconnected_inputs(ignore=campaign.design_columns() + list(campaign.seed_parameters), stacklevel=2)
@@ -580,6 +464,156 @@ def parse_campaign(text: str, source: str = "<string>", base_dir: Optional[Path]
         system.record = record
     system.figures = []  # a campaign draws no figures per run (they may read signals it does not record)
     return campaign
+
+
+def _base_path(data: Dict[str, Any], source: str, base_dir: Path) -> Path:
+    """The base scenario file named by ``base`` (relative to the campaign file's folder ``base_dir``)."""
+    if "base" not in data:
+        raise ScenarioError("missing base = 'path/to/scenario.toml' (relative to the campaign file)", source, "base")
+    if not isinstance(data["base"], str):
+        raise ScenarioError("base must be a string: the path of the base scenario", source, "base")
+    base_path = Path(data["base"])
+    base_path = (base_path if base_path.is_absolute() else base_dir / base_path).resolve()
+    if not base_path.is_file():
+        raise ScenarioError(f"base = {data['base']!r}: the scenario file {base_path} does not exist", source, "base")
+    return base_path
+
+
+def _scenarios(design: Dict[str, Any], checker: "_Checker", claim: Callable[[str, str, str], None],
+               source: str) -> Dict[str, Dict[str, Any]]:
+    """``[design.scenarios]``: the named override sets, flattened (one set ``"base"`` without any)."""
+    scenarios: Dict[str, Dict[str, Any]] = {}
+    if "scenarios" in design:
+        table = design["scenarios"]
+        if not isinstance(table, dict) or not table:
+            raise ScenarioError("design.scenarios must hold at least one [design.scenarios.NAME] table", source,
+                                "design.scenarios")
+        for scenario_name, overrides in table.items():
+            entry = f"design.scenarios.{scenario_name}"
+            flat = _flatten(overrides, source, entry)
+            for key, value in flat.items():
+                checker.value(key, value, f"{entry}.{key}")
+                claim(key, "design.scenarios", f"{entry}.{key}")
+            scenarios[scenario_name] = flat
+    else:
+        scenarios[BASE_SCENARIO] = {}
+    return scenarios
+
+
+def _grid(design: Dict[str, Any], checker: "_Checker", claim: Callable[[str, str, str], None],
+          source: str) -> Dict[str, List[Any]]:
+    """``[design.grid]``: the values of each parameter of the full factorial grid."""
+    grid: Dict[str, List[Any]] = {}
+    for key, values in _flatten(design.get("grid", {}), source, "design.grid").items():
+        entry = f"design.grid.{key}"
+        checker.variable(key, entry)
+        if not isinstance(values, list) or not values:
+            raise ScenarioError(f"expected a non-empty list of values, e.g. {key} = [1.0, 2.0]", source, entry)
+        for index, value in enumerate(values):
+            checker.value(key, value, f"{entry}[{index}]")
+        claim(key, "design.grid", entry)
+        grid[key] = list(values)
+    return grid
+
+
+def _lhs(lhs: Any, checker: "_Checker", claim: Callable[[str, str, str], None],
+         source: str) -> Tuple[int, int, Dict[str, Tuple[float, float]]]:
+    """``[design.lhs]``: ``(samples, seed, {parameter: (low, high)})`` of the Latin hypercube."""
+    check_keys(lhs, _LHS, source, "design.lhs")
+    samples = lhs.get("samples")
+    if not (_is_int(samples) and samples >= 1):
+        raise ScenarioError(f"samples = {samples!r} is not allowed: expected an integer >= 1", source,
+                            "design.lhs.samples")
+    seed = lhs.get("seed", 0)
+    if not (_is_int(seed) and seed >= 0):
+        raise ScenarioError(f"seed = {seed!r} is not allowed: expected an integer >= 0", source, "design.lhs.seed")
+    ranges = _flatten(lhs.get("ranges", {}), source, "design.lhs.ranges")
+    if not ranges:
+        raise ScenarioError('design.lhs needs ranges = { "component.parameter" = [low, high], ... }', source,
+                            "design.lhs.ranges")
+    found: Dict[str, Tuple[float, float]] = {}
+    for key, bounds in ranges.items():
+        entry = f"design.lhs.ranges.{key}"
+        variable = checker.variable(key, entry)
+        if variable.type != "Real":
+            raise ScenarioError(f"{key} is {variable.type}; Latin hypercube sampling takes Real parameters "
+                                f"(use design.grid for the others)", source, entry)
+        if not (isinstance(bounds, list) and len(bounds) == 2 and all(_is_number(b) for b in bounds)
+                and bounds[0] < bounds[1]):
+            raise ScenarioError(f"{key} = {bounds!r} is not allowed: expected [low, high] with low < high", source,
+                                entry)
+        checker.value(key, float(bounds[0]), entry)
+        checker.value(key, float(bounds[1]), entry)
+        claim(key, "design.lhs", entry)
+        found[key] = (float(bounds[0]), float(bounds[1]))
+    return samples, seed, found
+
+
+def _seeds(seeds: Any, checker: "_Checker", claim: Callable[[str, str, str], None],
+           source: str) -> Tuple[List[int], Dict[str, int]]:
+    """``[design.seeds]``: ``(seeds, {seed parameter: offset})``."""
+    check_keys(seeds, _SEEDS, source, "design.seeds")
+    if "values" in seeds:
+        if "count" in seeds or "first" in seeds:
+            raise ScenarioError("give either values = [...] or count (and first), not both", source,
+                                "design.seeds")
+        values = seeds["values"]
+        if not (isinstance(values, list) and values and all(_is_int(v) and v >= 0 for v in values)):
+            raise ScenarioError(f"values = {values!r} is not allowed: expected a non-empty list of integers >= 0",
+                                source, "design.seeds.values")
+        if len(set(values)) != len(values):
+            raise ScenarioError("values has repeated seeds; each seed must appear once", source,
+                                "design.seeds.values")
+    else:
+        count, first = seeds.get("count"), seeds.get("first", 0)
+        if not (_is_int(count) and count >= 1):
+            raise ScenarioError(f"count = {count!r} is not allowed: expected an integer >= 1 (or give values)",
+                                source, "design.seeds.count")
+        if not (_is_int(first) and first >= 0):
+            raise ScenarioError(f"first = {first!r} is not allowed: expected an integer >= 0", source,
+                                "design.seeds.first")
+        values = list(range(first, first + count))
+    parameters = seeds.get("parameters")
+    if isinstance(parameters, list):
+        parameters = {p: 0 for p in parameters} if all(isinstance(p, str) for p in parameters) else None
+    elif isinstance(parameters, dict):
+        parameters = _flatten(parameters, source, "design.seeds.parameters")
+    if not parameters:
+        raise ScenarioError('design.seeds needs parameters = ["component.seed", ...] (or a table of '
+                            'name = offset)', source, "design.seeds.parameters")
+    for key, offset in parameters.items():
+        entry = f"design.seeds.parameters.{key}"
+        if not _is_int(offset):
+            raise ScenarioError(f"offset {offset!r} is not allowed: expected an integer", source, entry)
+        variable = checker.variable(key, entry)
+        if variable.type not in ("Integer", "Enumeration"):
+            raise ScenarioError(f"{key} is {variable.type}; a seed parameter must be an Integer", source, entry)
+        for seed in (min(values), max(values)):
+            checker.value(key, seed + offset, entry)
+        claim(key, "design.seeds", entry)
+    return values, dict(parameters)
+
+
+def _output(output: Any, checker: "_Checker", source: str) -> Tuple[Optional[Path], Any, int]:
+    """``[output]``: ``(folder, timeseries, decimation)``; timeseries is True, False or the list of
+    checked ``component.output`` names kept per run."""
+    check_keys(output, _OUTPUT, source, "output")
+    folder = None
+    if "folder" in output:
+        if not isinstance(output["folder"], str):
+            raise ScenarioError("folder must be a string (a path)", source, "output.folder")
+        folder = Path(output["folder"])
+    timeseries = output.get("timeseries", False)
+    if isinstance(timeseries, list):
+        timeseries = [checker.output(s, f"output.timeseries[{i}]") for i, s in enumerate(timeseries)]
+    elif not isinstance(timeseries, bool):
+        raise ScenarioError(f"timeseries = {timeseries!r} is not allowed: expected true, false or a list of "
+                            f"'component.output'", source, "output.timeseries")
+    decimation = output.get("decimation", 1)
+    if not (_is_int(decimation) and decimation >= 1):
+        raise ScenarioError(f"decimation = {decimation!r} is not allowed: expected an integer >= 1", source,
+                            "output.decimation")
+    return folder, timeseries, decimation
 
 
 def load_campaign(path: Path) -> Campaign:
