@@ -127,11 +127,9 @@ def export_container(scenario: Union[str, Path, System], out: Union[str, Path],
     OutputError
         ``out`` cannot be written or is being written by another process.
     """
-    import attrs
     from fmpy import read_model_description
-    from fmpy.container_fmu.cli import create_container_fmu
-    from fmpy.container_fmu.config import Component, Configuration, Connection
-    from fmpy.model_description import CoSimulation, DefaultExperiment, ModelDescription, ModelVariable, Unknown
+    from fmpy.container_fmu.config import Component, Configuration
+    from fmpy.model_description import CoSimulation, DefaultExperiment, ModelDescription, Unknown
 
     from ..sim.scenario import load_scenario
 
@@ -143,7 +141,48 @@ def export_container(scenario: Union[str, Path, System], out: Union[str, Path],
                             "(rate != 1) are not supported", system.source, "components")
     order = connection_order(system, algorithm)
     model_name = name or (Path(system.source).stem if system.source != "<python>" else "container")
+    _check_components(system)
 
+    descriptions, components = {}, {}
+    for comp_name, spec in system.components.items():
+        path = system.fmu_path(spec)
+        descriptions[comp_name] = read_model_description(str(path))
+        components[comp_name] = Component(name=comp_name, filename=Path(path),
+                                          modelDescription=descriptions[comp_name])
+    variables = {n: {v.name: v for v in md.modelVariables} for n, md in descriptions.items()}
+    is_fmi3 = {n: str(md.fmiVersion).startswith("3") for n, md in descriptions.items()}
+
+    connections = _connections(system, order, components, variables)
+    model_variables, mappings, declared_types, exposed = _outer_variables(system, descriptions, components, is_fmi3)
+    units = {}
+    for md in descriptions.values():
+        for unit in md.unitDefinitions:
+            units.setdefault(unit.name, unit)
+    outputs = _outputs(system, descriptions, exposed)
+    token = "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, "ftc-fmu container " + model_name + " " + algorithm + " " +
+                                 " ".join(f"{v.name}={v.start}" for v in model_variables[1:]))) + "}"
+    model_description = ModelDescription(
+        fmiVersion="2.0", modelName=model_name, instantiationToken=token,
+        description=f"ftc-fmu scenario {model_name}: {len(components)} FMUs coupled by FMPy's container FMU "
+                    f"({algorithm} connection order, step {system.step:g} s)",
+        generationTool="ftc-fmu export-container (fmpy.container_fmu)",
+        coSimulation=CoSimulation(modelIdentifier="container_fmu", fixedInternalStepSize=system.step),
+        defaultExperiment=DefaultExperiment(startTime=repr(float(system.start)), stopTime=repr(float(system.stop)),
+                                            stepSize=repr(float(system.step))),
+        modelVariables=model_variables)
+    model_description.unitDefinitions = list(units.values())
+    model_description.typeDefinitions = list(declared_types.values())
+    model_description.outputs = outputs
+    model_description.initialUnknowns = [Unknown(variable=u.variable) for u in outputs]
+    configuration = Configuration(parallelDoStep=False, modelDescription=model_description,
+                                  components=list(components.values()), connections=connections,
+                                  variableMappings=mappings)
+    return _write_container(configuration, out, validate, system.source)
+
+
+def _check_components(system: System) -> None:
+    """Refuse the components a container FMU cannot hold: Model Exchange components, FMI 3.0 components
+    with variables the FMI 2.0 container cannot expose."""
     for comp_name, spec in system.components.items():
         description = system.description(comp_name)
         if description.interface == "model-exchange":
@@ -162,14 +201,12 @@ def export_container(scenario: Union[str, Path, System], out: Union[str, Path],
                                         f"cannot expose (FMI 3.0 components with Float64, Int32, Boolean and String "
                                         f"variables only)", system.source, f"{spec.entry}.fmu")
 
-    descriptions, components = {}, {}
-    for comp_name, spec in system.components.items():
-        path = system.fmu_path(spec)
-        descriptions[comp_name] = read_model_description(str(path))
-        components[comp_name] = Component(name=comp_name, filename=Path(path),
-                                          modelDescription=descriptions[comp_name])
-    variables = {n: {v.name: v for v in md.modelVariables} for n, md in descriptions.items()}
-    is_fmi3 = {n: str(md.fmiVersion).startswith("3") for n, md in descriptions.items()}
+
+
+def _connections(system: System, order: List[int], components: Dict[str, Any], variables: Dict[str, Dict[str, Any]]):
+    """The system's connections as FMPy container connections, in ``order`` (see :func:`connection_order`)."""
+    import attrs
+    from fmpy.container_fmu.config import Connection
 
     connections = []
     for index in order:
@@ -180,6 +217,16 @@ def export_container(scenario: Union[str, Path, System], out: Union[str, Path],
         connections.append(Connection(
             components[src_comp], [attrs.evolve(source, type=_RUNTIME_TYPES.get(source.type, source.type))],
             components[dst_comp], [attrs.evolve(target, type=_RUNTIME_TYPES.get(target.type, target.type))]))
+    return connections
+
+
+def _outer_variables(system: System, descriptions: Dict[str, Any], components: Dict[str, Any],
+                     is_fmi3: Dict[str, bool]):
+    """The container's own variables (``comp.var`` for every parameter, input and output of its FMUs;
+    a connected input as a local with its start value), their mappings onto the components' variables,
+    the declared types they need and ``{(comp, var): outer variable}``."""
+    import attrs
+    from fmpy.model_description import ModelVariable
 
     connected = {c.target for c in system.connections}
     time_variable = ModelVariable(type="Real", variability="continuous", causality="independent", name="time",
@@ -225,10 +272,13 @@ def export_container(scenario: Union[str, Path, System], out: Union[str, Path],
             key = attrs.evolve(outer, type="Int32") if variable.type == "Enumeration" else outer
             mappings[key] = [(components[comp_name], variable)]
             exposed[(comp_name, variable.name)] = outer
-    units = {}
-    for md in descriptions.values():
-        for unit in md.unitDefinitions:
-            units.setdefault(unit.name, unit)
+    return model_variables, mappings, declared_types, exposed
+
+
+def _outputs(system: System, descriptions: Dict[str, Any], exposed: Dict[Tuple[str, str], Any]):
+    """The container's ``<Outputs>``: each component output with its direct dependencies on exposed inputs."""
+    from fmpy.model_description import Unknown
+
     outputs = []
     for comp_name in system.components:
         md = descriptions[comp_name]
@@ -240,24 +290,14 @@ def export_container(scenario: Union[str, Path, System], out: Union[str, Path],
                 inputs = [d.name for d in unknown.dependencies if d.causality == "input"]
             dependencies = [exposed[(comp_name, i)] for i in inputs if (comp_name, i) in exposed]
             outputs.append(Unknown(variable=outer, dependencies=dependencies))
-    token = "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, "ftc-fmu container " + model_name + " " + algorithm + " " +
-                                 " ".join(f"{v.name}={v.start}" for v in model_variables[1:]))) + "}"
-    model_description = ModelDescription(
-        fmiVersion="2.0", modelName=model_name, instantiationToken=token,
-        description=f"ftc-fmu scenario {model_name}: {len(components)} FMUs coupled by FMPy's container FMU "
-                    f"({algorithm} connection order, step {system.step:g} s)",
-        generationTool="ftc-fmu export-container (fmpy.container_fmu)",
-        coSimulation=CoSimulation(modelIdentifier="container_fmu", fixedInternalStepSize=system.step),
-        defaultExperiment=DefaultExperiment(startTime=repr(float(system.start)), stopTime=repr(float(system.stop)),
-                                            stepSize=repr(float(system.step))),
-        modelVariables=model_variables)
-    model_description.unitDefinitions = list(units.values())
-    model_description.typeDefinitions = list(declared_types.values())
-    model_description.outputs = outputs
-    model_description.initialUnknowns = [Unknown(variable=u.variable) for u in outputs]
-    configuration = Configuration(parallelDoStep=False, modelDescription=model_description,
-                                  components=list(components.values()), connections=connections,
-                                  variableMappings=mappings)
+    return outputs
+
+
+def _write_container(configuration, out: Union[str, Path], validate: bool, source: str) -> Path:
+    """Make the container FMU of ``configuration`` in a temporary folder, validate it (``validate``),
+    and move it to ``out`` (locked while it is written) in one rename."""
+    from fmpy.container_fmu.cli import create_container_fmu
+
     out = check_file_target(Path(out)).resolve()
     with OutputLock(out, file=True, option="OUT"):
         work = Path(tempfile.mkdtemp(prefix="ftc_fmu_container_"))
@@ -271,7 +311,7 @@ def export_container(scenario: Union[str, Path, System], out: Union[str, Path],
                 verdict = validate_fmu(work / "container.fmu")
                 if not verdict.ok:
                     raise ContainerValidationError(
-                        f"the container FMU of {system.source} does not validate, so nothing was written to {out}: "
+                        f"the container FMU of {source} does not validate, so nothing was written to {out}: "
                         + "; ".join(verdict.problems), verdict.problems)
             shutil.copyfile(work / "container.fmu", partial)  # beside out, then one rename: out is whole or absent
             os.replace(partial, out)
