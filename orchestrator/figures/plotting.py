@@ -273,13 +273,9 @@ def draw_figure(runs: Union[Any, Runs], figure, source: str = ""):
     legend entry, and the signals of a panel are told apart by line style.
     """
     plt = pyplot()
-    from matplotlib.lines import Line2D
-
     if not isinstance(runs, (list, tuple)):
         runs = [("", runs)]
-    overlay = len(runs) > 1
     panels = figure.panels
-    first = runs[0][1]
     xy = any("x" in panel for panel in panels)
     shared = not xy and not any(panel.get("xlim") for panel in panels)
     size = tuple(figure.size) if getattr(figure, "size", None) else (9, 2.2 + (3.2 if xy else 2.0) * len(panels))
@@ -289,133 +285,169 @@ def draw_figure(runs: Union[Any, Runs], figure, source: str = ""):
     run_colors = [palette[i % len(palette)] for i in range(len(runs))]
     onsets = [fault_onsets(result) if getattr(figure, "fault_markers", True) else {} for _, result in runs]
     for index, (axis, panel) in enumerate(zip(axes[:, 0], panels)):
-        where = f"figures.{figure.name}.panels[{index}]"
-        signals = list(panel.get("signals", []))
-        bounds = list(panel.get("bounds", []))
-        bound_signals = [b for b in bounds if isinstance(b, str)]
-        labels = _by_signal(panel, "labels", signals, source, where, bound_signals)
-        styles = {name: _check_style(style, source, f"{where}.style.{name}")
-                  for name, style in _by_signal(panel, "style", signals, source, where, bound_signals).items()}
-        xs = panel.get("x")
-        if isinstance(xs, str):
-            xs = [xs] * len(signals)
-        missing = [s for s in signals + bound_signals + list(xs or []) if not any(_has(r, s) for _, r in runs)]
-        if missing:
-            raise ScenarioError(f"{', '.join(missing)} not recorded in the run(s)", source, where)
-        seen: Dict[str, int] = {}
-        linestyles: List[str] = []
-        for signal in signals:  # the j-th signal of one colour in this panel: the j-th line style
-            color = str(styles.get(signal, {}).get("color", colors[_component(signal)]))
-            j = seen.get(color, 0) if not overlay else len(linestyles)
-            seen[color] = j + 1
-            linestyles.append(LINESTYLES[j % len(LINESTYLES)])
-        visible_values: List[np.ndarray] = []
-        abscissas: List[np.ndarray] = []
-        handles: List[Any] = []
-        for r, (run_label, result) in enumerate(runs):
-            for j, signal in enumerate(signals):
-                if not _has(result, signal) or (xs and not _has(result, xs[j])):
-                    continue
-                abscissa = result[xs[j]] if xs else result.time
-                style: Dict[str, Any] = {"linewidth": 1.0, "linestyle": linestyles[j]}
-                if overlay:
-                    style["color"] = run_colors[r]
-                    style.update({k: v for k, v in styles.get(signal, {}).items() if k != "color"})
-                    label = f"{run_label}: {labels.get(signal, signal)}"
-                else:
-                    style["color"] = colors[_component(signal)]
-                    style.update(styles.get(signal, {}))
-                    label = labels.get(signal, signal)
-                axis.plot(abscissa, result[signal], label=label, gid=f"signal:{signal}", **style)
-                visible_values.append(np.asarray(result[signal]))
-                abscissas.append(np.asarray(abscissa))
-        # bounds: dashed grey, one legend entry; an identical curve of another run is drawn once
-        bound_label = None
-        drawn: List[Tuple[np.ndarray, np.ndarray]] = []
-        for bound in bounds:
-            style = dict(BOUND_STYLE)
-            style.update(styles.get(bound, {}) if isinstance(bound, str) else {})
-            text = labels.get(bound, bound_label or "bounds") if isinstance(bound, str) else (bound_label or "bounds")
-            label = text if text != bound_label else "_nolegend_"
-            if isinstance(bound, (int, float)):
-                axis.axhline(float(bound), label=label, gid=f"bound:{bound}", **style)
-                bound_label = text
-                continue
-            for _, result in runs:
-                if not _has(result, bound):
-                    continue
-                abscissa = result[xs[0]] if xs else result.time
-                values = np.asarray(result[bound])
-                if any(len(a) == len(abscissa) and np.array_equal(a, abscissa) and np.array_equal(v, values)
-                       for a, v in drawn):
-                    continue
-                drawn.append((np.asarray(abscissa), values))
-                axis.plot(abscissa, values, label=label, gid=f"bound:{bound}", **style)
-                visible_values.append(values)
-                abscissas.append(np.asarray(abscissa))
-                bound_label, label = text, "_nolegend_"
-        # fault onsets on time panels
-        if not xs:
-            labelled = set()
-            times_seen: Dict[float, int] = {}
-            for r, run_onsets in enumerate(onsets):
-                for signal, times in run_onsets.items():
-                    component = _component(signal)
-                    for t in times:
-                        if t in times_seen:
-                            continue
-                        times_seen[t] = r
-                        style = dict(MARKER_STYLE)
-                        if overlay and not all(t in o.get(signal, []) for o in onsets):
-                            style["color"] = run_colors[r]
-                        text = f"fault onset ({component})"
-                        axis.axvline(t, label=text if text not in labelled else "_nolegend_", gid=f"fault_onset:{signal}",
-                                     **style)
-                        labelled.add(text)
-        for marker in panel.get("vlines", []):  # e.g. a designed settling time
-            axis.axvline(float(marker), color="0.4", linestyle="--", linewidth=0.8, gid="vline")
-        if xs:
-            axis.set_xlabel(panel.get("xlabel") or f"{', '.join(dict.fromkeys(xs))} {_label(first, xs)}")
-            if panel.get("equal_aspect", True):
-                axis.set_aspect("equal", adjustable="datalim")
-        elif not shared:
-            axis.set_xlabel(panel.get("xlabel") or "time [s]")
-        axis.set_ylabel(panel.get("ylabel") or _label(first, signals + bound_signals))
-        if panel.get("xlim"):  # a zoom, e.g. on the first second: y range of the visible data
-            low, high = panel["xlim"]
-            axis.set_xlim(low, high)
-            parts = [v[(a >= low) & (a <= high)] for a, v in zip(abscissas, visible_values)]
-            parts = [p[np.isfinite(p)] for p in parts]
-            parts = [p for p in parts if p.size]
-            if parts:
-                bottom, top = min(float(p.min()) for p in parts), max(float(p.max()) for p in parts)
-                margin = 0.05 * (top - bottom) or 1e-12
-                axis.set_ylim(bottom - margin, top + margin)
-        if panel.get("ylim"):
-            axis.set_ylim(*panel["ylim"])
-        if panel.get("title"):
-            axis.set_title(panel["title"], fontsize=9)
-        axis.grid(True, alpha=0.3)
-        location = panel.get("legend", "best")
-        if location is not False:
-            if overlay:
-                handles = [Line2D([], [], color=run_colors[r], linewidth=1.2, label=label)
-                           for r, (label, _) in enumerate(runs)]
-                if len(signals) > 1:
-                    handles += [Line2D([], [], color="0.3", linewidth=1.0, linestyle=linestyles[j],
-                                       label=labels.get(s, s)) for j, s in enumerate(signals)]
-                extra = [line for line in axis.get_lines()
-                         if str(line.get_gid()).startswith(("bound:", "fault_onset:"))
-                         and not line.get_label().startswith("_")]
-                axis.legend(handles=handles + extra, fontsize=7, loc=location)
-            else:
-                axis.legend(fontsize=7, loc=location)
+        _draw_panel(axis, panel, f"figures.{figure.name}.panels[{index}]", runs, source, colors, run_colors, onsets,
+                    shared)
     if shared:
         axes[-1, 0].set_xlabel("time [s]")
     if figure.title:
         fig.suptitle(figure.title)
     fig.tight_layout()
     return fig
+
+
+def _draw_panel(axis, panel: Dict[str, Any], where: str, runs: Runs, source: str, colors: Dict[str, str],
+                run_colors: List[str], onsets: List[Dict[str, List[float]]], shared: bool) -> None:
+    """One panel on ``axis``: its signals, bounds and fault onsets, axis labels and limits, legend."""
+    overlay = len(runs) > 1
+    first = runs[0][1]
+    signals = list(panel.get("signals", []))
+    bounds = list(panel.get("bounds", []))
+    bound_signals = [b for b in bounds if isinstance(b, str)]
+    labels = _by_signal(panel, "labels", signals, source, where, bound_signals)
+    styles = {name: _check_style(style, source, f"{where}.style.{name}")
+              for name, style in _by_signal(panel, "style", signals, source, where, bound_signals).items()}
+    xs = panel.get("x")
+    if isinstance(xs, str):
+        xs = [xs] * len(signals)
+    missing = [s for s in signals + bound_signals + list(xs or []) if not any(_has(r, s) for _, r in runs)]
+    if missing:
+        raise ScenarioError(f"{', '.join(missing)} not recorded in the run(s)", source, where)
+    seen: Dict[str, int] = {}
+    linestyles: List[str] = []
+    for signal in signals:  # the j-th signal of one colour in this panel: the j-th line style
+        color = str(styles.get(signal, {}).get("color", colors[_component(signal)]))
+        j = seen.get(color, 0) if not overlay else len(linestyles)
+        seen[color] = j + 1
+        linestyles.append(LINESTYLES[j % len(LINESTYLES)])
+    abscissas, visible_values = _draw_signals(axis, runs, signals, xs, labels, styles, colors, linestyles, run_colors)
+    _draw_bounds(axis, runs, bounds, xs, labels, styles, abscissas, visible_values)
+    if not xs:
+        _draw_fault_onsets(axis, onsets, overlay, run_colors)
+    for marker in panel.get("vlines", []):  # e.g. a designed settling time
+        axis.axvline(float(marker), color="0.4", linestyle="--", linewidth=0.8, gid="vline")
+    if xs:
+        axis.set_xlabel(panel.get("xlabel") or f"{', '.join(dict.fromkeys(xs))} {_label(first, xs)}")
+        if panel.get("equal_aspect", True):
+            axis.set_aspect("equal", adjustable="datalim")
+    elif not shared:
+        axis.set_xlabel(panel.get("xlabel") or "time [s]")
+    axis.set_ylabel(panel.get("ylabel") or _label(first, signals + bound_signals))
+    if panel.get("xlim"):  # a zoom, e.g. on the first second: y range of the visible data
+        low, high = panel["xlim"]
+        axis.set_xlim(low, high)
+        parts = [v[(a >= low) & (a <= high)] for a, v in zip(abscissas, visible_values)]
+        parts = [p[np.isfinite(p)] for p in parts]
+        parts = [p for p in parts if p.size]
+        if parts:
+            bottom, top = min(float(p.min()) for p in parts), max(float(p.max()) for p in parts)
+            margin = 0.05 * (top - bottom) or 1e-12
+            axis.set_ylim(bottom - margin, top + margin)
+    if panel.get("ylim"):
+        axis.set_ylim(*panel["ylim"])
+    if panel.get("title"):
+        axis.set_title(panel["title"], fontsize=9)
+    axis.grid(True, alpha=0.3)
+    location = panel.get("legend", "best")
+    if location is not False:
+        _draw_legend(axis, location, runs, run_colors, signals, linestyles, labels)
+
+
+def _draw_legend(axis, location: str, runs: Runs, run_colors: List[str], signals: List[str], linestyles: List[str],
+                 labels: Dict[str, Any]) -> None:
+    """The panel's legend at ``location``: the lines' labels for one run; for several, one entry per run
+    (its colour), one per signal (its line style) and the labelled bounds and fault onsets."""
+    from matplotlib.lines import Line2D
+
+    if len(runs) > 1:
+        handles = [Line2D([], [], color=run_colors[r], linewidth=1.2, label=label)
+                   for r, (label, _) in enumerate(runs)]
+        if len(signals) > 1:
+            handles += [Line2D([], [], color="0.3", linewidth=1.0, linestyle=linestyles[j],
+                               label=labels.get(s, s)) for j, s in enumerate(signals)]
+        extra = [line for line in axis.get_lines()
+                 if str(line.get_gid()).startswith(("bound:", "fault_onset:"))
+                 and not line.get_label().startswith("_")]
+        axis.legend(handles=handles + extra, fontsize=7, loc=location)
+    else:
+        axis.legend(fontsize=7, loc=location)
+
+
+def _draw_signals(axis, runs: Runs, signals: List[str], xs, labels: Dict[str, Any], styles: Dict[str, Dict[str, Any]],
+                  colors: Dict[str, str], linestyles: List[str], run_colors: List[str]):
+    """The panel's signals of every run (against time, or against ``xs``); returns the abscissas and
+    values drawn (for the y range of a zoom)."""
+    overlay = len(runs) > 1
+    visible_values: List[np.ndarray] = []
+    abscissas: List[np.ndarray] = []
+    for r, (run_label, result) in enumerate(runs):
+        for j, signal in enumerate(signals):
+            if not _has(result, signal) or (xs and not _has(result, xs[j])):
+                continue
+            abscissa = result[xs[j]] if xs else result.time
+            style: Dict[str, Any] = {"linewidth": 1.0, "linestyle": linestyles[j]}
+            if overlay:
+                style["color"] = run_colors[r]
+                style.update({k: v for k, v in styles.get(signal, {}).items() if k != "color"})
+                label = f"{run_label}: {labels.get(signal, signal)}"
+            else:
+                style["color"] = colors[_component(signal)]
+                style.update(styles.get(signal, {}))
+                label = labels.get(signal, signal)
+            axis.plot(abscissa, result[signal], label=label, gid=f"signal:{signal}", **style)
+            visible_values.append(np.asarray(result[signal]))
+            abscissas.append(np.asarray(abscissa))
+    return abscissas, visible_values
+
+
+def _draw_bounds(axis, runs: Runs, bounds: List[Any], xs, labels: Dict[str, Any], styles: Dict[str, Dict[str, Any]],
+                 abscissas: List[np.ndarray], visible_values: List[np.ndarray]) -> None:
+    """The panel's bounds: dashed grey, one legend entry; an identical curve of another run is drawn once
+    (appended to ``abscissas``/``visible_values``)."""
+    bound_label = None
+    drawn: List[Tuple[np.ndarray, np.ndarray]] = []
+    for bound in bounds:
+        style = dict(BOUND_STYLE)
+        style.update(styles.get(bound, {}) if isinstance(bound, str) else {})
+        text = labels.get(bound, bound_label or "bounds") if isinstance(bound, str) else (bound_label or "bounds")
+        label = text if text != bound_label else "_nolegend_"
+        if isinstance(bound, (int, float)):
+            axis.axhline(float(bound), label=label, gid=f"bound:{bound}", **style)
+            bound_label = text
+            continue
+        for _, result in runs:
+            if not _has(result, bound):
+                continue
+            abscissa = result[xs[0]] if xs else result.time
+            values = np.asarray(result[bound])
+            if any(len(a) == len(abscissa) and np.array_equal(a, abscissa) and np.array_equal(v, values)
+                   for a, v in drawn):
+                continue
+            drawn.append((np.asarray(abscissa), values))
+            axis.plot(abscissa, values, label=label, gid=f"bound:{bound}", **style)
+            visible_values.append(values)
+            abscissas.append(np.asarray(abscissa))
+            bound_label, label = text, "_nolegend_"
+
+
+def _draw_fault_onsets(axis, onsets: List[Dict[str, List[float]]], overlay: bool, run_colors: List[str]) -> None:
+    """A dotted vertical line at each fault onset of the runs (once per time; a run's own colour when
+    the runs differ there), one legend entry per faulty component."""
+    labelled = set()
+    times_seen: Dict[float, int] = {}
+    for r, run_onsets in enumerate(onsets):
+        for signal, times in run_onsets.items():
+            component = _component(signal)
+            for t in times:
+                if t in times_seen:
+                    continue
+                times_seen[t] = r
+                style = dict(MARKER_STYLE)
+                if overlay and not all(t in o.get(signal, []) for o in onsets):
+                    style["color"] = run_colors[r]
+                text = f"fault onset ({component})"
+                axis.axvline(t, label=text if text not in labelled else "_nolegend_", gid=f"fault_onset:{signal}",
+                             **style)
+                labelled.add(text)
 
 
 def save_figure(fig, stem: Path, formats: Sequence[str] = ("png",), dpi: Optional[float] = None) -> List[Path]:
