@@ -474,19 +474,9 @@ class Master:
         t0 = float(system.start)
         n_steps = int(round((system.stop - system.start) / h))
         rates = {name: spec.rate for name, spec in system.components.items()}
-        record = system.record
-        names = self.real_names + self.int_names
-        if record:
-            missing = [s for s in record if s not in names]
-            if missing:  # recorded but never read by the schedule (e.g. unconnected outputs)
-                raise ScenarioError(f"cannot record {', '.join(missing)}", system.source, "output.record")
-            columns = [names.index(s) for s in record]
-        else:
-            order = {f"{c}.{v}": (ci, vi) for ci, (c, comp) in enumerate(self.components.items())
-                     for vi, v in enumerate(comp.variables)}
-            columns = sorted(range(len(names)), key=lambda i: order[names[i]])
+        columns = self._recorded_columns()
         n_real = len(self.real_names)
-        columns = [i for i in columns if i < n_real] + [i for i in columns if i >= n_real]
+        names = self.real_names + self.int_names
         real_values, int_values = self.real_values, self.int_values
         rows = n_steps // system.decimation + 1
         recorded_names = [names[i] for i in columns]
@@ -545,35 +535,8 @@ class Master:
             if n_steps % decimation == 0:
                 recorder.append(t)
         except _StepFailure as failure:
-            component = failure.component
-            component.fatal = failure.status >= 4
-            failed_component = component.name
-            if failure.status == DISCARD and failure.what.startswith("doStep") and component.asks_to_terminate():
-                # fmi2Discard + fmi2Terminated: the FMU ends the simulation (FMI 2.0, 4.2.3); every
-                # row up to t is valid, the outputs after the refused step are not - unless the
-                # FMU completed its step (its last successful time is t + h): then the others
-                # finish that step and its communication point is the run's last row
-                stop_reason = "terminated"
-                last_successful = component.last_successful_time()
-                how = {2: "fmi2Discard with fmi2Terminated = true", 3: "fmi3Discard with terminateSimulation = true"}[
-                    component.description.fmi_major]
-                if component.description.interface == "model-exchange":
-                    how = "terminateSimulation = true (Model Exchange)"
-                step_start = t
-                step_end = t0 + (k + 1) * h
-                if (rates[component.name] == 1 and last_successful is not None and k < n_steps
-                        and abs(last_successful - step_end) <= 1e-9 * max(1.0, abs(step_end))):
-                    t = self._finish_terminated_step(failure.index, k, t, step_end, exchange, recorder,
-                                                     check_finite)
-                completed = (f" after completing the step (last successful time {t:.9g} s, the run's last row)"
-                             if t != step_start else "")
-                message = (f"{component.name} ended the simulation at t = {t:.9g} s: {failure.what} returned "
-                           f"{how}{completed}; FMU log: {component.last_messages() or '(empty)'}")
-            else:
-                stop_reason = "fmu_error"
-                message = (f"{component.name} failed {failure.what} at t = {t:.9g} s with status "
-                           f"{STATUS_NAMES[failure.status] if failure.status < len(STATUS_NAMES) else failure.status}"
-                           f"; FMU log: {component.last_messages() or '(empty)'}")
+            stop_reason, message, failed_component, t, last_successful = self._step_failure(
+                failure, k, t, n_steps, exchange, recorder, check_finite)
         except SimulationError as error:
             stop_reason = getattr(error, "reason", "error")
             failed_component = error.component
@@ -589,6 +552,81 @@ class Master:
                     stop_reason, failed_component, message = "failed", None, str(error)
         if progress is not None:
             progress(n_steps if stop_reason == "completed" else int(round((t - t0) / h)), n_steps)
+        units, info = self._run_info(recorder, stop_reason, message, failed_component, t, n_steps, wall_start,
+                                     last_successful)
+        result = Result(recorder.time, recorder.columns(), units=units, info=info)
+        if recorder.path is not None:
+            result.csv_path = recorder.path
+        if stop_reason not in ("completed", "terminated"):
+            raise SimulationError(message, failed_component, t, result)
+        return result
+
+    def _recorded_columns(self) -> List[int]:
+        """The buffer positions (Reals, then Integers/Booleans) of the recorded signals, in recording
+        order: ``output.record``'s, else every output read, component by component in file order."""
+        system = self.system
+        record = system.record
+        names = self.real_names + self.int_names
+        if record:
+            missing = [s for s in record if s not in names]
+            if missing:  # recorded but never read by the schedule (e.g. unconnected outputs)
+                raise ScenarioError(f"cannot record {', '.join(missing)}", system.source, "output.record")
+            columns = [names.index(s) for s in record]
+        else:
+            order = {f"{c}.{v}": (ci, vi) for ci, (c, comp) in enumerate(self.components.items())
+                     for vi, v in enumerate(comp.variables)}
+            columns = sorted(range(len(names)), key=lambda i: order[names[i]])
+        n_real = len(self.real_names)
+        columns = [i for i in columns if i < n_real] + [i for i in columns if i >= n_real]
+        return columns
+
+    def _step_failure(self, failure: "_StepFailure", k: int, t: float, n_steps: int, exchange, recorder: Recorder,
+                      check_finite: bool) -> Tuple[str, str, Optional[str], float, Optional[float]]:
+        """How the run ends after ``failure`` at step ``k`` (communication point ``t``): ``(status,
+        message, failed component, last communication point, last successful time)``; an FMU that
+        asks to terminate ends it as ``"terminated"`` (after finishing the step it completed)."""
+        system = self.system
+        h, t0 = float(system.step), float(system.start)
+        rates = {name: spec.rate for name, spec in system.components.items()}
+        last_successful: Optional[float] = None
+        component = failure.component
+        component.fatal = failure.status >= 4
+        failed_component = component.name
+        if failure.status == DISCARD and failure.what.startswith("doStep") and component.asks_to_terminate():
+            # fmi2Discard + fmi2Terminated: the FMU ends the simulation (FMI 2.0, 4.2.3); every
+            # row up to t is valid, the outputs after the refused step are not - unless the
+            # FMU completed its step (its last successful time is t + h): then the others
+            # finish that step and its communication point is the run's last row
+            stop_reason = "terminated"
+            last_successful = component.last_successful_time()
+            how = {2: "fmi2Discard with fmi2Terminated = true", 3: "fmi3Discard with terminateSimulation = true"}[
+                component.description.fmi_major]
+            if component.description.interface == "model-exchange":
+                how = "terminateSimulation = true (Model Exchange)"
+            step_start = t
+            step_end = t0 + (k + 1) * h
+            if (rates[component.name] == 1 and last_successful is not None and k < n_steps
+                    and abs(last_successful - step_end) <= 1e-9 * max(1.0, abs(step_end))):
+                t = self._finish_terminated_step(failure.index, k, t, step_end, exchange, recorder,
+                                                 check_finite)
+            completed = (f" after completing the step (last successful time {t:.9g} s, the run's last row)"
+                         if t != step_start else "")
+            message = (f"{component.name} ended the simulation at t = {t:.9g} s: {failure.what} returned "
+                       f"{how}{completed}; FMU log: {component.last_messages() or '(empty)'}")
+        else:
+            stop_reason = "fmu_error"
+            message = (f"{component.name} failed {failure.what} at t = {t:.9g} s with status "
+                       f"{STATUS_NAMES[failure.status] if failure.status < len(STATUS_NAMES) else failure.status}"
+                       f"; FMU log: {component.last_messages() or '(empty)'}")
+        return stop_reason, message, failed_component, t, last_successful
+
+    def _run_info(self, recorder: Recorder, stop_reason: str, message: str, failed_component: Optional[str],
+                  t: float, n_steps: int, wall_start: float,
+                  last_successful: Optional[float]) -> Tuple[Dict[str, str], Dict[str, Any]]:
+        """The units of the recorded signals, and the result's ``info`` (``summary.json``): how the run
+        went, how each component ran, what was recorded."""
+        system = self.system
+        h, t0 = float(system.step), float(system.start)
         units = {}
         for signal in recorder.names:
             component, variable = signal.split(".", 1)
@@ -616,12 +654,7 @@ class Master:
         if recorder.failure is not None:
             info["reason"] = str(recorder.failure)
             info["csv_rows"] = recorder.rows_written
-        result = Result(recorder.time, recorder.columns(), units=units, info=info)
-        if recorder.path is not None:
-            result.csv_path = recorder.path
-        if stop_reason not in ("completed", "terminated"):
-            raise SimulationError(message, failed_component, t, result)
-        return result
+        return units, info
 
     def _finish_terminated_step(self, index: int, k: int, t: float, step_end: float, exchange, recorder,
                                 check_finite: bool) -> float:
