@@ -37,7 +37,7 @@ class EchoLog(list):
 
 
 def echo_fmu_logs(components: Iterable) -> None:
-    """Pass the log messages of ``components`` (:class:`~orchestrator.component.Component`) to
+    """Pass the log messages of ``components`` (:class:`~orchestrator.fmu.component.Component`) to
     :data:`FMU_LOGGER` from now on (the messages logged so far first)."""
     for component in components:
         if not isinstance(component.log, EchoLog):

@@ -1,6 +1,6 @@
 """Fault campaigns: many co-simulations over fault scenarios x parameters x seeds.
 
-A campaign file (:mod:`orchestrator.campaign_design`) names a base scenario and a design; this
+A campaign file (:mod:`orchestrator.campaign.design`) names a base scenario and a design; this
 module runs its runs and writes, into the output folder:
 
 * ``runs.jsonl``: one JSON line per finished run, appended and flushed as runs finish (the

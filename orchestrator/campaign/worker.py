@@ -1,7 +1,7 @@
 """The worker side of a campaign: one Master per base scenario and process, reused for every run.
 
 :func:`run_one` runs in a pool process, a Dask worker or the campaign's own process. The first
-run of a campaign in a process builds the system and its :class:`~orchestrator.master.Master`
+run of a campaign in a process builds the system and its :class:`~orchestrator.sim.master.Master`
 (FMUs unzipped and instantiated once); every later run sets its parameters on the system's
 component specs and calls ``master.run()``, which ``fmi2Reset``\\ s the instances. A run that
 fails closes its master (an FMU after fmi2Error/fmi2Fatal may not be reusable), so the next run

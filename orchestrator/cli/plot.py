@@ -2,7 +2,7 @@
 output folders of finished runs, one run or several overlaid (one colour and one legend entry
 per run), e.g. active against passive half-car, BSMC against AB-AFTC, the four AGV controllers.
 
-Each run folder is read with :meth:`orchestrator.result.Result.load` (``results.csv``, its units
+Each run folder is read with :meth:`orchestrator.results.result.Result.load` (``results.csv``, its units
 sidecar and ``summary.json``, which holds the figure definitions); a folder written before
 ``summary.json`` held figures falls back to the scenario file named there. The figures are the
 first run's; a signal another run did not record is left out for that run.

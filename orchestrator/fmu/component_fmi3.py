@@ -1,6 +1,6 @@
 """FMI 3.0 co-simulation components: one FMU instance, loaded with FMPy, with batched typed access.
 
-:class:`Fmi3Component` is the FMI 3.0 counterpart of :class:`~orchestrator.component.Component`
+:class:`Fmi3Component` is the FMI 3.0 counterpart of :class:`~orchestrator.fmu.component.Component`
 and behaves the same towards the master (``CONVENTIONS.md``: after ``doStep(t, h)`` every output
 refers to ``t + h``): it is instantiated with ``fmi3InstantiateCoSimulation(eventModeUsed = false,
 earlyReturnAllowed = false)``, so after ``fmi3ExitInitializationMode`` it is in Step Mode and is

@@ -77,7 +77,7 @@ DEFAULT_TOLERANCE = 1e-6
 
 def check_solver_settings(spec, interface: str, source: Optional[str]) -> None:
     """Check the ``solver``, ``substeps`` and ``tolerance`` keys of component ``spec`` (a
-    :class:`~orchestrator.system.ComponentSpec`) whose FMU runs ``interface``.
+    :class:`~orchestrator.sim.system.ComponentSpec`) whose FMU runs ``interface``.
 
     Raises
     ------

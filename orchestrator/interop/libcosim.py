@@ -1,10 +1,10 @@
 """Running a scenario under libcosim (the Open Simulation Platform's C++ master) via ``libcosimpy``.
 
 libcosim is a second, independent co-simulation master. :func:`run_libcosim` runs one of our
-systems under it and returns a :class:`~orchestrator.result.Result` on the same time grid as
+systems under it and returns a :class:`~orchestrator.results.result.Result` on the same time grid as
 ours, so the two can be compared signal by signal. Two ways in:
 
-* ``via="ssp"`` (default): the system is exported with :func:`orchestrator.ssp.export_ssp` and
+* ``via="ssp"`` (default): the system is exported with :func:`orchestrator.interop.ssp.export_ssp` and
   libcosim loads the ``.ssp`` itself (its own SSP parser, parameter bindings, the
   ``osp:FixedStepAlgorithm`` step and ``osp:StepSizeHint`` rates), so this is also a test of the
   SSP export against an importer we did not write.

@@ -6,7 +6,7 @@ Export (:func:`export_ssp`) writes a standard ``.ssp`` archive::
     resources/<fmu>.fmu        every FMU the system uses (one file per distinct FMU)
     resources/<comp>.ssv       parameter sets, only with ``parameter_files=True`` (else inline)
 
-Mapping of a scenario (:class:`~orchestrator.system.System`) onto SSP 1.0:
+Mapping of a scenario (:class:`~orchestrator.sim.system.System`) onto SSP 1.0:
 
 * each component -> ``ssd:Component`` (``type="application/x-fmu-sharedlibrary"``,
   ``source="resources/<fmu>.fmu"``, ``implementation="CoSimulation"`` or ``"ModelExchange"``:

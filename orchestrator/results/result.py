@@ -159,7 +159,7 @@ class Result:
 
     def plot_figures(self, folder: Path, names: Optional[List[str]] = None) -> List[Path]:
         """Draw the figure set of the system that produced this result (:attr:`figures`, see
-        :mod:`orchestrator.plotting`) into ``folder``; without figures, ``results.png`` (one panel
+        :mod:`orchestrator.figures.plotting`) into ``folder``; without figures, ``results.png`` (one panel
         per component). Returns the files written."""
         from ..figures.plotting import plot_figure
 

@@ -20,16 +20,16 @@ At each communication point ``t_k = start + k h`` (``shared/specs/CONVENTIONS.md
   set/get at one communication point (legal in FMI 2.0 co-simulation), so it needs no state
   rollback; the result records the iterations used.
 
-Components (:func:`orchestrator.interfaces.make_component`): FMI 2.0 and 3.0 co-simulation FMUs,
+Components (:func:`orchestrator.fmu.interfaces.make_component`): FMI 2.0 and 3.0 co-simulation FMUs,
 whose step is ``doStep``, and Model Exchange FMUs (FMI 2.0 and 3.0), whose step is the
 orchestrator's integration of the FMU over ``[t, t + h]`` with the component's solver
-(:mod:`orchestrator.model_exchange`); each component gives the master its own lines for its
+(:mod:`orchestrator.fmu.model_exchange`); each component gives the master its own lines for its
 set/get calls and its step (``adapt_access``, ``step_lines``).
 
 The hot loop makes one batched ``fmi2SetReal``/``fmi2GetReal`` call per component and action,
 with value references resolved once, into one preallocated buffer (outputs are written in place,
 inputs passed from their slots or gathered first). The steps run in chunks (up to the next
-64-step clock check, or the recorder's room): by the compiled loop of :mod:`orchestrator.stepper`
+64-step clock check, or the recorder's room): by the compiled loop of :mod:`orchestrator.sim.stepper`
 (C, one ctypes call per chunk) where a C compiler is, else by a generated Python function making
 the same calls (one ctypes call per FMI call); both record the same rows, byte for byte.
 """
@@ -138,7 +138,7 @@ def _slots_view(buffer, c_type, first: int, count: int):
 
 
 class Master:
-    """Instantiates the components of a validated :class:`~orchestrator.system.System` and runs it."""
+    """Instantiates the components of a validated :class:`~orchestrator.sim.system.System` and runs it."""
 
     def __init__(self, system) -> None:
         self.system = system
@@ -221,7 +221,7 @@ class Master:
         buffer in place; a set whose sources are consecutive slots in the order of its inputs
         (every single-input set) passes those slots of the buffer as they are, other sets gather
         them with one ``ndarray.take`` first. Each call's status is tested. ``ops`` receives the
-        same calls as data, for the compiled loop (:mod:`orchestrator.stepper`).
+        same calls as data, for the compiled loop (:mod:`orchestrator.sim.stepper`).
         """
         lines: List[str] = []
         for action in self.actions:

@@ -9,9 +9,9 @@ fails (disk full) cuts the file back to its last complete row and raises
 :class:`RecordingError`.
 
 In memory, a recorder that streams keeps at most ``memory_rows`` rows for the returned
-:class:`~orchestrator.result.Result` (figures): past that it keeps every 2nd, 4th, ... row
+:class:`~orchestrator.results.result.Result` (figures): past that it keeps every 2nd, 4th, ... row
 (``keep_every``), so memory does not grow with the horizon; the CSV holds every row and
-metrics are then computed from it (:mod:`orchestrator.metrics`). A recorder without a CSV
+metrics are then computed from it (:mod:`orchestrator.results.metrics`). A recorder without a CSV
 keeps every row (the caller checks that they fit, :func:`memory_estimate`).
 """
 

@@ -22,7 +22,7 @@ start = { f = 0.0 }          # values of inputs left unconnected (else: a warnin
 rate = 1                     # steps every `rate` base steps
 fmi = 3                      # optional, our FMUs only: run the FMI 3.0 build (default 2)
 # FMI 2.0 and 3.0 FMUs, co-simulation or Model Exchange; for Model Exchange FMUs (integrated by
-# the orchestrator over each communication step, see orchestrator/model_exchange.py):
+# the orchestrator over each communication step, see orchestrator/fmu/model_exchange.py):
 # interface = "model-exchange"   # only for an FMU with both interfaces (default: co-simulation)
 # solver = "rk4"                 # with substeps = 10, or "cvode" (default) with tolerance = 1e-6
 
@@ -38,7 +38,7 @@ format = ["png", "pdf"]      # optional (default png; [output] figure_format set
 [[figures.panels]]
 signals = ["plant.x", "ref.y"]
 labels = ["position $x$", "reference"]
-bounds = [1.05, "ctrl.x_low"]  # dashed grey (numbers or signals); see orchestrator.plotting
+bounds = [1.05, "ctrl.x_low"]  # dashed grey (numbers or signals); see orchestrator.figures.plotting
 
 [metrics]
 rms_e = { kind = "rms", signal = "ctrl.e", after = 1.0 }

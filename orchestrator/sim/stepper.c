@@ -1,7 +1,7 @@
-/* The orchestrator's fixed-step loop in C (orchestrator/stepper.py compiles and loads it).
+/* The orchestrator's fixed-step loop in C (orchestrator/sim/stepper.py compiles and loads it).
  *
  * ftc_steps runs steps k0 .. k1 - 1 of a run exactly as the master's generated Python function
- * does (orchestrator/master.py, Master._compile): per step the exchange (the FMI get/set calls of
+ * does (orchestrator/sim/master.py, Master._compile): per step the exchange (the FMI get/set calls of
  * the components due at k, in schedule order), the finite test of the Reals read, the row of the
  * recorder's pending block when k is a multiple of the decimation, then the doSteps of the
  * components due. Every call is the same FMI call with the same arguments as from Python; the

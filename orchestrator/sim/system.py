@@ -12,7 +12,7 @@ Build one in Python::
     system.connect("ctrl.u", "plant.f")
     result = system.run()
 
-or from a TOML scenario file (:mod:`orchestrator.scenario`). :meth:`System.validate` checks
+or from a TOML scenario file (:mod:`orchestrator.sim.scenario`). :meth:`System.validate` checks
 everything before anything runs and raises :class:`ScenarioError` naming the file and entry.
 
 Unconnected inputs. An input that no connection feeds runs at a fixed value for the whole run.
@@ -72,7 +72,7 @@ class ComponentSpec:
     #: "co-simulation" or "model-exchange" (None: co-simulation if the FMU has it, else Model Exchange)
     interface: Optional[str] = None
     #: Model Exchange only: "rk4" or "cvode" (None: "cvode"), RK4 sub-steps per step, CVode's
-    #: relative tolerance (see :mod:`orchestrator.model_exchange`)
+    #: relative tolerance (see :mod:`orchestrator.fmu.model_exchange`)
     solver: Optional[str] = None
     substeps: Optional[int] = None
     tolerance: Optional[float] = None
@@ -142,7 +142,7 @@ class System:
         #: reason); None: the system's stop time
         self.metrics_stop: Optional[float] = None
         self.strict = strict
-        #: result files written besides results.csv: "parquet", "mat" (see orchestrator.export)
+        #: result files written besides results.csv: "parquet", "mat" (see orchestrator.results.formats)
         self.result_formats: List[str] = ["csv"]
         #: pass the FMUs' log messages to the ``orchestrator.fmu`` logger as they come (orchestrator.logs)
         self.fmu_logging = False
@@ -471,7 +471,7 @@ class System:
     # ------------------------------------------------------------------ running
     def run(self, progress: Any = None, timeout: Optional[float] = None, stream_csv: Optional[Path] = None,
             on_start: Any = None, out: Optional[Path] = None, plots: bool = True):
-        """Validate, instantiate, simulate and return a :class:`~orchestrator.result.Result`.
+        """Validate, instantiate, simulate and return a :class:`~orchestrator.results.result.Result`.
 
         The result is the same as :func:`orchestrator.run_scenario`'s: ``result.metrics`` holds
         the system's metrics (also on the partial result of a failed run; a metric without a value
