@@ -315,7 +315,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("build", help="build FMUs into the build folder")
     p.add_argument("names", nargs="*", help="FMU names (default: all) or paths of your own slave scripts (.py)")
     p.add_argument("--out", type=Path, default=None,
-                   help="output folder (default: build/fmus; for a script path: the script's folder)")
+                   help="output folder (default: $FTC_FMU_BUILD_DIR, else build/fmus in a checkout, else the "
+                        "per-user cache; for a script path: the script's folder)")
     p.add_argument("--force", action="store_true", help="rebuild even if up to date")
     _add_backend_option(p)
     p.set_defaults(handler=_cmd_build)
@@ -327,6 +328,9 @@ def build_parser() -> argparse.ArgumentParser:
     _add_backend_option(p)
     p.set_defaults(handler=_cmd_validate)
 
+    from .scenarios_cli import add_subcommands as add_scenarios_commands
+
+    add_scenarios_commands(sub)
     try:
         from orchestrator.cli import add_subcommands
     except ImportError:

@@ -10,7 +10,9 @@ from pathlib import Path
 def _cmd_campaign(args: argparse.Namespace) -> int:
     from .campaign import load_campaign, run_campaign
 
-    campaign = load_campaign(args.campaign)  # a ScenarioError is reported by ftc-fmu's main (exit 2)
+    from ftc_fmu.locations import resolve_campaign
+
+    campaign = load_campaign(resolve_campaign(args.campaign))  # a ScenarioError is reported by ftc-fmu's main (exit 2)
     if args.workers is not None and args.workers < 0:
         print("ftc-fmu campaign: error: --workers must be 0 (run in this process) or more", file=sys.stderr)
         return 2
@@ -40,7 +42,8 @@ def add_subcommands(sub) -> None:
                        description="Run (or resume) the runs of a campaign file on a local process pool "
                                    "or a Dask cluster; write the table runs.csv (and runs.parquet with "
                                    "pyarrow), summary.txt and summary.png into the output folder.")
-    p.add_argument("campaign", type=Path, help="campaign TOML file")
+    p.add_argument("campaign", type=Path, help="campaign TOML file, or a campaign shipped with ftc-fmu by name "
+                                               "(e.g. pid_gains_lhs; see 'ftc-fmu scenarios list')")
     p.add_argument("--workers", type=int, default=None,
                    help="processes of the local pool (default: the number of CPUs; 0: run in this process)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",

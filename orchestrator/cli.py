@@ -8,7 +8,9 @@ import time
 from pathlib import Path
 from typing import Any, Dict, Optional
 
-DEMO_SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "demo.toml"
+from ftc_fmu.locations import resolve_scenario, scenarios_dir
+
+DEMO_SCENARIO = scenarios_dir() / "demo.toml"
 
 
 def _parse_value(text: str) -> Any:
@@ -108,8 +110,8 @@ def run_command(scenario, out: Optional[Path], stop: Optional[float], step: Opti
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    return run_command(args.scenario, args.out, args.stop, args.step, args.set, args.timeout, not args.no_plots,
-                       backend=args.backend, formats=_formats(args),
+    return run_command(resolve_scenario(args.scenario), args.out, args.stop, args.step, args.set, args.timeout,
+                       not args.no_plots, label=args.scenario, backend=args.backend, formats=_formats(args),
                        fmu_logging=getattr(args, "fmu_logging", False))
 
 
@@ -149,7 +151,8 @@ def add_run_options(p, out_default: str = "the scenario's output.folder") -> Non
 def add_subcommands(sub) -> None:
     """Add ``run`` and ``demo`` to the ``ftc-fmu`` parser."""
     p = sub.add_parser("run", help="run a scenario file: CSV, PNG figures and summary.json")
-    p.add_argument("scenario", type=Path, help="scenario TOML file")
+    p.add_argument("scenario", type=Path, help="scenario TOML file, or a scenario shipped with ftc-fmu by name "
+                                               "(e.g. arm/case1; see 'ftc-fmu scenarios list')")
     add_run_options(p)
     p.set_defaults(handler=_cmd_run)
 

@@ -3,7 +3,8 @@
 Without a C compiler (or with ``FTC_FMU_STEPPER=python`` in the environment) :func:`load`
 returns None and the master runs its generated Python loop instead; both make the same FMI
 calls with the same arguments in the same order and record the same rows (results.csv byte for
-byte). The library is cached under ``$FTC_FMU_CACHE`` (default ``~/.cache/ftc-fmu``), named by
+byte); without a compiler it says so once per process, in one line. The library is cached under
+``$FTC_FMU_CACHE`` (default: the per-user cache, :func:`ftc_fmu.locations.cache_dir`), named by
 the hash of its source and compiler flags, written by an atomic rename (concurrent processes are
 safe); a failed compile is remembered for the process only.
 """
@@ -44,7 +45,9 @@ _failed = False
 
 
 def _cache_dir() -> Path:
-    return Path(os.environ.get("FTC_FMU_CACHE") or Path.home() / ".cache" / "ftc-fmu")
+    from ftc_fmu.locations import cache_dir
+
+    return cache_dir()
 
 
 def _compiler() -> Optional[str]:
@@ -61,6 +64,11 @@ def _build() -> Optional[Path]:
         return None  # no compiler is assumed there: the Python loop
     compiler = _compiler()
     if compiler is None:
+        import logging
+
+        logging.getLogger("orchestrator").warning(
+            "no C compiler (cc, gcc, clang or $CC) for the master's C step loop: it runs its Python loop "
+            "(the same results, slower)")
         return None
     source = SOURCE.read_bytes()
     key = hashlib.sha256(source + " ".join((compiler,) + FLAGS).encode()).hexdigest()[:16]

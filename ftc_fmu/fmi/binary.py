@@ -62,8 +62,16 @@ def _compiler_version(command: List[str]) -> str:
 
 
 def wrapper_library(cache_dir: Path) -> Path:
-    """The compiled FMU binary, built into ``cache_dir`` if not there yet."""
-    command = compiler()
+    """The compiled FMU binary, built into ``cache_dir`` if not there yet (without a C compiler: the
+    installed wheel's prebuilt one, if it has one)."""
+    try:
+        command = compiler()
+    except WrapperBuildError:
+        from ..locations import prebuilt_wrapper
+
+        if prebuilt_wrapper() is None:
+            raise
+        return prebuilt_wrapper()
     source = SOURCE.read_bytes()
     key = hashlib.sha256(source + repr((command, CFLAGS, LIBS)).encode() +
                          _compiler_version(command).encode()).hexdigest()[:16]

@@ -16,6 +16,7 @@ import sysconfig
 from pathlib import Path
 from typing import Dict, Iterator, List, Optional, Sequence
 
+from .. import locations
 from ..core.errors import FtcFmuError, UnknownNameError
 from . import wrapper
 from .archive import write_archive
@@ -26,17 +27,17 @@ from .model_description import model_description_bytes
 from .slave import BlockSlave
 from .wrapper import loader
 
-PROJECT_DIR = PACKAGE_DIR.parent
-#: Where our slave scripts live.
-SCRIPTS_DIR = PROJECT_DIR / "fmus"
+#: Where our slave scripts live (``fmus/`` of the checkout, or of the installed wheel's data).
+SCRIPTS_DIR = locations.scripts_dir()
 
 __all__ = ["available_scripts", "script_for", "load_slave_class", "describe", "build_fmu", "build_script",
            "ensure_built", "fmu_path", "default_build_dir", "FmuScriptError"]
 
 
 def default_build_dir() -> Path:
-    """The build folder: ``$FTC_FMU_BUILD_DIR`` or ``<project>/build/fmus`` (ignored by git)."""
-    return Path(os.environ.get("FTC_FMU_BUILD_DIR", PROJECT_DIR / "build" / "fmus"))
+    """The build folder: ``$FTC_FMU_BUILD_DIR``, else ``<project>/build/fmus`` in a checkout (ignored by
+    git), else the per-user cache (:func:`ftc_fmu.locations.build_dir`)."""
+    return locations.build_dir()
 
 
 def available_scripts() -> Dict[str, Path]:
@@ -360,7 +361,10 @@ def ensure_built(names: Optional[Sequence[str]] = None, out_dir: Optional[Path] 
     with _build_lock(out_dir):
         for name, concrete in plan:
             if force or not is_up_to_date(name, out_dir, concrete, fmi_version, interface):
-                if concrete == "native":
+                if not force and locations.copy_prebuilt(fmu_path(name, out_dir, concrete, fmi_version, interface),
+                                                         out_dir):
+                    pass  # the installed wheel's prebuilt FMU: built from the same sources, no compiler needed
+                elif concrete == "native":
                     from ..native.build import build_native_fmu
 
                     build_native_fmu(name, fmu_path(name, out_dir, "native", fmi_version, interface).parent,

@@ -26,6 +26,7 @@ from typing import Dict, Iterator, List, Optional, Set
 
 import ftc_fmu
 
+from .. import locations
 from ..core.errors import FtcFmuError
 from .slave import BlockSlave
 from .wrapper import loader
@@ -203,8 +204,8 @@ def copy_tree_files(root: Path, arcname: str) -> Dict[str, bytes]:
     for path in sorted(root.rglob("*")):
         if not path.is_file() or "__pycache__" in path.parts or path.name.endswith(_SKIPPED_SUFFIXES):
             continue
-        if any(part.startswith(".") for part in path.relative_to(root).parts):
-            continue
+        if any(part.startswith(".") for part in path.relative_to(root).parts) or locations.is_packaged_data(path):
+            continue  # hidden files, and the installed wheel's data (scripts, scenarios, prebuilt FMUs)
         files[f"{arcname}/{path.relative_to(root).as_posix()}"] = path.read_bytes()
     return files
 
