@@ -114,7 +114,8 @@ def _build_and_install(folder: Path) -> None:
 @pytest.fixture(scope="session")
 def installed(tmp_path_factory) -> Installed:
     """The wheel built and installed once per session (across xdist workers: under a file lock)."""
-    root = tmp_path_factory.getbasetemp().parent / "wheel_install"
+    base = tmp_path_factory.getbasetemp()  # pytest-N/, or pytest-N/popen-gwK/ in an xdist worker
+    root = (base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base) / "wheel_install"
     root.mkdir(exist_ok=True)
     with open(root / ".lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
