@@ -8,9 +8,11 @@ import time
 from pathlib import Path
 from typing import Any, Dict, Optional
 
+from ftc_fmu.locations import resolve_scenario, scenarios_dir
+
 from .options import add_no_plots_option, add_run_options, result_formats
 
-DEMO_SCENARIO = Path(__file__).resolve().parents[2] / "scenarios" / "demo.toml"
+DEMO_SCENARIO = scenarios_dir() / "demo.toml"
 
 
 def _parse_value(text: str) -> Any:
@@ -122,8 +124,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if Path(args.scenario).suffix.lower() == ".ssp":
         return run_ssp_command(Path(args.scenario), args.out, args.stop, args.step, args.set, args.timeout,
                                not args.no_plots, result_formats(args), args.fmu_logging)
-    return run_command(args.scenario, args.out, args.stop, args.step, args.set, args.timeout, not args.no_plots,
-                       backend=args.backend, formats=result_formats(args),
+    return run_command(resolve_scenario(args.scenario), args.out, args.stop, args.step, args.set, args.timeout,
+                       not args.no_plots, label=args.scenario, backend=args.backend, formats=result_formats(args),
                        fmu_logging=getattr(args, "fmu_logging", False))
 
 
@@ -138,7 +140,9 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 def add_subcommands(sub) -> None:
     """Add ``run`` and ``demo`` to the ``ftc-fmu`` parser."""
     p = sub.add_parser("run", help="run a scenario file: CSV, PNG figures and summary.json")
-    p.add_argument("scenario", type=Path, help="scenario TOML file, or an SSP 1.0 archive (.ssp)")
+    p.add_argument("scenario", type=Path, help="scenario TOML file, an SSP 1.0 archive (.ssp), or a scenario "
+                                               "shipped with ftc-fmu by name (e.g. arm/case1; see "
+                                               "'ftc-fmu scenarios list')")
     add_run_options(p)
     p.set_defaults(handler=_cmd_run)
 
