@@ -6,6 +6,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import List, Tuple
 
+from .integrity import INTERFACE_NAMES, damaged_members, fmpy_class, lacking_message, missing_functions, needed_functions
+
 
 @dataclass
 class Verdict:
@@ -54,6 +56,10 @@ def validate(path: Path, simulate: bool = True) -> Verdict:
     if not zipfile.is_zipfile(path):
         verdict.problems.append("not an FMU: the file is not a zip archive")
         return verdict
+    damaged = damaged_members(path)
+    if damaged:
+        verdict.problems.append("a damaged archive: " + "; ".join(damaged))
+        return verdict
     try:
         verdict.problems.extend(validate_fmu(str(path)))
     except Exception as exc:  # FMPy raises on some malformed archives instead of reporting
@@ -74,6 +80,10 @@ def validate(path: Path, simulate: bool = True) -> Verdict:
                                 f"not simulated)")
         return verdict
     for kind, label in interfaces:
+        lacking = _lacking_functions(path, description, kind, version)
+        if lacking:
+            verdict.problems.append(lacking)
+            continue
         steps = _simulate(path, description, kind, verdict.problems,
                           f"{label}: " if len(interfaces) > 1 else "")
         if steps is not None:
@@ -81,6 +91,29 @@ def validate(path: Path, simulate: bool = True) -> Verdict:
     if verdict.runs:
         verdict.simulated_steps = verdict.runs[0][1]
     return verdict
+
+
+def _lacking_functions(path: Path, description, kind: str, version: str) -> str:
+    """"" if the FMU's binary for this platform exports every FMI function interface ``kind``
+    needs (or there is no such binary: FMPy's validator and the simulation say so), else what lacks."""
+    import tempfile
+    import zipfile
+
+    from fmpy import platform, platform_tuple, sharedLibraryExtension
+
+    major = 3 if version.startswith("3") else 2
+    element = description.coSimulation if kind == "CoSimulation" else description.modelExchange
+    relative = f"binaries/{platform if major == 2 else platform_tuple}/{element.modelIdentifier}{sharedLibraryExtension}"
+    with zipfile.ZipFile(path) as archive:
+        if relative not in archive.namelist():
+            return ""
+        with tempfile.TemporaryDirectory(prefix="ftc_fmu_validate_") as folder:
+            library = Path(archive.extract(relative, folder))
+            try:
+                missing = missing_functions(library, needed_functions(fmpy_class(major, kind), major))
+            except OSError as exc:
+                return f"its binary {relative} cannot be loaded ({exc})"
+    return lacking_message(INTERFACE_NAMES[kind], relative, missing) if missing else ""
 
 
 def _simulate(path: Path, description, fmi_type: str, problems: List[str], prefix: str):

@@ -27,6 +27,7 @@ import tempfile
 import threading
 import time
 import zipfile
+import zlib
 from pathlib import Path
 from typing import Dict, List, Optional, Tuple
 
@@ -138,7 +139,7 @@ def extract(path: Path, kind: str, prefix: str, source: Optional[str] = None, en
                     check_members(archive, path, kind, source, entry)
                 try:
                     archive.extract(info, folder)
-                except zipfile.BadZipFile as exc:  # e.g. "Bad CRC-32 for file ..."
+                except (zipfile.BadZipFile, zlib.error) as exc:  # "Bad CRC-32 for file ...", "Error -3 while ..."
                     raise FmuLoadError(f"{path} is a corrupt {kind}: member {info.filename!r} cannot be read ({exc}); "
                                        f"rebuild or download the {kind} again", source, entry) from None
                 except (OSError, EOFError, NotImplementedError, RuntimeError) as exc:

@@ -18,6 +18,7 @@ from typing import Any, Dict, List, Optional, Tuple
 
 from ..errors import ScenarioError
 from .archives import extract_fmu
+from .binary import check_binary
 from .description import FmuDescription
 from .status import ERROR, OK, status_function
 
@@ -66,9 +67,12 @@ class Component:
         self._callbacks.logger = fmi2CallbackLoggerTYPE(self._on_log)
         self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        self.fmu = self._fmpy_class(FMU2Slave)(guid=description.model_description.guid,
-                                               unzipDirectory=extract_fmu(description.path),
-                                               modelIdentifier=description.model_identifier, instanceName=name)
+        fmpy_class = self._fmpy_class(FMU2Slave)
+        folder = extract_fmu(description.path)
+        check_binary(description.path, folder, description.model_identifier, fmpy_class, 2,
+                     "co-simulation" if fmpy_class is FMU2Slave else "Model Exchange")
+        self.fmu = fmpy_class(guid=description.model_description.guid, unzipDirectory=folder,
+                              modelIdentifier=description.model_identifier, instanceName=name)
         self.fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
         self.handle = self.fmu.component
         dll = self.fmu.dll

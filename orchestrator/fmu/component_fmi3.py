@@ -49,6 +49,7 @@ import numpy as np
 
 from ..errors import FmuLoadError
 from .archives import extract_fmu
+from .binary import check_binary
 from .component import Component, code_copy
 from .description import FMI3_TYPES, FmuDescription
 from .status import ERROR, status_function
@@ -121,8 +122,9 @@ class Fmi3Component(Component):
     def _instantiate(self):
         from fmpy.fmi3 import FMU3Slave
 
-        fmu = with_fmi2_names(FMU3Slave)(guid=self.description.model_description.guid,
-                                          unzipDirectory=extract_fmu(self.description.path),
+        folder = extract_fmu(self.description.path)
+        check_binary(self.description.path, folder, self.description.model_identifier, FMU3Slave, 3, "co-simulation")
+        fmu = with_fmi2_names(FMU3Slave)(guid=self.description.model_description.guid, unzipDirectory=folder,
                                           modelIdentifier=self.description.model_identifier, instanceName=self.name)
         try:
             fmu.instantiate(loggingOn=True, eventModeUsed=False, earlyReturnAllowed=False, logMessage=self._on_log3)

@@ -63,6 +63,7 @@ import numpy as np
 
 from ..errors import FmuLoadError, ScenarioError
 from .archives import extract_fmu
+from .binary import check_binary
 from .component import Component
 from .component_fmi3 import Fmi3Component, with_fmi2_names
 from .description import FmuDescription
@@ -403,8 +404,9 @@ class ModelExchange3Component(_ModelExchange, Fmi3Component):
     def _instantiate(self):
         from fmpy.fmi3 import FMU3Model
 
-        fmu = with_fmi2_names(FMU3Model)(guid=self.description.model_description.guid,
-                                          unzipDirectory=extract_fmu(self.description.path),
+        folder = extract_fmu(self.description.path)
+        check_binary(self.description.path, folder, self.description.model_identifier, FMU3Model, 3, "Model Exchange")
+        fmu = with_fmi2_names(FMU3Model)(guid=self.description.model_description.guid, unzipDirectory=folder,
                                           modelIdentifier=self.description.model_identifier, instanceName=self.name)
         try:
             fmu.instantiate(loggingOn=True, logMessage=self._on_log3)
