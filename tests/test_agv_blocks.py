@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from ftc_fmu.controllers.agv_funnel import funnel, map_error, sat, sig, unmap_error, xi_rate
-from ftc_fmu.core.kernels import FLOAT_OPS as OPS
+from ftc_fmu.core.ops import FLOAT_OPS as OPS
 from ftc_fmu.controllers.agv_path_controller import B_NOMINAL, AgvPathController
 from ftc_fmu.controllers.agv_velocity_controller import MR_NOMINAL, AgvVelocityController
 from ftc_fmu.core.errors import ParameterError

@@ -17,7 +17,7 @@ from ftc_fmu.controllers.arm_ft_fuzzy_dsc import (ARM_CASE1_DEFAULTS, ArmFtFuzzy
                                                   FtFuzzyDscController, make_ft_fuzzy_dsc_controller)
 from ftc_fmu.controllers.arm_fuzzy_basis import DEFAULT_CENTERS, fuzzy_basis, fuzzy_basis_sts
 from ftc_fmu.core import Block, BlockDiagram, Input, Output, rk4_step
-from ftc_fmu.core.kernels import FLOAT_OPS
+from ftc_fmu.core.ops import FLOAT_OPS
 from ftc_fmu.core.errors import ParameterError
 from ftc_fmu.plants.arm_one_link import ArmDivergedError, OneLinkArm
 from ftc_fmu.sources.arm_reference_sine import SineReference

@@ -10,7 +10,7 @@ import pytest
 from ftc_fmu.core.errors import ParameterError
 from ftc_fmu.faults import (ACTUATOR_EFFECTS, ActuatorFault1, ActuatorFault2, ActuatorFault4, Profile,
                             SensorFault1, actuator_fault_block, dead_zone, hazard_rate, sensor_fault_block)
-from ftc_fmu.core.kernels import FLOAT_OPS
+from ftc_fmu.core.ops import FLOAT_OPS
 from ftc_fmu.faults.effects import loss_of_accuracy_square
 
 from .conftest import REFERENCE_DIR

@@ -14,7 +14,7 @@ from ftc_fmu.controllers.halfcar_rbf import (diagonal_centres, diagonal_spacing,
                                              inverse_width_squared)
 from ftc_fmu.core import rk4_step
 from ftc_fmu.core.errors import ParameterError
-from ftc_fmu.core.kernels import FLOAT_OPS as OPS
+from ftc_fmu.core.ops import FLOAT_OPS as OPS
 from ftc_fmu.plants.halfcar import HalfCarPlant, halfcar_derivatives
 from ftc_fmu.sources.halfcar_road import HalfCarRoad
 

@@ -9,7 +9,8 @@ import pytest
 
 from ftc_fmu.core import Experiment, Input, Output, Parameter
 from ftc_fmu.core.kernel_python import kernel_source
-from ftc_fmu.core.kernels import FLOAT_OPS, KernelBlock
+from ftc_fmu.core.kernels import KernelBlock
+from ftc_fmu.core.ops import FLOAT_OPS
 from ftc_fmu.core.trace import TraceError
 from ftc_fmu.fmi.build import available_scripts, has_kernels, load_slave_class
 

@@ -15,7 +15,7 @@ from ftc_fmu.controllers.mimo_backstepping import saturation
 from ftc_fmu.controllers.mimo_pendulum_control import MimoPendulumAbAftc, MimoPendulumBsmc
 from ftc_fmu.controllers.mimo_quadrotor_control import MimoQuadrotorAbAftc, MimoQuadrotorBsmc
 from ftc_fmu.core import ParameterError
-from ftc_fmu.core.kernels import FLOAT_OPS
+from ftc_fmu.core.ops import FLOAT_OPS
 from ftc_fmu.plants.mimo_pendulum import MimoPendulumPlant, pendulum_drift_and_gain
 from ftc_fmu.plants.mimo_quadrotor import (MimoQuadrotorAttitudePlant, quadrotor_coefficients,
                                            rotor_speed_disturbance)

@@ -14,7 +14,7 @@ from contextlib import ExitStack
 import numpy as np
 import pytest
 
-from ftc_fmu.core.kernels import FLOAT_OPS
+from ftc_fmu.core.ops import FLOAT_OPS
 from ftc_fmu.plants.mimo_quadrotor import rotor_speed_disturbance
 
 from .fmi_helpers import open_fmu

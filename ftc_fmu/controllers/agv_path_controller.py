@@ -42,7 +42,8 @@ from __future__ import annotations
 from typing import Any, List, NamedTuple, Sequence, Tuple
 
 from ..core import Experiment, Input, Output, Parameter, State
-from ..core.kernels import FLOAT_OPS, KernelBlock
+from ..core.kernels import KernelBlock
+from ..core.ops import FLOAT_OPS
 from ..plants.agv_vehicle import nominal_input_gain, nominal_lateral_coefficients
 from .agv_funnel import funnel, map_error, sat, sig, xi_rate
 

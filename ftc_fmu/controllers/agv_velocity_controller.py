@@ -23,7 +23,8 @@ from __future__ import annotations
 from typing import Any, NamedTuple
 
 from ..core import Experiment, Input, Output, Parameter, State
-from ..core.kernels import FLOAT_OPS, KernelBlock
+from ..core.kernels import KernelBlock
+from ..core.ops import FLOAT_OPS
 from .agv_funnel import funnel, map_error, sat, sig
 
 #: m R of the default vehicle (spec §2.5): the nominal inverse gain from torque to acceleration (kg m).

@@ -39,7 +39,8 @@ from typing import Any, ClassVar, Dict, List, Mapping, NamedTuple, Optional, Seq
 
 from ..core import Experiment, Input, Output, Parameter, State
 from ..core.errors import FtcFmuError
-from ..core.kernels import FLOAT_OPS, KernelBlock
+from ..core.kernels import KernelBlock
+from ..core.ops import FLOAT_OPS
 from .arm_fuzzy_basis import DEFAULT_CENTERS, fuzzy_basis_sts, sum_left_to_right
 
 

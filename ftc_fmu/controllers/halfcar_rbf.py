@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from typing import Any, Sequence, Tuple
 
-from ..core.kernels import FLOAT_OPS
+from ..core.ops import FLOAT_OPS
 
 
 def diagonal_spacing(ops: Any, n_nodes: int, low: float, high: float) -> float:

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 from typing import Any, Tuple
 
-from ..core.kernels import FLOAT_OPS
+from ..core.ops import FLOAT_OPS
 
 #: ``|xi|`` is clamped to ``1 - XI_MARGIN`` before the barrier is evaluated (spec §5.1).
 XI_MARGIN = 1e-15

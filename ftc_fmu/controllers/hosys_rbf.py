@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from typing import Any, Sequence, Tuple
 
-from ..core.kernels import FLOAT_OPS
+from ..core.ops import FLOAT_OPS
 
 
 def rbf_centres(n_nodes: int, centre_step: float) -> Tuple[float, ...]:

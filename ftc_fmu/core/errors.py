@@ -1,4 +1,4 @@
-"""Exceptions raised by blocks and the tools around them.
+"""Exceptions raised by blocks and the tools around them, and how their messages quote a text.
 
 Every message names the place (block, parameter, input, file) and says what is allowed.
 """
@@ -27,3 +27,12 @@ class UnknownNameError(FtcFmuError, KeyError):
 
 class BlockDefinitionError(FtcFmuError, TypeError):
     """A block class declares its ports inconsistently (duplicate names, bad dependencies)."""
+
+
+#: Longest text quoted whole in a message; longer ones are cut (the native runtime does the same).
+SHOWN_LENGTH = 80
+
+
+def shown(text: str) -> str:
+    """``repr(text)`` for messages, cut to :data:`SHOWN_LENGTH` characters (``'...'`` marks the cut)."""
+    return repr(text if len(text) <= SHOWN_LENGTH else text[:SHOWN_LENGTH - 3] + "...")

@@ -15,26 +15,13 @@ with the same message.
 
 from __future__ import annotations
 
-import functools
 import math
-import re
 from dataclasses import dataclass, field
-from typing import Any, Callable, Dict, FrozenSet, Optional, Sequence, Tuple
+from typing import Any, Callable, FrozenSet, Optional, Tuple
 
-from .errors import ParameterError
-
-#: One number as both backends read it: a decimal with optional exponent (no inf/nan, no '_').
-NUMBER = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?\Z")
-_SEPARATORS = re.compile(r"[ \t\n\r\f\v,]+")
-
-
-#: Longest text quoted whole in a message; longer ones are cut (the native runtime does the same).
-SHOWN_LENGTH = 80
-
-
-def shown(text: str) -> str:
-    """``repr(text)`` for messages, cut to :data:`SHOWN_LENGTH` characters (``'...'`` marks the cut)."""
-    return repr(text if len(text) <= SHOWN_LENGTH else text[:SHOWN_LENGTH - 3] + "...")
+from .errors import ParameterError, shown
+from .numbers import Numbers, split_rows
+from .ops import FLOAT_OPS, KernelRequirementError
 
 
 @dataclass(frozen=True)
@@ -94,46 +81,6 @@ class StageSet:
         return frozenset() if canonical == "none" else frozenset(canonical.split("+"))
 
 
-class Numbers:
-    """Parsed rows of numbers: ``rows``, ``columns`` (every row has as many) and ``cell(i, j)``."""
-
-    __slots__ = ("values", "rows", "columns")
-
-    def __init__(self, values: Tuple[Tuple[float, ...], ...]) -> None:
-        self.values = values
-        self.rows = len(values)
-        self.columns = len(values[0]) if values else 0
-
-    def cell(self, i: int, j: int) -> float:
-        """Row ``i``, column ``j`` (0-based); 0.0 outside the parsed rows and columns."""
-        i, j = int(i), int(j)
-        if 0 <= i < self.rows and 0 <= j < self.columns:
-            return self.values[i][j]
-        return 0.0
-
-    def __repr__(self) -> str:
-        return f"Numbers({self.values!r})"
-
-
-def _split_rows(text: str) -> Optional[Tuple[Tuple[float, ...], ...]]:
-    rows = []
-    for chunk in text.split(";"):
-        fields = [f for f in _SEPARATORS.split(chunk) if f]
-        if not fields:
-            continue
-        if not all(NUMBER.match(f) for f in fields):
-            return None
-        rows.append(tuple(float(f) for f in fields))
-    return tuple(rows)
-
-
-@functools.lru_cache(maxsize=256)
-def parse_numbers(text: str) -> Numbers:
-    """The numbers of an already accepted text (cached: kernels call this every step)."""
-    rows = _split_rows(text)
-    return Numbers(rows or ())
-
-
 @dataclass(frozen=True)
 class NumberRows:
     """Rows of numbers in a string parameter.
@@ -163,12 +110,10 @@ class NumberRows:
 
     def canonical(self, text: str, where: str) -> str:
         """``text`` itself once accepted; raises :class:`ParameterError` naming ``where``."""
-        from .kernels import FLOAT_OPS, KernelRequirementError
-
         problem = self.problem(text, where)
         if len(text) > self.max_length:
             raise ParameterError(problem + f"of at most {self.max_length} characters")
-        rows = _split_rows(text)
+        rows = split_rows(text)
         if rows is None:
             raise ParameterError(problem + "of numbers (rows separated by ';')")
         if not 1 <= len(rows) <= self.max_rows:

@@ -12,6 +12,7 @@ from typing import Any, Callable, List, Sequence
 import numpy as np
 
 from .errors import ParameterError
+from .ops import FLOAT_OPS
 
 #: Right-hand side ``f(t, x) -> dx/dt`` with ``x`` a 1-D float array.
 RightHandSide = Callable[[float, np.ndarray], np.ndarray]
@@ -100,8 +101,6 @@ def rk4_ops(f: ScalarRightHandSide, t: Any, x: Sequence[Any], h: Any, substeps: 
         State at ``t + h``.
     """
     if ops is None:
-        from .kernels import FLOAT_OPS
-
         ops = FLOAT_OPS
     dt = h / substeps
     half = 0.5 * dt

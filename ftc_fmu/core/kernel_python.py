@@ -5,7 +5,7 @@ straight-line Python, one statement per recorded operation, like the C of the na
 block and its Python FMU then run exactly the operations the native FMU runs (bit for bit), with
 no ``ops`` indirection, and only what an output, a state or a check needs is computed.
 
-Semantics are those of :data:`ftc_fmu.core.kernels.FLOAT_OPS` (Python ints stay ints, a comparison
+Semantics are those of :data:`ftc_fmu.core.ops.FLOAT_OPS` (Python ints stay ints, a comparison
 is a bool, a division by zero raises); ``tests/test_kernels.py`` checks that running the kernels
 with ``FLOAT_OPS`` and running the generated functions give identical results.
 """
@@ -16,8 +16,11 @@ import linecache
 import math
 from typing import Any, Callable, Dict, List, Optional, Tuple
 
+from .numbers import parse_numbers
+from .ops import FLOAT_OPS, KernelRequirementError, requirement_message
 from .trace import (CondStatement, DelayPush, DelayReset, FoldStatement, Node, Region, Require, SeedRng, Store,
-                    TraceError, TraceNamespace, _walk, kernel_signatures, kernel_slots, mark_live, trace_kernel)
+                    TraceError, TraceNamespace, TraceWriter, kernel_signatures, kernel_slots, mark_live, trace_kernel,
+                    walk)
 
 _BINARY = {"+", "-", "*", "/", "%", "<", "<=", ">", ">=", "==", "!="}
 #: Operations whose Python value is a bool.
@@ -42,17 +45,15 @@ def _python_constant(value: Any) -> str:
     return f"({text})" if text.startswith("-") else text
 
 
-class PythonWriter:
+class PythonWriter(TraceWriter):
     """Writes one traced kernel body as the body of a Python function."""
 
     def __init__(self, block_class: type, namespace: Dict[str, Any], root: Region,
                  integers: Optional["IntegerValues"] = None) -> None:
+        super().__init__()
         self.block_class = block_class
         self.integers = integers
         self.namespace = namespace
-        self.names: Dict[int, str] = {}
-        self.counter = 0
-        self.lines: List[str] = []
         self.inline: Dict[int, str] = {}
         self.uses: Dict[int, List[Region]] = {}
         self.stored = set()
@@ -116,18 +117,6 @@ class PythonWriter:
         name = f"_k{len(self.namespace)}"
         self.namespace[name] = value
         return name
-
-    def name(self, node: Node, prefix: str = "t") -> str:
-        key = id(node)
-        if key not in self.names:
-            if node.op == "load" and node.name:
-                self.names[key] = f"b_{node.name}"
-            elif node.op == "arg":
-                self.names[key] = node.name
-            else:
-                self.counter += 1
-                self.names[key] = f"{prefix}{self.counter}"
-        return self.names[key]
 
     def operand(self, value: Any) -> str:
         if isinstance(value, Node):
@@ -313,7 +302,7 @@ class IntegerValues:
         stores: Dict[str, List[Any]] = {}
         folds: List[FoldStatement] = []
         for root in roots:
-            for item in _walk(root):
+            for item in walk(root):
                 if isinstance(item, Store) and item.slot[0] == "s":
                     stores.setdefault(item.name, []).append(item.value)
                 elif isinstance(item, FoldStatement):
@@ -380,12 +369,8 @@ def compile_kernels(block_class: type, constants: Optional[Dict[str, Any]] = Non
     TraceError
         If a kernel cannot be traced (the message names the kernel's line).
     """
-    from .kernels import FLOAT_OPS, KernelRequirementError, requirement_message
-
     slots = kernel_slots(block_class)
     rngs = {name: k for k, name in enumerate(block_class.kernel_rngs)}
-    from .formats import parse_numbers
-
     namespace: Dict[str, Any] = {"_m": math, "_sign": _sign, "_nan": math.nan, "_inf": math.inf,
                                  "_numbers": parse_numbers, "_delay_line": FLOAT_OPS.delay_line,
                                  "_message": requirement_message,
@@ -404,9 +389,7 @@ def compile_kernels(block_class: type, constants: Optional[Dict[str, Any]] = Non
     sources = []
     for method, arguments, root in traced:
         writer = PythonWriter(block_class, namespace, root, integers)
-        for item in root.body:
-            if isinstance(item, Node) and item.op == "arg":
-                writer.name(item)
+        writer.name_arguments(root)
         writer.emit(root, 1)
         parameters = "".join(f", {a}" for a in arguments)
         sources.append(f"def {method}(self{parameters}):\n" + "\n".join(writer.lines) + "\n")

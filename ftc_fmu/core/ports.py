@@ -10,7 +10,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, Optional, Tuple
 
-from .errors import ParameterError, InputValueError
+from .errors import InputValueError, ParameterError, shown
 
 #: The value types a port may carry; they map one-to-one onto FMI Real/Integer/Boolean/String.
 PORT_TYPES = (float, int, bool, str)
@@ -92,8 +92,6 @@ class Parameter:
         """
         where = f"{owner}.{self.name}" if owner else self.name
         unit = f" {self.unit}" if self.unit not in ("", "1") else ""
-        from .formats import shown
-
         text = shown(value) if isinstance(value, str) else repr(value)
         problem = f"parameter {where} = {text}{unit} is not allowed: expected {self.range_text()}{unit}"
         try:

@@ -670,15 +670,51 @@ class TraceNamespace:
         self._bound[name] = operand
 
 
+# ---------------------------------------------------------------------------- writing a trace out
+class TraceWriter:
+    """What the writers of a traced kernel share: a name per value, and the lines written.
+
+    :class:`ftc_fmu.core.kernel_python.PythonWriter` writes a trace as Python,
+    :class:`ftc_fmu.backends.native.emit_c.KernelWriter` as C; both name a loaded variable
+    ``b_<name>``, an argument by its own name and every other value ``<prefix><k>`` (``t1``,
+    ``c2``, ``f3``, ``j4``) in the order they are first named.
+    """
+
+    def __init__(self) -> None:
+        self.names: Dict[int, str] = {}
+        self.counter = 0
+        self.lines: List[str] = []
+
+    def name(self, node: Node, prefix: str = "t") -> str:
+        """The name of ``node``'s value in the written code (made on first use)."""
+        key = id(node)
+        if key not in self.names:
+            if node.op == "load" and node.name:
+                self.names[key] = f"b_{node.name}"
+            elif node.op == "arg":
+                self.names[key] = node.name
+            else:
+                self.counter += 1
+                self.names[key] = f"{prefix}{self.counter}"
+        return self.names[key]
+
+    def name_arguments(self, root: Region) -> None:
+        """Name the kernel's arguments (``t``, ``h``) first, before any value of its body."""
+        for item in root.body:
+            if isinstance(item, Node) and item.op == "arg":
+                self.name(item)
+
+
 # ---------------------------------------------------------------------------- liveness
-def _walk(region: Region):
+def walk(region: Region):
+    """Every item of ``region`` and of its nested branches and loops, depth first in recorded order."""
     for item in region.body:
         yield item
         if isinstance(item, CondStatement):
-            yield from _walk(item.then)
-            yield from _walk(item.otherwise)
+            yield from walk(item.then)
+            yield from walk(item.otherwise)
         elif isinstance(item, FoldStatement):
-            yield from _walk(item.body)
+            yield from walk(item.body)
 
 
 def _mark(value: Any) -> None:
@@ -729,7 +765,7 @@ def _mark_statement(statement: Any) -> None:
 
 def mark_live(root: Region) -> None:
     """Mark every node and statement a side effect needs (stores, requirements, seeds, draws)."""
-    items = list(_walk(root))
+    items = list(walk(root))
     for item in items:
         if isinstance(item, (Node, CondStatement, FoldStatement)):
             item.live = False

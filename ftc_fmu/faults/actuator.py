@@ -17,7 +17,7 @@ import functools
 from typing import Tuple
 
 from ..core import Experiment, Input, Output, Parameter, State
-from ..core.kernels import DelayLine
+from ..core.ops import DelayLine
 from .channels import FaultBlock, activation_parameters, channel_block_class
 from .effects import ACTUATOR_EFFECTS, ACTUATOR_FORMAT, dead_zone, saturate
 from .markov import MAX_MODES, SCALING_FORMAT

@@ -22,7 +22,8 @@ from typing import Dict, List, Sequence
 
 import numpy as np
 
-from ..core.formats import NumberRows, parse_numbers
+from ..core.formats import NumberRows
+from ..core.numbers import parse_numbers
 
 #: Largest number of modes a chain may have.
 MAX_MODES = 4
@@ -187,8 +188,8 @@ def next_mode_kernel(ops, cumulative, mode, n_modes, uniform):
 
 def transition_matrix(q: np.ndarray, h: float) -> np.ndarray:
     """``expm(Q h)``: the exact probabilities of going from mode i to mode j over ``h`` seconds."""
-    from ..core.formats import Numbers
-    from ..core.kernels import FLOAT_OPS
+    from ..core.numbers import Numbers
+    from ..core.ops import FLOAT_OPS
 
     n = q.shape[0]
     p = transition_kernel(FLOAT_OPS, Numbers(tuple(tuple(float(v) for v in row) for row in q)), h)
@@ -231,7 +232,7 @@ class MarkovChain:
     """
 
     def __init__(self, q: np.ndarray, mode0: int = 1) -> None:
-        from ..core.formats import Numbers
+        from ..core.numbers import Numbers
 
         self.q = np.array(q, dtype=float)
         self.n_modes = int(self.q.shape[0])
@@ -244,7 +245,7 @@ class MarkovChain:
 
     def cumulative_rows(self, h: float) -> List[List[float]]:
         """Row-wise cumulative sums of ``expm(Q h)`` (kept for the last ``h``)."""
-        from ..core.kernels import FLOAT_OPS
+        from ..core.ops import FLOAT_OPS
 
         if h != self._h:
             self._rows = [row[:self.n_modes] for row in cumulative_rows_kernel(FLOAT_OPS, self._numbers, h)[:self.n_modes]]
@@ -253,7 +254,7 @@ class MarkovChain:
 
     def advance(self, uniform: float, h: float) -> int:
         """Move to the mode of the next communication point given ``uniform`` ~ U[0, 1); return it."""
-        from ..core.kernels import FLOAT_OPS
+        from ..core.ops import FLOAT_OPS
 
         self.cumulative_rows(h)
         padded = cumulative_rows_kernel(FLOAT_OPS, self._numbers, h)

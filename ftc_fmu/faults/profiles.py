@@ -98,13 +98,13 @@ class Profile:
 
     def value(self, t: float) -> float:
         """The magnitude at absolute time ``t`` (s)."""
-        from ..core.kernels import FLOAT_OPS
+        from ..core.ops import FLOAT_OPS
 
         return profile_value(FLOAT_OPS, self.kind, self.offset, self.amplitude, self.omega, self.phase, self.t0, t)
 
     def bounds(self) -> Tuple[float, float]:
         """Smallest and largest value the profile takes over all times (``inf`` for a ramp)."""
-        from ..core.kernels import FLOAT_OPS
+        from ..core.ops import FLOAT_OPS
 
         return profile_bounds(FLOAT_OPS, self.kind, self.offset, self.amplitude)
 

@@ -14,7 +14,7 @@ import string
 from typing import Any, Dict, List, Optional, Tuple
 
 from ..core.trace import (CondStatement, DelayPush, DelayReset, FoldStatement, Node, Region, Require, SeedRng,
-                          Store, TraceError, mark_live)
+                          Store, TraceError, TraceWriter, mark_live)
 
 #: C operators of the binary nodes, and the helpers of ftc_kernel.h for the rest.
 _BINARY = {"+": "+", "-": "-", "*": "*", "/": "/"}
@@ -51,27 +51,13 @@ def c_string(text: str) -> str:
 
 
 # ---------------------------------------------------------------------------- emission
-class KernelWriter:
+class KernelWriter(TraceWriter):
     """Writes one traced kernel as the body of a C function."""
 
     def __init__(self, tables: List[Tuple[float, ...]], numbers_slots: Optional[Dict[int, int]] = None) -> None:
+        super().__init__()
         self.numbers_slots = numbers_slots or {}
-        self.names: Dict[int, str] = {}
-        self.counter = 0
-        self.lines: List[str] = []
         self.tables = tables
-
-    def name(self, node: Node, prefix: str = "t") -> str:
-        key = id(node)
-        if key not in self.names:
-            if node.op == "load" and node.name:
-                self.names[key] = f"b_{node.name}"
-            elif node.op == "arg":
-                self.names[key] = node.name
-            else:
-                self.counter += 1
-                self.names[key] = f"{prefix}{self.counter}"
-        return self.names[key]
 
     def operand(self, value: Any) -> str:
         if isinstance(value, Node):
@@ -249,9 +235,7 @@ def write_kernel(name: str, root: Region, arguments: Tuple[str, ...], tables: Li
     """
     mark_live(root)
     writer = KernelWriter(tables, numbers_slots)
-    for item in root.body:
-        if isinstance(item, Node) and item.op == "arg":
-            writer.name(item)
+    writer.name_arguments(root)
     writer.emit(root, 1)
     parameters = "".join(f", double {a}" for a in arguments) + (", const ftc_numbers *candidate" if candidate else "")
     unused = "".join(f"    (void){a};\n" for a in arguments)

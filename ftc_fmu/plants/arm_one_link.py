@@ -19,7 +19,8 @@ from typing import Any, Tuple
 from ..core import Experiment, Input, Output, Parameter, State
 from ..core.errors import FtcFmuError
 from ..core.integrators import rk4_ops
-from ..core.kernels import FLOAT_OPS, ContinuousState, KernelBlock
+from ..core.kernels import ContinuousState, KernelBlock
+from ..core.ops import FLOAT_OPS
 
 
 class ArmDivergedError(FtcFmuError, ArithmeticError):

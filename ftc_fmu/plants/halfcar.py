@@ -26,7 +26,8 @@ import numpy as np
 
 from ..core import Experiment, Input, Output, Parameter, State, make_integrator
 from ..core.integrators import rk4_ops
-from ..core.kernels import FLOAT_OPS, ContinuousState, KernelBlock
+from ..core.kernels import ContinuousState, KernelBlock
+from ..core.ops import FLOAT_OPS
 
 #: Order of the state vector.
 STATE_NAMES = ("z_c", "dz_c", "phi", "dphi", "z_f", "dz_f", "z_r", "dz_r")

@@ -22,7 +22,8 @@ import math
 from typing import Any, List, Sequence, Tuple
 
 from ..core import Experiment, Input, Output, Parameter, State
-from ..core.kernels import FLOAT_OPS, ContinuousState, KernelBlock
+from ..core.kernels import ContinuousState, KernelBlock
+from ..core.ops import FLOAT_OPS
 from .hosys_rk4 import check_escape, require_finite, rk4_floats
 
 HALF_PI = 0.5 * math.pi

@@ -18,7 +18,8 @@ from __future__ import annotations
 from typing import Any, List, Sequence, Tuple
 
 from ..core import Experiment, Input, Output, Parameter, State
-from ..core.kernels import FLOAT_OPS, ContinuousState, KernelBlock
+from ..core.kernels import ContinuousState, KernelBlock
+from ..core.ops import FLOAT_OPS
 from .hosys_rk4 import check_escape, require_finite, rk4_floats
 
 #: The paper's actuator dead zone (spec §4, Example 2: u-dependent slopes

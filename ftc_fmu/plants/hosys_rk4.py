@@ -11,7 +11,7 @@ from __future__ import annotations
 from typing import Any, Callable, List, Optional, Sequence
 
 from ..core.integrators import rk4_ops
-from ..core.kernels import FLOAT_OPS
+from ..core.ops import FLOAT_OPS
 
 #: Right-hand side ``f(t, x) -> dx/dt`` on sequences of floats.
 FloatRightHandSide = Callable[[float, Sequence[float]], Sequence[float]]

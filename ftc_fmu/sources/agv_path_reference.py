@@ -29,7 +29,8 @@ import math
 from typing import Any, Callable, ClassVar, Dict, Optional, Sequence, Tuple
 
 from ..core import Experiment, Input, Output, Parameter, State
-from ..core.kernels import FLOAT_OPS, KernelBlock
+from ..core.kernels import KernelBlock
+from ..core.ops import FLOAT_OPS
 from .agv_paths import PathTable, dlc_path, scurve_path, scurve_speed_plan
 
 MANEUVERS = {0: "S-curve (clothoid bends, variable speed)", 1: "double lane change (constant speed)"}

@@ -28,7 +28,8 @@ import math
 from typing import Any, List, Tuple
 
 from ..core import Experiment, Output, Parameter, State, make_rng
-from ..core.kernels import FLOAT_OPS, KernelBlock
+from ..core.kernels import KernelBlock
+from ..core.ops import FLOAT_OPS
 
 ROAD_CASES = (0, 1, 2, 3)
 

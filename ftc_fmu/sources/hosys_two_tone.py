@@ -15,7 +15,8 @@ import math
 from typing import Any
 
 from ..core import Experiment, Output, Parameter
-from ..core.kernels import FLOAT_OPS, KernelBlock
+from ..core.kernels import KernelBlock
+from ..core.ops import FLOAT_OPS
 
 #: Parameter sets of the three references (spec §3).
 EXAMPLE1_SUBSYSTEM1 = dict(a_1=1.0, w_1=1.5, phi_1=math.pi / 6.0, a_2=0.5, w_2=0.8, phi_2=0.0)
