@@ -43,7 +43,7 @@ def main() -> int:
     import fmpy
     import numpy as np
 
-    from ftc_fmu.fmi.build import ensure_built
+    from ftc_fmu.backends.build import ensure_built
     from orchestrator import System
     from orchestrator.campaign import load_campaign, run_campaign, worker_context
     from orchestrator.campaign_worker import clear_cache, run_one

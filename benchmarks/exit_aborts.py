@@ -52,7 +52,7 @@ def c_host_counts(runs: int, workers: int, folder: Path, names: Optional[List[st
     ``backend`` "python" or "native"; plain environment), by FMU."""
     import fmpy
 
-    from ftc_fmu.fmi.build import ensure_built
+    from ftc_fmu.backends.build import ensure_built
 
     headers = Path(fmpy.__file__).resolve().parent / "c-code"
     host = folder / "c_host"
@@ -91,7 +91,7 @@ def main(argv: List[str] | None = None) -> int:
     parser.add_argument("--backend", choices=("python", "native", "both"), default="python",
                         help="which build of our FMUs the processes load (default: python)")
     args = parser.parse_args(argv)
-    from ftc_fmu.fmi.build import ensure_built
+    from ftc_fmu.backends.build import ensure_built
 
     backends = ("python", "native") if args.backend == "both" else (args.backend,)
     aborts = 0

@@ -38,7 +38,8 @@ from io import BytesIO
 from pathlib import Path
 from typing import Any, Dict, Optional
 
-from ftc_fmu.fmi.build import available_scripts, ensure_built, has_kernels, load_slave_class, script_for
+from ftc_fmu.backends.build import ensure_built
+from ftc_fmu.fmu.registry import available_scripts, has_kernels, load_slave_class, script_for
 from orchestrator.component import Component, FmuDescription
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -230,7 +231,9 @@ def build_baseline_fmus(revision: str, names, out: Path) -> Dict[str, Path]:
     source = out / "source"
     with tarfile.open(fileobj=BytesIO(archive)) as tar:
         tar.extractall(source)
-    code = ("import sys; from pathlib import Path; from ftc_fmu.fmi.build import build_fmu; "
+    code = ("import sys\nfrom pathlib import Path\n"
+            "try:\n    from ftc_fmu.backends.python.build import build_fmu\n"
+            "except ImportError:  # a revision before the backends/ layout\n    from ftc_fmu.fmi.build import build_fmu\n"
             f"[build_fmu(n, Path({str(out)!r})) for n in {list(names)!r}]")
     environment = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     environment["PYTHONPATH"] = str(source)

@@ -45,7 +45,7 @@ from typing import Callable, Dict, List, Optional, Tuple
 from ftc_fmu.controllers.pid import PID
 from ftc_fmu.core import BlockDiagram
 from ftc_fmu.faults import ActuatorFault1
-from ftc_fmu.fmi.build import ensure_built
+from ftc_fmu.backends.build import ensure_built
 from ftc_fmu.plants.mass_spring_damper import MassSpringDamper
 from ftc_fmu.sources.signal import SignalSource
 from orchestrator import System

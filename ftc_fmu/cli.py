@@ -34,8 +34,8 @@ def _shorten(text: str, width: int) -> str:
 
 
 def _cmd_list(args: argparse.Namespace) -> int:
-    from .fmi.build import available_scripts, describe
-    from .fmi.bundle import FmuScriptError
+    from .fmu.registry import available_scripts, describe
+    from .fmu.script import FmuScriptError
 
     names = available_scripts()
     width = max(len(n) for n in names)
@@ -55,7 +55,7 @@ def _cmd_list(args: argparse.Namespace) -> int:
 
 def builds(name: str, short: bool = False) -> str:
     """What ``ftc-fmu build`` makes of our FMU ``name``: FMI versions, interfaces (and backends)."""
-    from .fmi.build import has_kernels, is_plant
+    from .fmu.registry import has_kernels, is_plant
 
     if is_plant(name):  # a block with continuous states: also Model Exchange (ftc-fmu build --interface me)
         return ("FMI 2.0/3.0 CS+ME" if short else
@@ -183,7 +183,7 @@ def _info_fmu(path: Path) -> int:
 
 
 def _cmd_info(args: argparse.Namespace) -> int:
-    from .fmi.build import load_slave_class
+    from .fmu.registry import load_slave_class
 
     if args.name.endswith(".fmu") or "/" in args.name or "\\" in args.name:
         path = Path(args.name)
@@ -213,11 +213,11 @@ def _backend(args: argparse.Namespace) -> str:
 
 def _check_fmi(args: argparse.Namespace, scripts: List[str]) -> None:
     """Refuse what FMI 3.0 cannot build: a Python backend, a slave script (it builds a Python FMU)."""
-    from .fmi.build import FmiVersionError, check_fmi_version
+    from .backends.build import FmiVersionError, check_fmi_version
 
     check_fmi_version(args.fmi, _backend(args))
     if args.interface == "me":
-        from .fmi.build import check_interface
+        from .backends.build import check_interface
 
         check_interface("me", _backend(args))
         if scripts:
@@ -229,7 +229,7 @@ def _check_fmi(args: argparse.Namespace, scripts: List[str]) -> None:
 
 
 def _cmd_build(args: argparse.Namespace) -> int:
-    from .fmi.build import build_script, ensure_built
+    from .backends.build import build_script, ensure_built
 
     if args.out is not None:
         try:
@@ -253,12 +253,12 @@ def _cmd_build(args: argparse.Namespace) -> int:
 
 
 def _cmd_validate(args: argparse.Namespace) -> int:
-    from .fmi.build import ensure_built
-    from .fmi.validation import validate
+    from .backends.build import ensure_built
+    from .fmu.validation import validate
 
     _check_fmi(args, [item for item in args.fmus if _is_script(item) and not item.endswith(".fmu")])
     if args.fmus:
-        from .fmi.build import build_script
+        from .backends.build import build_script
 
         paths = []
         for item in args.fmus:
@@ -280,7 +280,7 @@ def _cmd_validate(args: argparse.Namespace) -> int:
 
 
 def _add_backend_option(parser: argparse.ArgumentParser) -> None:
-    from .fmi.build import BACKEND_CHOICES
+    from .backends.build import BACKEND_CHOICES
 
     parser.add_argument("--backend", choices=BACKEND_CHOICES, default=None,
                         help="python: Python FMUs (need Python in the importing tool); native: the blocks' "

@@ -120,7 +120,7 @@ def _formats(args: argparse.Namespace) -> Optional[list]:
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
-    from ftc_fmu.fmi.build import ensure_built
+    from ftc_fmu.backends.build import ensure_built
 
     print("building the FMUs that are missing or out of date ...")
     ensure_built(backend="auto")

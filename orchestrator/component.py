@@ -189,7 +189,7 @@ def code_copy(path: Path) -> Optional[Dict[str, Any]]:
     """
     import sys
 
-    from ftc_fmu.fmi.bundle import code_identity
+    from ftc_fmu.backends.python.bundle import code_identity
 
     identity = code_identity(path)
     if identity is None:

@@ -116,7 +116,7 @@ def export_container(scenario: Union[str, Path, System], out: Union[str, Path],
         The container's model name (default: the scenario file's stem).
     validate : bool
         Check the container with FMPy's validator and a simulation of its default experiment
-        (:func:`ftc_fmu.fmi.validation.validate`) before it is moved to ``out``.
+        (:func:`ftc_fmu.fmu.validation.validate`) before it is moved to ``out``.
 
     Raises
     ------
@@ -266,7 +266,7 @@ def export_container(scenario: Union[str, Path, System], out: Union[str, Path],
             (work / "unzipped").mkdir()
             create_container_fmu(configuration, work / "unzipped", work / "container.fmu")
             if validate:
-                from ftc_fmu.fmi.validation import validate as validate_fmu
+                from ftc_fmu.fmu.validation import validate as validate_fmu
 
                 verdict = validate_fmu(work / "container.fmu")
                 if not verdict.ok:

@@ -49,7 +49,7 @@ def _cache_dir() -> Path:
 
 def _compiler() -> Optional[str]:
     try:
-        from ftc_fmu.native.build import find_compiler
+        from ftc_fmu.fmu.toolchain import find_compiler
 
         return find_compiler()
     except Exception:

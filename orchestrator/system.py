@@ -273,7 +273,8 @@ class System:
         if spec.fmi is not None and (isinstance(spec.fmi, bool) or spec.fmi not in (2, 3)):
             raise ScenarioError(f"fmi = {spec.fmi!r} is not allowed: expected 2 or 3 (the FMI version of our FMU "
                                 f"to build and run)", self.source, f"{spec.entry}.fmi")
-        from ftc_fmu.fmi.build import available_scripts, ensure_built
+        from ftc_fmu.backends.build import ensure_built
+        from ftc_fmu.fmu.registry import available_scripts
 
         names = available_scripts()
         if text not in names:
@@ -284,7 +285,7 @@ class System:
             raise ScenarioError(f"backend = {self.backend!r} is not allowed: expected one of "
                                 f"{', '.join(SYSTEM_BACKENDS)}", self.source, "experiment.backend")
         if spec.interface == "model-exchange":  # our plants' native Model Exchange FMUs
-            from ftc_fmu.fmi.build import is_plant
+            from ftc_fmu.fmu.registry import is_plant
 
             if not is_plant(text):
                 plants = [n for n in names if is_plant(n)]
@@ -297,7 +298,7 @@ class System:
                                     f"{spec.entry}.interface")
             return ensure_built([text], backend="native", fmi_version=spec.fmi or 2, interface="me")[0]
         if spec.fmi == 3:
-            from ftc_fmu.fmi.build import has_kernels
+            from ftc_fmu.fmu.registry import has_kernels
 
             if not has_kernels(text):
                 raise ScenarioError(f"fmi = 3: {text} has no FMI 3.0 build (FMI 3.0 FMUs are native, built from a "

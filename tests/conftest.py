@@ -7,7 +7,8 @@ from typing import Callable, Dict
 
 import pytest
 
-from ftc_fmu.fmi.build import available_scripts, ensure_built
+from ftc_fmu.backends.build import ensure_built
+from ftc_fmu.fmu.registry import available_scripts
 
 #: The folder with the specs' reference traces (CI has ../shared beside the checkout).
 REFERENCE_DIR = Path(__file__).resolve().parents[2] / "shared" / "reference"

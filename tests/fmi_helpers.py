@@ -111,7 +111,7 @@ def bundled_module(path: Path, module: str):
     import importlib
     import sys
 
-    from ftc_fmu.fmi.bundle import code_identity
+    from ftc_fmu.backends.python.bundle import code_identity
 
     identity = code_identity(Path(path))
     if identity is None or identity["package"] not in sys.modules:

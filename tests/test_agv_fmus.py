@@ -239,7 +239,8 @@ def test_native_fmus_reproduce_the_python_closed_loop_bit_for_bit(orchestrator, 
     fastest shrinking, some 280 projection-sample crossings): every component whose FMU has kernels
     on its native FMU gives a results.csv (``%.17g``) identical to the run on the Python FMUs.
     Components without kernels keep their Python FMU in both runs."""
-    from ftc_fmu.fmi.build import ensure_built, has_kernels
+    from ftc_fmu.backends.build import ensure_built
+    from ftc_fmu.fmu.registry import has_kernels
 
     results = {}
     switched = set()

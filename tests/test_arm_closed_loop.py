@@ -25,7 +25,7 @@ import pytest
 
 from ftc_fmu.controllers.arm_ft_fuzzy_dsc import EstimatorEscapeError
 from ftc_fmu.core import Block, BlockDiagram
-from ftc_fmu.fmi.build import load_slave_class
+from ftc_fmu.fmu.registry import load_slave_class
 from ftc_fmu.plants.arm_one_link import ArmDivergedError
 
 from .conftest import REFERENCE_DIR

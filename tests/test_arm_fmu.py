@@ -281,7 +281,8 @@ def scenario_on_backend(name: str, backend: str):
     ``backend`` FMU; the others (e.g. fault blocks not yet ported) run their Python FMU."""
     from orchestrator.scenario import load_scenario
 
-    from ftc_fmu.fmi.build import ensure_built, has_kernels
+    from ftc_fmu.backends.build import ensure_built
+    from ftc_fmu.fmu.registry import has_kernels
     from .test_arm_closed_loop import SCENARIOS
 
     system = load_scenario(SCENARIOS / f"{name}.toml")
@@ -296,7 +297,7 @@ def test_orchestrator_case1_with_the_native_fmus_equals_the_python_fmus_bit_for_
     the native FMUs of every component that has kernels and once with the Python FMUs: the two
     results.csv files (every recorded signal as %.17g) are identical."""
     import orchestrator
-    from ftc_fmu.fmi.build import has_kernels
+    from ftc_fmu.fmu.registry import has_kernels
 
     from .test_arm_closed_loop import read_scenario
 
@@ -322,7 +323,7 @@ def test_orchestrator_case1_with_the_native_fmus_equals_the_python_fmus_bit_for_
 def test_native_plant_refuses_a_runaway_like_the_python_plant(u_f):
     """The same refusal, message and kept state in both FMUs; with u_f = 1e100 the Python step
     meets math.sin(inf) (a ValueError, where C's sin gives NaN), with 1e200 only NaN."""
-    from ftc_fmu.fmi.build import ensure_built
+    from ftc_fmu.backends.build import ensure_built
 
     seen = {}
     for backend in ("python", "native"):

@@ -14,7 +14,7 @@ import sys
 
 import pytest
 
-from ftc_fmu.fmi.validation import validate
+from ftc_fmu.fmu.validation import validate
 from orchestrator import Result, SimulationError, System, run_scenario
 
 from .native_fmu import build_native_lag

@@ -18,8 +18,9 @@ import fmpy
 import numpy as np
 import pytest
 
-from ftc_fmu.fmi.build import PACKAGE_DIR, SCRIPTS_DIR
-from ftc_fmu.fmi.bundle import code_identity
+from ftc_fmu.backends.python.bundle import code_identity
+from ftc_fmu.fmu.registry import SCRIPTS_DIR
+from ftc_fmu.fmu.script import PACKAGE_DIR
 from orchestrator import run_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -40,7 +41,7 @@ def modified_fmu(tmp_path_factory) -> Path:
     block.write_text(text.replace(ORIGINAL, MODIFIED))
     code = (f"import sys; sys.path.insert(0, {str(folder / 'src')!r}); import ftc_fmu; "
             f"assert ftc_fmu.__file__.startswith({str(folder)!r}), ftc_fmu.__file__; "
-            f"from ftc_fmu.fmi.build import build_script; "
+            f"from ftc_fmu.backends.build import build_script; "
             f"print(build_script({str(SCRIPTS_DIR / 'mass_spring_damper.py')!r}, {str(folder / 'out')!r}))")
     completed = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=folder)
     assert completed.returncode == 0, completed.stderr

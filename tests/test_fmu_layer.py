@@ -14,7 +14,7 @@ from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
 from ftc_fmu.controllers.pid import PID
-from ftc_fmu.fmi.build import available_scripts, load_slave_class
+from ftc_fmu.fmu.registry import available_scripts, load_slave_class
 from ftc_fmu.plants.mass_spring_damper import MassSpringDamper, analytic_response
 from ftc_fmu.sources.signal import SignalSource
 

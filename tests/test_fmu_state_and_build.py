@@ -14,8 +14,9 @@ import pytest
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
-from ftc_fmu.fmi.build import available_scripts, build_fmu
-from ftc_fmu.fmi.state_codec import MAGIC, StateFormatError, decode_state, encode_state
+from ftc_fmu.backends.python.build import build_fmu
+from ftc_fmu.fmu.registry import available_scripts
+from ftc_fmu.backends.python.state_codec import MAGIC, StateFormatError, decode_state, encode_state
 
 from .fmi_helpers import open_fmu
 

@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 from fmpy.fmi1 import FMICallException
 
-from ftc_fmu.fmi.build import ensure_built, has_kernels, load_slave_class
+from ftc_fmu.backends.build import ensure_built
+from ftc_fmu.fmu.registry import has_kernels, load_slave_class
 
 from .fmi_helpers import open_fmu
 from .test_halfcar_closed_loop import (BODY, DT, ROAD, build_diagram, fault_parameters,

@@ -188,7 +188,7 @@ def test_scenario_files_load_and_validate_against_the_fmus(path, fmu):
 
 
 def _block_outputs(fmu_name: str):
-    from ftc_fmu.fmi.build import load_slave_class
+    from ftc_fmu.fmu.registry import load_slave_class
 
     return load_slave_class(fmu_name).block_class.outputs
 
@@ -237,7 +237,8 @@ def test_scenario_with_the_native_fmus_equals_the_python_fmus_bit_for_bit(scenar
     orchestrator, once with the native FMU of every component whose block has kernels and once
     with the Python FMUs: results.csv identical byte for byte. Components without kernels stay on
     their Python FMU in both runs (covered automatically once they are ported)."""
-    from ftc_fmu.fmi.build import ensure_built, has_kernels
+    from ftc_fmu.backends.build import ensure_built
+    from ftc_fmu.fmu.registry import has_kernels
     from orchestrator import load_scenario, run_scenario
 
     def run(backend: str) -> Tuple[bytes, Dict[str, np.ndarray], List[str]]:

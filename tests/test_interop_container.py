@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 from fmpy.validation import validate_fmu
 
-from ftc_fmu.fmi.validation import validate
+from ftc_fmu.fmu.validation import validate
 from orchestrator import Result, ScenarioError, System
 from orchestrator.container import connection_order, export_container
 from orchestrator.libcosim import clone_system, with_consistent_inputs

@@ -12,7 +12,7 @@ from ftc_fmu.core.kernel_python import kernel_source
 from ftc_fmu.core.kernels import KernelBlock
 from ftc_fmu.core.ops import FLOAT_OPS
 from ftc_fmu.core.trace import TraceError
-from ftc_fmu.fmi.build import available_scripts, has_kernels, load_slave_class
+from ftc_fmu.fmu.registry import available_scripts, has_kernels, load_slave_class
 
 KERNEL_FMUS = [name for name in available_scripts() if has_kernels(name)]
 STEPS = 400
@@ -116,7 +116,7 @@ def test_untraceable_kernels_are_refused_naming_the_line(body, message):
 
 def test_every_c_function_of_the_tracer_has_its_python_twin():
     from ftc_fmu.core.kernel_python import _FUNCTIONS
-    from ftc_fmu.native.emit_c import _CALLS
+    from ftc_fmu.backends.native.emit_c import _CALLS
 
     assert set(_CALLS) == set(_FUNCTIONS)
 

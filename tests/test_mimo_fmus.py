@@ -244,7 +244,7 @@ def test_closed_loop_with_the_native_fmus_equals_the_python_fmus_bit_for_bit(fmu
     axes, Omega_r and the gyro noise in the loop.
     """
     import orchestrator
-    from ftc_fmu.fmi.build import has_kernels
+    from ftc_fmu.fmu.registry import has_kernels
 
     results = {}
     native_components = []

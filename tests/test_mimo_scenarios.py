@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 
 from ftc_fmu.core import BlockDiagram
-from ftc_fmu.fmi.build import load_slave_class
+from ftc_fmu.fmu.registry import load_slave_class
 
 if sys.version_info >= (3, 11):
     import tomllib

@@ -16,7 +16,7 @@ import fmpy
 import numpy as np
 import pytest
 
-from ftc_fmu.fmi.build import available_scripts, has_kernels
+from ftc_fmu.fmu.registry import available_scripts, has_kernels
 
 from .fmi_helpers import open_fmu
 

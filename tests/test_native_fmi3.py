@@ -32,7 +32,8 @@ from fmpy.model_description import read_build_description
 from fmpy.validation import validate_fmu
 
 from ftc_fmu.cli import main as cli_main
-from ftc_fmu.fmi.build import available_scripts, ensure_built, has_kernels, load_slave_class
+from ftc_fmu.backends.build import ensure_built
+from ftc_fmu.fmu.registry import available_scripts, has_kernels, load_slave_class
 from tests.fmi_helpers import extracted, open_fmu
 from tests.test_native_fmus import ALLOWED_LIBRARIES, _needed_libraries, _refused_values
 

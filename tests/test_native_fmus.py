@@ -24,7 +24,7 @@ import pytest
 from fmpy.validation import validate_fmu
 
 from ftc_fmu.core.formats import NumberRows, StageSet
-from ftc_fmu.fmi.build import available_scripts, has_kernels, load_slave_class
+from ftc_fmu.fmu.registry import available_scripts, has_kernels, load_slave_class
 from tests.fmi_helpers import open_fmu
 
 KERNEL_FMUS = [name for name in available_scripts() if has_kernels(name)]
@@ -172,7 +172,7 @@ def test_native_refuses_what_the_python_fmu_refuses_with_the_same_message(fmu, n
 def test_a_native_fmu_built_before_the_cross_compiler_was_installed_is_rebuilt(tmp_path, monkeypatch):
     """The build adds binaries/win64 whenever MinGW-w64 is on PATH; an FMU built without it is out
     of date once the compiler is there (it was kept, found up to date by its sources' times)."""
-    from ftc_fmu.fmi import build as build_module
+    from ftc_fmu.backends import build as build_module
 
     path = build_module.fmu_path("pid_controller", tmp_path, "native")
     path.parent.mkdir(parents=True)

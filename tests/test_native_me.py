@@ -32,7 +32,8 @@ from scipy.integrate import solve_ivp
 
 from ftc_fmu.cli import main as cli_main
 from ftc_fmu.core.integrators import rk4_ops
-from ftc_fmu.fmi.build import available_scripts, ensure_built, is_plant, load_slave_class
+from ftc_fmu.backends.build import ensure_built
+from ftc_fmu.fmu.registry import available_scripts, is_plant, load_slave_class
 
 #: The plants (blocks with continuous states), each with its inputs held constant and nonzero.
 PLANT_INPUTS: Dict[str, Dict[str, float]] = {

@@ -22,7 +22,7 @@ import pytest
 
 from ftc_fmu.core.formats import NumberRows
 from ftc_fmu.core.trace import CondStatement, Node, Require, TraceNamespace, kernel_signatures, kernel_slots, trace_kernel
-from ftc_fmu.fmi.build import available_scripts, has_kernels, load_slave_class
+from ftc_fmu.fmu.registry import available_scripts, has_kernels, load_slave_class
 
 from .fmi_helpers import open_fmu
 

@@ -342,7 +342,7 @@ def test_an_enumeration_without_declared_type_is_refused_up_front(tmp_path, nati
 
 
 def test_a_container_that_fails_its_validation_leaves_nothing_at_the_output_path(tmp_path, native_lag, monkeypatch):
-    from ftc_fmu.fmi import validation
+    from ftc_fmu.fmu import validation
     from orchestrator.container import ContainerValidationError
 
     def failing(path, simulate=True):

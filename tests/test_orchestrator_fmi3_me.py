@@ -317,7 +317,7 @@ def test_our_me_plant_with_cvode_is_within_its_tolerance_of_the_cs_plant(cs_run,
 def test_other_me_plants_run_open_loop_like_their_cs_plant(plant):
     """Every input at its start value: the ME plant with RK4 and the CS plant's sub-steps per
     communication step (``kernel_substeps``) gives the CS plant's outputs bit for bit."""
-    from ftc_fmu.fmi.build import load_slave_class
+    from ftc_fmu.fmu.registry import load_slave_class
 
     step = 1e-3
     substeps = load_slave_class(plant).block_class().rk4_substeps(step)
@@ -427,7 +427,7 @@ def test_closed_loop_scenarios_with_our_me_plants_are_bit_for_bit(scenario):
     and once with every plant as our ME FMU integrated by the orchestrator's RK4 with the CS plant's
     sub-steps: every recorded signal is the same. (The half-car is not here: its CS step extrapolates
     the road input over the step, z0 + dz0 (s - t), which inputs held by the importer cannot be.)"""
-    from ftc_fmu.fmi.build import is_plant, load_slave_class
+    from ftc_fmu.fmu.registry import is_plant, load_slave_class
 
     path = Path(__file__).resolve().parent.parent / "scenarios" / scenario
     reference, me = load_scenario(path), load_scenario(path)

@@ -48,7 +48,7 @@ def both_loops(monkeypatch, tmp_path, make, **run):
 
 
 def test_the_compiled_loop_is_there_where_a_compiler_is():
-    from ftc_fmu.native.build import find_compiler
+    from ftc_fmu.fmu.toolchain import find_compiler
     find_compiler()
     assert stepper.load() is not None
 

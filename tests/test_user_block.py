@@ -115,12 +115,12 @@ def test_a_broken_user_script_is_one_clear_error_without_traceback(tmp_path):
 
 
 def test_one_broken_script_in_fmus_does_not_hide_the_others(tmp_path, monkeypatch, capsys):
-    import ftc_fmu.fmi.build as build
+    import ftc_fmu.fmu.registry as registry
 
     for name in ("mass_spring_damper", "pid_controller"):
-        shutil.copy(build.SCRIPTS_DIR / f"{name}.py", tmp_path)
+        shutil.copy(registry.SCRIPTS_DIR / f"{name}.py", tmp_path)
     (tmp_path / "aaa_broken.py").write_text("import nothere\n")
-    monkeypatch.setattr(build, "SCRIPTS_DIR", tmp_path)
+    monkeypatch.setattr(registry, "SCRIPTS_DIR", tmp_path)
     assert main(["list"]) == 1
     out, err = capsys.readouterr()
     assert [line.split()[0] for line in out.splitlines()] == ["mass_spring_damper", "pid_controller"]

@@ -2,7 +2,7 @@
 
 A :class:`~ftc_fmu.core.ports.Parameter` with ``format=`` checks (and canonicalises) its text
 through the format at set time, in the Python block and, identically, in the native FMU's runtime
-(``ftc_fmu/native/runtime/ftc_strings.c``), so both accept the same texts and refuse the others
+(``ftc_fmu/backends/native/runtime/ftc_strings.c``), so both accept the same texts and refuse the others
 with the same message.
 
 * :class:`StageSet`: names joined by ``+``, at most one per group, in any order, stored in

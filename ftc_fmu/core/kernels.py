@@ -269,7 +269,7 @@ class KernelBlock(Block):
         """:meth:`kernel_event_indicators` on floats."""
         return [float(v) for v in self.kernel_event_indicators(FLOAT_OPS, t, tuple(float(v) for v in x))]
 
-    # The kernels a Model Exchange FMU adds (traced by ftc_fmu.native.model): each writes its
+    # The kernels a Model Exchange FMU adds (traced by ftc_fmu.backends.native.codegen): each writes its
     # results into the kernel states _me_der_<k> / _me_ind_<k> that the ME model appends.
     def me_kernel_outputs(self, ops: Any) -> None:
         self.kernel_me_inputs(ops)

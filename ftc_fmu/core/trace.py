@@ -4,7 +4,7 @@
 but each builds a :class:`Node` of a graph instead of computing a float. :class:`TraceNamespace`
 stands in for the block's ``self``: reading a parameter, input, output or kernel state gives a
 node that loads it; writing an output or state records a store. The recorded kernel is a tree of
-:class:`Region` s (a body with nested branches and loops) that :mod:`ftc_fmu.native.emit_c` writes
+:class:`Region` s (a body with nested branches and loops) that :mod:`ftc_fmu.backends.native.emit_c` writes
 out as C, one IEEE operation per statement, in the order Python performed them.
 
 Anything a kernel does that C could not repeat exactly (a Python ``if`` on a traced value,

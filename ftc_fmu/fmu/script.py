@@ -1,16 +1,18 @@
-"""What a Python FMU carries: its slave script, the ``ftc_fmu`` package and the user's own modules.
+"""Slave scripts: the ``.py`` file that declares an FMU, and the user's own modules it needs.
 
-A slave script is any ``.py`` file that makes exactly one :class:`~ftc_fmu.fmi.BlockSlave` class
-with :func:`~ftc_fmu.fmi.slave_class` (ours in ``fmus/``, or a user's anywhere). Besides
-``ftc_fmu``, the FMU bundles every module or package *next to the script* that the script
-imports (and that those import in turn), plus what ``[tool.ftc-fmu] bundle`` lists in the
-nearest ``pyproject.toml`` above the script::
+A slave script is any ``.py`` file that makes exactly one FMU class with
+:func:`~ftc_fmu.fmi.slave_class` (ours in ``fmus/``, or a user's anywhere; the class is an
+:class:`~ftc_fmu.fmu.declaration.FmuDeclaration`). :func:`load_script` imports it, whichever backend
+then builds the FMU. Its modules are ``ftc_fmu`` plus every module or package *next to the
+script* that the script imports (and that those import in turn), plus what ``[tool.ftc-fmu]
+bundle`` lists in the nearest ``pyproject.toml`` above the script::
 
     [tool.ftc-fmu]
     bundle = ["src/mypackage", "helpers.py"]     # paths relative to the pyproject.toml
 
-Everything bundled is imported inside the FMU under a private name derived from a content hash
-(see ``ftc_fmu/fmi/wrapper/loader.py``); :func:`code_identity` reads that hash back from an FMU.
+The script is imported with their folders on the path; a Python FMU carries them all
+(:mod:`ftc_fmu.backends.python.bundle`) and imports them under a private name derived from a
+content hash (see ``ftc_fmu/backends/python/wrapper/loader.py``).
 """
 
 from __future__ import annotations
@@ -19,7 +21,6 @@ import ast
 import contextlib
 import importlib.util
 import sys
-import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Dict, Iterator, List, Optional, Set
@@ -27,12 +28,12 @@ from typing import Dict, Iterator, List, Optional, Set
 import ftc_fmu
 
 from ..core.errors import FtcFmuError
-from .slave import BlockSlave
-from .wrapper import loader
+from .declaration import FmuDeclaration
 
 PACKAGE_DIR = Path(ftc_fmu.__file__).resolve().parent
-#: Files never bundled.
-_SKIPPED_SUFFIXES = (".pyc", ".pyo", ".so", ".o", ".dll", ".dylib", ".fmu")
+#: Names a bundled module may not have: the Python FMU's binary (``fmi2_python``) and the prefix of
+#: the private packages its loader imports bundled code under (``wrapper/loader.py``'s ``PREFIX``).
+RESERVED_MODULE_NAMES = ("fmi2_python", "_ftc_fmu")
 
 
 class FmuScriptError(FtcFmuError):
@@ -48,7 +49,8 @@ class SlaveScript:
     path : Path
         The script file.
     slave_class : type
-        Its :class:`BlockSlave` subclass.
+        Its FMU class (an :class:`~ftc_fmu.fmu.declaration.FmuDeclaration`; the Python backend's
+        ``BlockSlave``).
     roots : dict
         Bundled top-level name -> file or folder (``ftc_fmu`` first).
     """
@@ -141,7 +143,7 @@ def bundled_roots(script: Path) -> Dict[str, Path]:
                         pending.append(found.resolve())
                         break
     for name, path in roots.items():
-        if name != "ftc_fmu" and name in ("fmi2_python", loader.PREFIX.rstrip("_")):
+        if name != "ftc_fmu" and name in RESERVED_MODULE_NAMES:
             raise FmuScriptError(f"{script}: the bundled module name {name!r} is reserved")
         if name == "ftc_fmu" and path != PACKAGE_DIR:
             raise FmuScriptError(f"{script}: a bundled module may not be called 'ftc_fmu' ({path})")
@@ -187,35 +189,9 @@ def load_script(path: Path, module_name: Optional[str] = None) -> SlaveScript:
             raise FmuScriptError(f"{path}: cannot be imported: {type(exc).__name__}: {exc}") from None
         sys.modules[name] = module
     classes = [obj for obj in vars(module).values()
-               if isinstance(obj, type) and issubclass(obj, BlockSlave) and obj is not BlockSlave]
+               if isinstance(obj, type) and issubclass(obj, FmuDeclaration) and obj.fmu_name]
     if len(classes) != 1:
         found = ", ".join(c.__name__ for c in classes) or "none"
         raise FmuScriptError(f"{path}: a slave script makes exactly one slave class with "
                              f"slave_class(BlockClass, 'fmu_name'); found {found}")
     return SlaveScript(path.resolve(), classes[0], roots)
-
-
-def copy_tree_files(root: Path, arcname: str) -> Dict[str, bytes]:
-    """The files of a bundled root as {archive name: bytes}, without caches and binaries."""
-    if root.is_file():
-        return {arcname: root.read_bytes()}
-    files: Dict[str, bytes] = {}
-    for path in sorted(root.rglob("*")):
-        if not path.is_file() or "__pycache__" in path.parts or path.name.endswith(_SKIPPED_SUFFIXES):
-            continue
-        if any(part.startswith(".") for part in path.relative_to(root).parts):
-            continue
-        files[f"{arcname}/{path.relative_to(root).as_posix()}"] = path.read_bytes()
-    return files
-
-
-def code_identity(fmu: Path) -> Optional[Dict[str, str]]:
-    """The bundled-code hash of an ftc-fmu Python FMU ({'hash', 'package'}), or None for other FMUs."""
-    try:
-        with zipfile.ZipFile(fmu) as archive:
-            text = archive.read(f"resources/{loader.CONFIG_FILE}").decode("utf-8")
-    except (KeyError, OSError, zipfile.BadZipFile):
-        return None
-    config = dict(line.partition("=")[::2] for line in text.splitlines() if "=" in line)
-    digest = config.get("bundle_hash", "")
-    return {"hash": digest[:16], "package": loader.PREFIX + digest[:16]} if digest else None

@@ -16,7 +16,8 @@ import tempfile
 from pathlib import Path
 from typing import List
 
-from ..core.errors import FtcFmuError
+from ...core.errors import FtcFmuError
+from ...fmu.toolchain import find_compiler, host_platform, shared_library_suffix
 from .wrapper import SOURCE
 
 #: Compiler flags: no debug info and no build paths in the output, so builds are byte-identical.
@@ -26,32 +27,19 @@ LIBS = ["-ldl", "-lpthread"]
 
 
 class WrapperBuildError(FtcFmuError):
-    """The FMU binary cannot be compiled (no compiler, or a compiler error)."""
+    """The FMU binary cannot be compiled (a compiler error, or a platform without Python FMUs)."""
 
 
 def platform_folder() -> str:
-    """The FMI 2.0 ``binaries/`` folder of this machine (``linux64`` ...)."""
-    if sys.platform.startswith("linux"):
-        return "linux64" if sys.maxsize > 2**32 else "linux32"
-    if sys.platform == "darwin":
-        return "darwin64"
-    raise WrapperBuildError(f"building Python FMUs on {sys.platform} is not supported (Linux and macOS only)")
+    """The FMI 2.0 ``binaries/`` folder of this machine (``linux64`` ...): Linux and macOS only."""
+    if not (sys.platform.startswith("linux") or sys.platform == "darwin"):
+        raise WrapperBuildError(f"building Python FMUs on {sys.platform} is not supported (Linux and macOS only)")
+    return host_platform()
 
 
 def library_suffix() -> str:
-    return ".dylib" if sys.platform == "darwin" else ".so"
-
-
-def compiler() -> List[str]:
-    """The C compiler command: ``$CC``, else ``cc`` or ``gcc``."""
-    configured = os.environ.get("CC")
-    if configured:
-        return configured.split()
-    for name in ("cc", "gcc", "clang"):
-        if shutil.which(name):
-            return [name]
-    raise WrapperBuildError("building an FMU needs a C compiler (cc, gcc or clang on PATH, or $CC): "
-                            "none was found")
+    """The suffix of the binary of this machine (``.so``, ``.dylib``)."""
+    return shared_library_suffix(platform_folder())
 
 
 def _compiler_version(command: List[str]) -> str:
@@ -63,7 +51,7 @@ def _compiler_version(command: List[str]) -> str:
 
 def wrapper_library(cache_dir: Path) -> Path:
     """The compiled FMU binary, built into ``cache_dir`` if not there yet."""
-    command = compiler()
+    command = [find_compiler()]
     source = SOURCE.read_bytes()
     key = hashlib.sha256(source + repr((command, CFLAGS, LIBS)).encode() +
                          _compiler_version(command).encode()).hexdigest()[:16]

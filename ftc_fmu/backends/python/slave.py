@@ -7,7 +7,7 @@ An FMU slave script is a few lines::
 
     MassSpringDamperSlave = slave_class(MassSpringDamper, "mass_spring_damper")
 
-The FMU's binary is our own FMI 2.0 wrapper (``ftc_fmu/fmi/wrapper/fmi2_python.c``), which calls
+The FMU's binary is our own FMI 2.0 wrapper (``ftc_fmu/backends/python/wrapper/fmi2_python.c``), which calls
 the methods below; it never turns a Python exception into fmi2Fatal, so this class reports
 failures through FMI statuses:
 
@@ -24,82 +24,22 @@ failures through FMI statuses:
 * a Python exception in ``doStep`` is fmi2Error with a message naming the block, the instance,
   the time and the cause; the instance then refuses further steps (until a state is restored);
 * ``getFMUstate``/``setFMUstate`` (and serialization in a data-only format, see
-  :mod:`ftc_fmu.fmi.state_codec`) capture the whole block: integrator states, RNG state,
+  :mod:`ftc_fmu.backends.python.state_codec`) capture the whole block: integrator states, RNG state,
   filters, estimates, Markov modes.
 """
 
 from __future__ import annotations
 
 import sys
-from dataclasses import dataclass
-from typing import Any, Callable, ClassVar, Dict, List, Optional, Sequence, Tuple
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
-from ..core import Block
+from ...core import Block
+from ...fmu.declaration import TYPE_NAMES, FmuDeclaration, fmi_variables
 from .state_codec import StateFormatError, decode_state, encode_state
 
 #: FMI 2.0 status codes as the wrapper reads them.
 OK, WARNING, DISCARD, ERROR = 0, 1, 2, 3
-_TYPE_NAMES = {float: "Real", int: "Integer", bool: "Boolean", str: "String"}
 _CATEGORIES = {OK: "logAll", WARNING: "logStatusWarning", DISCARD: "logStatusDiscard", ERROR: "logStatusError"}
-
-
-@dataclass(frozen=True)
-class FmiVariable:
-    """One model variable of a block's FMU, in value-reference order.
-
-    Attributes
-    ----------
-    name : str
-        The block's parameter, input or output name.
-    value_reference : int
-        Its FMI value reference (its index in :func:`fmi_variables`).
-    type_name : str
-        ``Real``, ``Integer``, ``Boolean`` or ``String``.
-    causality : str
-        ``parameter``, ``input`` or ``output``.
-    variability : str
-        ``fixed``, ``tunable``, ``continuous`` or ``discrete``.
-    description : str
-        The block's description with unit and allowed range.
-    port : object
-        The block's declaration (:class:`~ftc_fmu.core.Parameter`, ``Input`` or ``Output``).
-    """
-
-    name: str
-    value_reference: int
-    type_name: str
-    causality: str
-    variability: str
-    description: str
-    port: Any
-
-
-def _describe(text: str, unit: str, allowed: str = "") -> str:
-    parts = [text]
-    if unit and unit != "1":
-        parts.append(f"[{unit}]")
-    if allowed:
-        parts.append(f"({allowed})")
-    return " ".join(p for p in parts if p)
-
-
-def fmi_variables(block_class: type[Block]) -> List[FmiVariable]:
-    """The model variables of ``block_class``'s FMU: parameters, inputs, outputs, in this order."""
-    variables: List[FmiVariable] = []
-    for parameter in block_class.parameters:
-        variables.append(FmiVariable(
-            parameter.name, len(variables), _TYPE_NAMES[parameter.kind], "parameter",
-            "tunable" if parameter.tunable else "fixed",
-            _describe(parameter.description, parameter.unit, parameter.range_text()), parameter))
-    for port in block_class.inputs:
-        variables.append(FmiVariable(
-            port.name, len(variables), _TYPE_NAMES[port.kind], "input",
-            "continuous" if port.kind is float else "discrete", _describe(port.description, port.unit), port))
-    for port in block_class.outputs:
-        variables.append(FmiVariable(
-            port.name, len(variables), _TYPE_NAMES[port.kind], "output",
-            "continuous" if port.kind is float else "discrete", _describe(port.description, port.unit), port))
-    return variables
 
 
 _SLAVE_CLASSES: Dict[tuple, type] = {}
@@ -127,11 +67,11 @@ def slave_class(block_class: type[Block], fmu_name: str) -> type["BlockSlave"]:
     return _SLAVE_CLASSES[key]
 
 
-class BlockSlave:
+class BlockSlave(FmuDeclaration):
     """FMI 2.0 co-simulation slave wrapping one block instance (driven by ``fmi2_python.c``).
 
     Subclasses set :attr:`block_class` (the block) and :attr:`fmu_name` (the model identifier and
-    FMU file name, unique among all FMUs).
+    FMU file name, unique among all FMUs): the :class:`~ftc_fmu.fmu.declaration.FmuDeclaration`.
 
     Parameters
     ----------
@@ -142,12 +82,6 @@ class BlockSlave:
     visible, logging_on : bool
         ``fmi2Instantiate``'s flags; with ``logging_on`` false only warnings and errors are logged.
     """
-
-    block_class: ClassVar[type[Block]] = Block
-    fmu_name: ClassVar[str] = ""
-    author: ClassVar[str] = "ftc-fmu"
-    license: ClassVar[str] = "MIT"
-    version: ClassVar[str] = "0.1.0"
 
     def __init__(self, instance_name: str = "instance", resources: str = "", visible: bool = False,
                  logging_on: bool = False, **_: Any) -> None:
@@ -166,8 +100,8 @@ class BlockSlave:
         #: set by a failed initialization or doStep: the next doStep refuses with this message
         self._failure: Optional[str] = None
         self.variables = fmi_variables(block_class)
-        getters: Dict[str, Dict[int, Callable[[], Any]]] = {kind: {} for kind in _TYPE_NAMES.values()}
-        setters: Dict[str, Dict[int, Callable[[Any], bool]]] = {kind: {} for kind in _TYPE_NAMES.values()}
+        getters: Dict[str, Dict[int, Callable[[], Any]]] = {kind: {} for kind in TYPE_NAMES.values()}
+        setters: Dict[str, Dict[int, Callable[[Any], bool]]] = {kind: {} for kind in TYPE_NAMES.values()}
         for variable in self.variables:
             if variable.causality == "parameter":
                 getters[variable.type_name][variable.value_reference] = self._getter(variable.name)

@@ -9,25 +9,33 @@ carries in ``sources/`` so that an importer on another platform can compile it (
 The same kernels and the same generic runtime (``runtime/ftc_instance.c``) make FMI 2.0 and
 FMI 3.0 co-simulation FMUs (``fmi_version``); only the thin API layer differs
 (``runtime/fmi2_cosim.c``, ``runtime/fmi3_cosim.c``). An FMI 3.0 FMU has its own modelDescription
-(:mod:`ftc_fmu.fmi.model_description3`), lists its sources in ``sources/buildDescription.xml``
+(:mod:`ftc_fmu.fmu.model_description3`), lists its sources in ``sources/buildDescription.xml``
 and keeps its binary in ``binaries/<platform tuple>/`` (``x86_64-linux``, ...).
 
-Building needs a C compiler (``$CC``, else ``cc``/``gcc``/``clang`` on ``PATH``); running does not.
+Building needs a C compiler (``$CC``, else ``cc``/``gcc``/``clang`` on ``PATH``:
+:mod:`ftc_fmu.fmu.toolchain`); running does not.
 """
 
 from __future__ import annotations
 
-import os
 import shutil
 import subprocess
-import sys
 import tempfile
 from pathlib import Path
 from typing import Dict, List, Optional, Tuple
 from xml.etree.ElementTree import Element, SubElement, fromstring
 
-from ..core.errors import FtcFmuError
-from .model import NativeModelError, generate_model
+from ...core.errors import FtcFmuError
+from ...fmu.archive import write_archive
+from ...fmu.description_xml import signed_model_description
+from ...fmu.documentation import write_documentation_files
+from ...fmu.model_description import model_description
+from ...fmu.model_description3 import build_description_bytes, model_description3_bytes
+from ...fmu.model_description_me import check_model_exchange, model_description_me_bytes
+from ...fmu.registry import load_slave_class
+from ...fmu.toolchain import (WINDOWS_PLATFORM, binaries_folder, find_compiler, host_platform, shared_library_suffix,
+                              windows_cross_compiler)
+from .codegen import NativeModelError, generate_model
 
 RUNTIME_DIR = Path(__file__).resolve().parent / "runtime"
 #: Runtime sources every native FMU compiles, whatever its FMI version, besides its generated model.c.
@@ -52,61 +60,10 @@ FMI_VERSIONS = (2, 3)
 #: Flags without which C would not repeat Python's arithmetic exactly: no fused multiply-add,
 #: and no replacement of libm calls by inline approximations (pow(x, 2.0) -> x*x and the like).
 EXACT_FLAGS = ("-std=c99", "-O2", "-ffp-contract=off", "-fno-builtin", "-fno-fast-math")
-MINGW_COMPILER = "x86_64-w64-mingw32-gcc"
 
 
 class NativeBuildError(FtcFmuError, RuntimeError):
     """A native FMU could not be built (no compiler, a compiler error, a block without kernels)."""
-
-
-def find_compiler() -> str:
-    """The C compiler to use: ``$CC`` or the first of cc, gcc, clang on ``PATH``.
-
-    Raises
-    ------
-    NativeBuildError
-        If there is none (the message says how to get one, or to build the Python FMU instead).
-    """
-    candidates = [os.environ["CC"]] if os.environ.get("CC") else ["cc", "gcc", "clang"]
-    for candidate in candidates:
-        found = shutil.which(candidate)
-        if found:
-            return found
-    raise NativeBuildError(
-        "building a native FMU needs a C compiler and none was found (looked for "
-        f"{', '.join(candidates)}; set CC to choose one). Install gcc or clang (Debian/Ubuntu: apt install gcc; "
-        "macOS: xcode-select --install; Windows: MinGW-w64), or build Python FMUs: ftc-fmu build --backend python")
-
-
-def _platform_folder() -> str:
-    if sys.platform.startswith("linux"):
-        return "linux64"
-    if sys.platform == "darwin":
-        return "darwin64"
-    if sys.platform == "win32":
-        return "win64"
-    raise NativeBuildError(f"no FMI binary folder is defined for platform {sys.platform!r}")
-
-
-def _shared_suffix(platform: str) -> str:
-    return {"linux64": ".so", "darwin64": ".dylib", "win64": ".dll"}[platform]
-
-
-#: FMI 3.0's platform tuple of each FMI 2.0 binary folder (64-bit x86; ARM macOS below).
-_PLATFORM_TUPLES = {"linux64": "x86_64-linux", "darwin64": "x86_64-darwin", "win64": "x86_64-windows"}
-
-
-def _binary_folder(platform: str, fmi_version: int) -> str:
-    """The folder under ``binaries/`` of FMI ``fmi_version`` for FMI 2.0 platform ``platform``."""
-    if fmi_version == 2:
-        return platform
-    import platform as host
-
-    if platform == "darwin64" and host.machine().lower() in ("arm64", "aarch64"):
-        return "aarch64-darwin"
-    if platform == "linux64" and host.machine().lower() in ("arm64", "aarch64"):
-        return "aarch64-linux"
-    return _PLATFORM_TUPLES[platform]
 
 
 def runtime_sources(fmi_version: int = 2, interface: str = "cs") -> Tuple[str, ...]:
@@ -160,27 +117,18 @@ def native_model_description_bytes(name: str, slave_class: Optional[type] = None
 
     ``slave_class`` is the FMU's slave class (default: the one of our script ``fmus/<name>.py``).
     """
-    from ..fmi.build import load_slave_class
-    from ..fmi.model_description import model_description, signed_model_description
-
     slave_class = slave_class or load_slave_class(name)
     return signed_model_description(lambda guid: native_model_description(model_description(slave_class, guid)))
 
 
 def native_model_description3_bytes(name: str, slave_class: Optional[type] = None) -> Tuple[bytes, str]:
     """``(modelDescription.xml, instantiation token)`` of the FMI 3.0 native FMU ``name``."""
-    from ..fmi.build import load_slave_class
-    from ..fmi.model_description3 import model_description3_bytes
-
     return model_description3_bytes(slave_class or load_slave_class(name))
 
 
 def native_me_model_description_bytes(name: str, fmi_version: int = 2,
                                       slave_class: Optional[type] = None) -> Tuple[bytes, str]:
     """``(modelDescription.xml, GUID or instantiation token)`` of the Model Exchange FMU of plant ``name``."""
-    from ..fmi.build import load_slave_class
-    from ..fmi.model_description_me import model_description_me_bytes
-
     return model_description_me_bytes(slave_class or load_slave_class(name), fmi_version,
                                       ("model.c", *runtime_sources(fmi_version, "me")))
 
@@ -200,8 +148,6 @@ def write_sources(name: str, folder: Path, description: Optional[bytes] = None, 
     or :func:`native_model_description3_bytes` for ``fmi_version=3``, which also writes
     ``buildDescription.xml``).
     """
-    from ..fmi.build import load_slave_class
-
     _check_version(fmi_version)
     _check_interface(interface)
     slave_class = slave_class or load_slave_class(name)
@@ -222,8 +168,6 @@ def write_sources(name: str, folder: Path, description: Optional[bytes] = None, 
     for file_name in FMI_HEADERS[fmi_version]:
         shutil.copyfile(RUNTIME_DIR / f"fmi{fmi_version}" / file_name, folder / file_name)
     if fmi_version == 3:
-        from ..fmi.model_description3 import build_description_bytes
-
         (folder / "buildDescription.xml").write_bytes(build_description_bytes(
             name, ("model.c", *runtime_sources(3, interface)), " ".join(EXACT_FLAGS)))
     return folder
@@ -234,7 +178,7 @@ def build_native_fmu(name: str, out_dir: Path, fmi_version: int = 2, slave_class
     """Build the native FMI ``fmi_version`` (2 or 3) FMU ``name`` into ``out_dir/<name>.fmu``; returns its path.
 
     ``interface`` is ``"cs"`` (co-simulation) or ``"me"`` (Model Exchange: plants only, those
-    whose block declares ``continuous_states``; see :mod:`ftc_fmu.fmi.model_description_me`).
+    whose block declares ``continuous_states``; see :mod:`ftc_fmu.fmu.model_description_me`).
 
     ``slave_class`` is the FMU's slave class (default: the one of our script ``fmus/<name>.py``).
 
@@ -248,17 +192,11 @@ def build_native_fmu(name: str, out_dir: Path, fmi_version: int = 2, slave_class
         If the block has no kernels, a kernel cannot be traced, there is no C compiler, or the
         FMI version is not 2 or 3.
     """
-    from ..fmi.archive import write_archive
-    from ..fmi.build import load_slave_class
-    from ..fmi.documentation import write_documentation_files
-
     _check_version(fmi_version)
     _check_interface(interface)
     slave_class = slave_class or load_slave_class(name)
     block_class = slave_class.block_class
     if interface == "me":
-        from ..fmi.model_description_me import check_model_exchange
-
         check_model_exchange(block_class, name)
     compiler = find_compiler()
     out_dir = Path(out_dir)
@@ -267,16 +205,16 @@ def build_native_fmu(name: str, out_dir: Path, fmi_version: int = 2, slave_class
     files: Dict[str, bytes] = {"modelDescription.xml": description}
     with tempfile.TemporaryDirectory(prefix=f"ftc_fmu_native_{name}_") as temp:
         sources = write_sources(name, Path(temp) / "sources", description, fmi_version, slave_class, interface)
-        platform = _platform_folder()
-        binary = Path(temp) / f"{name}{_shared_suffix(platform)}"
-        _compile(compiler, sources, binary, ["-fPIC"] if platform != "win64" else [], fmi_version, interface)
-        files[f"binaries/{_binary_folder(platform, fmi_version)}/{binary.name}"] = binary.read_bytes()
-        mingw = shutil.which(MINGW_COMPILER)
-        if platform != "win64" and mingw:
-            windows = Path(temp) / f"{name}.dll"
+        platform = host_platform()
+        binary = Path(temp) / f"{name}{shared_library_suffix(platform)}"
+        _compile(compiler, sources, binary, ["-fPIC"] if platform != WINDOWS_PLATFORM else [], fmi_version, interface)
+        files[f"binaries/{binaries_folder(platform, fmi_version)}/{binary.name}"] = binary.read_bytes()
+        mingw = windows_cross_compiler()
+        if platform != WINDOWS_PLATFORM and mingw:
+            windows = Path(temp) / f"{name}{shared_library_suffix(WINDOWS_PLATFORM)}"
             _compile(mingw, sources, windows, ["-static-libgcc", "-Wl,--no-insert-timestamp"], fmi_version,
                      interface)
-            files[f"binaries/{_binary_folder('win64', fmi_version)}/{windows.name}"] = windows.read_bytes()
+            files[f"binaries/{binaries_folder(WINDOWS_PLATFORM, fmi_version)}/{windows.name}"] = windows.read_bytes()
         for path in sorted(sources.iterdir()):
             files[f"sources/{path.name}"] = path.read_bytes()
     for relative, data in write_documentation_files(block_class, name).items():

@@ -13,8 +13,8 @@ import re
 import string
 from typing import Any, Dict, List, Optional, Tuple
 
-from ..core.trace import (CondStatement, DelayPush, DelayReset, FoldStatement, Node, Region, Require, SeedRng,
-                          Store, TraceError, TraceWriter, mark_live)
+from ...core.trace import (CondStatement, DelayPush, DelayReset, FoldStatement, Node, Region, Require, SeedRng,
+                           Store, TraceError, TraceWriter, mark_live)
 
 #: C operators of the binary nodes, and the helpers of ftc_kernel.h for the rest.
 _BINARY = {"+": "+", "-": "-", "*": "*", "/": "/"}

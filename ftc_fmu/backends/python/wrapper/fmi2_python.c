@@ -1,7 +1,7 @@
 /* fmi2_python.c: the FMI 2.0 co-simulation binary of every ftc-fmu Python FMU.
  *
  * Written for ftc-fmu (MIT). It replaces pythonfmu's binary: it drives the Python slave object
- * that the FMU's own loader (resources/<loader>, see ftc_fmu/fmi/wrapper/loader.py) creates, with
+ * that the FMU's own loader (resources/<loader>, see ftc_fmu/backends/python/wrapper/loader.py) creates, with
  *
  *   - no link to libpython: every Python C-API function is looked up at run time (dlsym). In a
  *     Python host the interpreter's own symbols are used; in a C host the libpython named in
@@ -506,7 +506,7 @@ static PyObject *get_loader(const char *resources, char *error, size_t error_siz
     if (loader_entry) return loader_entry;
     char *relative = config_value(resources, "loader");
     char path[4200];
-    snprintf(path, sizeof path, "%s/%s", resources, relative ? relative : "ftc_fmu/fmi/wrapper/loader.py");
+    snprintf(path, sizeof path, "%s/%s", resources, relative ? relative : "ftc_fmu/backends/python/wrapper/loader.py");
     free(relative);
     FILE *file = fopen(path, "rb");
     if (!file) { snprintf(error, error_size, "cannot open the FMU's loader %s", path); return NULL; }

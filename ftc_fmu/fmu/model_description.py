@@ -14,14 +14,12 @@ Written here (not by pythonfmu) so that it is complete and reproducible:
 
 from __future__ import annotations
 
-import hashlib
-import uuid
-from typing import Callable, Any, Dict, List
-from xml.etree.ElementTree import Element, SubElement, indent, tostring
+from typing import Dict
+from xml.etree.ElementTree import Element, SubElement
 
 from ..core import Block
-from .slave import BlockSlave, fmi_variables
-from .units import BASE_UNITS, base_unit
+from .declaration import FmuDeclaration, fmi_variables
+from .description_xml import add_units_categories_and_experiment, range_attributes, signed_model_description, start_text
 
 #: The generation tool written into every FMU.
 GENERATION_TOOL = "ftc-fmu (fmi2_python wrapper)"
@@ -34,35 +32,7 @@ LOG_CATEGORIES = {
 }
 
 
-def _number(value: float) -> str:
-    return f"{value:.16g}"
-
-
-def _start(type_name: str, value: Any) -> str:
-    if type_name == "Real":
-        return _number(float(value))
-    if type_name == "Integer":
-        return str(int(value))
-    if type_name == "Boolean":
-        return "true" if value else "false"
-    return str(value)
-
-
-def _unit_definitions(units: List[str]) -> Element:
-    definitions = Element("UnitDefinitions")
-    for unit in units:
-        node = SubElement(definitions, "Unit", name=unit)
-        base = base_unit(unit)
-        if base is not None:
-            exponents, factor = base
-            attributes = {k: str(exponents[k]) for k in BASE_UNITS if k in exponents}
-            if factor != 1.0:
-                attributes["factor"] = _number(factor)
-            SubElement(node, "BaseUnit", attributes)
-    return definitions
-
-
-def model_description(slave_class: type[BlockSlave], guid: str = "") -> Element:
+def model_description(slave_class: type[FmuDeclaration], guid: str = "") -> Element:
     """The ``fmiModelDescription`` element of ``slave_class``'s FMU (with the given ``guid``)."""
     block_class: type[Block] = slave_class.block_class
     name = slave_class.fmu_name
@@ -78,19 +48,7 @@ def model_description(slave_class: type[BlockSlave], guid: str = "") -> Element:
         "canNotUseMemoryManagementFunctions": "true", "canGetAndSetFMUstate": "true",
         "canSerializeFMUstate": "true"})
     variables = fmi_variables(block_class)
-    units: List[str] = []
-    for variable in variables:
-        unit = getattr(variable.port, "unit", "")
-        if variable.type_name == "Real" and unit and unit not in units:
-            units.append(unit)
-    if units:
-        root.append(_unit_definitions(units))
-    categories = SubElement(root, "LogCategories")
-    for category, description in LOG_CATEGORIES.items():
-        SubElement(categories, "Category", name=category, description=description)
-    experiment = block_class.default_experiment
-    SubElement(root, "DefaultExperiment", startTime=str(float(experiment.start_time)),
-               stopTime=str(float(experiment.stop_time)), stepSize=str(float(experiment.step_size)))
+    add_units_categories_and_experiment(root, variables, LOG_CATEGORIES, block_class)
 
     model_variables = SubElement(root, "ModelVariables")
     for variable in variables:
@@ -103,15 +61,11 @@ def model_description(slave_class: type[BlockSlave], guid: str = "") -> Element:
         type_attributes: Dict[str, str] = {}
         port = variable.port
         if variable.causality != "output":
-            type_attributes["start"] = _start(variable.type_name, getattr(block, variable.name))
+            type_attributes["start"] = start_text(variable.type_name, getattr(block, variable.name))
         unit = getattr(port, "unit", "")
         if variable.type_name == "Real" and unit:
             type_attributes["unit"] = unit
-        if variable.type_name in ("Real", "Integer") and getattr(port, "choices", None) is None:
-            for bound in ("min", "max"):
-                value = getattr(port, bound, None)
-                if value is not None:
-                    type_attributes[bound] = _number(value) if variable.type_name == "Real" else str(int(value))
+        type_attributes.update(range_attributes(variable))
         SubElement(node, variable.type_name, type_attributes)
 
     structure = SubElement(root, "ModelStructure")
@@ -127,22 +81,6 @@ def model_description(slave_class: type[BlockSlave], guid: str = "") -> Element:
     return root
 
 
-def _serialize(root: Element) -> bytes:
-    indent(root, space="  ")
-    return b'<?xml version="1.0" encoding="UTF-8"?>\n' + tostring(root, encoding="utf-8") + b"\n"
-
-
-def signed_model_description(build: Callable[[str], Element]) -> tuple[bytes, str]:
-    """``(modelDescription.xml bytes, GUID)`` of the description ``build(guid)`` makes.
-
-    The GUID is a UUID made from the SHA-256 of the description written with an empty GUID, so
-    the same description always gets the same GUID (reproducible builds).
-    """
-    unsigned = _serialize(build(""))
-    guid = "{" + str(uuid.UUID(bytes=hashlib.sha256(unsigned).digest()[:16], version=5)) + "}"
-    return _serialize(build(guid)), guid
-
-
-def model_description_bytes(slave_class: type[BlockSlave]) -> tuple[bytes, str]:
+def model_description_bytes(slave_class: type[FmuDeclaration]) -> tuple[bytes, str]:
     """The modelDescription.xml bytes of ``slave_class``'s (Python) FMU and its GUID."""
     return signed_model_description(lambda guid: model_description(slave_class, guid))

@@ -27,8 +27,11 @@ from typing import List, Sequence, Tuple
 from xml.etree.ElementTree import Element, SubElement
 
 from ..core.errors import FtcFmuError
-from .model_description import _unit_definitions, model_description, signed_model_description
-from .slave import BlockSlave, fmi_variables
+from ..core.kernels import KernelBlock
+from .declaration import FmuDeclaration, me_value_references
+from .description_xml import signed_model_description, unit_definitions
+from .model_description import model_description
+from .model_description3 import model_description3
 
 #: FMI 2.0 ModelExchange attributes (the co-simulation ones that exist in Model Exchange too).
 _SHARED_FMI2 = ("canBeInstantiatedOnlyOncePerProcess", "canNotUseMemoryManagementFunctions", "canGetAndSetFMUstate",
@@ -43,21 +46,10 @@ class ModelExchangeError(FtcFmuError, ValueError):
 
 def check_model_exchange(block_class: type, fmu_name: str) -> None:
     """Refuse a block without continuous states (only plants are Model Exchange FMUs), in one line."""
-    from ..core.kernels import KernelBlock
-
     if not (isinstance(block_class, type) and issubclass(block_class, KernelBlock)) or not block_class.continuous_states:
         raise ModelExchangeError(
             f"{fmu_name} cannot be a Model Exchange FMU: its block {block_class.__name__} declares no continuous "
             f"states (continuous_states with kernel_derivatives; only the plants do); build it with --interface cs")
-
-
-def me_value_references(block_class: type, fmi_version: int) -> Tuple[int, int, int]:
-    """``(first state, first derivative, first event indicator)`` value references (FMI 2.0: no indicator
-    variables, the last is -1)."""
-    n_values = len(fmi_variables(block_class))
-    n = len(block_class.continuous_states)
-    base = n_values if fmi_version == 2 else n_values + 1
-    return base, base + n, (base + 2 * n if fmi_version == 3 else -1)
 
 
 def _units(root: Element, block_class: type) -> None:
@@ -71,7 +63,7 @@ def _units(root: Element, block_class: type) -> None:
                 units.append(unit)
     if units == known:
         return
-    fresh = _unit_definitions(units)
+    fresh = unit_definitions(units)
     if definitions is not None:
         position = list(root).index(definitions)
         root.remove(definitions)
@@ -93,7 +85,7 @@ def _model_exchange_element(root: Element, shared: Sequence[str], extra: dict) -
     return element
 
 
-def model_description_me2(slave_class: type[BlockSlave], guid: str = "",
+def model_description_me2(slave_class: type[FmuDeclaration], guid: str = "",
                           sources: Sequence[str] = ()) -> Element:
     """The FMI 2.0 Model Exchange ``fmiModelDescription`` of ``slave_class``'s plant."""
     block_class = slave_class.block_class
@@ -157,10 +149,8 @@ def _me_dependencies(unknown: Element, states: List[str]) -> dict:
     return {"dependencies": " ".join([*cs.split(), *states])}
 
 
-def model_description_me3(slave_class: type[BlockSlave], token: str = "") -> Element:
+def model_description_me3(slave_class: type[FmuDeclaration], token: str = "") -> Element:
     """The FMI 3.0 Model Exchange ``fmiModelDescription`` of ``slave_class``'s plant."""
-    from .model_description3 import model_description3
-
     block_class = slave_class.block_class
     check_model_exchange(block_class, slave_class.fmu_name)
     root = model_description3(slave_class, token)
@@ -205,7 +195,7 @@ def model_description_me3(slave_class: type[BlockSlave], token: str = "") -> Ele
     return root
 
 
-def model_description_me_bytes(slave_class: type[BlockSlave], fmi_version: int,
+def model_description_me_bytes(slave_class: type[FmuDeclaration], fmi_version: int,
                                sources: Sequence[str] = ()) -> Tuple[bytes, str]:
     """``(modelDescription.xml, GUID or instantiation token)`` of the plant's Model Exchange FMU."""
     if fmi_version == 2:

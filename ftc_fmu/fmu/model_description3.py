@@ -16,7 +16,7 @@ besides:
   the inputs an output reads (its ``depends_on``, as in FMI 2.0) and the parameters and ``time``
   its value is computed from; an ``InitialUnknown`` computed from a kernel state also lists what
   the initialization kernel reads. The kernels are traced to find this
-  (:func:`ftc_fmu.native.model.output_sources`, :func:`~ftc_fmu.native.model.kernel_reads`): a
+  (:func:`ftc_fmu.core.analysis.output_sources`, :func:`~ftc_fmu.core.analysis.kernel_reads`): a
   superset of the true dependencies, never less;
 * the C sources are not listed in ``CoSimulation`` but in ``sources/buildDescription.xml``
   (:func:`build_description_bytes`).
@@ -30,9 +30,11 @@ from typing import Dict, Iterable, List, Sequence, Set
 from xml.etree.ElementTree import Element, SubElement
 
 from ..core import Block
-from .model_description import LOG_CATEGORIES, _serialize, _start, _unit_definitions, signed_model_description, \
-    _number
-from .slave import BlockSlave, FmiVariable, fmi_variables
+from ..core.analysis import Variable, kernel_reads, output_sources
+from .declaration import FmiVariable, FmuDeclaration, fmi_variables, time_value_reference
+from .description_xml import (add_units_categories_and_experiment, range_attributes, serialize,
+                              signed_model_description, start_text)
+from .model_description import LOG_CATEGORIES
 
 #: The generation tool written into every FMI 3.0 FMU.
 GENERATION_TOOL = "ftc-fmu (native FMI 3.0 runtime)"
@@ -48,11 +50,6 @@ class ModelDescription3Error(ValueError):
     """A block's declarations cannot be written as an FMI 3.0 model description."""
 
 
-def time_value_reference(block_class: type[Block]) -> int:
-    """The value reference of the independent variable ``time``: one past the block's variables."""
-    return len(fmi_variables(block_class))
-
-
 def _dependencies(block_class: type[Block], variables: Sequence[FmiVariable]) -> Dict[str, Dict[str, List[int]]]:
     """``{"Output" | "InitialUnknown": {output name: sorted value references of its knowns}}``.
 
@@ -61,8 +58,6 @@ def _dependencies(block_class: type[Block], variables: Sequence[FmiVariable]) ->
     At initialization, an output computed from a kernel state also depends on what
     ``kernel_init`` reads (parameters, inputs, time).
     """
-    from ..native.model import Variable, kernel_reads, output_sources
-
     by_name = {v.name: v for v in variables}
     time_vr = len(variables)
     traced = [Variable(v.value_reference, v.name, v.type_name, v.causality, v.port) for v in variables]
@@ -88,7 +83,7 @@ def _dependencies(block_class: type[Block], variables: Sequence[FmiVariable]) ->
     return result
 
 
-def model_description3(slave_class: type[BlockSlave], token: str = "") -> Element:
+def model_description3(slave_class: type[FmuDeclaration], token: str = "") -> Element:
     """The FMI 3.0 ``fmiModelDescription`` element of ``slave_class``'s native FMU.
 
     Raises
@@ -117,22 +112,10 @@ def model_description3(slave_class: type[BlockSlave], token: str = "") -> Elemen
         "maxOutputDerivativeOrder": "0", "providesIntermediateUpdate": "false",
         "mightReturnEarlyFromDoStep": "false", "canReturnEarlyAfterIntermediateUpdate": "false",
         "hasEventMode": "false", "providesEvaluateDiscreteStates": "false"})
-    units: List[str] = []
-    for variable in variables:
-        unit = getattr(variable.port, "unit", "")
-        if variable.type_name == "Real" and unit and unit not in units:
-            units.append(unit)
-    if units:
-        root.append(_unit_definitions(units))
-    categories = SubElement(root, "LogCategories")
-    for category, description in FMI3_LOG_CATEGORIES.items():
-        SubElement(categories, "Category", name=category, description=description)
-    experiment = block_class.default_experiment
-    SubElement(root, "DefaultExperiment", startTime=str(float(experiment.start_time)),
-               stopTime=str(float(experiment.stop_time)), stepSize=str(float(experiment.step_size)))
+    add_units_categories_and_experiment(root, variables, FMI3_LOG_CATEGORIES, block_class)
 
     model_variables = SubElement(root, "ModelVariables")
-    SubElement(model_variables, "Float64", {"name": TIME, "valueReference": str(len(variables)),
+    SubElement(model_variables, "Float64", {"name": TIME, "valueReference": str(time_value_reference(block_class)),
                                             "description": "Simulation time", "causality": "independent",
                                             "variability": "continuous"})
     for variable in variables:
@@ -145,12 +128,8 @@ def model_description3(slave_class: type[BlockSlave], token: str = "") -> Elemen
         unit = getattr(port, "unit", "")
         if variable.type_name == "Real" and unit:
             attributes["unit"] = unit
-        if variable.type_name in ("Real", "Integer") and getattr(port, "choices", None) is None:
-            for bound in ("min", "max"):
-                value = getattr(port, bound, None)
-                if value is not None:
-                    attributes[bound] = _number(value) if variable.type_name == "Real" else str(int(value))
-        start = (_start(variable.type_name, getattr(block, variable.name)) if variable.causality != "output"
+        attributes.update(range_attributes(variable))
+        start = (start_text(variable.type_name, getattr(block, variable.name)) if variable.causality != "output"
                  else None)
         if start is not None and variable.type_name != "String":
             attributes["start"] = start
@@ -169,7 +148,7 @@ def model_description3(slave_class: type[BlockSlave], token: str = "") -> Elemen
     return root
 
 
-def model_description3_bytes(slave_class: type[BlockSlave]) -> tuple[bytes, str]:
+def model_description3_bytes(slave_class: type[FmuDeclaration]) -> tuple[bytes, str]:
     """The FMI 3.0 modelDescription.xml bytes of ``slave_class``'s native FMU and its instantiation token."""
     return signed_model_description(lambda token: model_description3(slave_class, token))
 
@@ -188,4 +167,4 @@ def build_description_bytes(model_identifier: str, sources: Sequence[str], compi
     file_set = SubElement(configuration, "SourceFileSet", attributes)
     for name in sources:
         SubElement(file_set, "SourceFile", name=name)
-    return _serialize(root)
+    return serialize(root)
