@@ -40,7 +40,8 @@ from typing import Any, Dict, Optional
 
 from ftc_fmu.backends.build import ensure_built
 from ftc_fmu.fmu.registry import available_scripts, has_kernels, load_slave_class, script_for
-from orchestrator.component import Component, FmuDescription
+from orchestrator.fmu.component import Component
+from orchestrator.fmu.description import FmuDescription
 
 ROOT = Path(__file__).resolve().parents[1]
 #: The clock of every timing: CPU time of this process (``--clock cpu``, the default: the time

@@ -13,20 +13,10 @@ from pathlib import Path
 from typing import List, Optional
 
 from .core.errors import FtcFmuError
+from .terminal import line_width
 
-
-#: Width of a line of ``ftc-fmu list`` when stdout is not a terminal (else the terminal's width).
-LINE_WIDTH = 100
 #: Limits that mean "no limit" in a modelDescription (int32 range, and +-1e300 used for "any float").
 _INT32 = (-2147483648, 2147483647)
-
-
-def _line_width() -> int:
-    import shutil
-
-    if sys.stdout.isatty():
-        return max(40, shutil.get_terminal_size((LINE_WIDTH, 24)).columns)
-    return LINE_WIDTH
 
 
 def _shorten(text: str, width: int) -> str:
@@ -40,7 +30,7 @@ def _cmd_list(args: argparse.Namespace) -> int:
     names = available_scripts()
     width = max(len(n) for n in names)
     broken = 0
-    line = _line_width()
+    line = line_width()
     for name in names:
         try:
             text = describe(name)
@@ -315,7 +305,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("build", help="build FMUs into the build folder")
     p.add_argument("names", nargs="*", help="FMU names (default: all) or paths of your own slave scripts (.py)")
     p.add_argument("--out", type=Path, default=None,
-                   help="output folder (default: build/fmus; for a script path: the script's folder)")
+                   help="output folder (default: $FTC_FMU_BUILD_DIR, else build/fmus in a checkout, else the "
+                        "per-user cache; for a script path: the script's folder)")
     p.add_argument("--force", action="store_true", help="rebuild even if up to date")
     _add_backend_option(p)
     p.set_defaults(handler=_cmd_build)
@@ -327,6 +318,9 @@ def build_parser() -> argparse.ArgumentParser:
     _add_backend_option(p)
     p.set_defaults(handler=_cmd_validate)
 
+    from .scenarios_cli import add_subcommands as add_scenarios_commands
+
+    add_scenarios_commands(sub)
     try:
         from orchestrator.cli import add_subcommands
     except ImportError:

@@ -5,10 +5,10 @@ also those inside functions (a deferred import is still a dependency). The layer
 
     0 ftc_fmu.core                                   Block, ports, ops, kernels, tracer, integrators, RNG
     1 ftc_fmu.{plants,controllers,faults,sources,detectors}   models, knowing only core
-    2 ftc_fmu.fmu                                    what every FMU needs, whichever backend
-    3 ftc_fmu.backends, ftc_fmu.fmi (public re-exports)        the Python FMU and the native FMU
+    2 ftc_fmu.fmu, ftc_fmu.locations                 what every FMU needs, whichever backend; every path
+    3 ftc_fmu.backends, ftc_fmu.fmi (public re-exports), ftc_fmu.prebuilt   the Python FMU and the native FMU
     4 orchestrator (but its cli)                     co-simulation of FMUs
-    5 ftc_fmu.cli, orchestrator.cli                  the command line
+    5 ftc_fmu.cli, ftc_fmu.scenarios_cli, ftc_fmu.terminal, orchestrator.cli   the command line
 
 A module may import its own layer (without a circle) and any layer below; ``ftc_fmu`` and
 ``ftc_fmu.__init__`` (the version) are importable from everywhere.
@@ -30,10 +30,11 @@ LAYERS = [  # (module prefix, layer); the longest matching prefix wins
     ("ftc_fmu.core", 0),
     ("ftc_fmu.plants", 1), ("ftc_fmu.controllers", 1), ("ftc_fmu.faults", 1), ("ftc_fmu.sources", 1),
     ("ftc_fmu.detectors", 1),
-    ("ftc_fmu.fmu", 2),
-    ("ftc_fmu.backends", 3), ("ftc_fmu.fmi", 3),
+    ("ftc_fmu.fmu", 2), ("ftc_fmu.locations", 2),
+    ("ftc_fmu.backends", 3), ("ftc_fmu.fmi", 3), ("ftc_fmu.prebuilt", 3),
     ("orchestrator", 4),
-    ("ftc_fmu.cli", 5), ("ftc_fmu.__main__", 5), ("orchestrator.cli", 5),
+    ("ftc_fmu.cli", 5), ("ftc_fmu.__main__", 5), ("orchestrator.cli", 5), ("ftc_fmu.scenarios_cli", 5),
+    ("ftc_fmu.terminal", 5),
 ]
 LAYER_NAMES = {0: "core", 1: "models", 2: "fmu", 3: "backends", 4: "orchestrator", 5: "cli"}
 

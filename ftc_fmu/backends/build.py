@@ -13,6 +13,7 @@ import contextlib
 from pathlib import Path
 from typing import Iterator, List, Optional, Sequence
 
+from .. import locations
 from ..core.errors import FtcFmuError, UnknownNameError
 from ..core.kernels import KernelBlock
 from ..fmu.model_description_me import check_model_exchange
@@ -210,7 +211,10 @@ def ensure_built(names: Optional[Sequence[str]] = None, out_dir: Optional[Path] 
     with _build_lock(out_dir):
         for name, concrete in plan:
             if force or not is_up_to_date(name, out_dir, concrete, fmi_version, interface):
-                if concrete == "native":
+                if not force and locations.copy_prebuilt(fmu_path(name, out_dir, concrete, fmi_version, interface),
+                                                         out_dir):
+                    pass  # the installed wheel's prebuilt FMU: built from the same sources, no compiler needed
+                elif concrete == "native":
                     build_native_fmu(name, fmu_path(name, out_dir, "native", fmi_version, interface).parent,
                                      fmi_version, interface=interface)
                 else:

@@ -12,19 +12,20 @@ import os
 from pathlib import Path
 from typing import Dict
 
+from .. import locations
 from ..core.errors import UnknownNameError
 from ..core.kernels import KernelBlock
 from .declaration import FmuDeclaration
 from .script import PACKAGE_DIR, SlaveScript, load_script
 
-PROJECT_DIR = PACKAGE_DIR.parent
-#: Where our slave scripts live.
-SCRIPTS_DIR = PROJECT_DIR / "fmus"
+#: Where our slave scripts live (``fmus/`` of the checkout, or of the installed wheel's data).
+SCRIPTS_DIR = locations.scripts_dir()
 
 
 def default_build_dir() -> Path:
-    """The build folder: ``$FTC_FMU_BUILD_DIR`` or ``<project>/build/fmus`` (ignored by git)."""
-    return Path(os.environ.get("FTC_FMU_BUILD_DIR", PROJECT_DIR / "build" / "fmus"))
+    """The build folder: ``$FTC_FMU_BUILD_DIR``, else ``<project>/build/fmus`` in a checkout (ignored by
+    git), else the per-user cache (:func:`ftc_fmu.locations.build_dir`)."""
+    return locations.build_dir()
 
 
 def available_scripts() -> Dict[str, Path]:

@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import List
 
 from ...core.errors import FtcFmuError
-from ...fmu.toolchain import find_compiler, host_platform, shared_library_suffix
+from ...fmu.toolchain import ToolchainError, find_compiler, host_platform, shared_library_suffix
 from .wrapper import SOURCE
 
 #: Compiler flags: no debug info and no build paths in the output, so builds are byte-identical.
@@ -50,8 +50,16 @@ def _compiler_version(command: List[str]) -> str:
 
 
 def wrapper_library(cache_dir: Path) -> Path:
-    """The compiled FMU binary, built into ``cache_dir`` if not there yet."""
-    command = [find_compiler()]
+    """The compiled FMU binary, built into ``cache_dir`` if not there yet (without a C compiler: the
+    installed wheel's prebuilt one, if it has one)."""
+    try:
+        command = [find_compiler()]
+    except ToolchainError:
+        from ...locations import prebuilt_wrapper
+
+        if prebuilt_wrapper() is None:
+            raise
+        return prebuilt_wrapper()
     source = SOURCE.read_bytes()
     key = hashlib.sha256(source + repr((command, CFLAGS, LIBS)).encode() +
                          _compiler_version(command).encode()).hexdigest()[:16]

@@ -12,6 +12,7 @@ import zipfile
 from pathlib import Path
 from typing import Dict, Optional
 
+from ... import locations
 from .wrapper import loader
 
 #: Files never bundled.
@@ -26,8 +27,8 @@ def copy_tree_files(root: Path, arcname: str) -> Dict[str, bytes]:
     for path in sorted(root.rglob("*")):
         if not path.is_file() or "__pycache__" in path.parts or path.name.endswith(_SKIPPED_SUFFIXES):
             continue
-        if any(part.startswith(".") for part in path.relative_to(root).parts):
-            continue
+        if any(part.startswith(".") for part in path.relative_to(root).parts) or locations.is_packaged_data(path):
+            continue  # hidden files, and the installed wheel's data (scripts, scenarios, prebuilt FMUs)
         files[f"{arcname}/{path.relative_to(root).as_posix()}"] = path.read_bytes()
     return files
 
