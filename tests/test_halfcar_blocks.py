@@ -10,7 +10,7 @@ import pytest
 from ftc_fmu.controllers.halfcar_blf import (blf_finite_time, blf_value, blf_weight, clamp_into_bounds,
                                              smooth_power)
 from ftc_fmu.controllers.halfcar_ftc import HalfCarFtcController
-from ftc_fmu.controllers.halfcar_rbf import (diagonal_centres, diagonal_spacing, diagonal_squared_norm,
+from ftc_fmu.controllers.rbf import (diagonal_centres, diagonal_spacing, diagonal_squared_norm,
                                              inverse_width_squared)
 from ftc_fmu.core import rk4_step
 from ftc_fmu.core.errors import ParameterError

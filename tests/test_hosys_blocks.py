@@ -15,7 +15,7 @@ from ftc_fmu.controllers import hosys_ppf_nn as ctrl_sets
 from ftc_fmu.controllers.hosys_ppf import XI_MARGIN, barrier, ppf_settling_time, ppf_value
 from ftc_fmu.controllers.hosys_ppf_nn import (PpfNnController3, PpfNnController4, parameter_values,
                                               ppf_nn_controller_class)
-from ftc_fmu.controllers.hosys_rbf import rbf_centres, rbf_energy
+from ftc_fmu.controllers.rbf import rbf_centres, rbf_energy
 from ftc_fmu.core import Experiment, ParameterError, rk4_step
 from ftc_fmu.plants.hosys_coupled_pendulum import CoupledPendulumCartPlant
 from ftc_fmu.plants.hosys_plant3 import HighOrderPlant3

@@ -30,7 +30,7 @@ from typing import Tuple
 from ..core import Experiment, Input, Output, Parameter, State
 from ..core.kernels import KernelBlock
 from .halfcar_blf import blf_finite_time, clamp_into_bounds, smooth_power
-from .halfcar_rbf import diagonal_spacing, diagonal_squared_norm, inverse_width_squared
+from .rbf import diagonal_spacing, diagonal_squared_norm, inverse_width_squared
 
 _FEEDTHROUGH = ("z_c", "dz_c", "phi", "dphi")
 

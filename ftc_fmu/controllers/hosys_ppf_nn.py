@@ -9,7 +9,7 @@ i = 1..n::
     rho_i   = PPF(t; rho0_i, rhoinf_i, l_i)                  (ftc_fmu.controllers.hosys_ppf)
     xi_i    = e_i / rho_i,  r_i = ln((1 + xi_i) / (1 - xi_i)),  mu_i = 2 / (rho_i (1 - xi_i^2))
     z_i     = [x_1, ..., x_i, psi]
-    Phi_i   = sum_j exp(-2 ||z_i - c_ij 1||^2 / sigma^2)      (ftc_fmu.controllers.hosys_rbf)
+    Phi_i   = sum_j exp(-2 ||z_i - c_ij 1||^2 / sigma^2)      (ftc_fmu.controllers.rbf)
     v_{i+1} = -k_i (max(theta_hat_i, 0) Phi_i + eps_gain)^(1/p_i) r_i       (i < n)
     u       = -k_n (max(theta_hat_n, 0) Phi_n + eps_gain)^(1/p_n) r_n
     theta_hat_i' = eta_i mu_i (g_low_i k_i^p_i / 2^(p_i - 1) Phi_i r_i^(p_i + 1) - lambda_i theta_hat_i)
@@ -33,7 +33,7 @@ from typing import Any, Dict, List, NamedTuple, Tuple
 from ..core import Experiment, Input, Output, Parameter, State
 from ..core.kernels import KernelBlock
 from .hosys_ppf import barrier, ppf_scale, ppf_settling_time, ppf_value_scaled
-from .hosys_rbf import rbf_energy_grid
+from .rbf import rbf_energy_grid
 
 #: Odd integer powers the chain may carry (the root of a negative number is then real).
 ODD_POWERS = (1, 3, 5, 7, 9)

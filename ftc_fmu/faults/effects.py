@@ -64,11 +64,6 @@ def drift(t: float, rate: float, t_ref: float) -> float:
     return rate * (t - t_ref)
 
 
-def equivalent_sensor_fault(x: float, kappa: float, b: float) -> float:
-    """``f_s = (kappa - 1) x + b`` (noise excluded), ``sensor_fault_mimo.md`` §4."""
-    return (kappa - 1.0) * x + b
-
-
 # ---------------------------------------------------------------------------------------- names
 
 ACTUATOR_STAGES: Tuple[Tuple[str, ...], ...] = (("dead_zone",), ("loe", "gain", "markov_loe"), ("bias",),

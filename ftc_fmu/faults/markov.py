@@ -187,7 +187,8 @@ def next_mode_kernel(ops, cumulative, mode, n_modes, uniform):
 
 
 def transition_matrix(q: np.ndarray, h: float) -> np.ndarray:
-    """``expm(Q h)``: the exact probabilities of going from mode i to mode j over ``h`` seconds."""
+    """``expm(Q h)``: the probabilities of going from mode i to mode j over ``h`` seconds, the FMUs'
+    very numbers (:func:`transition_kernel` on floats; ``q`` an ``n x n`` generator, ``h`` in s)."""
     from ..core.numbers import Numbers
     from ..core.ops import FLOAT_OPS
 
@@ -206,24 +207,6 @@ def stationary_distribution(q: np.ndarray) -> np.ndarray:
     b = np.zeros(n + 1)
     b[-1] = 1.0
     return np.linalg.lstsq(a, b, rcond=None)[0]
-
-
-def transition_matrix(q: np.ndarray, h: float) -> np.ndarray:
-    """``expm(Q h)``: the exact probabilities of going from mode i to mode j over ``h`` seconds."""
-    n = q.shape[0]
-    if n == 1:
-        return np.ones((1, 1))
-    if n == 2:
-        q12, q21 = float(q[0, 1]), float(q[1, 0])
-        s = q12 + q21
-        if s == 0.0:
-            return np.eye(2)
-        e = math.exp(-s * h)
-        return np.array([[(q21 + q12 * e) / s, q12 * (1.0 - e) / s],
-                         [q21 * (1.0 - e) / s, (q12 + q21 * e) / s]])
-    from scipy.linalg import expm
-
-    return expm(q * h)
 
 
 class MarkovChain:

@@ -72,6 +72,23 @@ def damper_velocities(p: Sequence[float], x: Sequence[float]) -> Tuple[float, fl
     return x[1] + a * x[3] - x[5], x[1] - b * x[3] - x[7]
 
 
+def tyre_forces(p: Sequence[float], x: Sequence[float], z0_f: float, dz0_f: float, z0_r: float,
+                dz0_r: float) -> Tuple[float, float]:
+    """The front and rear dynamic tyre loads ``F_t = k_t (z_w - z0) + b_t (dz_w - dz0)`` (N).
+
+    Parameters
+    ----------
+    p : sequence of float
+        Packed plant parameters (see :meth:`HalfCarPlant._pack`).
+    x : sequence of float
+        State (SI units, order :data:`STATE_NAMES`).
+    z0_f, dz0_f, z0_r, dz0_r : float
+        Road heights (m) and their rates (m/s) under the front and rear tyres.
+    """
+    k_tf, b_tf, k_tr, b_tr = p[14], p[15], p[16], p[17]
+    return k_tf * (x[4] - z0_f) + b_tf * (x[5] - dz0_f), k_tr * (x[6] - z0_r) + b_tr * (x[7] - dz0_r)
+
+
 def halfcar_derivatives(ops: Any, p: Sequence[float], x: Sequence[float], u_f: float, u_r: float,
                         z0_f: float, dz0_f: float, z0_r: float, dz0_r: float) -> Vector8:
     """Time derivative of the half-car state.
@@ -91,8 +108,7 @@ def halfcar_derivatives(ops: Any, p: Sequence[float], x: Sequence[float], u_f: f
     """
     mass, inertia, m_f, m_r, a, b = p[0], p[1], p[2], p[3], p[4], p[5]
     force_f, force_r, _, _ = suspension_forces(ops, p, x)
-    tire_f = p[14] * (x[4] - z0_f) + p[15] * (x[5] - dz0_f)
-    tire_r = p[16] * (x[6] - z0_r) + p[17] * (x[7] - dz0_r)
+    tire_f, tire_r = tyre_forces(p, x, z0_f, dz0_f, z0_r, dz0_r)
     return (x[1], (u_f + u_r - force_f - force_r) / mass,
             x[3], (a * (u_f - force_f) - b * (u_r - force_r)) / inertia,
             x[5], (force_f - tire_f - u_f) / m_f,
@@ -252,8 +268,7 @@ class HalfCarPlant(KernelBlock):
         self.ddz_c = derivative[1]
         self.ddphi = derivative[3]
         _, _, self.defl_f, self.defl_r = suspension_forces(ops, p, x)
-        tire_force_f = p[14] * (x[4] - z0_f) + p[15] * (x[5] - dz0_f)
-        tire_force_r = p[16] * (x[6] - z0_r) + p[17] * (x[7] - dz0_r)
+        tire_force_f, tire_force_r = tyre_forces(p, x, z0_f, dz0_f, z0_r, dz0_r)
         self.tire_force_f, self.tire_force_r = tire_force_f, tire_force_r
         self.tire_load_ratio_f = ops.abs(tire_force_f) / self.static_load_f
         self.tire_load_ratio_r = ops.abs(tire_force_r) / self.static_load_r

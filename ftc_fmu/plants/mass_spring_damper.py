@@ -12,6 +12,7 @@ import numpy as np
 from ..core import Experiment, Input, Output, Parameter, State, make_integrator
 from ..core.integrators import rk4_ops
 from ..core.kernels import ContinuousState, KernelBlock
+from ..core.ops import FLOAT_OPS
 
 
 class MassSpringDamper(KernelBlock):
@@ -60,12 +61,17 @@ class MassSpringDamper(KernelBlock):
         x, v = self.position, self.velocity
         self.x = x
         self.v = v
-        self.a = (self.f - self.c * v - self.k * x) / self.m
+        self.a = self.acceleration(x, v)
+
+    def acceleration(self, position, velocity):
+        """``(f - c v - k x) / m`` (m/s2), the equation of motion: written here once, for the
+        output ``a``, the kernels' derivatives and the ``solve_ivp`` right-hand side."""
+        return (self.f - self.c * velocity - self.k * position) / self.m
 
     def kernel_derivatives(self, ops, t, x):
         """``(x', v') = (v, (f - c v - k x) / m)``, the force held."""
         position, velocity = x
-        return velocity, (self.f - self.c * velocity - self.k * position) / self.m
+        return velocity, self.acceleration(position, velocity)
 
     def kernel_advance(self, ops, t: float, h: float) -> None:
         """Classical RK4 (:func:`~ftc_fmu.core.integrators.rk4_ops`), ``substeps`` sub-steps, the force held."""
@@ -80,8 +86,8 @@ class MassSpringDamper(KernelBlock):
         self._integrator = None if self.solver == "rk4" else make_integrator(self.solver, self.substeps)
 
     def _rhs(self, t: float, s: np.ndarray) -> np.ndarray:
-        x, v = s
-        return np.array([v, (self.f - self.c * v - self.k * x) / self.m])
+        """``solve_ivp``'s right-hand side: the kernels' derivatives on floats."""
+        return np.array(self.kernel_derivatives(FLOAT_OPS, t, s))
 
     def advance(self, t: float, h: float) -> None:
         if self._integrator is None:
