@@ -25,8 +25,8 @@ from orchestrator import run_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 #: The modification: the acceleration output of the mass-spring-damper gets an offset of 1000.
-ORIGINAL = "self.a = (self.f - self.c * v - self.k * x) / self.m"
-MODIFIED = "self.a = (self.f - self.c * v - self.k * x) / self.m + 1000.0"
+ORIGINAL = "self.a = self.acceleration(x, v)"
+MODIFIED = "self.a = self.acceleration(x, v) + 1000.0"
 
 
 @pytest.fixture(scope="module")
