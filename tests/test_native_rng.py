@@ -1,4 +1,4 @@
-"""The native C random-number runtime (ftc_fmu/native/runtime/ftc_rng.c) against numpy.
+"""The native C random-number runtime (ftc_fmu/backends/native/runtime/ftc_rng.c) against numpy.
 
 The C file is compiled with gcc into shared libraries in a temporary folder (once per module),
 loaded with ctypes and compared with ``numpy.random.default_rng`` bit for bit: every float64

@@ -182,7 +182,7 @@ def test_the_wheel_carries_what_a_user_runs_and_the_sdist_the_sources(installed)
         members = {m.split("/", 1)[1] for m in sdist.getnames() if "/" in m}
     for needed in ("setup.py", "MANIFEST.in", "pyproject.toml", "CHANGELOG.md", "fmus/pid_controller.py",
                    "scenarios/demo.toml", "scenarios/arm/case1.toml", "campaigns/pid_gains_lhs.toml",
-                   "orchestrator/stepper.c", "ftc_fmu/fmi/wrapper/fmi2_python.c"):
+                   "orchestrator/sim/stepper.c", "ftc_fmu/backends/python/wrapper/fmi2_python.c"):
         assert needed in members, needed
     assert not any(m.startswith("ftc_fmu/_data") for m in members)  # the sdist has the sources, not the build
 

@@ -1,1 +1,1 @@
-"""Controller models (pure numpy, no FMI)."""
+"""Controller models: kernel blocks that know only :mod:`ftc_fmu.core` (no FMI)."""

@@ -1,4 +1,5 @@
-"""Block interface, ports, fixed-step integrators and RNG helpers."""
+"""The bottom layer: Block interface, ports, errors, kernels (KernelBlock) with their float runtime
+(ops) and tracer (trace, kernel_python, analysis), string formats, integrators, RNG helpers."""
 
 from .block import Block
 from .diagram import BlockDiagram

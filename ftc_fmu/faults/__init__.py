@@ -1,4 +1,5 @@
-"""Fault injection: N-channel actuator and sensor fault blocks (pure numpy, no FMI).
+"""Fault injection: N-channel actuator and sensor fault blocks (kernel blocks that know only
+:mod:`ftc_fmu.core`, no FMI).
 
 FMUs: ``actuator_fault_1`` ... ``actuator_fault_4`` (blocks ``ActuatorFault1..4``) sit on the
 controller -> plant line; ``sensor_fault_1`` ... ``sensor_fault_4`` (``SensorFault1..4``) on the

@@ -1,1 +1,1 @@
-"""Plant models (pure numpy, no FMI)."""
+"""Plant models: kernel blocks that know only :mod:`ftc_fmu.core` (no FMI)."""

@@ -1,1 +1,1 @@
-"""Signal sources (pure numpy, no FMI)."""
+"""Signal sources: kernel blocks that know only :mod:`ftc_fmu.core` (no FMI)."""

@@ -2,7 +2,7 @@
  * ftc-fmu native runtime: the FMI 2.0 co-simulation interface, written once for every model.
  *
  * Each function maps FMI 2.0 onto the version-independent instance of ftc_instance.c (which
- * behaves as the Python FMU of the same block, ftc_fmu/fmi/slave.py, does). What is FMI 2.0's
+ * behaves as the Python FMU of the same block, ftc_fmu/backends/python/slave.py, does). What is FMI 2.0's
  * own stays here: the logger (a format string), fmi2Instantiate's checks, the status inquiries,
  * and the refusals of the functions the capability flags exclude.
  * The model (variable table, defaults, kernels) comes from the generated model.c.

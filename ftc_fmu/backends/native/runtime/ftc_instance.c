@@ -1,7 +1,7 @@
 /*
  * ftc-fmu native runtime: one FMU instance, whatever the FMI version that drives it.
  *
- * It behaves as the Python FMU of the same block (ftc_fmu/fmi/slave.py) does:
+ * It behaves as the Python FMU of the same block (ftc_fmu/backends/python/slave.py) does:
  *  - a refused parameter or input value keeps the old value, logs an error naming the variable,
  *    the value and what is allowed, and the setter returns an error;
  *  - parameter relations are checked when initialization ends (or at the first output read);
