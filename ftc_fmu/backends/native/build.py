@@ -33,8 +33,8 @@ from ...fmu.model_description import model_description
 from ...fmu.model_description3 import build_description_bytes, model_description3_bytes
 from ...fmu.model_description_me import check_model_exchange, model_description_me_bytes
 from ...fmu.registry import load_slave_class
-from ...fmu.toolchain import (WINDOWS_PLATFORM, binaries_folder, find_compiler, host_platform, shared_library_suffix,
-                              windows_cross_compiler)
+from ...fmu.toolchain import (WINDOWS_PLATFORM, ToolchainError, binaries_folder, find_compiler, host_platform,
+                              shared_library_suffix, windows_cross_compiler)
 from .codegen import NativeModelError, generate_model
 
 RUNTIME_DIR = Path(__file__).resolve().parent / "runtime"
@@ -198,7 +198,10 @@ def build_native_fmu(name: str, out_dir: Path, fmi_version: int = 2, slave_class
     block_class = slave_class.block_class
     if interface == "me":
         check_model_exchange(block_class, name)
-    compiler = find_compiler()
+    try:
+        compiler = find_compiler()
+    except ToolchainError as exc:
+        raise NativeBuildError(f"{exc}, or build Python FMUs: ftc-fmu build --backend python") from None
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     description = _description_bytes(name, fmi_version, interface, slave_class)
