@@ -33,8 +33,8 @@ def build_prebuilt(folder: Path, work: Path) -> List[Path]:
     list of Path
         The files written into ``folder``.
     """
-    from .fmi.binary import library_suffix, platform_folder, wrapper_library  # .fmu.binary after issue 24
-    from .fmi.build import ensure_built  # .backends.build after issue 24
+    from .backends.build import ensure_built
+    from .backends.python.binary import library_suffix, platform_folder, wrapper_library
 
     folder = Path(folder)
     written = []
