@@ -20,7 +20,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from ftc_fmu.fmi.build import available_scripts, has_kernels, is_plant  # noqa: E402
+from ftc_fmu.fmu.registry import available_scripts, has_kernels, is_plant  # noqa: E402
 from tests.fmi_fuzz_run import build_fuzzer, build_sanitized, run_fuzzer  # noqa: E402
 
 

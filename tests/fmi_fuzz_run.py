@@ -15,9 +15,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Dict, List, Tuple
 
-from ftc_fmu.fmi.build import load_slave_class
-from ftc_fmu.native.build import (RUNTIME_DIR, native_me_model_description_bytes, native_model_description3_bytes,
-                                  native_model_description_bytes, runtime_sources, write_sources)
+from ftc_fmu.backends.native.build import (RUNTIME_DIR, native_me_model_description_bytes,
+                                           native_model_description3_bytes, native_model_description_bytes,
+                                           runtime_sources, write_sources)
+from ftc_fmu.fmu.registry import load_slave_class
 
 NATIVE = Path(__file__).resolve().parent / "native"
 SANITIZE = ("-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-fno-omit-frame-pointer", "-g", "-O1")

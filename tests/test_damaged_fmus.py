@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 
 from ftc_fmu.cli import main as cli_main
-from ftc_fmu.fmi.build import ensure_built
+from ftc_fmu.backends.build import ensure_built
 
 LACKS = ("its modelDescription.xml declares Model Exchange, but its binary binaries/linux64/mass_spring_damper.so "
          "lacks 10 of the FMI functions Model Exchange needs: fmi2CompletedIntegratorStep, fmi2EnterContinuousTimeMode")

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import pytest
 
-from ftc_fmu.fmi.build import available_scripts, has_kernels, is_plant
+from ftc_fmu.fmu.registry import available_scripts, has_kernels, is_plant
 
 from .fmi_fuzz_run import build_fuzzer, build_sanitized, run_fuzzer
 

@@ -24,8 +24,9 @@ from typing import Dict, List, Optional, Tuple
 
 import pytest
 
-from ftc_fmu.fmi.build import available_scripts, ensure_built, has_kernels, is_plant
-from ftc_fmu.native.build import RUNTIME_DIR
+from ftc_fmu.backends.build import ensure_built
+from ftc_fmu.backends.native.build import RUNTIME_DIR
+from ftc_fmu.fmu.registry import available_scripts, has_kernels, is_plant
 
 from .fmi_fuzz_run import write_spec
 from .fmi_helpers import extracted

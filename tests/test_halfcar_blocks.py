@@ -10,11 +10,11 @@ import pytest
 from ftc_fmu.controllers.halfcar_blf import (blf_finite_time, blf_value, blf_weight, clamp_into_bounds,
                                              smooth_power)
 from ftc_fmu.controllers.halfcar_ftc import HalfCarFtcController
-from ftc_fmu.controllers.halfcar_rbf import (diagonal_centres, diagonal_spacing, diagonal_squared_norm,
+from ftc_fmu.controllers.rbf import (diagonal_centres, diagonal_spacing, diagonal_squared_norm,
                                              inverse_width_squared)
 from ftc_fmu.core import rk4_step
 from ftc_fmu.core.errors import ParameterError
-from ftc_fmu.core.kernels import FLOAT_OPS as OPS
+from ftc_fmu.core.ops import FLOAT_OPS as OPS
 from ftc_fmu.plants.halfcar import HalfCarPlant, halfcar_derivatives
 from ftc_fmu.sources.halfcar_road import HalfCarRoad
 

@@ -1,13 +1,13 @@
 """Check an FMU's shared library before FMPy loads it: it exists and exports every FMI function
 the interface the orchestrator runs needs, each missing one named in one line
-(:mod:`ftc_fmu.fmi.integrity`; FMPy would fail on the first with an ``AttributeError`` traceback).
+(:mod:`ftc_fmu.fmu.integrity`; FMPy would fail on the first with an ``AttributeError`` traceback).
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from ftc_fmu.fmi.integrity import lacking_message, missing_functions, needed_functions
+from ftc_fmu.fmu.integrity import lacking_message, missing_functions, needed_functions
 
 from ..errors import FmuLoadError
 

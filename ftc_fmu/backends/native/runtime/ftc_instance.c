@@ -1,8 +1,8 @@
 /*
  * ftc-fmu native runtime: one FMU instance, whatever the FMI version that drives it.
  *
- * It behaves as the Python FMU of the same block (ftc_fmu/fmi/slave.py with the binary
- * ftc_fmu/fmi/wrapper/fmi2_python.c) does:
+ * It behaves as the Python FMU of the same block (ftc_fmu/backends/python/slave.py with the
+ * binary ftc_fmu/backends/python/wrapper/fmi2_python.c) does:
  *  - the FMI state machine: each function is allowed in some states only (the FMI version's
  *    layer says which); a call in another state, a NULL argument, an unknown value reference, a
  *    value that is refused, a step of h <= 0, NaN or Inf or from a point that is not the FMU's
