@@ -7,7 +7,8 @@
   they write alike, and :mod:`.units`, the one unit parser (``BaseUnit`` exponents);
 * :mod:`.script` (loading a slave script) and :mod:`.registry` (the catalog of ``fmus/``);
 * :mod:`.toolchain` (C compiler, MinGW-w64, platform folders), :mod:`.archive` (reproducible zip),
-  :mod:`.documentation` (``documentation/index.html``), :mod:`.validation` (FMPy's validator).
+  :mod:`.documentation` (``documentation/index.html``), :mod:`.validation` (FMPy's validator),
+  :mod:`.integrity` (every member of an archive readable, every FMI function of its interfaces exported).
 
 The backends that write the FMUs are :mod:`ftc_fmu.backends`.
 """
