@@ -3,7 +3,7 @@
 ``--before DIR`` and ``--after DIR`` are build folders (``<checkout>/build/fmus/native`` of each
 revision); every FMU in both is instantiated with its defaults (inputs at their start values) and
 stepped with its default step through raw ctypes calls of ``fmi2DoStep``, the variants timed in
-interleaved rounds (CPU time of this process), medians; prints ns/step of each and the ratio
+interleaved rounds (which one goes first alternates) (CPU time of this process), medians; prints ns/step of each and the ratio
 after/before per FMU and the median ratio.
 
 Usage: python benchmarks/native_step_cost.py --before DIR --after DIR [--steps N] [--repeats N] [NAME ...]
@@ -71,8 +71,8 @@ def main(argv=None) -> int:
                 handles[label] = _open(folder / f"{name}.fmu", tempfile.mkdtemp(dir=temp))
                 states[label] = {"t": 0.0}
             times = {"before": [], "after": []}
-            for _ in range(args.repeats):
-                for label in ("before", "after"):
+            for round_ in range(args.repeats):
+                for label in (("before", "after") if round_ % 2 == 0 else ("after", "before")):  # alternate who goes first
                     times[label].append(_time(handles[label], args.steps, states[label]))
             before, after = statistics.median(times["before"]), statistics.median(times["after"])
             ratios.append(after / before)
