@@ -66,7 +66,7 @@ from typing import Any, Dict, Iterable, List, Optional, Tuple
 import numpy as np
 
 from .errors import ScenarioError
-from .metrics import check_definition
+from .metrics import check_definition, check_signal_type, metric_fields
 from .run import apply_overrides
 from .scenario import parse_scenario
 from .system import System
@@ -179,11 +179,13 @@ class Campaign:
         return columns
 
     def metric_columns(self) -> List[str]:
-        """The table's metric columns (a ``violations`` metric gives three)."""
+        """The table's metric columns (a ``violations`` metric gives three, the fault metrics of
+        :data:`orchestrator.fault_metrics.FIELDS` one per field)."""
         columns: List[str] = []
         for name, definition in self.metrics.items():
-            if definition["kind"] == "violations":
-                columns += [f"{name}.{f}" for f in VIOLATION_FIELDS]
+            fields = metric_fields(definition)
+            if fields:
+                columns += [f"{name}.{f}" for f in fields]
             else:
                 columns.append(name)
         return columns
@@ -383,6 +385,9 @@ def _check_metrics(metrics: Any, checker: _Checker, source: str) -> Tuple[Dict[s
     for name, definition in metrics.items():
         for entry, signal in check_definition(name, definition, source):
             signals.append(checker.output(signal, entry))
+            component, variable = signal.split(".", 1)
+            check_signal_type(definition, entry, checker.system.description(component).variables[variable].type,
+                              source)
     if not metrics:
         raise ScenarioError("a campaign needs metrics: give [metrics] in the campaign or the base scenario",
                             source, "metrics")

@@ -17,9 +17,9 @@ import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Dict, List, Optional
+from typing import Any, Dict, List, Optional, Tuple
 
-from .campaign_design import VIOLATION_FIELDS, RunSpec
+from .campaign_design import RunSpec
 
 #: Masters kept per process (least recently used ones are closed beyond this).
 MAX_CACHED_MASTERS = 4
@@ -154,28 +154,43 @@ def _number(value: Any) -> Any:
 
 def compute_metrics(metrics: Dict[str, Dict[str, Any]], result, source: str) -> Dict[str, Any]:
     """The flat metric values of one completed run (``violations`` give three columns)."""
-    from .metrics import MetricUndefined, evaluate
+    values, _ = compute_metrics_with_reasons(metrics, result, source)
+    return values
+
+
+def compute_metrics_with_reasons(metrics: Dict[str, Dict[str, Any]], result,
+                                 source: str) -> Tuple[Dict[str, Any], Dict[str, str]]:
+    """The flat metric values of one completed run and, by column, why a value is None."""
+    from .metrics import MetricUndefined, evaluate, metric_fields
 
     values: Dict[str, Any] = {}
+    reasons: Dict[str, str] = {}
     for name, definition in metrics.items():
+        fields = metric_fields(definition)
         try:
             value = evaluate(definition, result, name, source)
-        except MetricUndefined:  # no value for this run (e.g. never settles): an empty cell
-            value = ({f: None for f in VIOLATION_FIELDS} if definition.get("kind") == "violations" else None)
-        if isinstance(value, dict):
-            for field_name in VIOLATION_FIELDS:
+        except MetricUndefined as exc:  # no value for this run (e.g. never settles): an empty cell
+            value = {f: None for f in fields} if fields else None
+            reasons.update({f"{name}.{f}": exc.reason for f in fields} if fields else {name: exc.reason})
+        if fields:
+            for field_name in fields:
                 values[f"{name}.{field_name}"] = _number(value[field_name])
+            for field_name, reason in getattr(value, "reasons", {}).items():
+                reasons[f"{name}.{field_name}"] = reason
         else:
             values[name] = _number(value)
-    return values
+    return values, reasons
 
 
 def empty_metrics(metrics: Dict[str, Dict[str, Any]]) -> Dict[str, Any]:
     """Metric columns of a failed run: all None."""
+    from .metrics import metric_fields
+
     values: Dict[str, Any] = {}
     for name, definition in metrics.items():
-        if definition.get("kind") == "violations":
-            values.update({f"{name}.{f}": None for f in VIOLATION_FIELDS})
+        fields = metric_fields(definition)
+        if fields:
+            values.update({f"{name}.{f}": None for f in fields})
         else:
             values[name] = None
     return values
@@ -224,7 +239,10 @@ def run_one(context: WorkerContext, run: RunSpec) -> Dict[str, Any]:
         else:
             keep = True
             try:
-                record["metrics"] = compute_metrics(context.metrics, result, context.scenario_source)
+                record["metrics"], reasons = compute_metrics_with_reasons(context.metrics, result,
+                                                                          context.scenario_source)
+                if reasons:
+                    record["metric_reasons"] = reasons
                 record["status"] = result.info.get("status", "completed")  # or "terminated" (by an FMU)
                 if record["status"] == "terminated":
                     record["error"] = result.info.get("message")

@@ -109,8 +109,12 @@ def check_definition(name: str, definition: Any, source: str = "") -> List[Tuple
     if not isinstance(definition, dict):
         raise ScenarioError("expected a table { kind = ..., signal = ... }", source, entry)
     kind = definition.get("kind")
+    if kind in _fault_kinds():
+        from . import fault_metrics
+
+        return fault_metrics.check_definition(name, definition, source)
     if kind not in KINDS:
-        raise ScenarioError(f"kind = {kind!r} is not allowed: expected one of {', '.join(KINDS)}", source,
+        raise ScenarioError(f"kind = {kind!r} is not allowed: expected one of {', '.join(all_kinds())}", source,
                             f"{entry}.kind")
     allowed = REQUIRED_KEYS[kind] | OPTIONAL_KEYS[kind] | {"kind"}
     for key in definition:
@@ -147,6 +151,38 @@ def check_definition(name: str, definition: Any, source: str = "") -> List[Tuple
                                 f"{entry}.{key}")
         reads.append((f"{entry}.{key}", value))
     return reads
+
+
+def _fault_kinds() -> Tuple[str, ...]:
+    from .fault_metrics import KINDS as FAULT_KINDS
+
+    return FAULT_KINDS
+
+
+def all_kinds() -> Tuple[str, ...]:
+    """Every metric kind: these and the fault metrics' (:mod:`orchestrator.fault_metrics`)."""
+    return KINDS + _fault_kinds()
+
+
+def metric_fields(definition: Dict[str, Any]) -> Optional[Tuple[str, ...]]:
+    """The fields of a metric that gives several values (its columns ``NAME.<field>``), else None."""
+    kind = definition.get("kind")
+    if kind == "violations":
+        return ("count", "first_time", "worst_excess")
+    if kind in _fault_kinds():
+        from .fault_metrics import FIELDS
+
+        return FIELDS.get(kind)
+    return None
+
+
+def check_signal_type(definition: Dict[str, Any], entry: str, fmi_type: str, source: str = "") -> None:
+    """Check the FMI type of a signal ``entry`` (``metrics.NAME.KEY``) of a metric reads; the
+    fault metrics take Boolean/Integer labels and alarms (or a Real alarm with a threshold)."""
+    if definition.get("kind") in _fault_kinds():
+        from .fault_metrics import check_signal_type as check
+
+        check(definition, entry, fmi_type, source)
 
 
 class MetricUndefined(Exception):
@@ -255,8 +291,12 @@ def evaluate(definition: Dict[str, Any], result, name: str = "", source: str = "
     """
     entry = f"metrics.{name}"
     kind = definition.get("kind")
+    if kind in _fault_kinds():
+        from . import fault_metrics
+
+        return fault_metrics.evaluate(definition, result, name, source)
     if kind not in KINDS:
-        raise ScenarioError(f"kind = {kind!r} is not allowed: expected one of {', '.join(KINDS)}", source, entry)
+        raise ScenarioError(f"kind = {kind!r} is not allowed: expected one of {', '.join(all_kinds())}", source, entry)
     if "signal" not in definition:
         raise ScenarioError("the metric needs signal = 'component.variable'", source, entry)
     if kind in ("rms_error", "max_error", "mean_abs_error") and "reference" not in definition:
@@ -365,6 +405,11 @@ def evaluate_all(definitions: Dict[str, Dict[str, Any]], result, source: str = "
             values[name] = evaluate(definition, result, name, source)
         except MetricUndefined as exc:
             values[name], reasons[name] = None, exc.reason
+            continue
+        for field_name, reason in getattr(values[name], "reasons", {}).items():  # a field without a value
+            reasons[f"{name}.{field_name}"] = reason
+        if isinstance(values[name], dict):
+            values[name] = dict(values[name])
     return values, reasons
 
 
@@ -377,6 +422,10 @@ def metric_units(name: str, definition: Dict[str, Any], signal_unit) -> Dict[str
     ``NAME.worst_excess`` (the signal's unit).
     """
     kind = definition.get("kind")
+    if kind in _fault_kinds():
+        from .fault_metrics import units
+
+        return units(name, definition, signal_unit)
     unit = signal_unit(definition["signal"]) if isinstance(definition.get("signal"), str) else ""
     if kind == "settling_time":
         return {name: "s"}

@@ -387,7 +387,7 @@ class System:
         for signal in self.record or []:
             component, _, variable = signal.partition(".")
             self._check_signal((component, variable), None, "output.record")
-        from .metrics import check_definition, check_window
+        from .metrics import check_definition, check_signal_type, check_window
         from .outputs import FIGURE_NAME_RULE, plain_file_name
 
         for name, definition in self.metrics.items():
@@ -396,7 +396,8 @@ class System:
                          float(self.stop if self.metrics_stop is None else self.metrics_stop), src)
             for entry, signal in reads:
                 component, _, variable = signal.partition(".")
-                self._check_signal((component, variable), "output", entry)
+                found = self._check_signal((component, variable), "output", entry)
+                check_signal_type(definition, entry, found.type, src)
                 if self.record is not None and signal not in self.record:
                     raise ScenarioError(f"the metric reads {signal}, which is not in output.record", src, entry)
         from .plotting import check_figure
