@@ -76,6 +76,8 @@ class CampaignReport:
     summary_png: Optional[Path] = None
     by_factor_csv: Optional[Path] = None
     factors_png: Optional[Path] = None
+    manifest_json: Optional[Path] = None
+    report_html: Optional[Path] = None
     summary: str = ""
 
     @property
@@ -83,8 +85,9 @@ class CampaignReport:
         return len(self.rows) == self.total
 
 
-def worker_context(campaign: Campaign) -> WorkerContext:
-    """The picklable description of ``campaign``'s system that workers build their Master from."""
+def worker_context(campaign: Campaign, out: Optional[Path] = None) -> WorkerContext:
+    """The picklable description of ``campaign``'s system that workers build their Master from
+    (``out``: the output folder, where runs draw their figures if the campaign asks for them)."""
     import hashlib
     import json
 
@@ -96,6 +99,9 @@ def worker_context(campaign: Campaign) -> WorkerContext:
                   record=list(system.record) if system.record is not None else None,
                   metrics=campaign.metrics, timeout=campaign.timeout, timeseries=campaign.timeseries,
                   decimation=campaign.decimation)
+    if campaign.figures:
+        fields.update(figures=tuple(figure.to_dict() for figure in campaign.figures),
+                      out=str(Path(out).resolve()) if out is not None else None)
     key = hashlib.sha256(json.dumps(fields, sort_keys=True, default=str).encode()).hexdigest()[:20]
     return WorkerContext(key=key, **fields)
 
@@ -139,7 +145,8 @@ def _default_out(campaign: Campaign) -> Path:
 def run_campaign(campaign: Union[str, Path, Campaign], out: Optional[Path] = None, workers: Optional[int] = None,
                  scheduler: Optional[str] = None, client: Any = None, progress: bool = True,
                  retry_failed: bool = False, plot: bool = True,
-                 on_record: Optional[Callable[[Dict[str, Any]], None]] = None) -> CampaignReport:
+                 on_record: Optional[Callable[[Dict[str, Any]], None]] = None,
+                 html_report: bool = True) -> CampaignReport:
     """Run (or resume) a campaign and write its table, summary and plot.
 
     Parameters
@@ -162,6 +169,8 @@ def run_campaign(campaign: Union[str, Path, Campaign], out: Optional[Path] = Non
         Write ``summary.png`` (matplotlib; about a second per campaign).
     on_record : callable, optional
         Called with each new record after it is logged (used by tests and tools).
+    html_report : bool
+        Write ``report.html``, the campaign report (:mod:`orchestrator.report`).
 
     Raises
     ------
@@ -177,12 +186,13 @@ def run_campaign(campaign: Union[str, Path, Campaign], out: Optional[Path] = Non
     out = Path(out) if out is not None else _default_out(campaign)
     check_folder(out)
     with OutputLock(out):  # one campaign process per output folder
-        return _run_locked(campaign, out, workers, scheduler, client, progress, retry_failed, plot, on_record)
+        return _run_locked(campaign, out, workers, scheduler, client, progress, retry_failed, plot, on_record,
+                           html_report)
 
 
 def _run_locked(campaign: Campaign, out: Path, workers: Optional[int], scheduler: Optional[str], client: Any,
                 progress: bool, retry_failed: bool, plot: bool,
-                on_record: Optional[Callable[[Dict[str, Any]], None]]) -> CampaignReport:
+                on_record: Optional[Callable[[Dict[str, Any]], None]], html_report: bool = True) -> CampaignReport:
     """:func:`run_campaign` once its output folder is checked and locked."""
     runs = campaign.runs()
     keys = {run.run_id: run.key for run in runs}
@@ -211,7 +221,7 @@ def _run_locked(campaign: Campaign, out: Path, workers: Optional[int], scheduler
     aborted = False
     try:
         if todo:
-            context = worker_context(campaign)
+            context = worker_context(campaign, out)
             if scheduler is not None or client is not None:
                 report.where = _run_dask(context, todo, record_finished, scheduler, client)
             elif workers == 0:
@@ -237,12 +247,13 @@ def _run_locked(campaign: Campaign, out: Path, workers: Optional[int], scheduler
         bar.close()
         log.close()
         if done or not aborted:
-            _finish(campaign, report, done, plot)
+            _finish(campaign, report, done, plot, html_report)
     return report
 
 
-def _finish(campaign: Campaign, report: CampaignReport, done: Dict[int, Dict[str, Any]], plot: bool) -> None:
-    """Rebuild the table, summary and plot from the records (also after an interruption)."""
+def _finish(campaign: Campaign, report: CampaignReport, done: Dict[int, Dict[str, Any]], plot: bool,
+            html_report: bool = True) -> None:
+    """Rebuild the table, summary, plots and report from the records (also after an interruption)."""
     out = report.out
     out.mkdir(parents=True, exist_ok=True)
     columns = campaign.columns()
@@ -262,6 +273,16 @@ def _finish(campaign: Campaign, report: CampaignReport, done: Dict[int, Dict[str
         report.summary += f"interrupted: rerun the same command to finish the {report.total - len(rows)} runs left\n"
     report.summary_txt = out / "summary.txt"
     report.summary_txt.write_text(report.summary, encoding="utf-8")
+    from .campaign_manifest import write_manifest
+
+    report.manifest_json = write_manifest(campaign, out, report.total)
+    if html_report:
+        try:
+            from .report import write_report
+
+            report.report_html = write_report(out)
+        except Exception as exc:  # the report must never lose the table
+            report.summary += f"(report.html not written: {type(exc).__name__}: {exc})\n"
     if not plot:
         return
     try:

@@ -18,7 +18,7 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
     try:
         report = run_campaign(campaign, out=args.out, workers=args.workers, scheduler=args.scheduler,
                               progress=not args.no_progress, retry_failed=args.retry_failed,
-                              plot=not args.no_plots)
+                              plot=not args.no_plots, html_report=not args.no_report)
     except KeyboardInterrupt:
         print(f"ftc-fmu campaign: interrupted; the finished runs are recorded: run the same command again to "
               f"finish the campaign", file=sys.stderr)
@@ -29,7 +29,7 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
         print(f"  {report.stale} records of an earlier version of the campaign were ignored")
     print(report.summary, end="")
     written = [p for p in (report.table_csv, report.table_parquet, report.summary_txt, report.summary_png,
-                           report.by_factor_csv, report.factors_png) if p]
+                           report.by_factor_csv, report.factors_png, report.manifest_json, report.report_html) if p]
     print("written: " + ", ".join(str(p) for p in written))
     return 0
 
@@ -39,7 +39,8 @@ def add_subcommands(sub) -> None:
     p = sub.add_parser("campaign", help="run a campaign of many co-simulations (faults x parameters x seeds)",
                        description="Run (or resume) the runs of a campaign file on a local process pool "
                                    "or a Dask cluster; write the table runs.csv (and runs.parquet with "
-                                   "pyarrow), summary.txt and summary.png into the output folder.")
+                                   "pyarrow), summary.txt, summary.png, campaign.json and report.html "
+                                   "(ftc-fmu report) into the output folder.")
     p.add_argument("campaign", type=Path, help="campaign TOML file")
     p.add_argument("--workers", type=int, default=None,
                    help="processes of the local pool (default: the number of CPUs; 0: run in this process)")
@@ -51,5 +52,6 @@ def add_subcommands(sub) -> None:
     p.add_argument("--no-progress", action="store_true",
                    help="no progress bar (there is none anyway when stderr is not a terminal)")
     p.add_argument("--no-plots", action="store_true", help="write no summary figures")
+    p.add_argument("--no-report", action="store_true", help="write no report.html (the campaign report)")
     p.add_argument("--no-plot", dest="no_plots", action="store_true", help=argparse.SUPPRESS)  # old spelling
     p.set_defaults(handler=_cmd_campaign)

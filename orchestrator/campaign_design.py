@@ -13,6 +13,7 @@ timeout = 60.0                      # s, optional wall-clock limit per run
 folder = "results/campaigns/demo_noise"  # relative to the current directory; --out overrides
 timeseries = ["plant.x"]            # optional: per-run time series (true: every output)
 decimation = 10                     # optional: keep every n-th point of the time series
+figures = true                      # optional: each run draws the base scenario's figures (or ["name", ...])
 
 [design.fixed]                      # set in every run, on top of the base scenario
 reference.shape = "noise"
@@ -36,6 +37,10 @@ parameters = ["reference.seed"]     # or { "reference.seed" = 0, "fault.seed" = 
 
 [metrics]                           # optional, the scenario format (default: the base's [metrics])
 rms_e = { kind = "rms", signal = "controller.e", after = 0.5 }
+
+[report]                            # optional: what the campaign report (orchestrator.report) compares
+baseline = "healthy"                # the scenario the others are compared with on the same seeds
+pairs = [["rms_e", "rms_e_other"]]  # metrics compared within each run (e.g. two loops side by side)
 ```
 
 The runs are the product scenarios x grid points x LHS samples x seeds (a missing dimension
@@ -76,9 +81,9 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-_TOP = {"base", "name", "experiment", "output", "design", "metrics"}
+_TOP = {"base", "name", "experiment", "output", "design", "metrics", "report"}
 _EXPERIMENT = {"start", "stop", "step", "algorithm", "loop_solver", "timeout"}
-_OUTPUT = {"folder", "timeseries", "decimation"}
+_OUTPUT = {"folder", "timeseries", "decimation", "figures"}
 _DESIGN = {"fixed", "scenarios", "grid", "lhs", "seeds"}
 _SEEDS = {"count", "first", "values", "parameters"}
 _LHS = {"samples", "seed", "ranges"}
@@ -162,6 +167,10 @@ class Campaign:
     output_folder: Optional[Path] = None
     timeseries: Any = False  # False, True (every output) or a list of signals
     decimation: int = 1
+    #: the base scenario's figures each run draws into ``runs/run_<id>/`` (``output.figures``)
+    figures: List[Any] = field(default_factory=list)
+    #: the ``[report]`` options (:func:`orchestrator.report.check_report_options`)
+    report: Dict[str, Any] = field(default_factory=dict)
     _runs: Optional[List[RunSpec]] = None
 
     # ------------------------------------------------------------------ columns
@@ -218,9 +227,12 @@ class Campaign:
     # ------------------------------------------------------------------ runs
     def fingerprint(self) -> Dict[str, Any]:
         """What every run of this campaign shares (hashed into each run's key)."""
-        return {"base": hashlib.sha256(self.base_text.encode()).hexdigest(), "experiment": self.experiment,
-                "timeout": self.timeout, "fixed": self.fixed, "metrics": self.metrics,
-                "timeseries": self.timeseries, "decimation": self.decimation}
+        shared = {"base": hashlib.sha256(self.base_text.encode()).hexdigest(), "experiment": self.experiment,
+                  "timeout": self.timeout, "fixed": self.fixed, "metrics": self.metrics,
+                  "timeseries": self.timeseries, "decimation": self.decimation}
+        if self.figures:  # runs recorded without figures run again to draw them
+            shared["figures"] = [figure.name for figure in self.figures]
+        return shared
 
     def lhs_points(self) -> List[Dict[str, float]]:
         """The LHS samples as ``{name: value}`` (empty list without ``[design.lhs]``)."""
@@ -586,6 +598,33 @@ def parse_campaign(text: str, source: str = "<string>", base_dir: Optional[Path]
                             "output.decimation")
     campaign.decimation = decimation
 
+    figures = output.get("figures", False)
+    base_figures = {figure.name: figure for figure in system.figures}
+    if figures is True:
+        campaign.figures = list(system.figures)
+    elif isinstance(figures, list) and all(isinstance(f, str) for f in figures):
+        for index, figure_name in enumerate(figures):
+            if figure_name not in base_figures:
+                raise ScenarioError(f"figure {figure_name!r} is not one of the base scenario's figures"
+                                    f"{_hint(figure_name, base_figures)}; its figures: "
+                                    f"{', '.join(base_figures) or 'none'}", source, f"output.figures[{index}]")
+        campaign.figures = [base_figures[f] for f in dict.fromkeys(figures)]
+    elif figures is not False:
+        raise ScenarioError(f"figures = {figures!r} is not allowed: expected true, false or a list of the base "
+                            f"scenario's figure names", source, "output.figures")
+    if figures is True and not campaign.figures:
+        raise ScenarioError("figures = true, but the base scenario has no [[figures]]", source, "output.figures")
+    figure_signals: List[str] = []
+    if campaign.figures:
+        from .plotting import check_figure
+
+        for figure in campaign.figures:
+            check_figure(figure, lambda signal, entry: figure_signals.append(signal), str(base_path))
+
+    from .report import check_report_options
+
+    campaign.report = check_report_options(data.get("report", {}), campaign, source)
+
     # One warning for inputs left at their FMU start value (the ones the design sets are not left).
     system.warn_unconnected_inputs(ignore=campaign.design_columns() + list(campaign.seed_parameters), stacklevel=2)
 
@@ -594,7 +633,7 @@ def parse_campaign(text: str, source: str = "<string>", base_dir: Optional[Path]
         system.record = None
     else:
         record: List[str] = []
-        for signal in signals + list(timeseries or []):
+        for signal in signals + list(timeseries or []) + figure_signals:
             if signal not in record:
                 record.append(signal)
         system.record = record

@@ -41,6 +41,10 @@ class WorkerContext:
     timeout: Optional[float]
     timeseries: Any
     decimation: int
+    #: figure definitions (``FigureSpec.to_dict()``) each run draws into ``<out>/runs/run_<id>/``
+    figures: Tuple[Dict[str, Any], ...] = ()
+    #: the campaign's output folder (absolute), where the runs' figures go
+    out: Optional[str] = None
 
 
 class _Entry:
@@ -250,6 +254,8 @@ def run_one(context: WorkerContext, run: RunSpec) -> Dict[str, Any]:
                 record.update(status="metric_error", error=f"{type(exc).__name__}: {exc}")
             if context.timeseries:
                 record["timeseries"] = _decimated(result, context.timeseries, context.decimation)
+            if context.figures and context.out:
+                _draw_figures(context, run, result, record)
     except Exception as exc:  # anything else: report it, drop the master
         keep = False
         record.update(status="error", error=f"{type(exc).__name__}: {exc}")
@@ -257,6 +263,26 @@ def run_one(context: WorkerContext, run: RunSpec) -> Dict[str, Any]:
         _release(context, entry, keep)
     record["wall_time"] = time.perf_counter() - started
     return record
+
+
+#: The folder of a run's figures, relative to the campaign's output folder.
+def run_folder(run_id: int) -> str:
+    """``runs/run_<id>``: where run ``run_id`` draws its figures (relative to the output folder)."""
+    return f"runs/run_{run_id:06d}"
+
+
+def _draw_figures(context: WorkerContext, run: RunSpec, result, record: Dict[str, Any]) -> None:
+    """Draw the campaign's per-run figures; a figure that fails is reported, never fails the run."""
+    from .system import FigureSpec
+
+    folder = Path(context.out) / run_folder(run.run_id)
+    result.figures = [FigureSpec.from_dict(dict(f)) for f in context.figures]
+    try:
+        paths = result.plot_figures(folder)
+    except Exception as exc:  # e.g. a full disk: the run and its metrics stand
+        record["figure_error"] = f"{type(exc).__name__}: {exc}"
+        return
+    record["figures"] = [Path(p).relative_to(context.out).as_posix() for p in paths]
 
 
 def _decimated(result, signals: Any, decimation: int):

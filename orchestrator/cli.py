@@ -171,4 +171,4 @@ def add_subcommands(sub) -> None:
 
 
 #: Modules of the orchestrator that contribute subcommands through ``add_subcommands(sub)``.
-_FEATURE_COMMANDS = ("interop_cli", "campaign_cli", "backends", "plot_cli")
+_FEATURE_COMMANDS = ("interop_cli", "campaign_cli", "report_cli", "backends", "plot_cli")

@@ -17,6 +17,7 @@ def test_both_packages_ship_py_typed(tmp_path):
     assert (tmp_path / "ftc_fmu" / "py.typed").is_file() and (tmp_path / "orchestrator" / "py.typed").is_file()
     assert (tmp_path / "orchestrator" / "plot_cli.py").is_file() and (tmp_path / "fmus").is_dir()
     assert (tmp_path / "orchestrator" / "stepper.c").is_file()  # the compiled step loop's source
+    assert (tmp_path / "orchestrator" / "templates" / "campaign_report.html.j2").is_file()  # ftc-fmu report
 
 
 def test_changelog_follows_keep_a_changelog():
