@@ -20,7 +20,8 @@ The page embeds its figures as inline SVG and its style sheet; it loads nothing 
 or image from elsewhere) and opens from the file system in any browser without a network.
 
 ``[report]`` options of a campaign file (checked with the campaign, :func:`check_report_options`):
-``baseline = "scenario"`` (default: the first scenario), ``pairs = [["metric_a", "metric_b"],
+``baseline = "scenario"`` (default: the first scenario), ``compare_scenarios = false`` (no
+comparison of the scenarios, e.g. when they are different faults), ``pairs = [["metric_a", "metric_b"],
 ...]`` (metric columns compared run by run: b - a), ``tradeoffs = [["delay.mean",
 "false_alarms"], ...]`` (default: each ``detection_delay`` with the ``false_alarm_rate`` of the
 same alarm signal).
@@ -40,7 +41,7 @@ from .report_stats import CONFIDENCE, Stats, describe, finite, paired, within_ru
 
 #: The report's file name in the campaign folder (default of ``--out``).
 REPORT = "report.html"
-_OPTIONS = {"baseline", "pairs", "tradeoffs"}
+_OPTIONS = {"baseline", "compare_scenarios", "pairs", "tradeoffs"}
 COMPLETED = "completed"
 
 
@@ -70,6 +71,12 @@ def check_report_options(table: Any, campaign, source: str) -> Dict[str, Any]:
             raise ScenarioError(f"baseline = {baseline!r} is not a scenario of the design{hint}; scenarios: "
                                 f"{', '.join(scenarios)}", source, "report.baseline")
         options["baseline"] = baseline
+    if "compare_scenarios" in table:
+        if not isinstance(table["compare_scenarios"], bool):
+            raise ScenarioError(f"compare_scenarios = {table['compare_scenarios']!r} is not allowed: expected true "
+                                f"(each scenario against the baseline, run by run) or false", source,
+                                "report.compare_scenarios")
+        options["compare_scenarios"] = table["compare_scenarios"]
     columns = campaign.metric_columns()
     for key in ("pairs", "tradeoffs"):
         if key not in table:
@@ -249,7 +256,7 @@ def scenario_comparisons(data: CampaignFolder) -> Dict[str, Any]:
     baseline = options.get("baseline", scenarios[0] if scenarios else None)
     key = _pair_key(data)
     comparisons = []
-    if baseline is None or len(scenarios) < 2 or not key:
+    if baseline is None or len(scenarios) < 2 or not key or not options.get("compare_scenarios", True):
         return {"baseline": baseline, "key": key, "rows": comparisons}
     completed = data.completed
     base_rows = [r for r in completed if r["scenario"] == baseline]
