@@ -44,10 +44,10 @@ def synthetic_folder(campaign_file: Path, runs: int, folder: Path) -> int:
     """Write a campaign folder of about ``runs`` runs of ``campaign_file``'s design; returns the count."""
     import numpy as np
 
-    from orchestrator.campaign_design import load_campaign
-    from orchestrator.campaign_manifest import write_manifest
-    from orchestrator.campaign_results import write_csv
-    from orchestrator.campaign_worker import run_folder
+    from orchestrator.campaign.design import load_campaign
+    from orchestrator.campaign.manifest import write_manifest
+    from orchestrator.campaign.results import write_csv
+    from orchestrator.campaign.worker import run_folder
 
     campaign = load_campaign(campaign_file)
     per_seed = max(1, len(campaign.runs()) // max(1, len(campaign.seeds) if campaign.has_seeds else 1))

@@ -1,4 +1,4 @@
-"""Fault metrics (orchestrator.fault_metrics): hand-computed answers on synthetic signals, the
+"""Fault metrics (orchestrator.results.fault_metrics): hand-computed answers on synthetic signals, the
 checks of their definitions, and a real run (the demo loop, whose actuator loses half its
 effectiveness at t = 5 s)."""
 
@@ -12,11 +12,11 @@ import numpy as np
 import pytest
 
 from orchestrator.errors import ScenarioError
-from orchestrator.fault_metrics import (FaultRun, alarm_onsets, detection_delay, evaluate, false_alarm_rate,
+from orchestrator.results.fault_metrics import (FaultRun, alarm_onsets, detection_delay, evaluate, false_alarm_rate,
                                         fault_transient_peak, find_episodes, ftti_violations, isolation_accuracy,
                                         missed_detection_rate, recovery_time)
-from orchestrator.metrics import MetricUndefined, evaluate_all
-from orchestrator.result import Result
+from orchestrator.results.metrics import MetricUndefined, evaluate_all
+from orchestrator.results.result import Result
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -255,7 +255,7 @@ def test_summary_json_has_no_nan_and_gives_reasons(tmp_path):
      r"metrics\.m\.kind: kind = 'detectin_delay' is not allowed: expected one of .*detection_delay, false_alarm_rate"),
 ])
 def test_definition_errors(definition, message):
-    from orchestrator.metrics import check_definition
+    from orchestrator.results.metrics import check_definition
 
     with pytest.raises(ScenarioError, match=message):
         check_definition("m", definition, "s.toml")
@@ -277,7 +277,7 @@ def demo_with(metrics: str) -> str:
      r"metrics\.m\.label: component 'actuator' has no variable 'activ_1' \(did you mean 'active_1'\?\)"),
 ])
 def test_scenario_checks_the_signals(tmp_path, metrics, message):
-    from orchestrator.scenario import parse_scenario
+    from orchestrator.sim.scenario import parse_scenario
 
     system = parse_scenario(demo_with(metrics), str(tmp_path / "demo.toml"), ROOT / "scenarios")
     with pytest.raises(ScenarioError, match=message):
@@ -289,8 +289,8 @@ def test_scenario_checks_the_signals(tmp_path, metrics, message):
 
 def test_demo_loop_fault_metrics(tmp_path):
     """The demo loop: LOE 50 % from t = 5 s; the alarm is |e| > 0.01 m on the tracking error."""
-    from orchestrator.run import run_scenario
-    from orchestrator.scenario import parse_scenario
+    from orchestrator.sim.scenario import run_scenario
+    from orchestrator.sim.scenario import parse_scenario
 
     metrics = """
 dd = { kind = "detection_delay", label = "actuator.active_1", alarm = "controller.e", threshold = 0.01, after = 3.0 }

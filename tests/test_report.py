@@ -1,4 +1,4 @@
-"""The campaign report (orchestrator.report): built from a small real campaign and from synthetic
+"""The campaign report (orchestrator.campaign.report): built from a small real campaign and from synthetic
 campaign folders with hand-made numbers; opened in a real headless browser (Debian's chromium):
 a non-blank screenshot, a DOM whose tables hold the numbers of runs.csv, and no request to the
 network (Chromium's own net log, checked on a control page that does load an external image)."""
@@ -262,7 +262,7 @@ def test_report_loads_nothing_from_the_network(small_campaign, tmp_path):
 
 def write_folder(folder: Path, rows, manifest_extra=None):
     """A campaign folder from hand-made rows: campaign.json and runs.csv."""
-    from orchestrator.campaign_results import write_csv
+    from orchestrator.campaign.results import write_csv
 
     columns = list(rows[0])
     metrics = {"delay": {"kind": "detection_delay", "label": "f.active_1", "alarm": "d.alarm"},
@@ -302,7 +302,7 @@ def synthetic_rows():
 
 
 def test_synthetic_folder_tradeoff_pairs_recovery(tmp_path):
-    from orchestrator.report import build_report, load_folder, recovery_sections, scenario_comparisons, tradeoffs
+    from orchestrator.campaign.report import build_report, load_folder, recovery_sections, scenario_comparisons, tradeoffs
 
     folder = write_folder(tmp_path / "c", synthetic_rows())
     data = load_folder(folder)
@@ -331,7 +331,7 @@ def test_synthetic_folder_tradeoff_pairs_recovery(tmp_path):
 
 
 def test_metric_pairs_within_runs(tmp_path):
-    from orchestrator.report import build_report, load_folder, metric_comparisons
+    from orchestrator.campaign.report import build_report, load_folder, metric_comparisons
 
     rows = synthetic_rows()
     folder = write_folder(tmp_path / "c", rows, {"report": {"pairs": [["delay.mean", "rec.mean"]]}})
@@ -344,7 +344,7 @@ def test_metric_pairs_within_runs(tmp_path):
 
 
 def test_report_options_are_checked(tmp_path):
-    from orchestrator.campaign_design import parse_campaign
+    from orchestrator.campaign.design import parse_campaign
 
     base = (ROOT / "campaigns" / "markov_actuator.toml").read_text()
     cases = [('[report]\nbaseline = "sever"', r"report\.baseline: baseline = 'sever' is not a scenario of the "

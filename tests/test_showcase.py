@@ -24,7 +24,7 @@ def test_the_readme_runs_every_showcase():
 
 @pytest.mark.parametrize("path", SHOWCASES)
 def test_showcase_design(path):
-    from orchestrator.campaign_design import load_campaign
+    from orchestrator.campaign.design import load_campaign
 
     campaign = load_campaign(ROOT / path)
     assert campaign.output_folder == Path("results/showcase") / Path(path).stem
@@ -38,7 +38,7 @@ def test_showcase_design(path):
 @pytest.mark.parametrize("path", SHOWCASES)
 def test_showcase_cut_down_run(path, tmp_path):
     from orchestrator.campaign import run_campaign
-    from orchestrator.campaign_design import load_campaign
+    from orchestrator.campaign.design import load_campaign
 
     campaign = load_campaign(ROOT / path)
     if campaign.has_seeds:
