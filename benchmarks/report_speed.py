@@ -1,8 +1,8 @@
 """Benchmark (not a test): ``ftc-fmu report`` on campaign folders of 1,000 runs.
 
 For each campaign file (default: every ``campaigns/showcase/*.toml``), makes a campaign output
-folder of ``--runs`` runs synthetically: the campaign's own design with as many seeds as it takes
-to reach ``--runs`` runs, its ``campaign.json`` (what ``ftc-fmu campaign`` writes), a
+folder of ``--runs`` runs synthetically: the campaign's own design with as many seeds (or LHS
+samples) as it takes to reach ``--runs`` runs, its ``campaign.json`` (what ``ftc-fmu campaign`` writes), a
 ``runs.csv`` with the campaign's columns (metric values drawn at random, some empty, 2 % of the
 runs failed) and, when the campaign draws per-run figures, one small PNG per run and figure. Then
 times, in one invocation, best of ``--repeat`` interleaved rounds (wall clock):
@@ -50,9 +50,13 @@ def synthetic_folder(campaign_file: Path, runs: int, folder: Path) -> int:
     from orchestrator.campaign.worker import run_folder
 
     campaign = load_campaign(campaign_file)
-    per_seed = max(1, len(campaign.runs()) // max(1, len(campaign.seeds) if campaign.has_seeds else 1))
-    if campaign.has_seeds:
+    if campaign.has_seeds:  # as many seeds as it takes
+        per_seed = max(1, len(campaign.runs()) // len(campaign.seeds))
         campaign.seeds = list(range(math.ceil(runs / per_seed)))
+        campaign._runs = None
+    elif campaign.lhs_ranges:  # as many LHS samples as it takes
+        per_sample = max(1, len(campaign.runs()) // campaign.lhs_samples)
+        campaign.lhs_samples = math.ceil(runs / per_sample)
         campaign._runs = None
     specs = campaign.runs()[:runs]
     rng = np.random.default_rng(0)

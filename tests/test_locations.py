@@ -22,6 +22,8 @@ from ftc_fmu import locations
 from ftc_fmu.core.errors import UnknownNameError
 
 ROOT = Path(__file__).resolve().parents[1]
+#: The showcase campaigns (campaigns/showcase/), shipped by name with their folder.
+SHOWCASE = {"showcase/halfcar_active_vs_passive", "showcase/pendulum_bsmc_vs_abaftc", "showcase/agv_ppc_ftc_vs_cbc"}
 
 
 def run_cli(*args, cwd=None):
@@ -80,7 +82,7 @@ def test_scenario_and_campaign_names_resolve_to_the_packaged_files(tmp_path, mon
     assert locations.resolve_campaign("pid_gains_lhs") == ROOT / "campaigns" / "pid_gains_lhs.toml"
     assert locations.resolve_campaign("campaigns/markov_actuator.toml") == ROOT / "campaigns" / "markov_actuator.toml"
     # the base scenario the campaigns share is a scenario file, not a campaign
-    assert set(locations.packaged_campaigns()) == {"markov_actuator", "pid_gains_lhs"}
+    assert set(locations.packaged_campaigns()) == {"markov_actuator", "pid_gains_lhs"} | SHOWCASE
     scenarios = locations.packaged_scenarios()
     assert set(scenarios) == {p.relative_to(ROOT / "scenarios").with_suffix("").as_posix()
                               for p in (ROOT / "scenarios").rglob("*.toml")}
@@ -107,7 +109,7 @@ def test_scenarios_list_names_each_system_s_scenarios_and_the_campaigns():
     completed = run_cli("scenarios", "list")
     assert completed.returncode == 0, completed.stderr
     names = [line.split()[0] for line in completed.stdout.splitlines() if line.startswith("  ")]
-    assert set(names) == set(locations.packaged_scenarios()) | {"markov_actuator", "pid_gains_lhs"}
+    assert set(names) == set(locations.packaged_scenarios()) | {"markov_actuator", "pid_gains_lhs"} | SHOWCASE
     only_arm = run_cli("scenarios", "list", "arm")
     assert {line.split()[0] for line in only_arm.stdout.splitlines() if line.startswith("  ")} == \
         {n for n in locations.packaged_scenarios() if n.startswith("arm/")}

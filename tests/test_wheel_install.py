@@ -166,7 +166,8 @@ def test_the_wheel_carries_what_a_user_runs_and_the_sdist_the_sources(installed)
     assert sorted(n[len("ftc_fmu/_data/"):] for n in names
                   if n.startswith("ftc_fmu/_data/scenarios/") and n.endswith(".toml")) == scenarios
     assert {n for n in names if n.startswith("ftc_fmu/_data/campaigns/")} == \
-        {f"ftc_fmu/_data/campaigns/{p.name}" for p in (ROOT / "campaigns").glob("*.toml")}
+        {f"ftc_fmu/_data/{p.relative_to(ROOT).as_posix()}" for p in (ROOT / "campaigns").rglob("*.toml")}
+    assert "orchestrator/campaign/templates/campaign_report.html.j2" in names  # ftc-fmu report's template
     # every FMU prebuilt native (FMI 2.0 CS), with linux64 binaries (and win64 where MinGW-w64 built it)
     prebuilt = sorted(n for n in names if n.startswith("ftc_fmu/_data/prebuilt/native/"))
     assert [n.rsplit("/", 1)[1] for n in prebuilt] == [s.replace(".py", ".fmu") for s in scripts]
