@@ -81,6 +81,11 @@ def test_alarm_before_the_onset_never_cleared():
     assert value.reasons["mean"] == "no episode detected (1 episode(s))"
     assert missed_detection_rate(run, alarm) == 1.0
     assert false_alarm_rate(run, alarm) == pytest.approx(2 / 3)  # 1 and 2 of the fault-free 0, 1, 2
+    # no onset inside the episode: the FTTI is violated whatever the interval
+    assert ftti_violations(run, 100.0, alarm=alarm) == {"count": 1, "episodes": 1}
+    # isolation is judged over the fault time (3, 4, 5: 1 s each; 6 holds nothing) while the alarm
+    # is on, which it is all along: right at 3 and 4 -> 2 of 3 s
+    assert isolation_accuracy(run, np.array([0, 0, 0, 1, 1, 0, 1]), alarm) == pytest.approx(2 / 3)
 
 
 def test_alarm_never_cleared_after_the_fault():
@@ -206,6 +211,33 @@ def test_nan_in_a_signal_is_a_clear_error():
         evaluate(definition, result_of(active=label, alarm=ALARM))
 
 
+EVERY_KIND = {  # each fault metric kind, reading x.active and (as it needs) x.alarm, x.e, x.iso
+    "detection_delay": {"alarm": "x.alarm"},
+    "false_alarm_rate": {"alarm": "x.alarm"},
+    "missed_detection_rate": {"alarm": "x.alarm"},
+    "isolation_accuracy": {"isolated": "x.iso", "alarm": "x.alarm"},
+    "recovery_time": {"signal": "x.e", "band": 0.1},
+    "fault_transient_peak": {"signal": "x.e"},
+    "ftti_violations": {"interval": 1.0, "alarm": "x.alarm", "signal": "x.e", "band": 0.1},
+}
+
+
+@pytest.mark.parametrize("kind", sorted(EVERY_KIND))
+def test_every_kind_names_a_nan_in_each_signal_it_reads(kind):
+    from orchestrator.results.fault_metrics import KINDS
+
+    assert sorted(EVERY_KIND) == sorted(KINDS)
+    definition = {"kind": kind, "label": "x.active", **EVERY_KIND[kind]}
+    signals = {"active": LABEL, "alarm": ALARM.astype(float), "e": np.zeros(11), "iso": LABEL}
+    assert evaluate(definition, result_of(**signals)) is not None  # finite signals: a value
+    for name in ["active"] + [v.split(".")[1] for k, v in EVERY_KIND[kind].items() if isinstance(v, str)]:
+        broken = dict(signals)
+        broken[name] = signals[name].copy()
+        broken[name][6] = math.nan
+        with pytest.raises(MetricUndefined, match=rf"x\.{name} is nan at t = 6 s \(1 non-finite value\(s\)\)"):
+            evaluate(definition, result_of(**broken))
+
+
 def test_summary_json_has_no_nan_and_gives_reasons(tmp_path):
     result = result_of(active=np.zeros(11), alarm=ALARM, e=np.zeros(11))
     metrics = {"dd": {"kind": "detection_delay", "label": "x.active", "alarm": "x.alarm"},
@@ -327,3 +359,65 @@ mdr = { kind = "missed_detection_rate", label = "actuator.active_1", alarm = "co
     assert summary["metrics"]["peak"]["max"] == float(np.max(np.abs(e[onset_index:])))
     assert summary["metrics"]["ftti"] == {"count": int(t[last_out + 1] - 5.0 > 1.0), "episodes": 1}
     assert result.metrics["dd"] == summary["metrics"]["dd"]
+
+
+def _episodes_by_hand(active: np.ndarray):
+    """``[(onset index, end index)]``: maximal runs of active points; the end is the first healthy
+    point after the run, or the last point if the run lasts to the end (docs/metrics.md)."""
+    episodes, k = [], 0
+    while k < len(active):
+        if active[k]:
+            start = k
+            while k < len(active) and active[k]:
+                k += 1
+            episodes.append((start, min(k, len(active) - 1)))
+        else:
+            k += 1
+    return episodes
+
+
+def test_halfcar_markov_failures_several_episodes_per_run(tmp_path):
+    """A real run with several episodes: the half-car's two Markov actuator chains (seed 0, 5 s);
+    every value computed again by hand from results.csv with the conventions of docs/metrics.md."""
+    from orchestrator.sim.scenario import parse_scenario, run_scenario
+
+    labels = '["fault.active_1", "fault.active_2"]'
+    text = (ROOT / "scenarios" / "halfcar" / "s1_active_faulty.toml").read_text().split("[metrics]")[0]
+    text += f"""
+[metrics]
+rec = {{ kind = "recovery_time", label = {labels}, signal = "plant.z_c", band = 0.002 }}
+peak = {{ kind = "fault_transient_peak", label = {labels}, signal = "plant.ddz_c" }}
+dd = {{ kind = "detection_delay", label = {labels}, alarm = "plant.ddz_c", threshold = 0.5 }}
+far = {{ kind = "false_alarm_rate", label = {labels}, alarm = "plant.ddz_c", threshold = 0.5 }}
+ftti = {{ kind = "ftti_violations", label = {labels}, interval = 0.5, signal = "plant.z_c", band = 0.002 }}
+"""
+    folder = ROOT / "scenarios" / "halfcar"
+    run_scenario(parse_scenario(text, str(folder / "s1_active_faulty.toml"), folder), out=tmp_path, plots=False)
+    summary = json.loads((tmp_path / "summary.json").read_text())["metrics"]
+    data = np.genfromtxt(tmp_path / "results.csv", delimiter=",", names=True, deletechars="")
+    t, z, ddz = data["time"], data["plant.z_c"], data["plant.ddz_c"]
+    active = (data["fault.active_1"] != 0) | (data["fault.active_2"] != 0)
+    episodes = _episodes_by_hand(active)
+    assert len(episodes) >= 3  # the chains fail and repair several times in 5 s
+    recoveries, peaks, delays = [], [], []
+    alarm = np.abs(ddz) > 0.5
+    for onset, end in episodes:
+        outside = [k for k in range(onset, end + 1) if abs(z[k]) > 0.002]
+        recoveries.append(None if outside and outside[-1] == end else
+                          (t[outside[-1] + 1] - t[onset] if outside else 0.0))
+        peaks.append(max(abs(ddz[k]) for k in range(onset, end + 1)))
+        rises = [k for k in range(onset, end + 1) if alarm[k] and (k == 0 or not alarm[k - 1])]
+        delays.append(t[rises[0]] - t[onset] if rises else None)
+    recovered = [r for r in recoveries if r is not None]
+    assert summary["rec"]["episodes"] == len(episodes) and summary["rec"]["unrecovered"] == recoveries.count(None)
+    assert summary["rec"]["max"] == pytest.approx(max(recovered), abs=1e-12)
+    assert summary["rec"]["mean"] == pytest.approx(np.mean(recovered), rel=1e-12)
+    assert summary["peak"] == {"mean": pytest.approx(np.mean(peaks), rel=1e-12), "max": max(peaks),
+                               "episodes": len(episodes)}
+    detected = [d for d in delays if d is not None]
+    assert summary["dd"]["undetected"] == delays.count(None) and summary["dd"]["episodes"] == len(episodes)
+    assert summary["dd"]["max"] == pytest.approx(max(detected), abs=1e-12) and detected
+    weights = np.append(np.diff(t), 0.0)
+    assert summary["far"] == pytest.approx(np.sum(weights[alarm & ~active]) / np.sum(weights[~active]), rel=1e-12)
+    late = sum(r is None or r > 0.5 + 1e-9 for r in recoveries)
+    assert summary["ftti"] == {"count": late, "episodes": len(episodes)}
