@@ -163,6 +163,16 @@ def check_report_tables(text: str, folder: Path) -> None:
             values = [float(r[metric]) for r in rows if r["scenario"] == scenario and r[metric] != ""]
             if len(values) >= 2:
                 check_stats_row(by_row[(metric, scenario)], values)
+    # per scenario x level of the grid factor (controller.kp): 3 seeds each
+    factor_rows = [(attrs, cells) for table, attrs, cells in tables.rows if table == "stats factor"]
+    checked = 0
+    for attrs, cells in factor_rows:
+        if attrs.get("data-metric") in ("rms_error", "peak.max"):
+            values = [float(r[attrs["data-metric"]]) for r in rows if r["scenario"] == attrs["data-group"]
+                      and float(r["controller.kp"]) == float(attrs["data-level"]) and r[attrs["data-metric"]] != ""]
+            check_stats_row(cells, values)
+            checked += 1
+    assert checked == 2 * 2 * 2  # two metrics x two scenarios x two gains
     paired = {(attrs.get("data-metric"), attrs.get("data-group")): cells for table, attrs, cells in tables.rows
               if table == "table-paired"}
     mild = {(r["controller.kp"], r["seed"]): r for r in rows if r["scenario"] == "mild"}
