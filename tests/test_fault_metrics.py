@@ -1,6 +1,6 @@
-"""Fault metrics (orchestrator.results.fault_metrics): hand-computed answers on synthetic signals, the
-checks of their definitions, and a real run (the demo loop, whose actuator loses half its
-effectiveness at t = 5 s)."""
+"""Fault metrics (orchestrator.results.fault_metrics): hand-computed answers on synthetic signals,
+the checks of their definitions, and real runs (the demo loop, whose actuator loses half its
+effectiveness at t = 5 s; the half-car's Markov failures, several episodes per run)."""
 
 from __future__ import annotations
 
@@ -13,8 +13,8 @@ import pytest
 
 from orchestrator.errors import ScenarioError
 from orchestrator.results.fault_metrics import (FaultRun, alarm_onsets, detection_delay, evaluate, false_alarm_rate,
-                                        fault_transient_peak, find_episodes, ftti_violations, isolation_accuracy,
-                                        missed_detection_rate, recovery_time)
+                                                fault_transient_peak, find_episodes, ftti_violations,
+                                                isolation_accuracy, missed_detection_rate, recovery_time)
 from orchestrator.results.metrics import MetricUndefined, evaluate_all
 from orchestrator.results.result import Result
 

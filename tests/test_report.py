@@ -1,7 +1,7 @@
-"""The campaign report (orchestrator.campaign.report): built from a small real campaign and from synthetic
-campaign folders with hand-made numbers; opened in a real headless browser (Debian's chromium):
-a non-blank screenshot, a DOM whose tables hold the numbers of runs.csv, and no request to the
-network (Chromium's own net log, checked on a control page that does load an external image)."""
+"""The campaign report (orchestrator.campaign.report): built from a small real campaign and from
+synthetic campaign folders with hand-made numbers; opened in a real headless browser (Debian's
+chromium): a non-blank screenshot, a DOM whose tables hold the numbers of runs.csv, and no request
+to the network (Chromium's own net log, checked on a control page that does load an external image)."""
 
 from __future__ import annotations
 
@@ -312,7 +312,8 @@ def synthetic_rows():
 
 
 def test_synthetic_folder_tradeoff_pairs_recovery(tmp_path):
-    from orchestrator.campaign.report import build_report, load_folder, recovery_sections, scenario_comparisons, tradeoffs
+    from orchestrator.campaign.report import (build_report, load_folder, recovery_sections, scenario_comparisons,
+                                              tradeoffs)
 
     folder = write_folder(tmp_path / "c", synthetic_rows())
     data = load_folder(folder)

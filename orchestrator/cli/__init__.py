@@ -2,8 +2,8 @@
 
 ``run`` (``ftc-fmu run``, ``demo``), ``interop`` (``export-ssp``, ``export-container``,
 ``run-ssp``), ``campaign`` (``campaign``), ``report`` (``report``, the campaign report),
-``compare_backends`` (``compare-backends``), ``plot`` (``plot``); ``options`` holds the options several of them share. ``ftc_fmu.cli`` builds the parser
-and calls :func:`add_subcommands`.
+``compare_backends`` (``compare-backends``), ``plot`` (``plot``); ``options`` holds the options
+several of them share. ``ftc_fmu.cli`` builds the parser and calls :func:`add_subcommands`.
 """
 
 from __future__ import annotations

@@ -110,7 +110,8 @@ def check_definition(name: str, definition: Dict[str, Any], source: str = "") ->
     allowed = REQUIRED_KEYS[kind] | OPTIONAL_KEYS[kind] | {"kind"}
     for key in definition:
         if key not in allowed:
-            raise ScenarioError(f"unknown key {key!r}{did_you_mean(key, allowed)}; a {kind} metric takes {', '.join(sorted(allowed))}",
+            raise ScenarioError(f"unknown key {key!r}{did_you_mean(key, allowed)}; a {kind} metric takes "
+                                f"{', '.join(sorted(allowed))}",
                                 source, f"{entry}.{key}")
     for key in sorted(REQUIRED_KEYS[kind]):
         if key not in definition:
