@@ -369,3 +369,26 @@ def test_report_options_are_checked(tmp_path):
             parse_campaign(base + "\n" + extra, "c.toml", ROOT / "campaigns")
     campaign = parse_campaign(base + '\n[report]\nbaseline = "severe"', "c.toml", ROOT / "campaigns")
     assert campaign.report == {"baseline": "severe"}
+
+
+def test_campaign_command_writes_the_report_unless_no_report(tmp_path, capsys):
+    from ftc_fmu.cli import main
+
+    campaign = tmp_path / "tiny.toml"
+    campaign.write_text(f'base = "{(ROOT / "campaigns" / "demo_actuator_fault_loop.toml").as_posix()}"\n'
+                        'name = "tiny"\n[experiment]\nstop = 0.3\n'
+                        '[design.scenarios.healthy]\nactuator.effect_1 = "none"\n'
+                        '[design.scenarios.loe_50]\nactuator.effect_1 = "loe"\nactuator.rho_offset_1 = 0.5\n')
+    common = ["campaign", str(campaign), "--workers", "0", "--no-progress", "--no-plots"]
+    assert main(common + ["--out", str(tmp_path / "without"), "--no-report"]) == 0
+    assert (tmp_path / "without" / "campaign.json").is_file() and (tmp_path / "without" / "runs.csv").is_file()
+    assert not (tmp_path / "without" / "report.html").exists()
+    assert "report.html" not in capsys.readouterr().out
+    assert main(common + ["--out", str(tmp_path / "with")]) == 0
+    assert f"{tmp_path / 'with' / 'report.html'}" in capsys.readouterr().out  # named among the files written
+    text = (tmp_path / "with" / "report.html").read_text(encoding="utf-8")
+    assert_no_external_resource(text)
+    # ftc-fmu report on the folder written without it: a page with the same tables (as many rows)
+    assert main(["report", str(tmp_path / "without")]) == 0
+    made = (tmp_path / "without" / "report.html").read_text(encoding="utf-8")
+    assert len(parse(made).rows) == len(parse(text).rows) > 2
