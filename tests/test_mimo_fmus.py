@@ -14,7 +14,7 @@ from contextlib import ExitStack
 import numpy as np
 import pytest
 
-from ftc_fmu.core.kernels import FLOAT_OPS
+from ftc_fmu.core.ops import FLOAT_OPS
 from ftc_fmu.plants.mimo_quadrotor import rotor_speed_disturbance
 
 from .fmi_helpers import open_fmu
@@ -244,7 +244,7 @@ def test_closed_loop_with_the_native_fmus_equals_the_python_fmus_bit_for_bit(fmu
     axes, Omega_r and the gyro noise in the loop.
     """
     import orchestrator
-    from ftc_fmu.fmi.build import has_kernels
+    from ftc_fmu.fmu.registry import has_kernels
 
     results = {}
     native_components = []

@@ -22,7 +22,8 @@ from typing import Dict, List, Sequence
 
 import numpy as np
 
-from ..core.formats import NumberRows, parse_numbers
+from ..core.formats import NumberRows
+from ..core.numbers import parse_numbers
 
 #: Largest number of modes a chain may have.
 MAX_MODES = 4
@@ -186,9 +187,10 @@ def next_mode_kernel(ops, cumulative, mode, n_modes, uniform):
 
 
 def transition_matrix(q: np.ndarray, h: float) -> np.ndarray:
-    """``expm(Q h)``: the exact probabilities of going from mode i to mode j over ``h`` seconds."""
-    from ..core.formats import Numbers
-    from ..core.kernels import FLOAT_OPS
+    """``expm(Q h)``: the probabilities of going from mode i to mode j over ``h`` seconds, the FMUs'
+    very numbers (:func:`transition_kernel` on floats; ``q`` an ``n x n`` generator, ``h`` in s)."""
+    from ..core.numbers import Numbers
+    from ..core.ops import FLOAT_OPS
 
     n = q.shape[0]
     p = transition_kernel(FLOAT_OPS, Numbers(tuple(tuple(float(v) for v in row) for row in q)), h)
@@ -207,31 +209,13 @@ def stationary_distribution(q: np.ndarray) -> np.ndarray:
     return np.linalg.lstsq(a, b, rcond=None)[0]
 
 
-def transition_matrix(q: np.ndarray, h: float) -> np.ndarray:
-    """``expm(Q h)``: the exact probabilities of going from mode i to mode j over ``h`` seconds."""
-    n = q.shape[0]
-    if n == 1:
-        return np.ones((1, 1))
-    if n == 2:
-        q12, q21 = float(q[0, 1]), float(q[1, 0])
-        s = q12 + q21
-        if s == 0.0:
-            return np.eye(2)
-        e = math.exp(-s * h)
-        return np.array([[(q21 + q12 * e) / s, q12 * (1.0 - e) / s],
-                         [q21 * (1.0 - e) / s, (q12 + q21 * e) / s]])
-    from scipy.linalg import expm
-
-    return expm(q * h)
-
-
 class MarkovChain:
     """A chain's generator, its current mode (1-based) and the cumulative rows of ``expm(Q h)``
     for the last step size: a Python view of what the fault blocks' kernels do.
     """
 
     def __init__(self, q: np.ndarray, mode0: int = 1) -> None:
-        from ..core.formats import Numbers
+        from ..core.numbers import Numbers
 
         self.q = np.array(q, dtype=float)
         self.n_modes = int(self.q.shape[0])
@@ -244,7 +228,7 @@ class MarkovChain:
 
     def cumulative_rows(self, h: float) -> List[List[float]]:
         """Row-wise cumulative sums of ``expm(Q h)`` (kept for the last ``h``)."""
-        from ..core.kernels import FLOAT_OPS
+        from ..core.ops import FLOAT_OPS
 
         if h != self._h:
             self._rows = [row[:self.n_modes] for row in cumulative_rows_kernel(FLOAT_OPS, self._numbers, h)[:self.n_modes]]
@@ -253,7 +237,7 @@ class MarkovChain:
 
     def advance(self, uniform: float, h: float) -> int:
         """Move to the mode of the next communication point given ``uniform`` ~ U[0, 1); return it."""
-        from ..core.kernels import FLOAT_OPS
+        from ..core.ops import FLOAT_OPS
 
         self.cumulative_rows(h)
         padded = cumulative_rows_kernel(FLOAT_OPS, self._numbers, h)
