@@ -187,7 +187,7 @@ def test_a_long_streamed_run_keeps_bounded_memory_and_exact_metrics(tmp_path, mo
     thinned = full["ctrl.e"][::result.info["in_memory_every"]]
     assert np.array_equal(result["ctrl.e"], thinned)
     # the CSV read back block by block gives the same numbers up to the summation order
-    monkeypatch.setattr("orchestrator.results.metrics.CSV_CHUNK_ROWS", 1000)
+    monkeypatch.setattr("orchestrator.results.recorded.CSV_CHUNK_ROWS", 1000)
     again = evaluate(system.metrics["rms"], result, "rms")
     assert again == pytest.approx(result.metrics["rms"], rel=1e-14, abs=0)
     for name in ("peak", "settle", "limit"):

@@ -1,19 +1,19 @@
 """The orchestrator's part of the ``ftc-fmu`` command line: one module per command group.
 
 ``run`` (``ftc-fmu run``, ``demo``), ``interop`` (``export-ssp``, ``export-container``,
-``run-ssp``), ``campaign`` (``campaign``), ``compare_backends`` (``compare-backends``), ``plot``
-(``plot``); ``options`` holds the options several of them share. ``ftc_fmu.cli`` builds the parser
-and calls :func:`add_subcommands`.
+``run-ssp``), ``campaign`` (``campaign``), ``report`` (``report``, the campaign report),
+``compare_backends`` (``compare-backends``), ``plot`` (``plot``); ``options`` holds the options
+several of them share. ``ftc_fmu.cli`` builds the parser and calls :func:`add_subcommands`.
 """
 
 from __future__ import annotations
 
-from . import campaign, compare_backends, interop, plot, run
+from . import campaign, compare_backends, interop, plot, report, run
 from .options import add_run_options
 from .run import run_command
 
 #: The command groups, in the order ``ftc-fmu --help`` lists their commands.
-COMMAND_GROUPS = (run, interop, campaign, compare_backends, plot)
+COMMAND_GROUPS = (run, interop, campaign, report, compare_backends, plot)
 
 
 def add_subcommands(sub) -> None:

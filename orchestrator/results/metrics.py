@@ -11,6 +11,8 @@ from typing import Any, Dict, List, Optional, Tuple, Union
 import numpy as np
 
 from ..errors import ScenarioError, did_you_mean
+from . import fault_metrics
+from .recorded import MetricUndefined, signal_chunks
 
 Bound = Union[float, np.ndarray, None]
 
@@ -107,8 +109,10 @@ def check_definition(name: str, definition: Any, source: str = "") -> List[Tuple
     if not isinstance(definition, dict):
         raise ScenarioError("expected a table { kind = ..., signal = ... }", source, entry)
     kind = definition.get("kind")
+    if kind in fault_metrics.KINDS:
+        return fault_metrics.check_definition(name, definition, source)
     if kind not in KINDS:
-        raise ScenarioError(f"kind = {kind!r} is not allowed: expected one of {', '.join(KINDS)}", source,
+        raise ScenarioError(f"kind = {kind!r} is not allowed: expected one of {', '.join(all_kinds())}", source,
                             f"{entry}.kind")
     allowed = REQUIRED_KEYS[kind] | OPTIONAL_KEYS[kind] | {"kind"}
     for key in definition:
@@ -145,12 +149,26 @@ def check_definition(name: str, definition: Any, source: str = "") -> List[Tuple
     return reads
 
 
-class MetricUndefined(Exception):
-    """A metric has no value for this run; ``reason`` says why (written with a null value)."""
+def all_kinds() -> Tuple[str, ...]:
+    """Every metric kind: these and the fault metrics' (:mod:`orchestrator.results.fault_metrics`)."""
+    return KINDS + fault_metrics.KINDS
 
-    def __init__(self, reason: str) -> None:
-        super().__init__(reason)
-        self.reason = reason
+
+def metric_fields(definition: Dict[str, Any]) -> Optional[Tuple[str, ...]]:
+    """The fields of a metric that gives several values (its columns ``NAME.<field>``), else None."""
+    kind = definition.get("kind")
+    if kind == "violations":
+        return ("count", "first_time", "worst_excess")
+    if kind in fault_metrics.KINDS:
+        return fault_metrics.FIELDS.get(kind)
+    return None
+
+
+def check_signal_type(definition: Dict[str, Any], entry: str, fmi_type: str, source: str = "") -> None:
+    """Check the FMI type of a signal ``entry`` (``metrics.NAME.KEY``) of a metric reads; the
+    fault metrics take Boolean/Integer labels and alarms (or a Real alarm with a threshold)."""
+    if definition.get("kind") in fault_metrics.KINDS:
+        fault_metrics.check_signal_type(definition, entry, fmi_type, source)
 
 
 def check_window(name: str, definition: Dict[str, Any], start: float, stop: float, source: str = "") -> None:
@@ -172,56 +190,9 @@ def check_window(name: str, definition: Dict[str, Any], start: float, stop: floa
                             source, entry)
 
 
-#: Rows read at once when a metric is computed from a CSV file.
-CSV_CHUNK_ROWS = 65536
-
-
-def _csv_chunks(path, names: List[str]):
-    """``(time, {name: values})`` blocks of the CSV ``path`` (only the columns ``names``), in order;
-    a last line without newline (a killed writer) is left out."""
-    with open(path) as stream:
-        header = [h.strip().strip('"') for h in stream.readline().strip().split(",")]
-        missing = [n for n in names if n not in header]
-        if missing:
-            raise MetricUndefined(f"{', '.join(missing)} not in {path}")
-        columns = [0] + [header.index(n) for n in names]
-        lines: List[str] = []
-        for line in stream:
-            if not line.endswith("\n"):
-                break
-            lines.append(line)
-            if len(lines) >= CSV_CHUNK_ROWS:
-                yield _parse_chunk(lines, columns, names)
-                lines = []
-        if lines:
-            yield _parse_chunk(lines, columns, names)
-
-
-def _parse_chunk(lines: List[str], columns: List[int], names: List[str]):
-    data = np.loadtxt(lines, delimiter=",", usecols=columns, ndmin=2)
-    return data[:, 0], {name: data[:, i + 1] for i, name in enumerate(names)}
-
-
 def _reads(definition: Dict[str, Any]) -> List[str]:
     return [definition[k] for k in ("signal", "reference", "lower", "upper")
             if isinstance(definition.get(k), str)]
-
-
-def _chunks(result, names: List[str]):
-    """The data a metric reads: the result in memory (one block) when it holds every recorded
-    row, else the run's CSV file read block by block (exact: the CSV holds every row)."""
-    every = int(result.info.get("in_memory_every", 1) or 1)
-    path = getattr(result, "csv_path", None)
-    if every > 1:
-        if path is None:
-            raise MetricUndefined("the result in memory holds every "
-                                  f"{every}th row only and no CSV file of the run is known")
-        yield from _csv_chunks(path, names)
-        return
-    for name in names:
-        if name not in result.signals:
-            raise MetricUndefined(f"{name} is not a recorded signal")
-    yield result.time, {name: result[name] for name in names}
 
 
 def _no_points(after, before, result) -> MetricUndefined:
@@ -251,8 +222,10 @@ def evaluate(definition: Dict[str, Any], result, name: str = "", source: str = "
     """
     entry = f"metrics.{name}"
     kind = definition.get("kind")
+    if kind in fault_metrics.KINDS:
+        return fault_metrics.evaluate(definition, result, name, source)
     if kind not in KINDS:
-        raise ScenarioError(f"kind = {kind!r} is not allowed: expected one of {', '.join(KINDS)}", source, entry)
+        raise ScenarioError(f"kind = {kind!r} is not allowed: expected one of {', '.join(all_kinds())}", source, entry)
     if "signal" not in definition:
         raise ScenarioError("the metric needs signal = 'component.variable'", source, entry)
     if kind in ("rms_error", "max_error", "mean_abs_error") and "reference" not in definition:
@@ -268,10 +241,10 @@ def evaluate(definition: Dict[str, Any], result, name: str = "", source: str = "
         if "band" not in definition and "band_fraction" not in definition:
             raise ScenarioError("a settling_time metric needs band = <number> or band_fraction = <number> "
                                 "(of the peak |signal - target|, optionally with band_floor)", source, entry)
-        value = _settling(definition, lambda: _chunks(result, names))
+        value = _settling(definition, lambda: signal_chunks(result, names))
     elif kind == "violations":
         count, first, worst = 0, None, 0.0
-        for time, data in _chunks(result, names):
+        for time, data in signal_chunks(result, names):
             mask = _window(time, after, before)
             pick = lambda b: b[mask] if isinstance(b, np.ndarray) else b
             part = violations(time[mask], data[definition["signal"]][mask], pick(values(time, data, "lower")),
@@ -284,7 +257,7 @@ def evaluate(definition: Dict[str, Any], result, name: str = "", source: str = "
         return {"count": count, "first_time": first, "worst_excess": worst}
     else:
         total, points, peak = 0.0, 0, None
-        for time, data in _chunks(result, names):
+        for time, data in signal_chunks(result, names):
             mask = _window(time, after, before)
             x = np.asarray(data[definition["signal"]])[mask]
             if kind in ("rms_error", "max_error", "mean_abs_error"):
@@ -361,6 +334,11 @@ def evaluate_all(definitions: Dict[str, Dict[str, Any]], result, source: str = "
             values[name] = evaluate(definition, result, name, source)
         except MetricUndefined as exc:
             values[name], reasons[name] = None, exc.reason
+            continue
+        for field_name, reason in getattr(values[name], "reasons", {}).items():  # a field without a value
+            reasons[f"{name}.{field_name}"] = reason
+        if isinstance(values[name], dict):
+            values[name] = dict(values[name])
     return values, reasons
 
 
@@ -373,6 +351,8 @@ def metric_units(name: str, definition: Dict[str, Any], signal_unit) -> Dict[str
     ``NAME.worst_excess`` (the signal's unit).
     """
     kind = definition.get("kind")
+    if kind in fault_metrics.KINDS:
+        return fault_metrics.units(name, definition, signal_unit)
     unit = signal_unit(definition["signal"]) if isinstance(definition.get("signal"), str) else ""
     if kind == "settling_time":
         return {name: "s"}
