@@ -49,7 +49,8 @@ def _requirement_templates(block_class: type) -> List[Tuple[str, List[str]]]:
                 reads(item, found, seen)
         elif isinstance(value, Node) and id(value) not in seen:
             seen.add(id(value))
-            if value.op == "load" and value.args and value.args[0][0] == "v" and value.args[0][1] in parameter_at:
+            if (value.op in ("load", "numbers") and value.args and value.args[0][0] == "v"
+                    and value.args[0][1] in parameter_at):  # a parameter, or the parsed rows of one
                 found.add(parameter_at[value.args[0][1]])
             reads(value.args, found, seen)
 
