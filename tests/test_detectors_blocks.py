@@ -83,16 +83,28 @@ def test_cusum_without_reset_on_a_hand_computed_sequence():
     assert set(_column(rows, "limit_1")) == {2.0}
 
 
-def test_cusum_with_reset_restarts_both_sums_when_the_alarm_is_raised():
+def test_cusum_with_reset_restarts_both_sums_at_every_detection():
     block = ResidualEvaluator1(method_1="cusum", cusum_drift_1=0.5, cusum_threshold_1=2.0, cusum_reset_1=True)
     rows = _run(block, [(z,) for z in CUSUM_Z])
     # k = 4: g+ = 2.5 > 2 raises the alarm (output 2.5), both sums restart from 0;
     # k = 5: g+ = max(0, 0 - 1 - .5) = 0, g- = max(0, 0 + 1 - .5) = .5: under, cleared (M = 1);
-    # k = 6: g- = .5 + 3 - .5 = 3 raises again, restart; k = 7: g- = 0 + 3 - .5 = 2.5, still over:
-    # the alarm holds (no restart: it was not raised); k = 8: g- = 2.5 - .5 - .5 = 1.5 clears; k = 9: .5
+    # k = 6: g- = .5 + 3 - .5 = 3 raises again, restart; k = 7: g- = 0 + 3 - .5 = 2.5, over with the
+    # alarm on: held, restart again; k = 8: g- = max(0, 0 - .5 - .5) = 0 clears; k = 9: 0
     assert _column(rows, "g_pos_1") == [0.5, 1.0, 1.5, 1.0, 2.5, 0.0, 0.0, 0.0, 0.0, 0.0]
-    assert _column(rows, "g_neg_1") == [0.0, 0.0, 0.0, 0.0, 0.0, 0.5, 3.0, 2.5, 1.5, 0.5]
+    assert _column(rows, "g_neg_1") == [0.0, 0.0, 0.0, 0.0, 0.0, 0.5, 3.0, 2.5, 0.0, 0.0]
     assert _column(rows, "alarm_1") == [False, False, False, False, True, False, True, True, False, False]
+
+
+def test_cusum_with_reset_holds_the_alarm_through_persistence_off_and_clears_after_the_change():
+    block = ResidualEvaluator1(method_1="cusum", cusum_drift_1=0.5, cusum_threshold_1=2.0, cusum_reset_1=True,
+                               persistence_off_1=3)
+    rows = _run(block, [(z,) for z in [1.5] * 8 + [0.0] * 5])
+    # z = 1.5: each sample adds 1; g+ = 1, 2, 3 (over: raised, restart), 1, 2, 3 (over, restart), 1, 2;
+    # the under samples between crossings (2 in a row: k = 3, 4 and 6, 7) never reach 3: the alarm
+    # holds; then z = 0: g+ = 1.5, 1, .5 ...: k = 8 is the third under sample since the crossing at
+    # k = 5 -> cleared at k = 8
+    assert _column(rows, "g_pos_1") == [1.0, 2.0, 3.0, 1.0, 2.0, 3.0, 1.0, 2.0, 1.5, 1.0, 0.5, 0.0, 0.0]
+    assert _column(rows, "alarm_1") == [False, False] + [True] * 6 + [False] * 5
 
 
 def test_cusum_persistence_counts_samples_over_the_threshold():
@@ -165,8 +177,8 @@ def _reference(method: str, z: Sequence[float], p: Dict[str, float]) -> List[boo
             over_count = over_count + 1 if over else 0
             if over_count >= p["N"]:
                 alarm, over_count = True, 0
-                if method == "cusum" and p["reset"]:
-                    g_pos = g_neg = 0.0
+        if method == "cusum" and p["reset"] and alarm and over:
+            g_pos = g_neg = 0.0
         alarms.append(alarm)
     return alarms
 

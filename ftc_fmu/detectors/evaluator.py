@@ -19,10 +19,13 @@ compared with as ``limit_i``:
   ``g-_k = max(0, g-_{k-1} - z_k - drift_i)`` from ``g+ = g- = 0``; ``s_k = max(g+_k, g-_k)``, over
   when ``s_k > cusum_threshold_i``, under otherwise. ``cusum_reset_i = false`` (default): the sums
   keep accumulating, the alarm lasts while ``s_k`` stays over the threshold (after a long fault it
-  takes about ``s / drift`` samples to clear). ``cusum_reset_i = true``: at the sample the alarm is
-  raised both sums restart from 0 (the outputs show the value that crossed, the next sample starts
-  from 0): a persisting change gives a train of alarms, one every ``threshold / (|z| - drift)``
-  samples, each lasting ``persistence_off_i`` samples.
+  takes about ``s / drift`` samples to clear). ``cusum_reset_i = true`` (alarm and restart): at every
+  sample where the alarm is on (raised now or held) and ``s_k`` is over the threshold, both sums
+  restart from 0 (the outputs show the value that crossed; the next sample starts from 0). A
+  persisting change then crosses again every ``threshold / (|z| - drift)`` samples or so: with
+  ``persistence_off_i`` longer than that the alarm stays on while the change lasts and clears
+  ``persistence_off_i`` samples after it ends; with ``persistence_off_i = 1`` it is a train of
+  one-sample alarms.
 * ``ewma``: ``w_k = lambda_i z_k + (1 - lambda_i) w_{k-1}`` from ``w = 0``; ``s_k = |w_k|``, over
   when ``s_k > L_i sigma_i sqrt(lambda_i / (2 - lambda_i))`` (the asymptotic L-sigma limit of the
   EWMA of a white sequence of standard deviation ``ewma_sigma_i``, in units of ``scale_i``), under
@@ -74,8 +77,8 @@ def channel_parameters(i: int) -> Tuple[Parameter, ...]:
                   f"scale_{i}; about half the change to detect)", min=0.0, max=1e300),
         Parameter(f"cusum_threshold_{i}", 5.0, "", f"channel {i}: CUSUM alarm threshold h on max(g+, g-) (units of "
                   f"scale_{i})", min=0.0, max=1e300),
-        Parameter(f"cusum_reset_{i}", False, "", f"channel {i}: CUSUM: restart g+ and g- from 0 when the alarm is "
-                  f"raised (true) or keep accumulating (false)"),
+        Parameter(f"cusum_reset_{i}", False, "", f"channel {i}: CUSUM: restart g+ and g- from 0 at every sample over "
+                  f"the threshold with the alarm on (true) or keep accumulating (false)"),
         Parameter(f"ewma_lambda_{i}", 0.2, "", f"channel {i}: EWMA smoothing factor lambda in (0, 1]",
                   min=1e-12, max=1.0),
         Parameter(f"ewma_limit_{i}", 3.0, "", f"channel {i}: EWMA limit L: alarm when |w| > L sigma sqrt(lambda / "
@@ -170,8 +173,8 @@ class ResidualEvaluator(KernelBlock):
         count_under = ops.where(was_alarm, ops.where(under, getattr(self, f"count_under_{i}") + 1, 0), 0)
         alarm = ops.where(was_alarm, count_under < self.parameter("persistence_off", i),
                           count_over >= self.parameter("persistence_on", i))
-        raised = ops.logical_and(alarm, ops.logical_not(was_alarm))
-        restart = ops.logical_and(self.parameter("cusum_reset", i), raised)
+        # reset: every detection (a sample over the threshold with the alarm on) restarts both sums
+        restart = ops.logical_and(self.parameter("cusum_reset", i), ops.logical_and(alarm, over))
         return {"abs_z": abs_z, "statistic": statistic, "limit": limit, "alarm": alarm, "g_pos_out": g_pos,
                 "g_neg_out": g_neg, "count_over": count_over, "count_under": count_under,
                 "g_pos": ops.where(restart, 0.0, g_pos), "g_neg": ops.where(restart, 0.0, g_neg), "ewma": w}

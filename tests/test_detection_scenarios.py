@@ -1,0 +1,285 @@
+"""The detection scenarios (scenarios/detection/) through the orchestrator and the FMUs.
+
+* The observer of the plant's exact discrete model, started at the plant's state, has a residual of
+  zero to round-off without a fault, in closed loop (demo loop and half-car).
+* With the fault, every alarm is the one this test predicts independently: the plant's discrete
+  map is measured by stepping the plant block itself from unit states and unit forces, the observer
+  error follows ``e+ = (A - L C) e + B_plant w`` with ``w`` the recorded fault force (delivered minus
+  commanded) and ``L``, ``C`` the scenario's, ``r = C e``; the detector's rule is applied by hand.
+* The scenarios' observer texts are what ``scenarios/detection/derive_models.py`` derives.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+from pathlib import Path
+from typing import Dict, List, Sequence, Tuple
+
+import numpy as np
+import pytest
+
+import orchestrator
+from ftc_fmu.core.formats import parse_numbers
+from ftc_fmu.plants.halfcar import HalfCarPlant
+from ftc_fmu.plants.mass_spring_damper import MassSpringDamper
+
+ROOT = Path(__file__).resolve().parents[1]
+DETECTION = ROOT / "scenarios" / "detection"
+EPS = np.finfo(float).eps
+HALFCAR_STATES = ("z_c", "dz_c", "phi", "dphi", "z_f", "dz_f", "z_r", "dz_r")
+HALFCAR_LINEAR = {"k_fn": 0.0, "k_rn": 0.0, "b_fe": 1000.0, "b_fc": 1000.0, "b_re": 1000.0, "b_rc": 1000.0,
+                  "n_substeps": 10}
+
+
+def _derive_models():
+    spec = importlib.util.spec_from_file_location("derive_models", DETECTION / "derive_models.py")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules.setdefault("derive_models", module)
+    spec.loader.exec_module(module)
+    return module
+
+
+def _matrix(text: str) -> np.ndarray:
+    return np.array(parse_numbers(text).values)
+
+
+def _scenario_parameters(stem: str, component: str) -> Dict[str, object]:
+    return dict(orchestrator.load_scenario(DETECTION / f"{stem}.toml").components[component].parameters)
+
+
+def _run(stem: str, tmp_path: Path, overrides=None):
+    return orchestrator.run_scenario(DETECTION / f"{stem}.toml", out=tmp_path / stem, overrides=overrides,
+                                     plots=False)
+
+
+# ---------------------------------------------------------------------------- the plants' own maps
+def _msd_map(h: float) -> Tuple[np.ndarray, np.ndarray]:
+    """(Ad, Bd) of the demo plant's step: the block stepped from (1, 0), (0, 1) and under f = 1."""
+    columns = []
+    for x0, v0, f in ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)):
+        plant = MassSpringDamper(m=1.0, c=0.4, k=4.0, x0=x0, v0=v0, substeps=10)
+        plant.set_inputs(f=f)
+        plant.step(0.0, h)
+        columns.append(plant.state)
+    return np.column_stack(columns[:2]), np.column_stack(columns[2:])
+
+
+def _halfcar_map(h: float) -> Tuple[np.ndarray, np.ndarray]:
+    """(Ad, Bd) of the linear half-car's step: the block stepped from each unit state and unit force."""
+    columns = []
+    for k in range(10):
+        initial = {f"{name}0": (1.0 if k == j else 0.0) for j, name in enumerate(HALFCAR_STATES)}
+        plant = HalfCarPlant(**HALFCAR_LINEAR, **initial)
+        plant.set_inputs(u_f=1.0 if k == 8 else 0.0, u_r=1.0 if k == 9 else 0.0)
+        plant.step(0.0, h)
+        columns.append(np.array(plant.state))
+    return np.column_stack(columns[:8]), np.column_stack(columns[8:])
+
+
+def test_the_plant_maps_are_linear_so_that_unit_responses_are_the_discrete_model():
+    """The maps above are the plants' steps: a random state and force step equals Ad x + Bd u."""
+    rng = np.random.default_rng(30)
+    ad, bd = _halfcar_map(1e-3)
+    x, u = rng.normal(size=8) * 0.01, rng.normal(size=2) * 100.0
+    plant = HalfCarPlant(**HALFCAR_LINEAR, **{f"{n}0": v for n, v in zip(HALFCAR_STATES, x)})
+    plant.set_inputs(u_f=u[0], u_r=u[1])
+    plant.step(0.0, 1e-3)
+    np.testing.assert_allclose(plant.state, ad @ x + bd @ u, rtol=0, atol=1e-15)
+
+
+def _predicted_residuals(ad: np.ndarray, bd: np.ndarray, observer: Dict[str, object],
+                         fault_force: np.ndarray) -> np.ndarray:
+    """``r_k = C e_k``, ``e_{k+1} = (Ad - L C) e_k + Bd w_k``, ``e_0 = 0`` (observer started at the plant's state)."""
+    c, gain = _matrix(observer["C"]), _matrix(observer["L"])
+    error_dynamics = ad - gain @ c
+    e = np.zeros(ad.shape[0])
+    residuals = []
+    for w in fault_force:
+        residuals.append(c @ e)
+        e = error_dynamics @ e + bd @ w
+    return np.array(residuals)
+
+
+def _spectral_radius(observer: Dict[str, object]) -> float:
+    a, c, gain = (_matrix(observer[k]) for k in ("A", "C", "L"))
+    return float(np.max(np.abs(np.linalg.eigvals(a - gain @ c))))
+
+
+def _round_off_bound(observer: Dict[str, object], states: np.ndarray) -> float:
+    """64 ulp of the largest state per step, accumulated through ``A - L C``: what round-off can give."""
+    return 64.0 * EPS * float(np.max(np.abs(states))) / (1.0 - _spectral_radius(observer))
+
+
+# ---------------------------------------------------------------------------- the detectors by hand
+def _threshold_alarms(z: Sequence[float], on: float, off: float, n: int, m: int) -> List[bool]:
+    alarms, alarm, over_count, under_count = [], False, 0, 0
+    for value in np.abs(z):
+        if alarm:
+            under_count = under_count + 1 if value < off else 0
+            if under_count >= m:
+                alarm, under_count = False, 0
+        else:
+            over_count = over_count + 1 if value > on else 0
+            if over_count >= n:
+                alarm, over_count = True, 0
+        alarms.append(alarm)
+    return alarms
+
+
+def _cusum_reset_alarms(z: Sequence[float], drift: float, threshold: float, m: int) -> List[bool]:
+    """Two-sided CUSUM restarted at every detection, raised at once, cleared after m samples under."""
+    alarms, alarm, under_count, g_pos, g_neg = [], False, 0, 0.0, 0.0
+    for value in z:
+        g_pos, g_neg = max(0.0, g_pos + value - drift), max(0.0, g_neg - value - drift)
+        over = max(g_pos, g_neg) > threshold
+        if alarm:
+            under_count = 0 if over else under_count + 1
+            if under_count >= m:
+                alarm, under_count = False, 0
+        elif over:
+            alarm = True
+        if alarm and over:
+            g_pos = g_neg = 0.0
+        alarms.append(alarm)
+    return alarms
+
+
+def _onsets(time: np.ndarray, flags: np.ndarray) -> np.ndarray:
+    flags = np.asarray(flags, dtype=bool)
+    return time[np.flatnonzero(flags & ~np.concatenate(([False], flags[:-1])))]
+
+
+def _episodes(time: np.ndarray, active: np.ndarray) -> List[Tuple[float, float]]:
+    """(onset, end) of each interval where ``active`` holds (end: the first sample without it, or inf)."""
+    active = np.asarray(active, dtype=bool)
+    starts = np.flatnonzero(active & ~np.concatenate(([False], active[:-1])))
+    ends = np.flatnonzero(~active & np.concatenate(([False], active[:-1])))
+    return [(float(time[s]), float(time[ends[ends > s][0]]) if np.any(ends > s) else np.inf) for s in starts]
+
+
+def _delays(time: np.ndarray, active: np.ndarray, alarm: np.ndarray) -> List[float]:
+    """Per fault episode: the first alarm onset in [onset, end) minus the onset (s), NaN if none."""
+    onsets = _onsets(time, alarm)
+    delays = []
+    for start, end in _episodes(time, active):
+        inside = onsets[(onsets >= start) & (onsets < end)]
+        delays.append(float(inside[0] - start) if inside.size else float("nan"))
+    return delays
+
+
+# ---------------------------------------------------------------------------- the demo loop
+def test_demo_observer_residual_is_zero_to_round_off_without_the_fault(tmp_path):
+    result = _run("demo_observer", tmp_path, {"actuator.effect_1": "none"})
+    observer = _scenario_parameters("demo_observer", "observer")
+    states = np.column_stack([result["plant.x"], result["plant.v"]])
+    bound = _round_off_bound(observer, states)
+    residual = np.max(np.abs(result["observer.r_1"]))
+    assert residual <= bound, (residual, bound)
+    assert bound < 1e-12  # round-off: 8 orders of magnitude below the 0.1 mm the detector scales by
+    assert not np.any(result["detector.alarm_1"])
+
+
+def test_demo_observer_detects_the_loss_of_effectiveness_with_the_predicted_delay(tmp_path):
+    result = _run("demo_observer", tmp_path)
+    time = result.time
+    observer = _scenario_parameters("demo_observer", "observer")
+    detector = _scenario_parameters("demo_observer", "detector")
+    h = time[1] - time[0]
+    ad, bd = _msd_map(h)
+    fault_force = (result["actuator.y_1"] - result["controller.u"])[:, None]
+    predicted = _predicted_residuals(ad, bd, observer, fault_force)[:, 0]
+    measured = result["observer.r_1"]
+    # the prediction and the run differ by the run's round-off only (the states are of order 1 m)
+    bound = _round_off_bound(observer, np.column_stack([result["plant.x"], result["plant.v"]]))
+    assert np.max(np.abs(predicted - measured)) <= bound
+    alarms = _threshold_alarms(predicted / detector["scale_1"], detector["on_level_1"], detector["off_level_1"],
+                               detector["persistence_on_1"], detector["persistence_off_1"])
+    assert np.array_equal(np.asarray(alarms), result["detector.alarm_1"].astype(bool))
+    measured_delays = _delays(time, result["actuator.active_1"], result["detector.alarm_1"])
+    predicted_delays = _delays(time, result["actuator.active_1"], np.asarray(alarms))
+    assert measured_delays == predicted_delays
+    # one episode from 5 s: |r| first exceeds 0.1 mm 14 ms after the onset (about t^2 m/s^2 * 1 s^2
+    # for the force error -0.5 u = -2 N on 1 kg, slowed by the observer's correction), plus the
+    # 4 more samples persistence asks for; no alarm before, none cleared after
+    assert predicted_delays == [pytest.approx(0.018, abs=1e-9)]
+    first_over = time[np.argmax(np.abs(predicted) > detector["scale_1"])]
+    assert first_over - 5.0 == pytest.approx(0.014, abs=1e-9)
+    assert not np.any(result["detector.alarm_1"][time < 5.0]) and np.all(result["detector.alarm_1"][time >= 5.018])
+
+
+# ---------------------------------------------------------------------------- the half-car
+def test_halfcar_observer_residual_is_zero_to_round_off_without_faults(tmp_path):
+    result = _run("halfcar_markov_observer", tmp_path, {"fault.effect_1": "none", "fault.effect_2": "none"})
+    observer = _scenario_parameters("halfcar_markov_observer", "observer")
+    states = np.column_stack([result[f"plant.{name}"] for name in HALFCAR_STATES])
+    bound = _round_off_bound(observer, states)
+    for j in range(1, 5):
+        residual = np.max(np.abs(result[f"observer.r_{j}"]))
+        assert residual <= bound, (j, residual, bound)
+    assert bound < 1e-11  # the detector scales by 0.1 mm, 1 mm/s, 0.1 mrad, 1 mrad/s
+    assert not np.any(result["detector.any_alarm"])
+
+
+def test_halfcar_observer_detects_the_markov_failures_with_the_predicted_delays(tmp_path):
+    result = _run("halfcar_markov_observer", tmp_path)
+    time = result.time
+    observer = _scenario_parameters("halfcar_markov_observer", "observer")
+    detector = _scenario_parameters("halfcar_markov_observer", "detector")
+    ad, bd = _halfcar_map(time[1] - time[0])
+    fault_force = np.column_stack([result["fault.y_1"] - result["ctrl.v_f"], result["fault.y_2"] - result["ctrl.v_r"]])
+    predicted = _predicted_residuals(ad, bd, observer, fault_force)
+    bound = _round_off_bound(observer, np.column_stack([result[f"plant.{name}"] for name in HALFCAR_STATES]))
+    channel_alarms = []
+    for j in range(1, 5):
+        measured = result[f"observer.r_{j}"]
+        assert np.max(np.abs(predicted[:, j - 1] - measured)) <= bound, j
+        alarms = _cusum_reset_alarms(predicted[:, j - 1] / detector[f"scale_{j}"], detector[f"cusum_drift_{j}"],
+                                     detector[f"cusum_threshold_{j}"], detector[f"persistence_off_{j}"])
+        assert np.array_equal(np.asarray(alarms), result[f"detector.alarm_{j}"].astype(bool)), j
+        channel_alarms.append(alarms)
+    any_alarm = np.any(np.array(channel_alarms), axis=0)
+    assert np.array_equal(any_alarm, result["detector.any_alarm"].astype(bool))
+    active = result["fault.active_1"].astype(bool) | result["fault.active_2"].astype(bool)
+    measured_delays = _delays(time, active, result["detector.any_alarm"])
+    predicted_delays = _delays(time, active, any_alarm)
+    assert np.array_equal(measured_delays, predicted_delays, equal_nan=True)
+    # the first episode (front actuator at 0.266 s, while the controller pushes 100-200 N) is found
+    # 17 ms after its onset, on the heave rate; the later ones act on commands below 1 N: not found
+    episodes = _episodes(time, active)
+    assert episodes[0][0] == pytest.approx(0.266, abs=1e-9)
+    assert measured_delays[0] == pytest.approx(0.017, abs=1e-9)
+    assert all(np.isnan(d) for d in measured_delays[1:])
+    first = np.argmax(result["detector.any_alarm"])
+    assert result["detector.isolated"][first] == 2
+    assert not np.any(result["detector.any_alarm"][time < 0.266])
+
+
+# ---------------------------------------------------------------------------- the derivation
+@pytest.mark.parametrize("stem, derive", [("demo_observer", "demo_observer"),
+                                          ("halfcar_markov_observer", "halfcar_observer")])
+def test_scenario_observers_are_the_derived_models(stem, derive):
+    derived = getattr(_derive_models(), derive)()
+    shipped = _scenario_parameters(stem, "observer")
+    assert set(shipped) == set(derived)
+    for key in ("C", "D", "x_hat0"):
+        assert shipped[key] == derived[key]
+    for key in ("A", "B", "L"):  # the same to round-off (BLAS may sum in another order elsewhere)
+        np.testing.assert_allclose(_matrix(shipped[key]), _matrix(derived[key]), rtol=1e-12,
+                                   atol=1e-15 * np.max(np.abs(_matrix(derived[key]))))
+
+
+def test_derived_halfcar_model_is_the_plant_right_hand_side():
+    """halfcar_continuous (from the spec's equations) equals the plant block's derivatives."""
+    module = _derive_models()
+    a_c, b_c, _ = module.halfcar_continuous(**module.HALFCAR)
+    plant = HalfCarPlant(**HALFCAR_LINEAR)
+    columns = [plant.derivatives_at(0.0, np.eye(8)[i]) for i in range(8)]
+    np.testing.assert_allclose(np.array(columns).T, a_c, rtol=1e-15, atol=0)
+    for k, name in enumerate(("u_f", "u_r")):
+        plant.set_inputs(**{"u_f": 0.0, "u_r": 0.0, name: 1.0})
+        np.testing.assert_allclose(plant.derivatives_at(0.0, np.zeros(8)), b_c[:, k], rtol=1e-15, atol=0)
+    ad, bd = module.rk4_discrete_model(a_c, b_c, 1e-3, 10)
+    plant_ad, plant_bd = _halfcar_map(1e-3)
+    np.testing.assert_allclose(ad, plant_ad, rtol=0, atol=64 * EPS)
+    np.testing.assert_allclose(bd, plant_bd, rtol=0, atol=64 * EPS * np.max(np.abs(bd)))
