@@ -6,6 +6,8 @@
   map is measured by stepping the plant block itself from unit states and unit forces, the observer
   error follows ``e+ = (A - L C) e + B_plant w`` with ``w`` the recorded fault force (delivered minus
   commanded) and ``L``, ``C`` the scenario's, ``r = C e``; the detector's rule is applied by hand.
+* Under measurement noise (demo_noise_ewma), the residual is predicted from the recorded noise as
+  well (``e+ = (A - L C) e + B w - L d``, ``r = C e + d``) and the EWMA alarms by hand from it.
 * The scenarios' observer texts are what ``scenarios/detection/derive_models.py`` derives.
 """
 
@@ -89,15 +91,18 @@ def test_the_plant_maps_are_linear_so_that_unit_responses_are_the_discrete_model
 
 
 def _predicted_residuals(ad: np.ndarray, bd: np.ndarray, observer: Dict[str, object],
-                         fault_force: np.ndarray) -> np.ndarray:
-    """``r_k = C e_k``, ``e_{k+1} = (Ad - L C) e_k + Bd w_k``, ``e_0 = 0`` (observer started at the plant's state)."""
+                         fault_force: np.ndarray, sensor_error=None) -> np.ndarray:
+    """``r_k = C e_k + d_k``, ``e_{k+1} = (Ad - L C) e_k + Bd w_k - L d_k``, ``e_0 = 0`` (observer
+    started at the plant's state), ``w`` the force error, ``d`` the measurement error (0 if None)."""
     c, gain = _matrix(observer["C"]), _matrix(observer["L"])
     error_dynamics = ad - gain @ c
+    if sensor_error is None:
+        sensor_error = np.zeros((len(fault_force), c.shape[0]))
     e = np.zeros(ad.shape[0])
     residuals = []
-    for w in fault_force:
-        residuals.append(c @ e)
-        e = error_dynamics @ e + bd @ w
+    for w, d in zip(fault_force, sensor_error):
+        residuals.append(c @ e + d)
+        e = error_dynamics @ e + bd @ w - gain @ d
     return np.array(residuals)
 
 
@@ -141,6 +146,21 @@ def _cusum_reset_alarms(z: Sequence[float], drift: float, threshold: float, m: i
             alarm = True
         if alarm and over:
             g_pos = g_neg = 0.0
+        alarms.append(alarm)
+    return alarms
+
+
+def _ewma_alarms(z: Sequence[float], lam: float, limit: float, sigma: float, n: int, m: int) -> List[bool]:
+    """EWMA ``w = lam z + (1 - lam) w`` from 0, over while ``|w| > limit sigma sqrt(lam / (2 - lam))``;
+    raised at the n-th consecutive over sample, cleared at the m-th consecutive one not over."""
+    level = limit * sigma * np.sqrt(lam / (2.0 - lam))
+    alarms, alarm, count, w = [], False, 0, 0.0
+    for value in z:
+        w = lam * value + (1.0 - lam) * w
+        over = abs(w) > level
+        count = count + 1 if over != alarm else 0
+        if count >= (m if alarm else n):
+            alarm, count = not alarm, 0
         alarms.append(alarm)
     return alarms
 
@@ -206,6 +226,65 @@ def test_demo_observer_detects_the_loss_of_effectiveness_with_the_predicted_dela
     first_over = time[np.argmax(np.abs(predicted) > detector["scale_1"])]
     assert first_over - 5.0 == pytest.approx(0.014, abs=1e-9)
     assert not np.any(result["detector.alarm_1"][time < 5.0]) and np.all(result["detector.alarm_1"][time >= 5.018])
+
+
+# ---------------------------------------------------------------------------- the demo loop under noise
+def test_demo_noise_ewma_detects_the_actuator_bias_under_noise_with_the_predicted_alarms(tmp_path):
+    """The residual is the recorded sensor noise d and force error w through the error dynamics;
+    the EWMA rule applied by hand to it gives the FMU's alarm at every sample."""
+    result = _run("demo_noise_ewma", tmp_path)
+    time = result.time
+    observer = _scenario_parameters("demo_noise_ewma", "observer")
+    detector = _scenario_parameters("demo_noise_ewma", "detector")
+    ad, bd = _msd_map(time[1] - time[0])
+    fault_force = (result["actuator.y_1"] - result["controller.u"])[:, None]
+    sensor_error = (result["sensor.y_1"] - result["plant.x"])[:, None]
+    np.testing.assert_allclose(sensor_error[:, 0], result["sensor.noise_1"], rtol=0, atol=4 * EPS)  # |x| <= 1.1 m
+    assert np.array_equal(fault_force[:, 0] != 0.0, result["actuator.active_1"].astype(bool))
+    assert np.all(fault_force[time >= 5.0] == -0.5)
+    predicted = _predicted_residuals(ad, bd, observer, fault_force, sensor_error)[:, 0]
+    measured = result["observer.r_1"]
+    bound = _round_off_bound(observer, np.column_stack([result["plant.x"], result["plant.v"]]))
+    assert np.max(np.abs(predicted - measured)) <= bound
+    alarms = _ewma_alarms(predicted / detector["scale_1"], detector["ewma_lambda_1"], detector["ewma_limit_1"],
+                          detector["ewma_sigma_1"], detector["persistence_on_1"], detector["persistence_off_1"])
+    assert np.array_equal(np.asarray(alarms), result["detector.alarm_1"].astype(bool))
+    measured_delays = _delays(time, result["actuator.active_1"], result["detector.alarm_1"])
+    assert measured_delays == _delays(time, result["actuator.active_1"], np.asarray(alarms))
+    # no alarm in the 5 s of noise before the fault; the bias (about 0.5 residual standard deviations)
+    # is found 51 ms after its onset (the EWMA averages over about 2 / lambda = 40 samples)
+    assert not np.any(result["detector.alarm_1"][time < 5.0])
+    assert measured_delays == [pytest.approx(0.051, abs=1e-9)]
+
+
+def test_demo_noise_ewma_residual_has_the_derived_standard_deviation_before_the_fault(tmp_path):
+    """Sample standard deviation of r over [1, 5) s (4,000 samples) against derive_models'
+    sigma sqrt(C S C' + 1) = 1.0539e-4 m: within 5 % (about 4 standard errors of the estimate, the
+    residual being correlated over a few samples), and the derivation's closed form against a
+    direct sum of the error dynamics' impulse response."""
+    module = _derive_models()
+    observer = _scenario_parameters("demo_noise_ewma", "observer")
+    sigma = module.residual_standard_deviation(observer, 1e-4)
+    a, c, gain = (_matrix(observer[k]) for k in ("A", "C", "L"))
+    impulse, e = [1.0], -gain[:, 0]  # r_k response to d_0 = 1: 1 at k = 0, then C F^(k-1) (-L)
+    for _ in range(5000):
+        impulse.append(float(c[0] @ e))
+        e = (a - gain @ c) @ e
+    assert sigma == pytest.approx(1e-4 * np.sqrt(np.sum(np.square(impulse))), rel=1e-12)
+    result = _run("demo_noise_ewma", tmp_path, {"actuator.effect_1": "none"})
+    window = (result.time >= 1.0) & (result.time < 5.0)
+    sample = float(np.std(result["observer.r_1"][window]))
+    assert sample == pytest.approx(sigma, rel=0.05), (sample, sigma)
+    assert not np.any(result["detector.alarm_1"])  # and without the fault: no alarm in 10 s
+
+
+def test_demo_noise_ewma_uses_the_demo_observer_and_the_derived_ewma_parameters():
+    module = _derive_models()
+    assert _scenario_parameters("demo_noise_ewma", "observer") == _scenario_parameters("demo_observer", "observer")
+    detector = _scenario_parameters("demo_noise_ewma", "detector")
+    for key, value in module.demo_noise_ewma().items():
+        assert detector[key] == pytest.approx(value, rel=1e-12), key
+    assert _scenario_parameters("demo_noise_ewma", "sensor")["meas_noise_std_1"] == module.DEMO_RESOLUTION[0]
 
 
 # ---------------------------------------------------------------------------- the half-car

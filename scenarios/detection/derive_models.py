@@ -11,6 +11,13 @@ predictor gain ``L = Ad P C' (C P C' + R)^-1`` of the discrete Riccati equation 
 ``Q = Bd Bd' q_force`` (force disturbances) and measurement noise ``R = diag(resolution^2)``: a
 design choice (any L with ``A - L C`` stable keeps the residual at zero without a fault).
 
+For a residual evaluated against measurement noise (``demo_noise_ewma.toml``) the residual's
+standard deviation without fault follows from the same model: with white measurement noise ``d``
+of standard deviation ``sigma`` on ``y = C x + d`` the observer error obeys
+``e+ = (A - L C) e - L d`` and the residual is ``r = C e + d`` (``e_k`` independent of ``d_k``), so
+``var(r) = sigma^2 (C S C' + 1)`` with ``S`` the solution of the discrete Lyapunov equation
+``S = (A - L C) S (A - L C)' + L L'`` (:func:`residual_standard_deviation`).
+
 ``tests/test_detection_scenarios.py`` checks that the scenario files hold exactly these texts.
 """
 
@@ -19,7 +26,7 @@ from __future__ import annotations
 from typing import Dict, Sequence, Tuple
 
 import numpy as np
-from scipy.linalg import solve_discrete_are
+from scipy.linalg import solve_discrete_are, solve_discrete_lyapunov
 
 from ftc_fmu.detectors import number_rows, rk4_discrete_model
 
@@ -104,6 +111,26 @@ def demo_observer() -> Dict[str, str]:
     return observer_parameters(a_c, b_c, c, DEMO["h"], DEMO["substeps"], gain, (0.0, 0.0))
 
 
+def residual_standard_deviation(observer: Dict[str, str], noise_std: float) -> float:
+    """Standard deviation of ``r = y - C x_hat`` (unit of y) of the single-output observer
+    ``observer`` (its parameter texts) without fault, under white measurement noise of standard
+    deviation ``noise_std`` on y: ``noise_std sqrt(C S C' + 1)``, ``S = F S F' + L L'``, ``F = A - L C``."""
+    a, c, gain = (np.array([[float(v) for v in row.split()] for row in observer[key].split(";")])
+                  for key in ("A", "C", "L"))
+    if c.shape[0] != 1:
+        raise ValueError(f"residual_standard_deviation is for one measured output; C has {c.shape[0]} rows")
+    covariance = solve_discrete_lyapunov(a - gain @ c, gain @ gain.T)
+    return float(noise_std * np.sqrt((c @ covariance @ c.T)[0, 0] + 1.0))
+
+
+def demo_noise_ewma() -> Dict[str, float]:
+    """The EWMA parameters of ``demo_noise_ewma.toml``: the demo observer (its gain is the Kalman
+    gain for the 0.1 mm measurement noise that scenario adds), the residual scaled by that noise's
+    standard deviation, ``ewma_sigma_1`` = the residual's standard deviation in those units."""
+    sigma = DEMO_RESOLUTION[0]
+    return {"scale_1": sigma, "ewma_sigma_1": residual_standard_deviation(demo_observer(), sigma) / sigma}
+
+
 def halfcar_observer() -> Dict[str, str]:
     """The half-car observer: the controller's four measurements, force disturbances of (100 N)^2,
     started at the plant's initial state (z_c = 0.01 m, phi = 0.01 rad, spec §2.4)."""
@@ -121,6 +148,9 @@ def main() -> None:
         for key, text in parameters.items():
             print(f'{key} = "{text}"')
         print()
+    print("# demo_noise_ewma.toml: the observer of demo_observer.toml; [components.detector] parameters")
+    for key, value in demo_noise_ewma().items():
+        print(f"{key} = {value!r}")
 
 
 if __name__ == "__main__":
