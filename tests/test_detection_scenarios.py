@@ -22,7 +22,7 @@ import numpy as np
 import pytest
 
 import orchestrator
-from ftc_fmu.core.formats import parse_numbers
+from ftc_fmu.core.numbers import parse_numbers
 from ftc_fmu.plants.halfcar import HalfCarPlant
 from ftc_fmu.plants.mass_spring_damper import MassSpringDamper
 
