@@ -161,6 +161,10 @@ class FmuDescription:
                 variability=v.variability, unit=(v.unit or (v.declaredType.unit if v.declaredType else None) or ""),
                 start=v.start, min=_number(v.min), max=_number(v.max), description=v.description or "",
                 dependencies=dependencies, fmi_type=v.type)
+        from .optional_inputs import optional_inputs
+
+        #: inputs the FMU marks optional (they run unconnected at their start value without a warning)
+        self.optional_inputs = optional_inputs(self.path)
         experiment = md.defaultExperiment
         self.default_step = _number(experiment.stepSize) if experiment else None
         self.default_stop = _number(experiment.stopTime) if experiment else None

@@ -22,7 +22,9 @@ at its FMU's own start value is most often a forgotten connection: :meth:`System
 all of them in one :class:`UnconnectedInputWarning` before the run, and with ``strict = True``
 (``strict = true`` in a scenario's ``[experiment]``) :meth:`System.validate` refuses them.
 Either way ``result.info["unconnected_inputs"]`` (``summary.json``) lists every unconnected
-input with its value and where the value came from.
+input with its value and where the value came from. Inputs the FMU marks optional (a tool
+annotation, :mod:`orchestrator.optional_inputs`: our fault blocks' trigger inputs) run at their
+documented start value without a warning (``"from": "optional"``).
 """
 
 from __future__ import annotations
@@ -422,7 +424,9 @@ class System:
         """Every input no connection feeds: ``{"comp.input": {"value": v, "from": "scenario" | "fmu"}}``.
 
         ``"scenario"``: the value was given in the system (``start``, ``--set``): intentional;
-        ``"fmu"``: the FMU's own start value is used (see :class:`UnconnectedInputWarning`).
+        ``"fmu"``: the FMU's own start value is used (see :class:`UnconnectedInputWarning`);
+        ``"optional"``: the FMU's start value of an input the FMU marks optional (meant to run
+        unconnected, e.g. a fault trigger; see :mod:`orchestrator.optional_inputs`): not reported.
         """
         connected = {connection.target for connection in self.connections}
         found: Dict[str, Dict[str, Any]] = {}
@@ -435,8 +439,9 @@ class System:
                     found[f"{name}.{input_name}"] = {"value": spec.start[input_name], "from": "scenario"}
                 else:
                     variable = description.variables[input_name]
+                    optional = input_name in getattr(description, "optional_inputs", ())
                     found[f"{name}.{input_name}"] = {"value": _typed_start(variable.type, variable.start),
-                                                     "from": "fmu"}
+                                                     "from": "optional" if optional else "fmu"}
         return found
 
     def implicit_unconnected_inputs(self) -> List[str]:

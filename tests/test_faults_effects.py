@@ -297,7 +297,9 @@ def test_effect_names_and_block_factory():
     seven = actuator_fault_block(7)(effect_7="loe", rho_offset_7=0.5)
     seven.set_input("u_7", 2.0)
     assert seven.output_values()["y_7"] == 1.0 and type(seven).__name__ == "ActuatorFault7"
-    assert [p.name for p in sensor_fault_block(2).inputs] == ["u_1", "u_2"]
+    assert [p.name for p in sensor_fault_block(2).inputs] == ["u_1", "u_2", "trigger_1", "trigger_label_1",
+                                                              "trigger_2", "trigger_label_2"]
+    assert [p.optional for p in sensor_fault_block(2).inputs] == [False, False, True, True, True, True]
     for bad in (0, 17, 2.0):
         with pytest.raises(ValueError, match="channel count"):
             actuator_fault_block(bad)

@@ -208,8 +208,9 @@ def test_same_seed_gives_the_same_fmu_run_in_another_process(fmu):
                                    output=["y_1", "y_2", "mode_1"])
         print(np.column_stack([result["y_1"], result["y_2"], result["mode_1"]]).tobytes().hex())
     """)
-    runs = [subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, check=True).stdout.strip()
-            for _ in range(2)]
+    # the last line: FMPy prints 'Warning: missing input for variable ...' for the trigger inputs not given
+    runs = [subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                           check=True).stdout.strip().splitlines()[-1] for _ in range(2)]
     assert runs[0] == runs[1]
     values = np.frombuffer(bytes.fromhex(runs[0])).reshape(-1, 3)
     assert values.shape[0] == 2001 and len(np.unique(values[:, 0])) > 1000 and set(values[:, 1]) == {1.0, 2.0}

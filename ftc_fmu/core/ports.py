@@ -145,6 +145,11 @@ class Input:
         ``float``, ``int``, ``bool`` or ``str``; inferred from ``start`` when omitted.
     allow_nonfinite : bool
         Accept NaN/Inf (off by default: a non-finite input raises :class:`InputValueError`).
+    optional : bool
+        The block is meant to run with this input unconnected, at its start value (e.g. a fault
+        channel's trigger, read only by a ``condition`` activation). The FMU marks it with the
+        tool annotation ``<Tool name="ftc-fmu"><Input optional="true"/></Tool>``, and the
+        orchestrator does not report it as a forgotten connection when it is left unconnected.
     """
 
     name: str
@@ -153,6 +158,7 @@ class Input:
     description: str = ""
     kind: Optional[type] = None
     allow_nonfinite: bool = False
+    optional: bool = False
 
     def __post_init__(self) -> None:
         if self.kind is None:

@@ -6,8 +6,10 @@ See :mod:`ftc_fmu.faults` for the effects, their formulas and parameter names.
 Randomness: one generator ``numpy.random.default_rng(seed)`` per block. At initialization each
 channel, in channel order, draws the onset uniform of a 'probability' activation, then the first
 noise sample ``z_0`` of a ``noise`` stage. At the end of each step each channel, in channel order,
-draws its Markov uniform (if it runs a chain: activation 'markov' or effect ``markov_loe``), then
-its next noise sample. With two ``markov_loe`` channels this is the normative order of
+draws its Markov uniform (if it runs a chain: activation 'markov' or effect ``markov_loe``) or,
+when an exponential 'intermittent' interval ends, the next interval's uniform, then its next noise
+sample. (An 'intermittent' channel draws its first interval where a 'probability' one draws its
+onset.) With two ``markov_loe`` channels this is the normative order of
 ``halfcar_suspension.md`` §4.1 (``U_f`` then ``U_r``).
 """
 
@@ -18,7 +20,7 @@ from typing import Tuple
 
 from ..core import Experiment, Input, Output, Parameter, State
 from ..core.kernels import DelayLine
-from .channels import FaultBlock, activation_parameters, channel_block_class
+from .channels import FaultBlock, activation_parameters, channel_block_class, trigger_names
 from .effects import ACTUATOR_EFFECTS, ACTUATOR_FORMAT, dead_zone, saturate
 from .markov import MAX_MODES, SCALING_FORMAT
 from .profiles import profile_parameters, profile_value, profile_fields
@@ -191,7 +193,7 @@ class ActuatorFault(FaultBlock):
             setattr(self, f"latch_{i}", ops.where(ops.logical_and(ops.logical_and(hold, active), ops.logical_not(latched)),
                                                   u, getattr(self, f"latch_{i}")))
             setattr(self, f"latched_{i}", ops.where(hold, active, latched))
-            self.advance_chain(ops, i, self.rng, t, h)
+            self.advance_activation(ops, i, self.rng, t, h)
             setattr(self, f"z_{i}", ops.cond(self.has_stage(ops, i, "noise"), lambda: ops.standard_normal(self.rng),
                                              lambda: getattr(self, f"z_{i}")))
 
@@ -199,13 +201,16 @@ class ActuatorFault(FaultBlock):
 def _actuator_channel_ports(i: int):
     """Inputs and outputs of actuator channel ``i``."""
     inputs = (Input(f"u_{i}", 0.0, "", f"channel {i}: healthy command (from the controller)"),)
+    triggers = trigger_names(i)
     outputs = (
-        Output(f"y_{i}", "", f"channel {i}: faulty command (to the plant)", depends_on=(f"u_{i}",)),
-        Output(f"active_{i}", "", f"channel {i}: ground truth, true while the fault acts", kind=bool),
+        Output(f"y_{i}", "", f"channel {i}: faulty command (to the plant)", depends_on=(f"u_{i}", *triggers)),
+        Output(f"active_{i}", "", f"channel {i}: ground truth, true while the fault acts", depends_on=triggers,
+               kind=bool),
         Output(f"mode_{i}", "", f"channel {i}: Markov mode (1 = healthy) if the channel runs a chain, "
-                                f"else 1 while active and 0 otherwise", kind=int),
-        Output(f"rho_{i}", "", f"channel {i}: multiplicative factor applied (rho, 1 + c or mode scaling)"),
-        Output(f"bias_{i}", "", f"channel {i}: additive bias applied"),
+                                f"else 1 while active and 0 otherwise", depends_on=triggers, kind=int),
+        Output(f"rho_{i}", "", f"channel {i}: multiplicative factor applied (rho, 1 + c or mode scaling)",
+               depends_on=triggers),
+        Output(f"bias_{i}", "", f"channel {i}: additive bias applied", depends_on=triggers),
     )
     return inputs, outputs
 
@@ -217,8 +222,8 @@ def actuator_fault_block(n: int) -> type:
                      min=0, max=2**31 - 1, kind=int)
     description = (f"Actuator fault injection on {n} channel{'s' if n > 1 else ''}: loss of effectiveness, gain, "
                    f"bias, stuck, saturation, dead zone, noise, transport delay and Markov-switching LOE, each with "
-                   f"its own activation (always, time window, Markov chain or probability per hour) and "
-                   f"ground-truth labels. y_i reads u_i directly.")
+                   f"its own activation (always, time window, Markov chain, probability per hour, trigger "
+                   f"condition or intermittent) and ground-truth labels. y_i reads u_i directly.")
     return channel_block_class(ActuatorFault, n, __name__, actuator_channel_parameters, _actuator_channel_ports,
                                actuator_channel_states, seed, description, rngs=("rng",), delay_lines=("line_{i}",))
 

@@ -8,8 +8,18 @@ their math is written once, as kernels over ``ops``, for the Python block and th
 
 Kernel states of channel ``i`` (besides the subclass's own): ``chain_mode_i`` (the Markov mode,
 1-based), ``t_fault_i`` (onset ``t_F`` of the current activation, s), ``onset_i`` (random onset of
-a 'probability' activation, s) and ``cum_<a><b>_i`` / ``cum_h_i`` (row-wise cumulative sums of
-``expm(Q h)`` for the last step size ``h``).
+a 'probability' activation, s), ``cum_<a><b>_i`` / ``cum_h_i`` (row-wise cumulative sums of
+``expm(Q h)`` for the last step size ``h``), ``was_active_i`` (the activation at the previous
+point: episodes of 'condition' and 'intermittent'), the trigger's ``trig_x_i`` / ``trig_has_x_i``
+(previous trigger value), ``trig_held_i`` (``C`` at the previous point), ``trig_run_i`` (whole
+steps ``C`` has held, -1 if it did not), ``trig_latched_i``, ``trig_steps_i`` (the confirmation
+delay in steps) and the intermittent ``int_faulty_i`` (current interval faulty) and ``int_end_i``
+(its end, s).
+
+Every channel has two trigger inputs, optional (declared so: the FMU marks them and the
+orchestrator runs them unconnected without a warning, :mod:`orchestrator.optional_inputs`):
+``trigger_<i>`` (Real, start 0) and ``trigger_label_<i>`` (Boolean, start false). They matter only
+to a 'condition' activation; unconnected, they keep their start values.
 """
 
 from __future__ import annotations
@@ -17,16 +27,19 @@ from __future__ import annotations
 import math
 from typing import Any, ClassVar, Dict, List, Sequence, Tuple
 
-from ..core import Parameter
+from ..core import Input, Parameter
 from ..core.formats import StageSet
 from ..core.kernels import KernelBlock
-from .activation import ACTIVATIONS, onset_time
+from .activation import (ACTIVATIONS, EPISODIC_ACTIVATIONS, INTERVAL_DISTRIBUTIONS, LABEL_LEVEL, TRIGGER_DIRECTIONS,
+                         TRIGGER_SOURCES, exponential_duration, in_window, onset_time, trigger_condition)
 from .markov import GENERATOR_FORMAT, MAX_MODES, cumulative_rows_kernel, next_mode_kernel
 
 #: Largest channel count the block factories accept (FMUs are shipped for 1 to 4).
 MAX_CHANNELS = 16
 #: "Never" for window ends (s).
 NEVER = 1e30
+#: ``trig_steps_i`` before the first step told the step size (a confirmation delay > 0 confirms nothing).
+UNKNOWN_STEPS = 2**30
 
 
 def activation_parameters(i: int) -> Tuple[Parameter, ...]:
@@ -35,11 +48,14 @@ def activation_parameters(i: int) -> Tuple[Parameter, ...]:
         Parameter(f"activation_{i}", "window", "",
                   f"channel {i}: when the fault is active: 'always'; 'window' t_on <= t < t_off; "
                   f"'markov' while the Markov chain is not in mode 1; 'probability' from a random onset "
-                  f"(probability_per_hour after t_on) until t_off", choices=ACTIVATIONS),
-        Parameter(f"t_on_{i}", 0.0, "s", f"channel {i}: fault onset (window) or start of exposure (probability)",
-                  min=-NEVER, max=NEVER),
-        Parameter(f"t_off_{i}", NEVER, "s", f"channel {i}: end of the fault, exclusive (window, probability)",
-                  min=-NEVER, max=NEVER),
+                  f"(probability_per_hour after t_on) until t_off; 'condition' while (or latched from when) "
+                  f"the trigger input meets trigger_direction against trigger_level; 'intermittent' "
+                  f"alternating healthy (mean mttf) and faulty (mean mttr) intervals from t_on",
+                  choices=ACTIVATIONS),
+        Parameter(f"t_on_{i}", 0.0, "s", f"channel {i}: fault onset (window) or start of exposure (probability, "
+                  f"condition, intermittent)", min=-NEVER, max=NEVER),
+        Parameter(f"t_off_{i}", NEVER, "s", f"channel {i}: end of the fault, exclusive (window, probability, "
+                  f"condition, intermittent)", min=-NEVER, max=NEVER),
         Parameter(f"markov_q_{i}", "-1 1; 2 -2", "",
                   f"channel {i}: generator matrix Q of the Markov chain in 1/s, rows separated by ';' "
                   f"(Q[i,j] >= 0 rate from mode i to j, rows sum to 0, at most {MAX_MODES} modes)",
@@ -49,13 +65,54 @@ def activation_parameters(i: int) -> Tuple[Parameter, ...]:
         Parameter(f"probability_per_hour_{i}", 0.0, "",
                   f"channel {i}: probability that the fault starts within one hour of exposure (activation "
                   f"'probability'; constant hazard rate -ln(1 - p)/3600 1/s)", min=0.0, max=1.0),
+        Parameter(f"trigger_source_{i}", "signal", "",
+                  f"channel {i}: trigger of 'condition': 'signal' the Real input trigger_{i} against trigger_level_{i}; "
+                  f"'label' the Boolean input trigger_label_{i} (e.g. another fault's active_<j>: a cascade), "
+                  f"as 1/0 against 0.5", choices=TRIGGER_SOURCES),
+        Parameter(f"trigger_level_{i}", 0.0, "", f"channel {i}: level the trigger signal is compared with "
+                  f"(signal units; 'condition', trigger_source 'signal')", min=-1e12, max=1e12),
+        Parameter(f"trigger_direction_{i}", "above", "",
+                  f"channel {i}: condition on the trigger x: 'above' x > level, 'below' x < level, 'rising' "
+                  f"x >= level after an upward crossing, 'falling' x <= level after a downward crossing",
+                  choices=TRIGGER_DIRECTIONS),
+        Parameter(f"trigger_latch_{i}", False, "",
+                  f"channel {i}: true: the fault stays active from the first confirmed condition until t_off; "
+                  f"false: it is active while the condition holds"),
+        Parameter(f"trigger_delay_{i}", 0.0, "s",
+                  f"channel {i}: confirmation delay: the condition must hold for this long (rounded to whole "
+                  f"communication steps) before the fault acts", min=0.0, max=1e9),
+        Parameter(f"intermittent_durations_{i}", "exponential", "",
+                  f"channel {i}: interval lengths of 'intermittent': 'exponential' (seeded draws of mean mttf "
+                  f"and mttr) or 'fixed' (exactly mttf and mttr)", choices=INTERVAL_DISTRIBUTIONS),
+        Parameter(f"mttf_{i}", 1.0, "s", f"channel {i}: mean time to failure, the mean healthy interval of "
+                  f"'intermittent' (its length if fixed)", min=1e-9, max=1e12),
+        Parameter(f"mttr_{i}", 0.1, "s", f"channel {i}: mean time to repair, the mean faulty interval of "
+                  f"'intermittent' (its length if fixed)", min=1e-9, max=1e12),
     )
+
+
+def trigger_inputs(i: int) -> Tuple[Input, ...]:
+    """The two optional trigger inputs of channel ``i`` (read only by a 'condition' activation)."""
+    return (
+        Input(f"trigger_{i}", 0.0, "", f"channel {i}: trigger signal of a 'condition' activation, compared with "
+              f"trigger_level_{i} (optional: unconnected it stays 0)", optional=True),
+        Input(f"trigger_label_{i}", False, "", f"channel {i}: Boolean trigger of a 'condition' activation with "
+              f"trigger_source_{i} = 'label', e.g. another fault's active_<j> (optional: unconnected it stays "
+              f"false)", kind=bool, optional=True),
+    )
+
+
+def trigger_names(i: int) -> Tuple[str, ...]:
+    """The names of channel ``i``'s trigger inputs (every output of the channel depends on them)."""
+    return (f"trigger_{i}", f"trigger_label_{i}")
 
 
 def channel_states(i: int) -> Tuple[str, ...]:
     """The kernel states every fault channel ``i`` keeps (activation and Markov chain)."""
     cumulative = tuple(f"cum_{a}{b}_{i}" for a in range(MAX_MODES) for b in range(MAX_MODES))
-    return (f"chain_mode_{i}", f"t_fault_{i}", f"onset_{i}", f"cum_h_{i}", *cumulative)
+    return (f"chain_mode_{i}", f"t_fault_{i}", f"onset_{i}", f"cum_h_{i}", *cumulative, f"was_active_{i}",
+            f"trig_x_{i}", f"trig_has_x_{i}", f"trig_held_{i}", f"trig_run_{i}", f"trig_latched_{i}",
+            f"trig_steps_{i}", f"int_faulty_{i}", f"int_end_{i}")
 
 
 class FaultBlock(KernelBlock):
@@ -104,8 +161,8 @@ class FaultBlock(KernelBlock):
         active = self.has_effect(ops, i)
         activation = self.channel_parameter("activation", i)
         t_on, t_off = self.channel_parameter("t_on", i), self.channel_parameter("t_off", i)
-        ops.require(ops.logical_not(ops.logical_and(ops.logical_and(active, ops.is_one_of(activation, ("window", "probability"))),
-                                                    ops.logical_not(t_on < t_off))),
+        windowed = ops.is_one_of(activation, ("window", "probability", "condition", "intermittent"))
+        ops.require(ops.logical_not(ops.logical_and(ops.logical_and(active, windowed), ops.logical_not(t_on < t_off))),
                     f"channel {i}: t_on_{i} = {{:g}} s must be before t_off_{i} = {{:g}} s (activation {{!r}})",
                     t_on, t_off, activation)
         mode0 = self.channel_parameter("markov_mode0", i)
@@ -145,9 +202,19 @@ class FaultBlock(KernelBlock):
                 ops.where(activation == "always", now,
                           ops.where(activation == "window", self.channel_parameter("t_on", i),
                                     ops.where(ops.logical_and(activation == "markov", mode0 != 1), now, math.inf))))
+        setattr(self, f"was_active_{i}", False)
+        setattr(self, f"trig_x_{i}", 0.0)
+        setattr(self, f"trig_has_x_{i}", False)
+        setattr(self, f"trig_held_{i}", False)
+        setattr(self, f"trig_run_{i}", -1)
+        setattr(self, f"trig_latched_{i}", False)
+        setattr(self, f"trig_steps_{i}", ops.where(self.channel_parameter("trigger_delay", i) == 0.0, 0, UNKNOWN_STEPS))
+        setattr(self, f"int_faulty_{i}", False)
+        setattr(self, f"int_end_{i}", math.inf)
 
     def draw_onset(self, ops, i: int, rng) -> None:
-        """The random onset of a 'probability' activation (one uniform from ``rng``)."""
+        """The activation's draw at initialization: the onset of a 'probability' activation, or the
+        first (healthy) interval of an exponential 'intermittent' one (one uniform from ``rng``)."""
         probable = ops.logical_and(self.has_effect(ops, i), self.channel_parameter("activation", i) == "probability")
         onset = ops.cond(probable,
                          lambda: onset_time(ops, ops.random(rng), self.channel_parameter("t_on", i),
@@ -155,17 +222,97 @@ class FaultBlock(KernelBlock):
                          lambda: getattr(self, f"onset_{i}"))
         setattr(self, f"onset_{i}", onset)
         setattr(self, f"t_fault_{i}", ops.where(probable, onset, getattr(self, f"t_fault_{i}")))
+        intermittent = self.is_intermittent(ops, i)
+        mttf = self.channel_parameter("mttf", i)
+        setattr(self, f"int_end_{i}", ops.cond(
+            intermittent, lambda: self.channel_parameter("t_on", i) + self.interval_length(ops, i, rng, mttf),
+            lambda: getattr(self, f"int_end_{i}")))
+
+    # ------------------------------------------------------------------ condition and intermittent
+    def is_intermittent(self, ops, i: int):
+        """Whether channel ``i`` runs an 'intermittent' activation."""
+        return ops.logical_and(self.has_effect(ops, i), self.channel_parameter("activation", i) == "intermittent")
+
+    def interval_length(self, ops, i: int, rng, mean):
+        """The length (s) of the next intermittent interval of mean ``mean`` (exponential: one uniform)."""
+        return ops.cond(self.channel_parameter("intermittent_durations", i) == "exponential",
+                        lambda: exponential_duration(ops, ops.random(rng), mean), lambda: mean)
+
+    def trigger_now(self, ops, i: int, t):
+        """``(x, C, run, confirmed)`` of channel ``i``'s trigger at the point ``t`` (pure)."""
+        label = self.channel_parameter("trigger_source", i) == "label"
+        x = ops.where(label, ops.where(getattr(self, f"trigger_label_{i}"), 1.0, 0.0), getattr(self, f"trigger_{i}"))
+        level = ops.where(label, LABEL_LEVEL, self.channel_parameter("trigger_level", i))
+        held_before = getattr(self, f"trig_held_{i}")
+        holds = trigger_condition(ops, self.channel_parameter("trigger_direction", i), x, level,
+                                  getattr(self, f"trig_x_{i}"), getattr(self, f"trig_has_x_{i}"), held_before)
+        holds = ops.logical_and(holds, in_window(ops, t, self.channel_parameter("t_on", i),
+                                                 self.channel_parameter("t_off", i)))
+        run = ops.where(holds, ops.where(held_before, getattr(self, f"trig_run_{i}") + 1, 0), -1)
+        confirmed = ops.logical_and(holds, run >= getattr(self, f"trig_steps_{i}"))
+        return x, holds, run, confirmed
+
+    def condition_active(self, ops, i: int, t):
+        """Whether channel ``i``'s 'condition' activation is on at ``t``."""
+        confirmed = self.trigger_now(ops, i, t)[3]
+        on = ops.where(self.channel_parameter("trigger_latch", i),
+                       ops.logical_or(getattr(self, f"trig_latched_{i}"), confirmed), confirmed)
+        return ops.logical_and(on, t < self.channel_parameter("t_off", i))
+
+    def episode_onset(self, ops, i: int, t, active):
+        """The onset ``t_F`` at ``t`` given the channel is ``active`` there: for an episodic activation
+        ('condition', 'intermittent') ``t`` at an episode's first point, else ``t_fault_i``."""
+        episodic = ops.is_one_of(self.channel_parameter("activation", i), EPISODIC_ACTIVATIONS)
+        starts = ops.logical_and(episodic, ops.logical_and(active, ops.logical_not(getattr(self, f"was_active_{i}"))))
+        return ops.where(starts, t, getattr(self, f"t_fault_{i}"))
 
     def activation_active(self, ops, i: int, t):
         """Whether channel ``i``'s activation is on at time ``t`` (s); never for effect 'none'."""
         activation = self.channel_parameter("activation", i)
         t_off = self.channel_parameter("t_off", i)
-        window = ops.logical_and(self.channel_parameter("t_on", i) <= t, t < t_off)
+        window = in_window(ops, t, self.channel_parameter("t_on", i), t_off)
         probable = ops.logical_and(getattr(self, f"onset_{i}") <= t, t < t_off)
+        intermittent = ops.logical_and(getattr(self, f"int_faulty_{i}"), window)
+        episodic = ops.cond(activation == "condition", lambda: self.condition_active(ops, i, t), lambda: intermittent)
         on = ops.where(activation == "window", window,
                        ops.where(activation == "always", True,
-                                 ops.where(activation == "markov", getattr(self, f"chain_mode_{i}") != 1, probable)))
+                                 ops.where(activation == "markov", getattr(self, f"chain_mode_{i}") != 1,
+                                           ops.where(activation == "probability", probable, episodic))))
         return ops.logical_and(self.has_effect(ops, i), on)
+
+    def advance_activation(self, ops, i: int, rng, t, h) -> None:
+        """Channel ``i``'s activation from ``t`` to ``t + h``: the Markov chain (its uniform from
+        ``rng``), the intermittent switch (an exponential interval's uniform), the trigger's states
+        and the episode onset. Call it after everything of the step that reads the activation at ``t``."""
+        active = self.activation_active(ops, i, t)
+        onset = self.episode_onset(ops, i, t, active)
+        self.advance_chain(ops, i, rng, t, h)
+        # intermittent: the interval ending nearest t + h switches there
+        faulty, end = getattr(self, f"int_faulty_{i}"), getattr(self, f"int_end_{i}")
+        t_next = t + h
+        due = ops.logical_and(self.is_intermittent(ops, i),
+                              ops.logical_and(t_next + 0.5 * h > end, t_next < self.channel_parameter("t_off", i)))
+        mean = ops.where(faulty, self.channel_parameter("mttf", i), self.channel_parameter("mttr", i))
+        faulty, end = ops.cond(due, lambda: (ops.logical_not(faulty), t_next + self.interval_length(ops, i, rng, mean)),
+                               lambda: (faulty, end))
+        setattr(self, f"int_faulty_{i}", faulty)
+        setattr(self, f"int_end_{i}", end)
+        # condition: the trigger's value, condition, run and latch at t; the delay in steps from the first h
+        names = [f"trig_{name}_{i}" for name in ("x", "has_x", "held", "run", "latched", "steps")]
+
+        def trigger_states():
+            x, holds, run, confirmed = self.trigger_now(ops, i, t)
+            steps = getattr(self, f"trig_steps_{i}")
+            steps = ops.where(steps == UNKNOWN_STEPS, ops.round(self.channel_parameter("trigger_delay", i) / h), steps)
+            return x, True, holds, run, ops.logical_or(getattr(self, f"trig_latched_{i}"), confirmed), steps
+
+        values = ops.cond(self.channel_parameter("activation", i) == "condition", trigger_states,
+                          lambda: tuple(getattr(self, name) for name in names))
+        for name, value in zip(names, values):
+            setattr(self, name, value)
+        setattr(self, f"t_fault_{i}", ops.where(ops.is_one_of(self.channel_parameter("activation", i),
+                                                              EPISODIC_ACTIVATIONS), onset, getattr(self, f"t_fault_{i}")))
+        setattr(self, f"was_active_{i}", active)
 
     def advance_chain(self, ops, i: int, rng, t, h) -> None:
         """If channel ``i`` runs a chain: draw its uniform and move it to its mode at ``t + h``;
@@ -247,6 +394,8 @@ def channel_block_class(base: type, n: int, module: str, channel_parameters, cha
         outputs.extend(channel_outputs)
         states.extend(channel_states(i))
         states.extend(channel_kernel_states(i))
+    for i in range(1, n + 1):  # after the signal inputs u_1..u_n
+        inputs.extend(trigger_inputs(i))
     parameters.append(seed)
 
     def expand(names: Sequence[str]) -> Tuple[str, ...]:

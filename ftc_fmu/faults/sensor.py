@@ -11,9 +11,10 @@ communication point (``z_0`` at initialization, ``z_{k+1}`` at the end of each s
 spec's ``noise_seed = 2015 + channel index``, so ``seed = 2015`` reproduces its streams whatever
 faults are configured. Everything random in the fault itself comes from
 ``numpy.random.default_rng([seed, i])``: at initialization ``w_0`` (a ``noise`` kind), the onset
-uniform (activation 'probability'), the first uniform of a random loss of accuracy; at the end of
-every step ``w_{k+1}``, the Markov uniform (activation 'markov'), the next loss-of-accuracy
-uniform. A channel's numbers therefore do not depend on the other channels' settings, and its
+uniform (activation 'probability') or the first interval's uniform (exponential 'intermittent'),
+the first uniform of a random loss of accuracy; at the end of every step ``w_{k+1}``, the Markov
+uniform (activation 'markov') or, when an exponential 'intermittent' interval ends, the next
+interval's uniform, the next loss-of-accuracy uniform. A channel's numbers therefore do not depend on the other channels' settings, and its
 measurement noise not on its own fault.
 """
 
@@ -23,7 +24,7 @@ import functools
 from typing import Tuple
 
 from ..core import Experiment, Input, Output, Parameter, State
-from .channels import FaultBlock, activation_parameters, channel_block_class
+from .channels import FaultBlock, activation_parameters, channel_block_class, trigger_names
 from .effects import SENSOR_EFFECTS, SENSOR_FORMAT, loss_of_accuracy_square
 from .profiles import profile_fields, profile_parameters, profile_value
 
@@ -128,7 +129,7 @@ class SensorFault(FaultBlock):
         biased = self.has_stage(ops, i, "bias")
         b = ops.where(biased, b + ops.cond(biased, lambda: profile_value(ops, *profile_fields(self, "bias", i), t),
                                            lambda: 0.0), b)
-        t_fault = getattr(self, f"t_fault_{i}")
+        t_fault = self.episode_onset(ops, i, t, True)
         origin = ops.where(p("drift_origin") == "onset", t_fault, p("drift_t_ref"))
         b = ops.where(self.has_stage(ops, i, "drift"), b + p("drift_rate") * (t - origin), b)
         loa = self.has_stage(ops, i, "loss_of_accuracy")
@@ -192,7 +193,7 @@ class SensorFault(FaultBlock):
             setattr(self, f"z_{i}", ops.standard_normal(getattr(self, f"noise_rng_{i}")))
             setattr(self, f"w_{i}", ops.cond(self.has_stage(ops, i, "noise"), lambda: ops.standard_normal(rng),
                                              lambda: getattr(self, f"w_{i}")))
-            self.advance_chain(ops, i, rng, t, h)
+            self.advance_activation(ops, i, rng, t, h)
             random_loa = ops.logical_and(self.has_stage(ops, i, "loss_of_accuracy"),
                                          self.channel_parameter("loa_shape", i) == "random")
             setattr(self, f"loa_uniform_{i}", ops.cond(random_loa, lambda: ops.random(rng),
@@ -202,16 +203,19 @@ class SensorFault(FaultBlock):
 def _sensor_channel_ports(i: int):
     """Inputs and outputs of sensor channel ``i``."""
     inputs = (Input(f"u_{i}", 0.0, "", f"channel {i}: true value (from the plant)"),)
+    triggers = trigger_names(i)
     outputs = (
-        Output(f"y_{i}", "", f"channel {i}: measured value (to the controller)", depends_on=(f"u_{i}",)),
+        Output(f"y_{i}", "", f"channel {i}: measured value (to the controller)", depends_on=(f"u_{i}", *triggers)),
         Output(f"f_{i}", "", f"channel {i}: equivalent sensor fault (kappa - 1) u + b, noise excluded "
-                             f"(y = u + f + noise)", depends_on=(f"u_{i}",)),
-        Output(f"active_{i}", "", f"channel {i}: ground truth, true while the fault acts", kind=bool),
+                             f"(y = u + f + noise)", depends_on=(f"u_{i}", *triggers)),
+        Output(f"active_{i}", "", f"channel {i}: ground truth, true while the fault acts", depends_on=triggers,
+               kind=bool),
         Output(f"mode_{i}", "", f"channel {i}: Markov mode (1 = healthy) if the channel runs a chain, "
-                                f"else 1 while active and 0 otherwise", kind=int),
-        Output(f"kappa_{i}", "", f"channel {i}: effectiveness applied"),
-        Output(f"bias_{i}", "", f"channel {i}: total additive fault b applied (bias + drift + loss of accuracy)"),
-        Output(f"noise_{i}", "", f"channel {i}: noise added (measurement noise + noise fault)"),
+                                f"else 1 while active and 0 otherwise", depends_on=triggers, kind=int),
+        Output(f"kappa_{i}", "", f"channel {i}: effectiveness applied", depends_on=triggers),
+        Output(f"bias_{i}", "", f"channel {i}: total additive fault b applied (bias + drift + loss of accuracy)",
+               depends_on=triggers),
+        Output(f"noise_{i}", "", f"channel {i}: noise added (measurement noise + noise fault)", depends_on=triggers),
     )
     return inputs, outputs
 
@@ -223,8 +227,8 @@ def sensor_fault_block(n: int) -> type:
                      "its fault's draws from default_rng([seed, i])", min=0, max=2**31 - 1, kind=int)
     description = (f"Sensor fault injection on {n} channel{'s' if n > 1 else ''}: bias, drift, loss of accuracy, "
                    f"loss of effectiveness, noise (stackable) and freeze, each with its own activation (always, "
-                   f"time window, Markov chain or probability per hour), seeded measurement noise and "
-                   f"ground-truth labels. y_i reads u_i directly.")
+                   f"time window, Markov chain, probability per hour, trigger condition or intermittent), seeded "
+                   f"measurement noise and ground-truth labels. y_i reads u_i directly.")
     return channel_block_class(SensorFault, n, __name__, sensor_channel_parameters, _sensor_channel_ports,
                                sensor_channel_states, seed, description, rngs=("noise_rng_{i}", "fault_rng_{i}"))
 

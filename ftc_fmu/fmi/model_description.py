@@ -8,6 +8,9 @@ Written here (not by pythonfmu) so that it is complete and reproducible:
 * ``ModelStructure/Outputs`` with truthful ``dependencies`` (empty for state outputs, the inputs
   read for direct-feedthrough outputs) and ``ModelStructure/InitialUnknowns`` listing every output
   (``initial="calculated"``), without a ``dependencies`` attribute;
+* an input the block declares ``optional`` (it runs unconnected, at its start value) carries the
+  tool annotation ``<Annotations><Tool name="ftc-fmu"><Input optional="true"/></Tool></Annotations>``
+  (:func:`annotate_optional_input`; FMI 2.0 and 3.0 allow tool annotations on every variable);
 * no ``generationDateAndTime``, and a ``guid`` derived from a hash of the rest of the description:
   the same block gives the same bytes.
 """
@@ -46,6 +49,17 @@ def _start(type_name: str, value: Any) -> str:
     if type_name == "Boolean":
         return "true" if value else "false"
     return str(value)
+
+
+#: The tool name of the variable annotations our FMUs carry.
+ANNOTATION_TOOL = "ftc-fmu"
+
+
+def annotate_optional_input(node: Element, port: Any) -> None:
+    """Mark the variable ``node`` as an optional input if its declaration ``port`` says so."""
+    if getattr(port, "optional", False):
+        tool = SubElement(SubElement(node, "Annotations"), "Tool", name=ANNOTATION_TOOL)
+        SubElement(tool, "Input", optional="true")
 
 
 def _unit_definitions(units: List[str]) -> Element:
@@ -113,6 +127,8 @@ def model_description(slave_class: type[BlockSlave], guid: str = "") -> Element:
                 if value is not None:
                     type_attributes[bound] = _number(value) if variable.type_name == "Real" else str(int(value))
         SubElement(node, variable.type_name, type_attributes)
+        if variable.causality == "input":
+            annotate_optional_input(node, port)
 
     structure = SubElement(root, "ModelStructure")
     index = {v.name: v.value_reference + 1 for v in variables}

@@ -30,8 +30,8 @@ from typing import Dict, Iterable, List, Sequence, Set
 from xml.etree.ElementTree import Element, SubElement
 
 from ..core import Block
-from .model_description import LOG_CATEGORIES, _serialize, _start, _unit_definitions, signed_model_description, \
-    _number
+from .model_description import LOG_CATEGORIES, _number, _serialize, _start, _unit_definitions, \
+    annotate_optional_input, signed_model_description
 from .slave import BlockSlave, FmiVariable, fmi_variables
 
 #: The generation tool written into every FMI 3.0 FMU.
@@ -155,6 +155,8 @@ def model_description3(slave_class: type[BlockSlave], token: str = "") -> Elemen
         if start is not None and variable.type_name != "String":
             attributes["start"] = start
         node = SubElement(model_variables, FMI3_TYPES[variable.type_name], attributes)
+        if variable.causality == "input":
+            annotate_optional_input(node, port)
         if start is not None and variable.type_name == "String":
             SubElement(node, "Start", value=start)
 
