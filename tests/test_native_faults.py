@@ -1,5 +1,6 @@
-"""Native fault FMUs against the Python fault FMUs: every effect, activation, profile, Markov chain,
-noise and delay, bit for bit through FMPy, also after get/set/serialize FMU state and fmi2Reset."""
+"""Native fault FMUs against the Python fault FMUs: every effect, activation (trigger conditions and
+intermittent episodes too), profile, Markov chain, noise and delay, and every link fault, bit for bit
+through FMPy, also after get/set/serialize FMU state (saved mid-episode) and fmi2Reset."""
 
 from __future__ import annotations
 
@@ -36,6 +37,15 @@ ACTUATOR_CASES: Dict[str, Dict] = {
                                    t_off_3=0.3, effect_4="bias+loe", rho_profile_4="square", rho_offset_4=0.5,
                                    rho_amplitude_4=0.5, rho_omega_4=30.0, activation_4="probability",
                                    probability_per_hour_4=0.5, t_on_4=0.0, seed=123),
+    "episodes": dict(effect_1="stuck_value", stuck_value_1=-0.5, activation_1="condition", trigger_direction_1="rising",
+                     trigger_level_1=0.3, trigger_delay_1=0.004,
+                     effect_2="loe+noise", rho_offset_2=0.4, noise_std_2=0.1, activation_2="intermittent", mttf_2=0.05,
+                     mttr_2=0.02, t_on_2=0.01,
+                     effect_3="bias", bias_offset_3=0.7, activation_3="condition", trigger_source_3="label",
+                     trigger_latch_3=True, t_on_3=0.1, t_off_3=0.5,
+                     effect_4="markov_loe", markov_q_4="-40 40; 30 -30", markov_scaling_4="1 0.2",
+                     activation_4="intermittent", intermittent_durations_4="fixed", mttf_4=0.03, mttr_4=0.015,
+                     seed=77),
 }
 SENSOR_CASES: Dict[str, Dict] = {
     "mixed": MIXED_SENSOR,
@@ -48,7 +58,32 @@ SENSOR_CASES: Dict[str, Dict] = {
                        effect_3="freeze", t_on_3=0.2, t_off_3=0.45, meas_noise_std_3=0.05,
                        effect_4="drift+noise", drift_rate_4=-1.0, activation_4="markov",
                        markov_q_4="-20 20; 10 -10", noise_std_4=0.2, meas_noise_mean_4=0.01, seed=2015),
+    "episodes": dict(
+        effect_1="drift+loss_of_accuracy", drift_rate_1=1.0, loa_amplitude_1=0.2, loa_frequency_1=50.0,
+        activation_1="condition", trigger_direction_1="falling", trigger_level_1=0.0, trigger_delay_1=0.002,
+        effect_2="freeze", activation_2="intermittent", mttf_2=0.04, mttr_2=0.01, meas_noise_std_2=0.02,
+        effect_3="loss_of_accuracy", loa_shape_3="random", loa_amplitude_3=0.3, activation_3="intermittent",
+        mttf_3=0.02, mttr_3=0.03, meas_noise_std_3=0.01,
+        effect_4="bias", bias_offset_4=0.4, activation_4="condition", trigger_direction_4="below", trigger_level_4=-0.2,
+        trigger_latch_4=True, seed=2015),
 }
+LINK_CASES: Dict[str, Dict] = {
+    "loss_delay_jitter": dict(effect_1="loss", loss_probability_1=0.3, on_loss_1="zero",
+                              effect_2="quantization+delay+loss", loss_model_2="gilbert_elliott", ge_p_2=0.1, ge_r_2=0.3,
+                              delay_steps_2=2, jitter_steps_2=3, quant_step_2=0.05,
+                              effect_3="delay", jitter_steps_3=5, activation_3="intermittent", mttf_3=0.03, mttr_3=0.05,
+                              effect_4="stuck_hold", activation_4="condition", trigger_direction_4="rising",
+                              trigger_level_4=0.5, seed=4),
+    "markov_probability_condition": dict(effect_1="stuck_value", stuck_value_1=2.0, t_on_1=0.1, t_off_1=0.3,
+                                         effect_2="loss", loss_model_2="gilbert_elliott", ge_loss_good_2=0.05,
+                                         ge_loss_bad_2=0.8, activation_2="markov", markov_q_2="-40 40; 30 -30",
+                                         effect_3="delay", delay_steps_3=7, initial_value_3=-3.0,
+                                         activation_3="always",
+                                         effect_4="quantization", quant_step_4=0.25, activation_4="condition",
+                                         trigger_source_4="label", seed=9),
+}
+#: Cases whose state is saved at STEPS // 3 in the middle of an episode of some channel.
+MID_EPISODE = {"episodes", "loss_delay_jitter", "markov_probability_condition"}
 
 
 def _outputs(handle) -> List[str]:
@@ -70,7 +105,13 @@ def _read(handle, names) -> List[float]:
 
 
 def _inputs(k: int, n: int) -> Dict[str, float]:
-    return {f"u_{i}": math.sin(0.013 * k * (i + 1)) + 0.3 * math.cos(0.071 * k) for i in range(1, n + 1)}
+    """The signal inputs and both trigger inputs of every channel at step ``k``."""
+    values: Dict[str, float] = {}
+    for i in range(1, n + 1):
+        values[f"u_{i}"] = math.sin(0.013 * k * (i + 1)) + 0.3 * math.cos(0.071 * k)
+        values[f"trigger_{i}"] = math.sin(0.021 * k * i + i)
+        values[f"trigger_label_{i}"] = (k // (23 + 10 * i)) % 3 == 1
+    return values
 
 
 def _drive(handle, parameters: Dict, first: int, last: int, names) -> np.ndarray:
@@ -104,7 +145,8 @@ def _run(path, parameters: Dict) -> Dict[str, np.ndarray]:
 
 @pytest.mark.parametrize("fmu_name, case, parameters",
                          [("actuator_fault_4", c, p) for c, p in ACTUATOR_CASES.items()]
-                         + [("sensor_fault_4", c, p) for c, p in SENSOR_CASES.items()])
+                         + [("sensor_fault_4", c, p) for c, p in SENSOR_CASES.items()]
+                         + [("link_fault_4", c, p) for c, p in LINK_CASES.items()])
 def test_native_fault_fmu_equals_the_python_one_bit_for_bit(fmu, native_fmu, fmu_name, case, parameters):
     python = _run(fmu(fmu_name), parameters)
     native = _run(native_fmu(fmu_name), parameters)
@@ -114,3 +156,10 @@ def test_native_fault_fmu_equals_the_python_one_bit_for_bit(fmu, native_fmu, fmu
     assert native["reset"].tobytes() == native["run"].tobytes()
     active = [k for k, name in enumerate(native["names"]) if name.startswith("active_")]
     assert any(np.any(native["run"][:, k]) for k in active)  # the faults acted
+    if case in MID_EPISODE:  # the state was saved inside an episode that ends later
+        run, saved = native["run"], STEPS // 3
+        assert any(run[saved - 1, k] and run[saved, k] and not np.all(run[saved:, k]) for k in active), case
+    if fmu_name == "link_fault_4":  # losses, delays and held values happened
+        lost = [k for k, name in enumerate(native["names"]) if name.startswith("lost_")]
+        age = [k for k, name in enumerate(native["names"]) if name.startswith("age_")]
+        assert any(np.any(native["run"][:, k]) for k in lost) and any(np.any(native["run"][:, k] > 1) for k in age)

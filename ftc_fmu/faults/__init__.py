@@ -110,12 +110,14 @@ from .actuator import (ActuatorFault, ActuatorFault1, ActuatorFault2, ActuatorFa
                        actuator_fault_block)
 from .channels import MAX_CHANNELS
 from .effects import ACTUATOR_EFFECTS, SENSOR_EFFECTS, dead_zone
+from .link import LINK_EFFECTS, LinkFault, LinkFault1, LinkFault2, LinkFault3, LinkFault4, link_fault_block
 from .markov import MAX_MODES, MarkovChain, parse_generator, stationary_distribution, transition_matrix
 from .profiles import PROFILE_KINDS, Profile
 from .sensor import SensorFault, SensorFault1, SensorFault2, SensorFault3, SensorFault4, sensor_fault_block
 
 __all__ = ["ActuatorFault", "ActuatorFault1", "ActuatorFault2", "ActuatorFault3", "ActuatorFault4",
            "actuator_fault_block", "SensorFault", "SensorFault1", "SensorFault2", "SensorFault3", "SensorFault4",
-           "sensor_fault_block", "Profile", "PROFILE_KINDS", "MarkovChain", "parse_generator",
+           "sensor_fault_block", "LinkFault", "LinkFault1", "LinkFault2", "LinkFault3", "LinkFault4",
+           "link_fault_block", "LINK_EFFECTS", "Profile", "PROFILE_KINDS", "MarkovChain", "parse_generator",
            "stationary_distribution", "transition_matrix", "ACTIVATIONS", "hazard_rate", "onset_time",
            "ACTUATOR_EFFECTS", "SENSOR_EFFECTS", "dead_zone", "MAX_CHANNELS", "MAX_MODES"]
