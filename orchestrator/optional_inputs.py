@@ -1,9 +1,11 @@
 """Inputs an FMU declares optional: meant to run unconnected, at their start value.
 
-FMI has no attribute for it, so an FMU says it with a tool annotation on the variable (FMI 2.0
-``ScalarVariable/Annotations``, FMI 3.0 ``<Float64 ...><Annotations>``)::
+FMI has no attribute for it, so an FMU says it with a tool annotation on the variable::
 
-    <Annotations><Tool name="ftc-fmu"><Input optional="true"/></Tool></Annotations>
+    FMI 2.0  <ScalarVariable ...><Real start="0"/>
+               <Annotations><Tool name="ftc-fmu"><Input optional="true"/></Tool></Annotations>
+    FMI 3.0  <Float64 ...>
+               <Annotations><Annotation type="ftc-fmu"><Input optional="true"/></Annotation></Annotations>
 
 Our fault blocks mark their trigger inputs so (``trigger_<i>``, ``trigger_label_<i>``: read only
 by a ``condition`` activation). An unconnected optional input left at its FMU start value is not
@@ -35,7 +37,8 @@ def optional_inputs(path: Path) -> FrozenSet[str]:
     for variable in variables if variables is not None else ():
         if variable.get("causality") != "input":
             continue
-        for tool in variable.findall("Annotations/Tool"):
-            if tool.get("name") == TOOL and any(e.get("optional") == "true" for e in tool.findall("Input")):
-                found.add(variable.get("name"))
+        tools = [t for t in variable.findall("Annotations/Tool") if t.get("name") == TOOL] + \
+            [a for a in variable.findall("Annotations/Annotation") if a.get("type") == TOOL]
+        if any(e.get("optional") == "true" for tool in tools for e in tool.findall("Input")):
+            found.add(variable.get("name"))
     return frozenset(found)

@@ -123,3 +123,55 @@ def test_shipped_scenarios_leave_no_input_at_an_fmu_start_value(path, fmu):
         fmu(component.fmu)
     system.strict = True
     system.validate()  # would name every input left at its FMU start value
+
+
+def _fault_loop() -> System:
+    """plant <-> ctrl with an actuator fault on the command; the fault's trigger inputs unconnected."""
+    system = System(stop=0.05, step=0.01)
+    system.add("ctrl", "pid_controller", parameters={"kp": 2.0}, start={"r": 1.0})
+    system.add("fault", "actuator_fault_1", parameters={"effect_1": "loe", "rho_offset_1": 0.5})
+    system.add("plant", "mass_spring_damper")
+    system.connect("plant.x", "ctrl.y")
+    system.connect("ctrl.u", "plant.f", through="fault")
+    return system
+
+
+def test_inputs_the_fmu_marks_optional_run_unconnected_without_a_warning(fmu):
+    import zipfile
+    from xml.etree import ElementTree
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", UnconnectedInputWarning)
+        result = _fault_loop().run()
+    assert result.info["unconnected_inputs"] == {
+        "ctrl.r": {"value": 1.0, "from": "scenario"},
+        "fault.trigger_1": {"value": 0.0, "from": "optional"},
+        "fault.trigger_label_1": {"value": False, "from": "optional"}}
+    system = _fault_loop()
+    system.strict = True
+    system.validate()  # optional inputs are not refused
+    root = ElementTree.fromstring(zipfile.ZipFile(fmu("actuator_fault_1")).read("modelDescription.xml"))
+    marked = {v.get("name") for v in root.iter("ScalarVariable")
+              if v.find("Annotations/Tool[@name='ftc-fmu']/Input[@optional='true']") is not None}
+    assert marked == {"trigger_1", "trigger_label_1"}
+
+
+def test_an_optional_input_is_still_reported_by_other_fmus_rules(fmu):
+    # the rule is the FMU's annotation, not the input's name: the controller's r is still reported
+    system = _fault_loop()
+    del system.components["ctrl"].start["r"]
+    with pytest.warns(UnconnectedInputWarning) as record:
+        system.run()
+    assert [w.message.inputs for w in record] == [["ctrl.r"]]
+
+
+def test_fmi3_fmus_carry_the_optional_annotation_too(tmp_path):
+    from ftc_fmu.fmi.build import ensure_built
+    from orchestrator.optional_inputs import optional_inputs
+
+    from fmpy.validation import validate_fmu
+
+    path = ensure_built(["link_fault_2"], backend="native", fmi_version=3)[0]
+    assert optional_inputs(path) == {"trigger_1", "trigger_label_1", "trigger_2", "trigger_label_2"}
+    assert validate_fmu(str(path)) == []  # <Annotation type="ftc-fmu"> is FMI 3.0's form (2.0: <Tool name=...>)
+    assert optional_inputs(tmp_path / "missing.fmu") == frozenset()

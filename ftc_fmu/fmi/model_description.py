@@ -10,7 +10,7 @@ Written here (not by pythonfmu) so that it is complete and reproducible:
   (``initial="calculated"``), without a ``dependencies`` attribute;
 * an input the block declares ``optional`` (it runs unconnected, at its start value) carries the
   tool annotation ``<Annotations><Tool name="ftc-fmu"><Input optional="true"/></Tool></Annotations>``
-  (:func:`annotate_optional_input`; FMI 2.0 and 3.0 allow tool annotations on every variable);
+  (FMI 3.0: ``<Annotation type="ftc-fmu">``; :func:`annotate_optional_input`);
 * no ``generationDateAndTime``, and a ``guid`` derived from a hash of the rest of the description:
   the same block gives the same bytes.
 """
@@ -55,10 +55,14 @@ def _start(type_name: str, value: Any) -> str:
 ANNOTATION_TOOL = "ftc-fmu"
 
 
-def annotate_optional_input(node: Element, port: Any) -> None:
-    """Mark the variable ``node`` as an optional input if its declaration ``port`` says so."""
+def annotate_optional_input(node: Element, port: Any, fmi_version: int = 2) -> None:
+    """Mark the variable ``node`` as an optional input if its declaration ``port`` says so: FMI 2.0
+    ``<Annotations><Tool name="ftc-fmu"><Input optional="true"/>``, FMI 3.0 ``<Annotations>
+    <Annotation type="ftc-fmu"><Input optional="true"/>``."""
     if getattr(port, "optional", False):
-        tool = SubElement(SubElement(node, "Annotations"), "Tool", name=ANNOTATION_TOOL)
+        annotations = SubElement(node, "Annotations")
+        tool = (SubElement(annotations, "Tool", name=ANNOTATION_TOOL) if fmi_version == 2
+                else SubElement(annotations, "Annotation", type=ANNOTATION_TOOL))
         SubElement(tool, "Input", optional="true")
 
 

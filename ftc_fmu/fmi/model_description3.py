@@ -156,7 +156,7 @@ def model_description3(slave_class: type[BlockSlave], token: str = "") -> Elemen
             attributes["start"] = start
         node = SubElement(model_variables, FMI3_TYPES[variable.type_name], attributes)
         if variable.causality == "input":
-            annotate_optional_input(node, port)
+            annotate_optional_input(node, port, fmi_version=3)
         if start is not None and variable.type_name == "String":
             SubElement(node, "Start", value=start)
 
