@@ -1,0 +1,150 @@
+"""The shipped fault-trigger and link-fault scenarios (``scenarios/faults/``): each runs, and its
+labels and signals in the recorded results follow the activation or link fault it configures,
+recomputed here from the recorded signals and, for random faults, from numpy's generator in the
+documented draw order.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from orchestrator import run_scenario
+
+ROOT = Path(__file__).resolve().parents[1]
+FAULTS = ROOT / "scenarios" / "faults"
+STOP = 6.0
+H = 1e-3
+
+
+def _run(name: str):
+    result = run_scenario(FAULTS / f"{name}.toml", stop=STOP, write=False, plots=False, backend="native")
+    return lambda signal: np.asarray(result[signal])
+
+
+def _confirmed_latch(condition: np.ndarray, steps: int) -> np.ndarray:
+    """Latched from the first point where ``condition`` has held at ``steps + 1`` consecutive points."""
+    run = 0
+    for k, holds in enumerate(condition):
+        run = run + 1 if holds else 0
+        if run > steps:
+            return np.arange(len(condition)) >= k
+    return np.zeros(len(condition), bool)
+
+
+def _episodes(active: np.ndarray) -> int:
+    return int(np.count_nonzero(np.diff(active.astype(int), prepend=0) == 1))
+
+
+def test_every_fault_scenario_is_tested():
+    assert sorted(p.stem for p in FAULTS.glob("*.toml")) == sorted(
+        name[len("test_"):] for name in globals() if name.startswith("test_") and (FAULTS / f"{name[5:]}.toml").exists())
+
+
+def test_condition_overshoot():
+    r = _run("condition_overshoot")
+    x, active = r("plant.x"), r("actuator.active_1").astype(bool)
+    rising = np.zeros(len(x), bool)  # x >= 0.9 entered from below
+    for k in range(1, len(x)):
+        rising[k] = x[k] >= 0.9 and (rising[k - 1] or x[k - 1] < 0.9)
+    expected = _confirmed_latch(rising, round(0.05 / H))
+    assert expected.any() and np.array_equal(active, expected)
+    assert np.array_equal(r("actuator.y_1")[active], 0.5 * r("controller.u")[active])
+
+
+def _intermittent(uniforms, t_on: float, mttf: float, mttr: float, steps: int) -> np.ndarray:
+    """Active points of an exponential 'intermittent' activation from t_on (documented rule)."""
+    active = np.zeros(steps, bool)
+    end, faulty, draws = t_on - mttf * math.log1p(-next(uniforms)), False, 0
+    for k in range(steps):
+        active[k] = faulty and k * H >= t_on
+        t_next = (k + 1) * H
+        if t_next + 0.5 * H > end:
+            faulty = not faulty
+            end = t_next - (mttr if faulty else mttf) * math.log1p(-next(uniforms))
+    return active
+
+
+def test_intermittent_dropout():
+    r = _run("intermittent_dropout")
+    active, u, y = r("actuator.active_1").astype(bool), r("controller.u"), r("actuator.y_1")
+    rng = np.random.default_rng(7)
+    expected = _intermittent(iter(rng.random(10000)), 2.0, 1.2, 0.15, len(active))
+    assert np.array_equal(active, expected) and _episodes(active) >= 3
+    assert np.all(y[active] == 0.0) and np.array_equal(y[~active], u[~active])
+
+
+def test_cascade_actuator_to_sensor():
+    r = _run("cascade_actuator_to_sensor")
+    upstream, downstream = r("actuator.active_1").astype(bool), r("sensor.active_1").astype(bool)
+    assert _episodes(upstream) >= 3
+    expected = _confirmed_latch(upstream, round(0.3 / H))  # the label is read at the same point
+    assert expected.any() and np.array_equal(downstream, expected)
+    assert np.array_equal(r("sensor.y_1")[downstream], r("plant.x")[downstream] + 0.1)
+    assert np.array_equal(r("sensor.y_1")[~downstream], r("plant.x")[~downstream])
+
+
+def test_link_loss_bernoulli():
+    r = _run("link_loss_bernoulli")
+    x, y, lost, age = r("plant.x"), r("link.y_1"), r("link.lost_1").astype(bool), r("link.age_1")
+    k_on = round(3.0 / H)
+    uniforms = np.random.default_rng([1, 1]).random(len(x))  # one loss uniform per point
+    expected = (uniforms < 0.2) & (np.arange(len(x)) >= k_on)
+    assert np.array_equal(lost, expected)
+    for k in np.flatnonzero(lost):  # hold: the last value received, whose age grows
+        assert y[k] == y[k - 1] and age[k] == age[k - 1] + 1
+    assert np.array_equal(y[~lost], x[~lost]) and np.all(age[~lost] == 0)
+
+
+def test_link_loss_bursts():
+    r = _run("link_loss_bursts")
+    u, y, lost, mode = r("controller.u"), r("link.y_1"), r("link.lost_1").astype(bool), r("link.mode_1")
+    k_on = round(3.0 / H)
+    assert not lost[:k_on].any() and lost.sum() > 50
+    assert np.array_equal(lost[k_on:], mode[k_on:] == 2)  # Gilbert: every frame of the bad state is lost
+    assert np.all(y[lost] == 0.0) and np.array_equal(y[~lost], u[~lost])  # zero on loss
+    bursts = np.diff(np.concatenate([[0], lost.astype(int), [0]]))
+    assert np.mean(np.flatnonzero(bursts == -1) - np.flatnonzero(bursts == 1)) > 3  # bursts, not single losses
+
+
+def test_link_delay_jitter():
+    r = _run("link_delay_jitter")
+    x, y, age = r("plant.x"), r("link.y_1"), r("link.age_1").astype(int)
+    k = np.arange(len(x))
+    k_on = round(3.0 / H)
+    assert np.array_equal(y, x[k - age]) and np.all(age[:k_on] == 0)
+    sent = k - age
+    assert np.all(np.diff(sent) >= 0)  # order preserving
+    fresh = np.diff(sent, prepend=-1) > 0
+    assert age[k_on:][fresh[k_on:]].min() >= 20 and age[fresh].max() <= 30 and age[k_on + 20:].min() >= 20
+
+
+def test_link_quantization():
+    r = _run("link_quantization")
+    x, y = r("plant.x"), r("link.y_1")
+    k_on = round(3.0 / H)
+    q = 0.05 * np.sign(x / 0.05) * np.floor(np.abs(x / 0.05) + 0.5)
+    assert np.array_equal(y[:k_on], x[:k_on]) and np.array_equal(y[k_on:], q[k_on:])
+    assert len(np.unique(y[k_on:])) < 50
+
+
+def test_link_stuck():
+    r = _run("link_stuck")
+    x, y, active = r("plant.x"), r("link.y_1"), r("link.active_1").astype(bool)
+    on, off = round(4.5 / H), round(4.8 / H)
+    assert np.array_equal(np.flatnonzero(active), np.arange(on, off))
+    assert np.all(y[on:off] == x[on - 1]) and np.array_equal(y[~active], x[~active])
+    assert list(r("link.age_1")[on:on + 3]) == [1, 2, 3]
+
+
+@pytest.mark.parametrize("name, label", [("cascade_actuator_to_sensor", "sensor.active_1"),
+                                         ("link_loss_bursts", "link.lost_1")])
+def test_python_fmus_give_the_same_results(name, label):
+    native = run_scenario(FAULTS / f"{name}.toml", stop=4.5, write=False, plots=False, backend="native")
+    python = run_scenario(FAULTS / f"{name}.toml", stop=4.5, write=False, plots=False, backend="python")
+    assert np.any(np.asarray(native[label]))
+    for signal in ("plant.x", "controller.u", label):
+        assert np.array_equal(np.asarray(native[signal]), np.asarray(python[signal]))
