@@ -167,7 +167,7 @@ def test_an_optional_input_is_still_reported_by_other_fmus_rules(fmu):
 
 def test_fmi3_fmus_carry_the_optional_annotation_too(tmp_path):
     from ftc_fmu.fmi.build import ensure_built
-    from orchestrator.optional_inputs import optional_inputs
+    from orchestrator.fmu.optional_inputs import optional_inputs
 
     from fmpy.validation import validate_fmu
 

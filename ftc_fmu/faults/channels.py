@@ -17,7 +17,7 @@ delay in steps) and the intermittent ``int_faulty_i`` (current interval faulty) 
 (its end, s).
 
 Every channel has two trigger inputs, optional (declared so: the FMU marks them and the
-orchestrator runs them unconnected without a warning, :mod:`orchestrator.optional_inputs`):
+orchestrator runs them unconnected without a warning, :mod:`orchestrator.fmu.optional_inputs`):
 ``trigger_<i>`` (Real, start 0) and ``trigger_label_<i>`` (Boolean, start false). They matter only
 to a 'condition' activation; unconnected, they keep their start values.
 """

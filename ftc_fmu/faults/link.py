@@ -54,11 +54,11 @@ from ..core import Experiment, Input, Output, Parameter, State
 from ..core.formats import StageSet
 from ..core.kernels import DelayLine
 from .channels import FaultBlock, activation_parameters, channel_block_class, trigger_names
-from .effects import _combinations
+from .effects import effect_combinations
 
 LINK_STAGES: Tuple[Tuple[str, ...], ...] = (("quantization",), ("delay",), ("loss",))
 LINK_SOLO = ("stuck_value", "stuck_hold")
-LINK_EFFECTS: Tuple[str, ...] = ("none", *_combinations(LINK_STAGES), *LINK_SOLO)
+LINK_EFFECTS: Tuple[str, ...] = ("none", *effect_combinations(LINK_STAGES), *LINK_SOLO)
 LINK_FORMAT = StageSet(LINK_STAGES, LINK_SOLO)
 LOSS_MODELS = ("bernoulli", "gilbert_elliott")
 ON_LOSS = ("hold", "zero")
