@@ -1,7 +1,8 @@
-"""The shipped fault-trigger and link-fault scenarios (``scenarios/faults/``): each runs, and its
-labels and signals in the recorded results follow the activation or link fault it configures,
-recomputed here from the recorded signals and, for random faults, from numpy's generator in the
-documented draw order.
+"""The shipped fault-trigger and link-fault scenarios (``scenarios/faults/``: the demo loop; and the
+trigger scenarios of the research systems: ``halfcar/s1_condition_deflection``,
+``halfcar/s1_cascade_front_to_rear``, ``arm/intermittent_dropout``): each runs, and its labels and
+signals in the recorded results follow the activation or link fault it configures, recomputed here
+from the recorded signals and, for random faults, from numpy's generator in the documented draw order.
 """
 
 from __future__ import annotations
@@ -15,13 +16,14 @@ import pytest
 from orchestrator import run_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
-FAULTS = ROOT / "scenarios" / "faults"
+SCENARIOS = ROOT / "scenarios"
+FAULTS = SCENARIOS / "faults"
 STOP = 6.0
 H = 1e-3
 
 
-def _run(name: str):
-    result = run_scenario(FAULTS / f"{name}.toml", stop=STOP, write=False, plots=False, backend="native")
+def _run(name: str, stop: float = STOP, folder: Path = FAULTS):
+    result = run_scenario(folder / f"{name}.toml", stop=stop, write=False, plots=False, backend="native")
     return lambda signal: np.asarray(result[signal])
 
 
@@ -33,6 +35,10 @@ def _confirmed_latch(condition: np.ndarray, steps: int) -> np.ndarray:
         if run > steps:
             return np.arange(len(condition)) >= k
     return np.zeros(len(condition), bool)
+
+
+def _episode_starts(active: np.ndarray) -> np.ndarray:
+    return np.flatnonzero(np.diff(active.astype(int), prepend=0) == 1)
 
 
 def _episodes(active: np.ndarray) -> int:
@@ -148,3 +154,52 @@ def test_python_fmus_give_the_same_results(name, label):
     assert np.any(np.asarray(native[label]))
     for signal in ("plant.x", "controller.u", label):
         assert np.array_equal(np.asarray(native[signal]), np.asarray(python[signal]))
+
+
+# ------------------------------------------------------------------- the research systems' closed loops
+def test_halfcar_condition_on_the_front_deflection():
+    """Front LOE 0.5 latched once defl_f has fallen through -0.04 m and stayed at or below it for
+    5 ms: the onset is the first point at or below -0.04 m (the run starts above it) plus 5 steps."""
+    r = _run("s1_condition_deflection", stop=1.0, folder=SCENARIOS / "halfcar")
+    defl, active = r("plant.defl_f"), r("fault.active_1").astype(bool)
+    at_or_below = defl <= -0.04
+    assert not at_or_below[0]
+    first = int(np.argmax(at_or_below))
+    stays = int(np.argmax(~at_or_below[first:]))  # points from the crossing until it is above again
+    assert 0.1 < first * H < 0.25 and stays > 5  # the bump compresses the front suspension
+    onset = first + round(0.005 / H)
+    assert np.array_equal(np.flatnonzero(active), np.arange(onset, len(defl)))
+    u_f, u_r = r("ctrl.v_f"), r("ctrl.v_r")
+    assert np.array_equal(r("fault.y_1")[active], 0.5 * u_f[active])
+    assert np.array_equal(r("fault.y_1")[~active], u_f[~active]) and np.array_equal(r("fault.y_2"), u_r)
+    assert np.max(np.abs(u_f[onset:onset + 200])) > 100.0  # the fault acts while the controller works
+
+
+def test_halfcar_cascade_front_dropout_sets_off_rear_loe():
+    """Front: exponential intermittent dropouts (seed 24), recomputed from numpy's generator; rear:
+    latched LOE 0.3 from the point the front dropout has held at 21 consecutive points (20 ms)."""
+    r = _run("s1_cascade_front_to_rear", stop=1.0, folder=SCENARIOS / "halfcar")
+    front, rear = r("fault_f.active_1").astype(bool), r("fault_r.active_1").astype(bool)
+    rng = np.random.default_rng(24)
+    assert np.array_equal(front, _intermittent(iter(rng.random(1000)), 0.05, 0.25, 0.06, len(front)))
+    assert _episodes(front) >= 3 and 0.1 < _episode_starts(front)[0] * H < 0.25  # during the bump
+    expected = _confirmed_latch(front, round(0.02 / H))
+    assert expected.any() and np.array_equal(rear, expected)
+    assert np.flatnonzero(rear)[0] == _episode_starts(front)[0] + 20  # the first dropout lasts > 20 ms
+    u_f, u_r = r("ctrl.v_f"), r("ctrl.v_r")
+    assert np.all(r("fault_f.y_1")[front] == 0.0) and np.array_equal(r("fault_f.y_1")[~front], u_f[~front])
+    assert np.array_equal(r("fault_r.y_1")[rear], 0.3 * u_r[rear])
+    assert np.array_equal(r("fault_r.y_1")[~rear], u_r[~rear])
+
+
+def test_arm_intermittent_fault_of_section_4_1():
+    """The arm's fault rho(t) u + b(t) in exponential intermittent episodes from 5 s (MTTF 2 s, MTTR
+    0.5 s, seed 11): episodes from numpy's generator, the delivered torque from the section 4.1 formula."""
+    r = _run("intermittent_dropout", stop=12.0, folder=SCENARIOS / "arm")
+    active, u, y, t = r("act.active_1").astype(bool), r("ctrl.u"), r("act.y_1"), r("time")
+    rng = np.random.default_rng(11)
+    assert np.array_equal(active, _intermittent(iter(rng.random(1000)), 5.0, 2.0, 0.5, len(active)))
+    assert _episodes(active) >= 3
+    rho, b = 0.8 + 0.1 * np.sin(t), 0.5 + 0.2 * np.cos(t)
+    assert np.allclose(y[active], rho[active] * u[active] + b[active], rtol=1e-14, atol=1e-14)
+    assert np.array_equal(y[~active], u[~active])

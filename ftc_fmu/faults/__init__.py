@@ -1,4 +1,4 @@
-"""Fault injection: N-channel actuator and sensor fault blocks (pure numpy, no FMI).
+"""Fault injection: N-channel actuator, sensor and communication-link fault blocks (pure numpy, no FMI).
 
 FMUs: ``actuator_fault_1`` ... ``actuator_fault_4`` (blocks ``ActuatorFault1..4``) sit on the
 controller -> plant line; ``sensor_fault_1`` ... ``sensor_fault_4`` (``SensorFault1..4``) on the
@@ -30,6 +30,35 @@ Activation (``activation_<i>``, when the fault acts; independent of the effect)
 * ``probability``: onset ``t_F = t_on - ln(1 - U)/lambda``, ``lambda = -ln(1 - p)/3600`` 1/s with
   ``p = probability_per_hour_<i>`` (probability of a fault within one hour of exposure from
   ``t_on``), ``U`` drawn once at initialization; active for ``t_F <= t < t_off``.
+* ``condition``: while the trigger meets ``trigger_direction_<i>`` (``above`` ``x > L``, ``below``
+  ``x < L``, ``rising`` ``x >= L`` entered from below, ``falling`` ``x <= L`` entered from above)
+  against ``L = trigger_level_<i>`` inside ``t_on <= t < t_off``, confirmed after it held at
+  ``round(trigger_delay_<i> / h) + 1`` consecutive points; ``trigger_latch_<i> = true``: active
+  from the first confirmed point until ``t_off``. The trigger ``x`` is the optional Real input
+  ``trigger_<i>`` (``trigger_source_<i> = "signal"``, any signal of the loop wired in) or the
+  Boolean input ``trigger_label_<i>`` as 1/0 against 0.5 (``"label"``). Read at the same point it
+  acts (the outputs depend on the trigger inputs).
+* ``intermittent``: from ``t_on`` alternating healthy and faulty intervals, healthy first, of mean
+  ``mttf_<i>`` and ``mttr_<i>`` [s]: exponential ``D = -m ln(1 - U)`` drawn when the interval starts
+  (``intermittent_durations_<i> = "exponential"``, default) or exactly ``m`` (``"fixed"``); an
+  interval lasts ``max(1, round(D / h))`` steps; no switch at or after ``t_off``.
+* Cascades (chaining): wire any fault block's ``active_<j>`` to another block's
+  ``trigger_label_<i>`` (``activation_<i> = "condition"``, ``trigger_source_<i> = "label"``); with
+  ``trigger_delay`` the second fault starts once the first has lasted that long.
+The exact rules: :mod:`ftc_fmu.faults.activation`. ``condition`` and ``intermittent`` make several
+episodes per run (``active_<i>`` true at the points of each; ``t_F`` the first point of the current one).
+
+Communication-link faults (``link_fault_1`` ... ``link_fault_4``, blocks ``LinkFault1..4``)
+----------------------------------------------------------------------------------------
+On a connection (``through = "link"``): ``y_i`` is what a receiver gets of ``u_i``, one packet per
+communication point; every activation kind above; effects (stages joined by ``+`` in this order)
+``quantization`` (``quant_step_<i>``, round half away from zero), ``delay`` (``delay_steps_<i>`` plus
+a uniform jitter of ``0 .. jitter_steps_<i>`` steps, order preserving), ``loss`` (``loss_model_<i>``
+``bernoulli`` with ``loss_probability_<i>``, or ``gilbert_elliott`` with ``ge_p_<i>``, ``ge_r_<i>``,
+``ge_loss_good_<i>``, ``ge_loss_bad_<i>``; ``on_loss_<i>`` ``hold`` or ``zero``), or alone
+``stuck_value`` / ``stuck_hold``. Outputs ``y_i``, ``active_i``, ``mode_i`` (Gilbert-Elliott state, 1
+good / 2 bad), ``lost_i`` (frame lost now), ``age_i`` (steps since the held value was sent). The
+exact rules and draw order: :mod:`ftc_fmu.faults.link`.
 
 Time profiles (every magnitude ``m`` in rho, gain, bias, kappa; parameters ``m_profile_<i>``,
 ``m_offset_<i>``, ``m_amplitude_<i>``, ``m_omega_<i>`` [rad/s], ``m_phase_<i>`` [rad], ``m_t0_<i>`` [s])
@@ -85,6 +114,9 @@ Sensor: channel i's measurement noise ``z_k`` comes from ``default_rng(seed + i 
 draw per point: ``seed = 2015`` gives ``sensor_fault_mimo.md``'s streams, ``noise_seed = 2015 +
 channel index``, whatever faults are set); its fault's draws (``w``, then the onset or Markov uniform,
 then the random loss-of-accuracy uniform) come from ``default_rng([seed, i])``.
+An exponential ``intermittent`` channel draws its first interval where a ``probability`` onset is
+drawn and each later interval's uniform where the Markov uniform is drawn (at the end of the step
+that ends the previous interval). Link: channel i draws from ``default_rng([seed, i])`` alone.
 Everything random is part of the block state (getFMUstate/setFMUstate reproduce the rest of a run).
 
 The specs' faults (verified against their reference traces in ``tests/test_faults_*.py``)
