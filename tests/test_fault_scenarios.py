@@ -146,14 +146,16 @@ def test_link_stuck():
     assert list(r("link.age_1")[on:on + 3]) == [1, 2, 3]
 
 
-@pytest.mark.parametrize("name, label", [("cascade_actuator_to_sensor", "sensor.active_1"),
-                                         ("link_loss_bursts", "link.lost_1")])
-def test_python_fmus_give_the_same_results(name, label):
-    native = run_scenario(FAULTS / f"{name}.toml", stop=4.5, write=False, plots=False, backend="native")
-    python = run_scenario(FAULTS / f"{name}.toml", stop=4.5, write=False, plots=False, backend="python")
-    assert np.any(np.asarray(native[label]))
-    for signal in ("plant.x", "controller.u", label):
-        assert np.array_equal(np.asarray(native[signal]), np.asarray(python[signal]))
+@pytest.mark.parametrize("name, stop, signals", [
+    ("faults/cascade_actuator_to_sensor", 4.5, ("sensor.active_1", "plant.x", "controller.u")),
+    ("faults/link_loss_bursts", 4.5, ("link.lost_1", "plant.x", "controller.u")),
+    ("halfcar/s1_cascade_front_to_rear", 0.4, ("fault_r.active_1", "fault_f.active_1", "plant.z_c", "ctrl.v_r"))])
+def test_python_fmus_give_the_same_results(name, stop, signals):
+    native = run_scenario(SCENARIOS / f"{name}.toml", stop=stop, write=False, plots=False, backend="native")
+    python = run_scenario(SCENARIOS / f"{name}.toml", stop=stop, write=False, plots=False, backend="python")
+    assert np.any(np.asarray(native[signals[0]]))
+    for signal in signals:
+        assert np.array_equal(np.asarray(native[signal]), np.asarray(python[signal])), signal
 
 
 # ------------------------------------------------------------------- the research systems' closed loops
@@ -203,3 +205,26 @@ def test_arm_intermittent_fault_of_section_4_1():
     rho, b = 0.8 + 0.1 * np.sin(t), 0.5 + 0.2 * np.cos(t)
     assert np.allclose(y[active], rho[active] * u[active] + b[active], rtol=1e-14, atol=1e-14)
     assert np.array_equal(y[~active], u[~active])
+
+
+def test_arm_angle_over_a_gilbert_elliott_link():
+    """From 5 s the angle's frames are lost in bursts: state and losses recomputed from numpy's
+    generator in the documented order (U_0 of loss; after each step the transition, then the loss
+    uniform), the controller holds the last angle received."""
+    r = _run("link_bursts_angle", stop=8.0, folder=SCENARIOS / "arm")
+    q, y, lost, mode = r("plant.q"), r("link.y_1"), r("link.lost_1").astype(bool), r("link.mode_1")
+    k_on = round(5.0 / H)
+    rng = np.random.default_rng([6, 1])
+    bad, loss_uniform = False, rng.random()
+    expected_lost, expected_bad = np.zeros(len(q), bool), np.zeros(len(q), bool)
+    for k in range(len(q)):
+        expected_bad[k] = bad
+        expected_lost[k] = k >= k_on and loss_uniform < (1.0 if bad else 0.0)
+        transition = rng.random()
+        bad = transition >= 0.25 if bad else transition < 0.02
+        loss_uniform = rng.random()
+    assert np.array_equal(lost, expected_lost) and lost.sum() > 50
+    assert np.array_equal(mode[k_on:] == 2, expected_bad[k_on:])
+    for k in np.flatnonzero(lost):
+        assert y[k] == y[k - 1]
+    assert np.array_equal(y[~lost], q[~lost])
