@@ -111,6 +111,14 @@ def test_link_loss_bursts():
     k_on = round(3.0 / H)
     assert not lost[:k_on].any() and lost.sum() > 50
     assert np.array_equal(lost[k_on:], mode[k_on:] == 2)  # Gilbert: every frame of the bad state is lost
+    rng = np.random.default_rng([2, 1])  # documented order: U_0 of loss; after each step transition, loss
+    bad, expected = False, np.zeros(len(u), bool)
+    rng.random()
+    for k in range(len(u)):
+        expected[k] = bad and k >= k_on
+        bad = rng.random() >= 0.1 if bad else rng.random() < 0.01
+        rng.random()
+    assert np.array_equal(lost, expected)
     assert np.all(y[lost] == 0.0) and np.array_equal(y[~lost], u[~lost])  # zero on loss
     bursts = np.diff(np.concatenate([[0], lost.astype(int), [0]]))
     assert np.mean(np.flatnonzero(bursts == -1) - np.flatnonzero(bursts == 1)) > 3  # bursts, not single losses
