@@ -134,10 +134,11 @@ def copy_prebuilt(target: Path, build_folder: Path) -> bool:
 
 def prebuilt_wrapper() -> Optional[Path]:
     """The wheel's prebuilt binary of our Python FMUs (``fmi2_python``) for this machine, or None."""
-    from .fmi.binary import library_suffix, platform_folder  # ftc_fmu.fmu.binary after issue 24
+    from .fmu.toolchain import host_platform, shared_library_suffix
 
     try:
-        path = PREBUILT_DIR / "wrapper" / platform_folder() / f"fmi2_python{library_suffix()}"
+        platform = host_platform()
+        path = PREBUILT_DIR / "wrapper" / platform / f"fmi2_python{shared_library_suffix(platform)}"
     except Exception:  # a platform Python FMUs are not built for
         return None
     return path if path.is_file() else None

@@ -52,7 +52,7 @@ from typing import Tuple
 
 from ..core import Experiment, Input, Output, Parameter, State
 from ..core.formats import StageSet
-from ..core.kernels import DelayLine
+from ..core.ops import DelayLine
 from .channels import FaultBlock, activation_parameters, channel_block_class, trigger_names
 from .effects import effect_combinations
 
