@@ -4,6 +4,7 @@ the damping give metric statistics per level, per scenario, with units from the 
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -108,3 +109,70 @@ def test_factor_figure_plots_every_metric_against_every_factor(campaign_run):
     expected = [r["mean"] for r in table if r["factor"] == "actuator.rho_offset_1" and r["scenario"] == "pd"
                 and r["metric"] == "peak_position"]
     np.testing.assert_allclose(means["mean:pd"].get_ydata(), expected)
+
+
+# ------------------------------------------------------------------------- [design.linked]
+LINKED = f"""
+base = "{ROOT / 'campaigns' / 'demo_actuator_fault_loop.toml'}"
+name = "linked"
+
+[experiment]
+stop = 1.0
+step = 0.01
+
+[design.grid]
+controller.kp = [10.0, 20.0]
+
+[design.linked]
+"controller.kp" = ["controller.kd"]
+
+[metrics]
+rms_error = {{ kind = "rms", signal = "controller.e", after = 0.2 }}
+"""
+
+BY_HAND = f"""
+base = "{ROOT / 'campaigns' / 'demo_actuator_fault_loop.toml'}"
+name = "by_hand"
+
+[experiment]
+stop = 1.0
+step = 0.01
+
+[design.scenarios.low]
+controller.kp = 10.0
+controller.kd = 10.0
+[design.scenarios.high]
+controller.kp = 20.0
+controller.kd = 20.0
+
+[metrics]
+rms_error = {{ kind = "rms", signal = "controller.e", after = 0.2 }}
+"""
+
+
+def test_linked_parameters_take_the_leaders_value_in_every_run(tmp_path):
+    linked = parse_campaign(LINKED, str(tmp_path / "linked.toml"))
+    assert [(r.overrides["controller.kp"], r.overrides["controller.kd"]) for r in linked.runs()] == [(10.0, 10.0),
+                                                                                                    (20.0, 20.0)]
+    assert "controller.kd" not in linked.design_columns() and linked.factor_columns() == ["controller.kp"]
+    by_hand = parse_campaign(BY_HAND, str(tmp_path / "by_hand.toml"))
+    rows = run_campaign(linked, out=tmp_path / "a", workers=0, progress=False).rows
+    expected = run_campaign(by_hand, out=tmp_path / "b", workers=0, progress=False).rows
+    assert [r["rms_error"] for r in rows] == [r["rms_error"] for r in expected]  # bit for bit
+    assert rows[0]["rms_error"] != rows[1]["rms_error"]
+
+
+@pytest.mark.parametrize("linked, message", [
+    ('"controller.kp" = ["controller.kdd"]', "design.linked.controller.kp[0]: component 'controller' has no "
+                                             "parameter or input 'kdd'"),
+    ('"controller.kp" = "controller.kd"', "expected a non-empty list of parameter names"),
+    ('"controller.kp" = ["actuator.effect_1"]', "a linked parameter takes its leader's value, of the same type"),
+    ('"controller.kd" = ["controller.kp"]', "controller.kp is already set by design.grid"),
+    ('"controller.kp" = ["controller.kd"]\n"controller.kd" = ["controller.ki"]', "follows controller.kp and leads"),
+])
+def test_linked_parameter_errors(tmp_path, linked, message):
+    from orchestrator.errors import ScenarioError
+
+    text = LINKED.replace('"controller.kp" = ["controller.kd"]', linked)
+    with pytest.raises(ScenarioError, match=re.escape(message)):
+        parse_campaign(text, str(tmp_path / "linked.toml"))

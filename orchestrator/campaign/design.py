@@ -25,6 +25,9 @@ controller.u_max = 5.0
 [design.grid]                       # full factorial grid
 controller.kp = [10.0, 20.0, 30.0]
 
+[design.linked]                     # optional: parameters that take another's value in every run
+"controller.kp" = ["controller.kp_2"]  # e.g. one threshold for the channels of a detector
+
 [design.lhs]                        # Latin hypercube samples of Real parameters
 samples = 20
 seed = 1
@@ -49,7 +52,8 @@ seeds and sampled values derive from the file only, never from scheduling. Param
 ``component.parameter`` (or ``component.input`` for an input's start value), written quoted
 (``"plant.k" = ...``) or as TOML dotted keys (``plant.k = ...``). Precedence: base scenario <
 ``fixed`` < the run's scenario < grid / LHS / seeds; one parameter may be in only one of
-scenarios, grid, LHS and seeds.
+scenarios, grid, LHS and seeds. A ``[design.linked]`` parameter is set, in every run, to the
+value its leader (the key) has in that run, after everything else; it is no design column.
 
 Every run sets each parameter that any run of the design changes, to its own value or the base
 value, so a run never depends on what an instance did before (``fmi2Reset`` of some FMUs keeps
@@ -83,7 +87,7 @@ else:  # pragma: no cover
 _TOP = {"base", "name", "experiment", "output", "design", "metrics", "report"}
 _EXPERIMENT = {"start", "stop", "step", "algorithm", "loop_solver", "timeout"}
 _OUTPUT = {"folder", "timeseries", "decimation", "figures"}
-_DESIGN = {"fixed", "scenarios", "grid", "lhs", "seeds"}
+_DESIGN = {"fixed", "scenarios", "grid", "lhs", "seeds", "linked"}
 _SEEDS = {"count", "first", "values", "parameters"}
 _LHS = {"samples", "seed", "ranges"}
 #: Columns of a ``violations`` metric ``NAME``: ``NAME.count``, ``NAME.first_time``, ``NAME.worst_excess``.
@@ -148,6 +152,8 @@ class Campaign:
     lhs_ranges: Dict[str, Tuple[float, float]] = field(default_factory=dict)
     seeds: List[int] = field(default_factory=list)
     seed_parameters: Dict[str, int] = field(default_factory=dict)
+    #: ``[design.linked]``: leader -> the parameters set to the leader's value in every run
+    linked: Dict[str, List[str]] = field(default_factory=dict)
     metrics: Dict[str, Dict[str, Any]] = field(default_factory=dict)
     output_folder: Optional[Path] = None
     timeseries: Any = False  # False, True (every output) or a list of signals
@@ -215,6 +221,8 @@ class Campaign:
         shared = {"base": hashlib.sha256(self.base_text.encode()).hexdigest(), "experiment": self.experiment,
                   "timeout": self.timeout, "fixed": self.fixed, "metrics": self.metrics,
                   "timeseries": self.timeseries, "decimation": self.decimation}
+        if self.linked:
+            shared["linked"] = self.linked
         if self.figures:  # runs recorded without figures run again to draw them
             shared["figures"] = [figure.name for figure in self.figures]
         return shared
@@ -253,6 +261,9 @@ class Campaign:
                         overrides.update(lhs_point)
                         if seed is not None:
                             overrides.update({n: seed + offset for n, offset in self.seed_parameters.items()})
+                        for leader, followers in self.linked.items():
+                            if overrides.get(leader) is not None:
+                                overrides.update({f: overrides[leader] for f in followers})
                         design = {n: overrides.get(n) for n in self.design_columns()}
                         run_id = len(runs)
                         key = hashlib.sha256(json.dumps(
@@ -454,6 +465,9 @@ def parse_campaign(text: str, source: str = "<string>", base_dir: Optional[Path]
     if "seeds" in design:
         campaign.seeds, campaign.seed_parameters = _seeds(design["seeds"], checker, claim, source)
 
+    if "linked" in design:
+        campaign.linked = _linked(design["linked"], checker, owner, source)
+
     metrics_source = source if "metrics" in data else str(base_path)
     metrics, signals = _check_metrics(data.get("metrics", system.metrics), _Checker(system, metrics_source),
                                       metrics_source)
@@ -537,6 +551,37 @@ def _grid(design: Dict[str, Any], checker: "_Checker", claim: Callable[[str, str
         claim(key, "design.grid", entry)
         grid[key] = list(values)
     return grid
+
+
+def _linked(table: Any, checker: "_Checker", owner: Dict[str, str], source: str) -> Dict[str, List[str]]:
+    """``[design.linked]``: ``{leader: [follower, ...]}``, each follower of the leader's type, in
+    no other part of the design and following one leader only."""
+    linked: Dict[str, List[str]] = {}
+    followed: Dict[str, str] = {}
+    for leader, followers in _flatten(table, source, "design.linked").items():
+        entry = f"design.linked.{leader}"
+        kind = checker.variable(leader, entry).type
+        if not isinstance(followers, list) or not followers or not all(isinstance(f, str) for f in followers):
+            raise ScenarioError(f"expected a non-empty list of parameter names, e.g. {leader} = "
+                                f"[\"component.parameter\"]", source, entry)
+        for index, follower in enumerate(followers):
+            where = f"{entry}[{index}]"
+            if checker.variable(follower, where).type != kind:
+                raise ScenarioError(f"{follower} is {checker.variable(follower, where).type}, its leader {leader} "
+                                    f"{kind}: a linked parameter takes its leader's value, of the same type",
+                                    source, where)
+            if follower in owner or follower in followed or follower in linked or follower == leader:
+                other = owner.get(follower) or (f"design.linked.{followed[follower]}" if follower in followed
+                                                else "design.linked (as a leader)")
+                raise ScenarioError(f"{follower} is already set by {other}; a linked parameter follows one leader "
+                                    f"and is varied by nothing else", source, where)
+            followed[follower] = leader
+        linked[leader] = list(followers)
+    for leader in linked:
+        if leader in followed:
+            raise ScenarioError(f"{leader} follows {followed[leader]} and leads others: link each to "
+                                f"{followed[leader]} directly", source, f"design.linked.{leader}")
+    return linked
 
 
 def _lhs(lhs: Any, checker: "_Checker", claim: Callable[[str, str, str], None],

@@ -41,6 +41,7 @@ def manifest(campaign, total: int) -> Dict[str, Any]:
                  "ranges": {k: list(v) for k, v in campaign.lhs_ranges.items()}} if campaign.lhs_ranges else None),
         "seeds": ({"values": list(campaign.seeds), "parameters": dict(campaign.seed_parameters)}
                   if campaign.has_seeds else None),
+        "linked": campaign.linked,
         "metrics": campaign.metrics,
         "columns": campaign.columns(),
         "design_columns": campaign.design_columns(),
