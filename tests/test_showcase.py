@@ -37,6 +37,11 @@ CUT_DOWN = {
 }
 
 
+#: The showcases with a detector: their threshold grid factor and the parameters linked to it.
+DETECTORS = {"halfcar_active_vs_passive": ("detector.cusum_threshold_1",
+                                           [f"detector.cusum_threshold_{j}" for j in (2, 3, 4)])}
+
+
 def test_the_readme_runs_every_showcase():
     from ftc_fmu.locations import resolve_campaign
 
@@ -57,7 +62,16 @@ def test_showcase_design(name):
     assert len(campaign.scenarios) >= 2 and per_scenario >= 50
     kinds = {d["kind"] for d in campaign.metrics.values()}
     assert {"recovery_time", "fault_transient_peak", "ftti_violations"} <= kinds
-    assert "TO BE ADDED when the detector FMUs" in (SHOWCASE / f"{name}.toml").read_text()  # where detection goes
+    text = (SHOWCASE / f"{name}.toml").read_text()
+    assert "TO BE ADDED" not in text
+    if name in DETECTORS:  # detection against the fault labels, over a grid of the detector's threshold
+        assert {"detection_delay", "false_alarm_rate", "missed_detection_rate", "isolation_accuracy"} <= kinds
+        (factor,) = campaign.grid
+        assert factor == DETECTORS[name][0] and len(campaign.grid[factor]) >= 3
+        assert campaign.linked == {factor: DETECTORS[name][1]}
+    else:  # one line saying why there is none
+        assert {"detection_delay", "false_alarm_rate"}.isdisjoint(kinds)
+        assert len(re.findall(r"^# Detection: no detector here: .*no LTI observer is its model\.$", text, re.M)) == 1
 
 
 def _value(text: str) -> Any:
@@ -122,8 +136,18 @@ def _episodes_defined(rows: List[Dict[str, Any]], metric: str, expected: Optiona
 
 def test_halfcar_active_keeps_the_bounds_passive_does_not(cut_down):
     runs = cut_down("halfcar_active_vs_passive")
-    active, passive = runs["active"], runs["passive"]
-    assert len(active) == len(passive) == 5
+    threshold = DETECTORS["halfcar_active_vs_passive"][0]
+    levels = sorted({r[threshold] for r in runs["active"]})
+    assert len(levels) == 4 and len(runs["active"]) == len(runs["passive"]) == 5 * len(levels)
+    # the detector only reads the loop: every control metric is the same, bit for bit, at each threshold
+    control = [c for c in runs["active"][0] if not c.split(".")[0] in ("delay", "false_alarms", "missed", "isolation")
+               and c not in ("run_id", threshold, "wall_time")]
+    for rows in runs.values():
+        for seed in range(5):
+            same = [tuple(r[c] for c in control) for r in rows if r["seed"] == seed]
+            assert len(same) == len(levels) and len(set(same)) == 1, seed
+    active = [r for r in runs["active"] if r[threshold] == levels[0]]
+    passive = [r for r in runs["passive"] if r[threshold] == levels[0]]
     for row in active:  # A1, A6
         assert row["z_c_bound.count"] == 0 and row["phi_bound.count"] == 0, row["seed"]
         assert row["defl_f_limit.count"] == 0
