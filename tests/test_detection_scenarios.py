@@ -336,7 +336,8 @@ def test_halfcar_observer_detects_the_markov_failures_with_the_predicted_delays(
 
 # ---------------------------------------------------------------------------- the derivation
 @pytest.mark.parametrize("stem, derive", [("demo_observer", "demo_observer"),
-                                          ("halfcar_markov_observer", "halfcar_observer")])
+                                          ("halfcar_markov_observer", "halfcar_observer"),
+                                          ("halfcar_s1_markov_observer", "halfcar_road_observer")])
 def test_scenario_observers_are_the_derived_models(stem, derive):
     derived = getattr(_derive_models(), derive)()
     shipped = _scenario_parameters(stem, "observer")
@@ -358,6 +359,11 @@ def test_derived_halfcar_model_is_the_plant_right_hand_side():
     for k, name in enumerate(("u_f", "u_r")):
         plant.set_inputs(**{"u_f": 0.0, "u_r": 0.0, name: 1.0})
         np.testing.assert_allclose(plant.derivatives_at(0.0, np.zeros(8)), b_c[:, k], rtol=1e-15, atol=0)
+    road = module.halfcar_road_inputs(**module.HALFCAR)  # the road heights' columns (s1 observer's u_3, u_4)
+    for k, name in enumerate(("z0_f", "z0_r")):
+        plant.set_inputs(**{"u_f": 0.0, "u_r": 0.0, "z0_f": 0.0, "z0_r": 0.0, name: 1.0})
+        np.testing.assert_allclose(plant.derivatives_at(0.0, np.zeros(8)), road[:, k], rtol=1e-15, atol=0)
+    plant.set_inputs(z0_f=0.0, z0_r=0.0)
     ad, bd = module.rk4_discrete_model(a_c, b_c, 1e-3, 10)
     plant_ad, plant_bd = _halfcar_map(1e-3)
     np.testing.assert_allclose(ad, plant_ad, rtol=0, atol=64 * EPS)

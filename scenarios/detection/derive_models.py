@@ -141,17 +141,24 @@ def halfcar_observer() -> Dict[str, str]:
                                (0.01, 0.0, 0.01, 0.0, 0.0, 0.0, 0.0, 0.0))
 
 
+def halfcar_road_inputs(m_f: float, m_r: float, k_tf: float, k_tr: float, **_: float) -> np.ndarray:
+    """The columns of ``B_c`` of the road heights ``(z0_f, z0_r)`` (m): the tyre forces
+    ``k_tf (z_f - z0_f)``, ``k_tr (z_r - z0_r)`` on the unsprung masses (tyre dampers 0)."""
+    road = np.zeros((8, 2))
+    road[5, 0] = k_tf / m_f
+    road[7, 1] = k_tr / m_r
+    return road
+
+
 def halfcar_road_observer() -> Dict[str, str]:
     """The observer of :func:`halfcar_observer` (the same A, C, L, x_hat0) with the road heights
     under the tyres as two further inputs (``u_3 = z0_f``, ``u_4 = z0_r``: the tyre forces
     ``k_tf (z_f - z0_f)``, ``k_tr (z_r - z0_r)``, tyre dampers 0), held over each step (the plant
     extrapolates the road linearly over a step: a model error of the order of ``k_t dz0 h / 2``)."""
     a_c, b_c, c = halfcar_continuous(**HALFCAR)
-    road = np.zeros((8, 2))
-    road[5, 0] = HALFCAR["k_tf"] / HALFCAR["m_f"]
-    road[7, 1] = HALFCAR["k_tr"] / HALFCAR["m_r"]
     parameters = halfcar_observer()
-    _, bd = rk4_discrete_model(a_c, np.hstack([b_c, road]), HALFCAR["h"], HALFCAR["substeps"])
+    _, bd = rk4_discrete_model(a_c, np.hstack([b_c, halfcar_road_inputs(**HALFCAR)]), HALFCAR["h"],
+                               HALFCAR["substeps"])
     parameters["B"] = number_rows(bd)
     return parameters
 
