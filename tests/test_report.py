@@ -392,3 +392,99 @@ def test_campaign_command_writes_the_report_unless_no_report(tmp_path, capsys):
     assert main(["report", str(tmp_path / "without")]) == 0
     made = (tmp_path / "without" / "report.html").read_text(encoding="utf-8")
     assert len(parse(made).rows) == len(parse(text).rows) > 2
+
+
+# ---------------------------------------------------------------- the detection showcase's curve
+@pytest.fixture(scope="module")
+def detection_showcase(tmp_path_factory):
+    """The half-car showcase (campaigns/showcase/halfcar_active_vs_passive.toml) cut to 2 seeds:
+    2 controllers x 4 CUSUM thresholds x 2 seeds = 16 runs, with its report."""
+    from ftc_fmu.cli import main
+
+    folder = tmp_path_factory.mktemp("detection_showcase")
+    text = (ROOT / "campaigns" / "showcase" / "halfcar_active_vs_passive.toml").read_text(encoding="utf-8")
+    assert text.count("count = 50") == 1
+    text = text.replace("count = 50", "count = 2").replace('base = "../../scenarios/',
+                                                           f'base = "{(ROOT / "scenarios").as_posix()}/')
+    (folder / "halfcar.toml").write_text(text, encoding="utf-8")
+    out = folder / "out"
+    assert main(["campaign", str(folder / "halfcar.toml"), "--out", str(out), "--workers", "0", "--no-progress",
+                 "--no-plots"]) == 0
+    return out
+
+
+def _tradeoff_circles(html: str):
+    """Per curve (in drawing order) the (cx, cy) of its points in the trade-off section's first figure."""
+    import re
+
+    section = html[html.index('<h2 id="tradeoffs">'):]
+    section = section[:section.index("<h2", 5)]
+    svg = section[section.index("<svg"):section.index("</svg>")]
+    return [[(float(x), float(y)) for x, y in re.findall(r'<circle cx="([-\d.]+)" cy="([-\d.]+)"', group)]
+            for group in re.findall(r'<g fill="[^"]*" fill-opacity="[^"]*">(.*?)</g>', svg)]
+
+
+def _expected_curves(folder: Path):
+    """By hand from runs.csv: per scenario, per threshold (increasing), the mean false alarm rate and
+    the mean detection delay over the runs that have one (the points drawn: both means defined)."""
+    with open(folder / "runs.csv", newline="") as stream:
+        rows = list(csv.DictReader(stream))
+    curves = {}
+    for scenario in ("passive", "active"):
+        points = []
+        for level in sorted({float(r["detector.cusum_threshold_1"]) for r in rows}):
+            members = [r for r in rows if r["scenario"] == scenario and float(r["detector.cusum_threshold_1"]) == level]
+            alarms = [float(r["false_alarms"]) for r in members if r["false_alarms"] != ""]
+            delays = [float(r["delay.mean"]) for r in members if r["delay.mean"] != ""]
+            if alarms and delays:
+                points.append((sum(alarms) / len(alarms), sum(delays) / len(delays)))
+        curves[scenario] = points
+    return curves
+
+
+def _pixels(curves):
+    """The documented layout of the trade-off figure: a 520 x 300 px plot box at (70, 34), each
+    axis from 0 (always included) to the largest point, padded by 6 % of the span on both sides."""
+    xs = [x for points in curves.values() for x, _ in points] + [0.0]
+    ys = [y for points in curves.values() for _, y in points] + [0.0]
+
+    def limits(values):
+        low, high = min(values), max(values)
+        pad = (high - low) * 0.06
+        return low - pad, high + pad
+
+    (x0, x1), (y0, y1) = limits(xs), limits(ys)
+    return {s: [(70 + (x - x0) / (x1 - x0) * 520, 34 + 300 - (y - y0) / (y1 - y0) * 300) for x, y in points]
+            for s, points in curves.items()}
+
+
+@needs_chromium
+def test_detection_showcase_report_draws_the_threshold_tradeoff_curve(detection_showcase, tmp_path):
+    page = (detection_showcase / "report.html").resolve().as_uri()
+    dom = _chromium(["--dump-dom", page], tmp_path)
+    assert dom.returncode == 0 and '<h2 id="tradeoffs">' in dom.stdout, dom.stderr[-2000:]
+    curves = _expected_curves(detection_showcase)
+    # active: the commanded forces make the failures visible; at least three thresholds give a delay
+    assert len(curves["active"]) >= 3
+    drawn = [c for c in _tradeoff_circles(dom.stdout) if c]
+    expected = [p for p in _pixels(curves).values() if p]
+    assert len(drawn) == len(expected)
+    for got, want in zip(drawn, expected):  # the SVG's coordinates are rounded to 0.01 px
+        assert len(got) == len(want)
+        np.testing.assert_allclose(np.array(got), np.array(want), rtol=0, atol=0.006)
+    # and the curve's table: per scenario and threshold, the means of runs.csv (data-value: exact)
+    with open(detection_showcase / "runs.csv", newline="") as stream:
+        rows = list(csv.DictReader(stream))
+    table = {(attributes["data-group"], attributes["data-level"]): cells
+             for name, attributes, cells in parse(dom.stdout).rows if name == "stats tradeoff"}
+    assert len(table) == 8
+    for (scenario, level), cells in table.items():
+        members = [r for r in rows if r["scenario"] == scenario and float(r["detector.cusum_threshold_1"])
+                   == float(level)]
+        assert len(members) == 2 and int(cells[2][2]) == 2
+        alarms = [float(r["false_alarms"]) for r in members]
+        delays = [float(r["delay.mean"]) for r in members if r["delay.mean"] != ""]
+        assert float(cells[3][1]) == pytest.approx(sum(alarms) / 2, rel=1e-12, abs=1e-15)
+        if delays:
+            assert float(cells[5][1]) == pytest.approx(sum(delays) / len(delays), rel=1e-12)
+        assert int(cells[7][2]) == len(delays)
