@@ -368,3 +368,51 @@ def test_derived_halfcar_model_is_the_plant_right_hand_side():
     plant_ad, plant_bd = _halfcar_map(1e-3)
     np.testing.assert_allclose(ad, plant_ad, rtol=0, atol=64 * EPS)
     np.testing.assert_allclose(bd, plant_bd, rtol=0, atol=64 * EPS * np.max(np.abs(bd)))
+
+
+# ---------------------------------------------------------------- the showcase loop's observer
+def _halfcar_road_map(h: float) -> Tuple[np.ndarray, np.ndarray]:
+    """(B_z0, B_dz0) of the linear half-car's step: the block stepped from rest under a unit road
+    height (held) and a unit road rate (the plant extrapolates z0 + dz0 s over the step)."""
+    columns = []
+    for name in ("z0_f", "z0_r", "dz0_f", "dz0_r"):
+        plant = HalfCarPlant(**HALFCAR_LINEAR, **{f"{n}0": 0.0 for n in HALFCAR_STATES})
+        plant.set_inputs(**{name: 1.0})
+        plant.step(0.0, h)
+        columns.append(np.array(plant.state))
+    return np.column_stack(columns[:2]), np.column_stack(columns[2:])
+
+
+def test_halfcar_s1_observer_error_is_the_road_rate_it_does_not_know(tmp_path):
+    """On the linear plant without faults, the S1 loop's observer (road heights as inputs 3, 4, held
+    over a step) errs only by what the road's rate adds within each step:
+    ``e+ = (A - L C) e + B_dz0 dz0``, with B_dz0 measured on the plant block; its CUSUM alarms are
+    those of this predicted residual. The road height columns are the plant's to round-off."""
+    linear = {f"plant.{k}": v for k, v in HALFCAR_LINEAR.items()}
+    result = _run("halfcar_s1_markov_observer", tmp_path, {**linear, "fault.effect_1": "none",
+                                                           "fault.effect_2": "none"})
+    time = result.time
+    observer = _scenario_parameters("halfcar_s1_markov_observer", "observer")
+    detector = _scenario_parameters("halfcar_s1_markov_observer", "detector")
+    assert detector == _scenario_parameters("halfcar_markov_observer", "detector")
+    ad, bd = _halfcar_map(time[1] - time[0])
+    b_z0, b_dz0 = _halfcar_road_map(time[1] - time[0])
+    np.testing.assert_allclose(_matrix(observer["B"]), np.hstack([bd, b_z0]), rtol=0,
+                               atol=64 * EPS * np.max(np.abs(b_z0)))
+    assert np.max(np.abs(result["road.dz0_f"])) > 0.1  # the bump: a road rate the observer does not see
+    predicted = _predicted_residuals(ad, b_dz0, observer, np.column_stack([result["road.dz0_f"],
+                                                                           result["road.dz0_r"]]))
+    states = np.column_stack([result[f"plant.{name}"] for name in HALFCAR_STATES])
+    bound = _round_off_bound(observer, states)
+    channel_alarms = []
+    for j in range(1, 5):
+        measured = result[f"observer.r_{j}"]
+        assert np.max(np.abs(predicted[:, j - 1] - measured)) <= bound, j
+        alarms = _cusum_reset_alarms(predicted[:, j - 1] / detector[f"scale_{j}"], detector[f"cusum_drift_{j}"],
+                                     detector[f"cusum_threshold_{j}"], detector[f"persistence_off_{j}"])
+        assert np.array_equal(np.asarray(alarms), result[f"detector.alarm_{j}"].astype(bool)), j
+        channel_alarms.append(alarms)
+    # this error alone (at most 1.5 resolutions) raises the h = 5 CUSUM (drift 0.5): the exact-model
+    # scenario's settings are tight for any model error
+    assert np.any(channel_alarms) and max(np.max(np.abs(predicted[:, j] / detector[f"scale_{j + 1}"]))
+                                          for j in range(4)) < 1.5
