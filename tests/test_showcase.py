@@ -148,6 +148,11 @@ def test_halfcar_active_keeps_the_bounds_passive_does_not(cut_down):
             assert len(same) == len(levels) and len(set(same)) == 1, seed
     active = [r for r in runs["active"] if r[threshold] == levels[0]]
     passive = [r for r in runs["passive"] if r[threshold] == levels[0]]
+    # the detector's threshold trades false alarms away: the mean false-alarm time (over the fault-free
+    # time) of the active runs falls with h, and every run has its episodes judged
+    false_alarms = [sum(r["false_alarms"] for r in runs["active"] if r[threshold] == h) / 5 for h in levels]
+    assert all(a >= b for a, b in zip(false_alarms, false_alarms[1:])) and false_alarms[0] > 10 * false_alarms[-1]
+    _episodes_defined(runs["active"] + runs["passive"], "delay")
     for row in active:  # A1, A6
         assert row["z_c_bound.count"] == 0 and row["phi_bound.count"] == 0, row["seed"]
         assert row["defl_f_limit.count"] == 0
