@@ -478,6 +478,9 @@ def test_detection_showcase_report_draws_the_threshold_tradeoff_curve(detection_
     table = {(attributes["data-group"], attributes["data-level"]): cells
              for name, attributes, cells in parse(dom.stdout).rows if name == "stats tradeoff"}
     assert len(table) == 8
+    linked = [cells for name, _, cells in parse(dom.stdout).rows if name == "linked"]
+    assert [c[0][2] for c in linked] == ["detector.cusum_threshold_1"]
+    assert linked[0][1][2] == ", ".join(f"detector.cusum_threshold_{j}" for j in (2, 3, 4))
     for (scenario, level), cells in table.items():
         members = [r for r in rows if r["scenario"] == scenario and float(r["detector.cusum_threshold_1"])
                    == float(level)]
