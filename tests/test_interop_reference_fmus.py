@@ -34,13 +34,16 @@ from ftc_fmu.cli import main
 from orchestrator import System
 from orchestrator.errors import FmuLoadError
 from tests.native_fmu import REFERENCE, build_reference_fmu
+from tests.step_loops import runs_through_both_loops  # noqa: F401 (a fixture)
 
 MODELS = ("BouncingBall", "Dahlquist", "Stair", "VanDerPol", "Feedthrough", "Resource")
 #: the outputs each model's reference results hold (Feedthrough's are its inputs' start values)
 OUTPUTS = {"BouncingBall": ("h", "v"), "Dahlquist": ("x",), "Stair": ("counter",), "VanDerPol": ("x0", "x1"),
            "Resource": ("y",)}
 
-pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="the Reference FMUs are compiled with gcc")
+pytestmark = [pytest.mark.skipif(shutil.which("gcc") is None, reason="the Reference FMUs are compiled with gcc"),
+              # every run is made by the compiled and the Python step loop, results.csv byte for byte
+              pytest.mark.usefixtures("runs_through_both_loops")]
 
 
 @pytest.fixture(scope="module")

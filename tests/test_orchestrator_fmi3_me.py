@@ -24,9 +24,13 @@ from orchestrator import System
 from orchestrator.errors import FmuLoadError, ScenarioError, SimulationError
 from orchestrator.sim.scenario import load_scenario
 from tests.native_fmu import build_native_lag, build_test_fmu
+from tests.step_loops import runs_through_both_loops  # noqa: F401 (a fixture)
 
 STEP = 1e-3
 STOP = 3.0
+
+#: every run of these tests is made by the compiled and the Python step loop, results.csv byte for byte
+pytestmark = pytest.mark.usefixtures("runs_through_both_loops")
 
 
 @pytest.fixture(scope="module")

@@ -97,6 +97,19 @@ class Component:
         the master's own ``call`` (FMI 3.0 components adapt them, see ``component_fmi3.py``)."""
         return call
 
+    def c_access(self, index: int, kind: str, group: List[str], call: Dict[str, Any],
+                 bindings: Dict[str, Any]) -> List[Dict[str, Any]]:
+        """The calls of :meth:`adapt_access`'s lines as data, for the master's compiled loop
+        (``orchestrator/sim/stepper.c``): ``call`` is the FMI 2.0 call the master made of them."""
+        return [call]
+
+    def c_step(self, index: int, bindings: Dict[str, Any], step: float) -> Optional[Dict[str, Any]]:
+        """The call of :meth:`step_lines`'s lines as data for the compiled loop (``kind``,
+        ``function``, ``instance`` and the arguments a kind needs), or None if that loop cannot make it."""
+        if self.raw_do_step is None:
+            return None
+        return {"kind": "do_step2", "function": self.raw_do_step, "instance": self.handle}
+
     def step_lines(self, index: int, bindings: Dict[str, Any], step: float) -> List[str]:
         """The master's lines for ``fmi2DoStep(t, step)`` (``ct``: the communication point as a
         ``c_double``), leaving the status in ``s``."""

@@ -232,6 +232,7 @@ class Fmi3Component(Component):
             bindings[f"b{key}"] = stage
             bindings[f"B{key}"] = np.ctypeslib.as_array(stage)
             bindings[f"P{key}"] = np.array(positions, dtype=np.intp)
+            bindings[f"type{key}"] = fmi_type
             if kind == "get":
                 lines.append(f"s = f{key}(h{i}, vr{key}, n{key}, b{key}, n{key})")
                 lines.append(f"if s > 1: _fail({i}, s)")
@@ -244,6 +245,35 @@ class Fmi3Component(Component):
                 lines.append(f"s = f{key}(h{i}, vr{key}, n{key}, b{key}, n{key})")
                 lines.append(f"if s > 1: _fail({i}, s)")
         return lines
+
+    def c_access(self, index: int, kind: str, group: List[str], call: Dict[str, Any],
+                 bindings: Dict[str, Any]) -> List[Dict[str, Any]]:
+        """The calls of :meth:`adapt_access`'s lines as data for the compiled loop: one direct call
+        (``call`` with FMI 3.0's function), or one staged call per FMI 3.0 type of the group (the
+        first also gathers the values to set, as ``call`` would)."""
+        i = index
+        if f"f{i}_0" not in bindings:
+            return [dict(call, kind="call3", function=bindings[f"f{i}"])]
+        specs = []
+        j = 0
+        while f"f{i}_{j}" in bindings:
+            key = f"{i}_{j}"
+            first = call if j == 0 else dict(call, gather=None, n_gather=0)
+            specs.append(dict(first, kind="call3", function=bindings[f"f{key}"], vr=bindings[f"vr{key}"],
+                              count=len(bindings[f"P{key}"]), stage=bindings[f"b{key}"],
+                              stage_type=bindings[f"type{key}"],
+                              positions=bindings[f"P{key}"], is_get=kind == "get",
+                              range_check=bindings.get(f"wide{key}")))
+            j += 1
+        return specs
+
+    def c_step(self, index: int, bindings: Dict[str, Any], step: float) -> Optional[Dict[str, Any]]:
+        """``fmi3DoStep`` as data for the compiled loop (its output arguments: this instance's)."""
+        if self.raw_do_step is None:
+            return None
+        return {"kind": "do_step3", "function": self.raw_do_step, "instance": self.handle,
+                "event_needed": self._event_needed, "terminate": self._terminate,
+                "early_return": self._early_return, "last_time": self._last_time}
 
     def _range_check(self, names: List[str], values: np.ndarray):
         """A function returning True (after logging why) when a value of ``names`` does not fit the

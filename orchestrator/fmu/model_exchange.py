@@ -221,6 +221,10 @@ class _ModelExchange:
         bindings[f"me{index}"] = self.integrate
         return [f"s = me{index}(t, {step!r})"]
 
+    def c_step(self, index: int, bindings: Dict[str, Any], step: float) -> Optional[Dict[str, Any]]:
+        """The integration as data for the compiled loop: not yet (the Python loop runs)."""
+        return None
+
     # ------------------------------------------------------------------ integration
     def integrate(self, t: float, h: float) -> int:
         """Integrate from ``t`` to ``t + h`` with the inputs held; the FMI status (OK, DISCARD with

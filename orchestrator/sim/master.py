@@ -50,7 +50,7 @@ from ftc_fmu.core.schedule import Action, AlgebraicLoopError, Ports, gauss_seide
 from ..errors import ScenarioError, SimulationError
 from ..fmu.component import Component
 from ..fmu.interfaces import make_component
-from ..fmu.status import DISCARD, STATUS_NAMES, status_function
+from ..fmu.status import DISCARD, ERROR, STATUS_NAMES, status_function
 from . import stepper
 from .recorder import Recorder, RecordingError, csv_size_estimate, human_bytes, memory_estimate
 
@@ -144,6 +144,7 @@ class Master:
         self.system = system
         self.components: Dict[str, Component] = {}
         self.loop_iterations: List[int] = []
+        self.step_loop = "python"
         self._runs = 0
         try:
             for name in system.components:
@@ -273,10 +274,12 @@ class Master:
                     call.append(f"s = f{i}(h{i}, vr{i}, n{i}, p{i})")
                 bindings[f"f{i}"] = status_function(bindings[f"f{i}"])
                 call = component.adapt_access(i, action.kind, group, call, bindings)  # FMI 3.0: its calls
-                if ops is not None:  # (used only when every component is an FMI 2.0 co-simulation FMU)
-                    ops.append({"index": i, "function": bindings[f"f{i}"], "instance": component.handle,
-                                "vr": bindings[f"vr{i}"], "count": len(group), "values": bindings[f"p{i}"],
-                                "gather": gather, "source": buffer, "is_real": is_real, "rate": rate})
+                if ops is not None:  # the same calls as data (FMI 3.0: the component's own)
+                    ops.extend(component.c_access(i, action.kind, group, {
+                        "index": i, "kind": "call2", "function": bindings[f"f{i}"], "instance": component.handle,
+                        "vr": bindings[f"vr{i}"], "count": len(group), "values": bindings[f"p{i}"],
+                        "gather": gather, "n_gather": len(group) if gather is not None else 0, "source": buffer,
+                        "is_real": is_real, "rate": rate}, bindings))
                 call.append(f"if s > 1: _fail({i}, s)")
                 if rate != 1:
                     lines.append(f"if k % {rate} == 0:")
@@ -299,9 +302,9 @@ class Master:
             self._failures.append((component, "doStep"))
             # FMI 2.0/3.0 doStep, or a Model Exchange component's integration over the step
             call = component.step_lines(i, bindings, h * rate) + [f"if s > 1: _fail({i}, s, t, {h * rate!r})"]
-            if ops is not None and component.raw_do_step is not None:
-                ops.append({"index": i, "function": component.raw_do_step, "instance": component.handle,
-                            "step": h * rate, "rate": rate, "do_step": True})
+            if ops is not None:  # None: a step the compiled loop cannot make (then the Python loop runs)
+                spec = component.c_step(i, bindings, h * rate)
+                ops.append(None if spec is None else dict(spec, index=i, rate=rate, step=h * rate, do_step=True))
             if rate != 1:
                 lines.append(f"if k % {rate} == 0:")
                 lines.extend("    " + line for line in call)
@@ -352,12 +355,13 @@ class Master:
         # what the rest of a step needs, should a doStep complete it and ask to end the run
         self._step_rest = (rates, h, t0, bindings)
         times, blocks = recorder.pending_arrays()
-        # the compiled loop calls FMI 2.0 functions (their signatures): only for FMI 2.0 instances
-        fmi2 = all(getattr(c.raw_do_step, "__name__", "") == "fmi2DoStep" and c.description.fmi_major == 2
-                   and c.description.interface == "co-simulation" for c in self.components.values())
-        compiled = None if self.loop_mode or not fmi2 else stepper.load()
+        # the compiled loop makes every call where each component's step is one it knows
+        known = all(op is not None for op in exchange_ops + advance_ops)
+        compiled = None if self.loop_mode or not known else stepper.load()
+        self.step_loop = "python"
         if (compiled is not None and len(blocks) == 2 and blocks[0][1] is self.real_values
                 and blocks[1][1] is self.int_values):
+            self.step_loop = "compiled"
             return exchange, self._compiled_steps(compiled, exchange_ops, advance_ops, h, t0, times, blocks,
                                                   decimation, check_finite)
         bindings.update({"_exchange": exchange, "_iterate": self._iterate_loop, "_state": self._state,
@@ -392,17 +396,28 @@ class Master:
                 return obj.ctypes.data
             return ctypes.addressof(obj)
 
+        kinds = {"call2": stepper.CALL2, "call3": stepper.CALL3, "do_step2": stepper.DO_STEP2,
+                 "do_step3": stepper.DO_STEP3, "model_exchange": stepper.MODEL_EXCHANGE}
+
         def table(specs):
             array = (stepper.Op * max(1, len(specs)))()
             for op, spec in zip(array, specs):
-                op.function = ctypes.cast(spec["function"], ctypes.c_void_p).value
+                op.kind = kinds[spec["kind"]]
+                op.function = ctypes.cast(spec["function"], ctypes.c_void_p).value if spec.get("function") else None
                 op.instance = spec["instance"]
                 op.rate = spec["rate"]
                 if spec.get("do_step"):
-                    op.is_do_step, op.step = 1, spec["step"]
+                    op.step = spec["step"]
+                    for name in ("event_needed", "terminate", "early_return", "last_time", "me"):
+                        setattr(op, name, address(spec.get(name)))
                 else:
                     op.vr, op.count, op.values = address(spec["vr"]), spec["count"], address(spec["values"])
-                    op.gather, op.source, op.is_real = address(spec["gather"]), address(spec["source"]), spec["is_real"]
+                    op.gather, op.n_gather = address(spec["gather"]), spec["n_gather"]
+                    op.source, op.is_real = address(spec["source"]), spec["is_real"]
+                    if spec.get("stage") is not None:
+                        op.stage_type = stepper.STAGE_TYPES[spec["stage_type"]]
+                        op.stage, op.positions = address(spec["stage"]), address(spec["positions"])
+                        op.is_get, op.check_range = int(spec["is_get"]), int(spec["range_check"] is not None)
             return array
 
         specs = exchange_ops + advance_ops
@@ -417,17 +432,28 @@ class Master:
         reference = ctypes.byref(result)
 
         def steps(k0: int, k1: int, n: int, _keep=keep):
-            function(*arguments, k0, k1, *tail, n, reference)
-            what = result.what
-            if what == 0:
-                return result.n, -1
-            k = result.k
-            if what == 2:
-                return result.n, k
-            t = t0 + k * h
-            state[:] = (result.n, k, t)
-            spec = specs[result.op]
-            fail(spec["index"], result.status, t, spec.get("step"))
+            resume = -1
+            while True:
+                function(*arguments, k0, k1, *tail, n, resume, reference)
+                what = result.what
+                if what == 0:
+                    return result.n, -1
+                k = result.k
+                if what == 2:
+                    return result.n, k
+                t = t0 + k * h
+                state[:] = (result.n, k, t)
+                spec = specs[result.op]
+                status = result.status
+                if what == 3:  # a Model Exchange component's event: Python goes on with its step
+                    status = spec["go_on"](t, spec["step"])
+                    if status <= 1:
+                        k0, n, resume = k, result.n, result.op - len(exchange_ops) + 1
+                        continue
+                elif status == stepper.OUT_OF_RANGE:  # a staged FMI 3.0 integer that int cannot hold
+                    spec["range_check"]()  # logs which value does not fit
+                    status = ERROR
+                fail(spec["index"], status, t, spec.get("step"))
         return steps
 
     @staticmethod
@@ -645,6 +671,8 @@ class Master:
             "interfaces": {name: _interface_text(c) for name, c in self.components.items()},
             "recorded_points": recorder.total_rows if recorder.failure is None else recorder.rows_written,
             "in_memory_every": recorder.keep_every,
+            # which loop made the steps: "compiled" (stepper.c) or "python" (the same calls and rows)
+            "step_loop": self.step_loop,
         }
         if stop_reason == "terminated":
             # rows are whole-system communication points: the last one is t; the FMU may have

@@ -3,37 +3,72 @@
  * ftc_steps runs steps k0 .. k1 - 1 of a run exactly as the master's generated Python function
  * does (orchestrator/sim/master.py, Master._compile): per step the exchange (the FMI get/set calls of
  * the components due at k, in schedule order), the finite test of the Reals read, the row of the
- * recorder's pending block when k is a multiple of the decimation, then the doSteps of the
+ * recorder's pending block when k is a multiple of the decimation, then the steps of the
  * components due. Every call is the same FMI call with the same arguments as from Python; the
  * time t = t0 + k h is computed with the same double operations (built with -ffp-contract=off).
- * It stops at the first call whose status is above fmi2Warning, or at the first step whose
- * Reals are not finite (that row not recorded), and says which.
+ * It stops at the first call whose status is above Warning, or at the first step whose Reals are
+ * not finite (that row not recorded), and says which.
+ *
+ * The calls (ftc_op.kind):
+ *   FTC_CALL2      fmi2Get/Set{Real,Integer,Boolean}(instance, vr, count, values)
+ *   FTC_CALL3      fmi3Get/Set<Type>(instance, vr, count, values, count); a group of a type the
+ *                  master's buffers do not hold is staged: read into (or written from) `stage`, an
+ *                  array of the FMU's own type, whose element m is slot positions[m] of `values`
+ *                  (as component_fmi3.py's ndarray.put / take, with the same C conversions)
+ *   FTC_DO_STEP2   fmi2DoStep(instance, t, step, fmi2True)
+ *   FTC_DO_STEP3   fmi3DoStep(instance, t, step, true, ...): terminateSimulation = true makes the
+ *                  status at least fmi3Discard (the master ends the run as "terminated")
+ *   FTC_ME         a Model Exchange component's integration over [t, t + step] (ftc_me)
  */
 #include <math.h>
+#include <stdbool.h>
 #include <stddef.h>
+#include <stdint.h>
 #include <string.h>
 
+enum { FTC_CALL2 = 0, FTC_CALL3 = 1, FTC_DO_STEP2 = 2, FTC_DO_STEP3 = 3, FTC_ME = 4 };
+/* the FMI 3.0 type of a staged group (FTC_CALL3 with a stage) */
+enum { FTC_DIRECT = 0, FTC_FLOAT32, FTC_INT8, FTC_UINT8, FTC_INT16, FTC_UINT16, FTC_UINT32, FTC_INT64,
+       FTC_UINT64, FTC_BOOLEAN, FTC_FLOAT64, FTC_INT32 };
+/* the status of a staged get whose value does not fit the master's 32-bit integers (stepper.py) */
+#define FTC_OUT_OF_RANGE 0x100
+
 typedef int (*ftc_call4)(void *instance, const unsigned int *vr, size_t count, void *values);
-typedef int (*ftc_do_step)(void *instance, double t, double h, int no_set_prior_state);
+typedef int (*ftc_call5)(void *instance, const unsigned int *vr, size_t count, void *values, size_t n_values);
+typedef int (*ftc_do_step2)(void *instance, double t, double h, int no_set_prior_state);
+typedef int (*ftc_do_step3)(void *instance, double t, double h, bool no_set_prior_state, bool *event_needed,
+                            bool *terminate, bool *early_return, double *last_successful_time);
 
 typedef struct {
-    void *function;           /* fmi2Get/Set{Real,Integer,Boolean} or fmi2DoStep */
+    int kind;                 /* FTC_CALL2 ... FTC_ME */
+    void *function;           /* the FMI function */
     void *instance;
     const unsigned int *vr;   /* value references (get/set) */
     size_t count;             /* how many (get/set) */
-    void *values;             /* the values a get writes / a set passes */
+    void *values;             /* the values a get writes / a set passes (staged: the group's slots) */
     const long *gather;       /* a set of non-consecutive slots: their indexes in source; else NULL */
+    size_t n_gather;          /* how many gathered */
     const void *source;       /* the buffer gathered from */
     int is_real;              /* element type of values (and source): double, else int */
-    int is_do_step;
     long rate;                /* the call is made when k % rate == 0 */
     double step;              /* doStep: the communication step size */
+    int stage_type;           /* FTC_DIRECT, or the FMI 3.0 type of `stage` */
+    int is_get;               /* staged: a get (else a set) */
+    int check_range;          /* staged get of a 64-bit or unsigned 32-bit type: refuse what int cannot hold */
+    void *stage;              /* staged: count values of the FMU's type */
+    const long *positions;    /* staged: the slot in values of each staged value */
+    bool *event_needed;       /* fmi3DoStep's output arguments */
+    bool *terminate;
+    bool *early_return;
+    double *last_time;
+    void *me;                 /* FTC_ME: the component's ftc_me */
 } ftc_op;
 
 typedef struct {
     long n;      /* rows in the pending block */
     long k;      /* the step at which it stopped (what != 0), else -1 */
-    int what;    /* 0: done; 1: operation `op` returned `status`; 2: Reals not finite at k */
+    int what;    /* 0: done; 1: operation `op` returned `status`; 2: Reals not finite at k;
+                    3: operation `op` (Model Exchange) needs Python to go on (an event) */
     int op;
     int status;
 } ftc_result;
@@ -44,65 +79,177 @@ typedef struct {
 #define FTC_EXPORT __attribute__((visibility("default")))
 #endif
 
-static int run_op(const ftc_op *op, double t) {
-    if (op->is_do_step)
-        return ((ftc_do_step)op->function)(op->instance, t, op->step, 1);
+/* staged get: the FMU's values in stage -> slots positions[] of values (range-checked if asked) */
+static int put_stage(const ftc_op *op) {
+    size_t m;
+    const long *at = op->positions;
+    if (op->check_range) {
+        for (m = 0; m < op->count; m++) {
+            switch (op->stage_type) {
+            case FTC_UINT32: if (((const uint32_t *)op->stage)[m] > INT32_MAX) return FTC_OUT_OF_RANGE; break;
+            case FTC_UINT64: if (((const uint64_t *)op->stage)[m] > INT32_MAX) return FTC_OUT_OF_RANGE; break;
+            case FTC_INT64: {
+                int64_t v = ((const int64_t *)op->stage)[m];
+                if (v < INT32_MIN || v > INT32_MAX) return FTC_OUT_OF_RANGE;
+                break;
+            }
+            default: break;
+            }
+        }
+    }
+    if (op->is_real) {
+        double *to = (double *)op->values;
+        if (op->stage_type == FTC_FLOAT64)
+            for (m = 0; m < op->count; m++) to[at[m]] = ((const double *)op->stage)[m];
+        else
+            for (m = 0; m < op->count; m++) to[at[m]] = (double)((const float *)op->stage)[m];
+        return 0;
+    }
+    int *to = (int *)op->values;
+    for (m = 0; m < op->count; m++) {
+        switch (op->stage_type) {
+        case FTC_INT32: to[at[m]] = ((const int32_t *)op->stage)[m]; break;
+        case FTC_INT8: to[at[m]] = ((const int8_t *)op->stage)[m]; break;
+        case FTC_UINT8: to[at[m]] = ((const uint8_t *)op->stage)[m]; break;
+        case FTC_INT16: to[at[m]] = ((const int16_t *)op->stage)[m]; break;
+        case FTC_UINT16: to[at[m]] = ((const uint16_t *)op->stage)[m]; break;
+        case FTC_UINT32: to[at[m]] = (int)((const uint32_t *)op->stage)[m]; break;
+        case FTC_INT64: to[at[m]] = (int)((const int64_t *)op->stage)[m]; break;
+        case FTC_UINT64: to[at[m]] = (int)((const uint64_t *)op->stage)[m]; break;
+        case FTC_BOOLEAN: to[at[m]] = ((const bool *)op->stage)[m] ? 1 : 0; break;
+        default: break;
+        }
+    }
+    return 0;
+}
+
+/* staged set: slots positions[] of values -> stage, converted as numpy's take(out=) casts */
+static void take_stage(const ftc_op *op) {
+    size_t m;
+    const long *at = op->positions;
+    if (op->is_real) {
+        const double *from = (const double *)op->values;
+        if (op->stage_type == FTC_FLOAT64)
+            for (m = 0; m < op->count; m++) ((double *)op->stage)[m] = from[at[m]];
+        else
+            for (m = 0; m < op->count; m++) ((float *)op->stage)[m] = (float)from[at[m]];
+        return;
+    }
+    const int *from = (const int *)op->values;
+    for (m = 0; m < op->count; m++) {
+        int v = from[at[m]];
+        switch (op->stage_type) {
+        case FTC_INT32: ((int32_t *)op->stage)[m] = (int32_t)v; break;
+        case FTC_INT8: ((int8_t *)op->stage)[m] = (int8_t)v; break;
+        case FTC_UINT8: ((uint8_t *)op->stage)[m] = (uint8_t)v; break;
+        case FTC_INT16: ((int16_t *)op->stage)[m] = (int16_t)v; break;
+        case FTC_UINT16: ((uint16_t *)op->stage)[m] = (uint16_t)v; break;
+        case FTC_UINT32: ((uint32_t *)op->stage)[m] = (uint32_t)v; break;
+        case FTC_INT64: ((int64_t *)op->stage)[m] = (int64_t)v; break;
+        case FTC_UINT64: ((uint64_t *)op->stage)[m] = (uint64_t)(int64_t)v; break;
+        case FTC_BOOLEAN: ((bool *)op->stage)[m] = v != 0; break;
+        default: break;
+        }
+    }
+}
+
+static int me_step(void *me, double t, double h, int *needs_python);
+
+static int run_op(const ftc_op *op, double t, int *needs_python) {
+    int status;
+    switch (op->kind) {
+    case FTC_DO_STEP2:
+        return ((ftc_do_step2)op->function)(op->instance, t, op->step, 1);
+    case FTC_DO_STEP3:
+        status = ((ftc_do_step3)op->function)(op->instance, t, op->step, true, op->event_needed, op->terminate,
+                                              op->early_return, op->last_time);
+        if (*op->terminate && status < 2) status = 2;
+        return status;
+    case FTC_ME:
+        return me_step(op->me, t, op->step, needs_python);
+    default:
+        break;
+    }
     if (op->gather != NULL) {
         size_t i;
         if (op->is_real) {
             const double *from = (const double *)op->source;
             double *to = (double *)op->values;
-            for (i = 0; i < op->count; i++) to[i] = from[op->gather[i]];
+            for (i = 0; i < op->n_gather; i++) to[i] = from[op->gather[i]];
         } else {
             const int *from = (const int *)op->source;
             int *to = (int *)op->values;
-            for (i = 0; i < op->count; i++) to[i] = from[op->gather[i]];
+            for (i = 0; i < op->n_gather; i++) to[i] = from[op->gather[i]];
         }
     }
-    return ((ftc_call4)op->function)(op->instance, op->vr, op->count, op->values);
+    if (op->kind == FTC_CALL2)
+        return ((ftc_call4)op->function)(op->instance, op->vr, op->count, op->values);
+    if (op->stage_type == FTC_DIRECT)
+        return ((ftc_call5)op->function)(op->instance, op->vr, op->count, op->values, op->count);
+    if (op->is_get) {
+        status = ((ftc_call5)op->function)(op->instance, op->vr, op->count, op->stage, op->count);
+        if (status > 1) return status;
+        return put_stage(op);
+    }
+    take_stage(op);
+    return ((ftc_call5)op->function)(op->instance, op->vr, op->count, op->stage, op->count);
 }
 
+static int me_step(void *me, double t, double h, int *needs_python) {
+    (void)me; (void)t; (void)h;
+    *needs_python = 1;
+    return 0;
+}
+
+/* Steps k0 .. k1 - 1; with resume >= 0, step k0 starts at its advance operation `resume` (after
+ * Python went on with operation resume - 1 of that step: its exchange and row are done). */
 FTC_EXPORT void ftc_steps(const ftc_op *exchange, int n_exchange, const ftc_op *advance, int n_advance,
                           long k0, long k1, double t0, double h,
                           const double *reals, long n_reals, int check_finite, long decimation,
                           double *times, double *real_rows, const int *ints, long n_ints, double *int_rows,
-                          long n, ftc_result *result) {
+                          long n, int resume, ftc_result *result) {
     long k, i;
-    int j, status;
+    int j, status, first;
     result->what = 0;
     result->k = -1;
     for (k = k0; k < k1; k++) {
         double t = t0 + (double)k * h;
-        for (j = 0; j < n_exchange; j++) {
-            const ftc_op *op = &exchange[j];
-            if (op->rate != 1 && k % op->rate != 0) continue;
-            status = run_op(op, t);
-            if (status > 1) {
-                result->what = 1; result->op = j; result->status = status; result->k = k; result->n = n;
-                return;
-            }
-        }
-        if (check_finite) {
-            for (i = 0; i < n_reals; i++) {
-                if (!isfinite(reals[i])) {
-                    result->what = 2; result->k = k; result->n = n;
+        first = 0;
+        if (resume >= 0 && k == k0) {
+            first = resume;
+        } else {
+            for (j = 0; j < n_exchange; j++) {
+                const ftc_op *op = &exchange[j];
+                if (op->rate != 1 && k % op->rate != 0) continue;
+                status = run_op(op, t, NULL);
+                if (status > 1) {
+                    result->what = 1; result->op = j; result->status = status; result->k = k; result->n = n;
                     return;
                 }
             }
+            if (check_finite) {
+                for (i = 0; i < n_reals; i++) {
+                    if (!isfinite(reals[i])) {
+                        result->what = 2; result->k = k; result->n = n;
+                        return;
+                    }
+                }
+            }
+            if (decimation == 1 || k % decimation == 0) {
+                times[n] = t;
+                if (n_reals) memcpy(real_rows + n * n_reals, reals, (size_t)n_reals * sizeof(double));
+                for (i = 0; i < n_ints; i++) int_rows[n * n_ints + i] = (double)ints[i];
+                n++;
+            }
         }
-        if (decimation == 1 || k % decimation == 0) {
-            times[n] = t;
-            if (n_reals) memcpy(real_rows + n * n_reals, reals, (size_t)n_reals * sizeof(double));
-            for (i = 0; i < n_ints; i++) int_rows[n * n_ints + i] = (double)ints[i];
-            n++;
-        }
-        for (j = 0; j < n_advance; j++) {
+        for (j = first; j < n_advance; j++) {
             const ftc_op *op = &advance[j];
+            int needs_python = 0;
             if (op->rate != 1 && k % op->rate != 0) continue;
-            status = run_op(op, t);
-            if (status > 1) {
-                result->what = 1; result->op = n_exchange + j; result->status = status; result->k = k;
-                result->n = n;
+            status = run_op(op, t, &needs_python);
+            if (needs_python || status > 1) {
+                result->what = needs_python ? 3 : 1; result->op = n_exchange + j; result->status = status;
+                result->k = k; result->n = n;
                 return;
             }
         }

@@ -27,10 +27,23 @@ FLAGS = ("-std=c99", "-O2", "-ffp-contract=off", "-fno-fast-math", "-fvisibility
 class Op(ctypes.Structure):
     """One FMI call of the plan (``ftc_op`` in stepper.c)."""
 
-    _fields_ = [("function", ctypes.c_void_p), ("instance", ctypes.c_void_p), ("vr", ctypes.c_void_p),
-                ("count", ctypes.c_size_t), ("values", ctypes.c_void_p), ("gather", ctypes.c_void_p),
-                ("source", ctypes.c_void_p), ("is_real", ctypes.c_int), ("is_do_step", ctypes.c_int),
-                ("rate", ctypes.c_long), ("step", ctypes.c_double)]
+    _fields_ = [("kind", ctypes.c_int), ("function", ctypes.c_void_p), ("instance", ctypes.c_void_p),
+                ("vr", ctypes.c_void_p), ("count", ctypes.c_size_t), ("values", ctypes.c_void_p),
+                ("gather", ctypes.c_void_p), ("n_gather", ctypes.c_size_t), ("source", ctypes.c_void_p),
+                ("is_real", ctypes.c_int), ("rate", ctypes.c_long), ("step", ctypes.c_double),
+                ("stage_type", ctypes.c_int), ("is_get", ctypes.c_int), ("check_range", ctypes.c_int),
+                ("stage", ctypes.c_void_p), ("positions", ctypes.c_void_p), ("event_needed", ctypes.c_void_p),
+                ("terminate", ctypes.c_void_p), ("early_return", ctypes.c_void_p), ("last_time", ctypes.c_void_p),
+                ("me", ctypes.c_void_p)]
+
+
+#: ``ftc_op.kind``: the call an operation makes
+CALL2, CALL3, DO_STEP2, DO_STEP3, MODEL_EXCHANGE = range(5)
+#: the status of a staged FMI 3.0 get whose value does not fit the master's 32-bit integers
+OUT_OF_RANGE = 0x100
+#: ``ftc_op.stage_type``: the FMI 3.0 type of a staged group (DIRECT: the master's buffer type)
+STAGE_TYPES = {"Float32": 1, "Int8": 2, "UInt8": 3, "Int16": 4, "UInt16": 5, "UInt32": 6, "Int64": 7,
+               "Enumeration": 7, "UInt64": 8, "Boolean": 9, "Float64": 10, "Int32": 11}
 
 
 class StepResult(ctypes.Structure):
@@ -110,7 +123,7 @@ def load():
     function.argtypes = [ctypes.POINTER(Op), ctypes.c_int, ctypes.POINTER(Op), ctypes.c_int,
                          ctypes.c_long, ctypes.c_long, ctypes.c_double, ctypes.c_double,
                          p, ctypes.c_long, ctypes.c_int, ctypes.c_long,
-                         p, p, p, ctypes.c_long, p, ctypes.c_long, ctypes.POINTER(StepResult)]
+                         p, p, p, ctypes.c_long, p, ctypes.c_long, ctypes.c_int, ctypes.POINTER(StepResult)]
     function.restype = None
     _loaded = function
     return function
