@@ -114,6 +114,28 @@ def check_solver_settings(spec, interface: str, source: Optional[str]) -> None:
                                 f"relative tolerance)", source, f"{entry}.tolerance")
 
 
+class MeState(ctypes.Structure):
+    """A Model Exchange component as the master's compiled loop sees it (``ftc_me`` in
+    ``orchestrator/sim/stepper.c``): its FMU's functions and buffers, its solver, and where its
+    integration stands (the component's ``time``, next time event and request to terminate live
+    here, for Python and C alike)."""
+
+    _fields_ = [("instance", ctypes.c_void_p), ("set_time", ctypes.c_void_p), ("set_x", ctypes.c_void_p),
+                ("get_dx", ctypes.c_void_p), ("get_z", ctypes.c_void_p), ("completed", ctypes.c_void_p),
+                ("fmi_major", ctypes.c_int), ("needs_completed", ctypes.c_int), ("solver", ctypes.c_int),
+                ("python_steps", ctypes.c_int), ("nx", ctypes.c_long), ("nz", ctypes.c_long),
+                ("x", ctypes.c_void_p), ("dx", ctypes.c_void_p), ("z", ctypes.c_void_p),
+                ("scratch", ctypes.c_void_p), ("substeps", ctypes.c_long), ("time", ctypes.c_double),
+                ("next_event_defined", ctypes.c_int), ("next_event_time", ctypes.c_double),
+                ("terminate_requested", ctypes.c_int), ("event_substep", ctypes.c_long),
+                ("failed_call", ctypes.c_int), ("failed_status", ctypes.c_int), ("failed_time", ctypes.c_double)]
+
+
+#: ``MeState.failed_call``: the FMI call of a failed integration step in the compiled loop
+_FAILED_CALLS = {1: "setTime", 2: "setContinuousStates", 3: "getDerivatives", 4: "completedIntegratorStep",
+                 5: "getEventIndicators"}
+
+
 class _Events:
     """Stand-in for FMPy's ``Input`` in ``CVodeSolver``: the master holds the inputs, so nothing to apply."""
 
@@ -126,7 +148,35 @@ class _ModelExchange:
 
     fmi_major = 2
 
+    # the integration's time, next time event and request to terminate: in the state the compiled
+    # loop shares (MeState)
+    @property
+    def time(self) -> float:
+        return self._me.time
+
+    @time.setter
+    def time(self, value: float) -> None:
+        self._me.time = value
+
+    @property
+    def next_event_time(self) -> Optional[float]:
+        return self._me.next_event_time if self._me.next_event_defined else None
+
+    @next_event_time.setter
+    def next_event_time(self, value: Optional[float]) -> None:
+        self._me.next_event_defined = value is not None
+        self._me.next_event_time = 0.0 if value is None else value
+
+    @property
+    def _terminate_requested(self) -> bool:
+        return bool(self._me.terminate_requested)
+
+    @_terminate_requested.setter
+    def _terminate_requested(self, value: bool) -> None:
+        self._me.terminate_requested = bool(value)
+
     def _setup_solver(self, spec) -> None:
+        self._me = MeState()
         md = self.description.model_description
         self.solver = (getattr(spec, "solver", None) or DEFAULT_SOLVER) if spec is not None else DEFAULT_SOLVER
         self.substeps = int(getattr(spec, "substeps", None) or DEFAULT_SUBSTEPS)
@@ -158,12 +208,23 @@ class _ModelExchange:
         self._true = (ctypes.c_int if self.fmi_major == 2 else ctypes.c_bool)(1)
         self._cvode = None
         self._terminate_requested = False
-        self.next_event_time: Optional[float] = None
+        self.next_event_time = None
         self.time = 0.0
         #: discrete inputs may be set in event mode only: such a component waits at every
         #: communication point in event mode, and each step starts with an event iteration
         self.event_points = any(v.causality == "input" and (v.variability == "discrete" or v.type != "Real")
                                 for v in self.variables.values())
+        me = self._me
+        me.instance = self.handle
+        for field, function in (("set_time", self._set_time), ("set_x", self._set_x), ("get_dx", self._get_dx),
+                                ("get_z", self._get_z), ("completed", self._completed)):
+            setattr(me, field, ctypes.cast(function, ctypes.c_void_p).value)
+        me.fmi_major, me.needs_completed = self.fmi_major, int(self.needs_completed)
+        me.solver, me.python_steps = SOLVERS.index(self.solver), int(self.event_points)
+        me.nx, me.nz, me.substeps = self.nx, self.nz, self.substeps
+        self._scratch = (ctypes.c_double * (5 * max(1, self.nx) + max(1, self.nz)))()
+        me.x, me.dx, me.z = ctypes.addressof(self._x), ctypes.addressof(self._dx), ctypes.addressof(self._z)
+        me.scratch = ctypes.addressof(self._scratch)
 
     # ------------------------------------------------------------------ lifecycle
     def initialize(self, start_time: float, stop_time: float, values: Dict[str, Any],
@@ -222,30 +283,45 @@ class _ModelExchange:
         return [f"s = me{index}(t, {step!r})"]
 
     def c_step(self, index: int, bindings: Dict[str, Any], step: float) -> Optional[Dict[str, Any]]:
-        """The integration as data for the compiled loop: not yet (the Python loop runs)."""
-        return None
+        """The integration as data for the compiled loop (``stepper.c``, ``me_step``): RK4 is made
+        there; where it needs Python (an event at the end of a sub-step, a step starting in event
+        mode, CVode) it returns and ``go_on`` makes the rest of the step; ``before_fail`` logs a
+        call of the loop's that failed, as :meth:`integrate` would."""
+        return {"kind": "model_exchange", "instance": self.handle, "me": self._me, "go_on": self.go_on,
+                "before_fail": self._log_compiled_failure}
+
+    def _log_compiled_failure(self, status: int) -> int:
+        me = self._me
+        if me.failed_call:
+            code = me.failed_status
+            name = STATUS_NAMES[code] if code < len(STATUS_NAMES) else str(code)
+            self.log.append((ERROR, f"{self.solver}: {_FAILED_CALLS[me.failed_call]} returned {name} at "
+                                    f"t = {me.failed_time:.9g} s"))
+            me.failed_call = 0
+        return status
 
     # ------------------------------------------------------------------ integration
     def integrate(self, t: float, h: float) -> int:
         """Integrate from ``t`` to ``t + h`` with the inputs held; the FMI status (OK, DISCARD with
         :meth:`asks_to_terminate`, or ERROR with the reason in the log)."""
+        return self._guarded(self._integrate, t, h)
+
+    def go_on(self, t: float, h: float) -> int:
+        """The rest of the step ``(t, h)`` the compiled loop began (``MeState.event_substep``: the
+        RK4 sub-step at whose end it found an event, or -1: it made nothing); status as :meth:`integrate`."""
+        first = self._me.event_substep
+        if first < 0:
+            return self.integrate(t, h)
+        return self._guarded(self._go_on, t, h, first)
+
+    def _go_on(self, t: float, h: float, substep: int) -> None:
+        if self._handle_event() and self._terminate_requested:
+            return
+        self._rk4(t, h, substep + 1)
+
+    def _guarded(self, integration, *arguments) -> int:
         try:
-            if self.event_points:  # the inputs set at t (discrete ones in event mode) take effect
-                changed = self._event_iteration()
-                if self._terminate_requested:
-                    return DISCARD
-                self.fmu.enterContinuousTimeMode()
-                self._check(self._get_x(self._h, self._x, self._nx), "getContinuousStates")
-                if self.nz:
-                    self._check(self._get_z(self._h, self._z, self._nz), "getEventIndicators")
-                if changed:  # (a changed input restarts CVode anyway)
-                    self._cvode_stale = True
-            if self.solver == "rk4":
-                self._rk4(t, h)
-            else:
-                self._cvode_step(t, h)
-            if self.event_points and not self._terminate_requested:
-                self.fmu.enterEventMode()  # where the master sets the next inputs
+            integration(*arguments)
         except _Failure as failure:
             self.log.append((ERROR, str(failure)))
             return ERROR
@@ -257,15 +333,34 @@ class _ModelExchange:
             return ERROR
         return DISCARD if self._terminate_requested else OK
 
+    def _integrate(self, t: float, h: float) -> None:
+        if self.event_points:  # the inputs set at t (discrete ones in event mode) take effect
+            changed = self._event_iteration()
+            if self._terminate_requested:
+                return
+            self.fmu.enterContinuousTimeMode()
+            self._check(self._get_x(self._h, self._x, self._nx), "getContinuousStates")
+            if self.nz:
+                self._check(self._get_z(self._h, self._z, self._nz), "getEventIndicators")
+            if changed:  # (a changed input restarts CVode anyway)
+                self._cvode_stale = True
+        if self.solver == "rk4":
+            self._rk4(t, h)
+        else:
+            self._cvode_step(t, h)
+        if self.event_points and not self._terminate_requested:
+            self.fmu.enterEventMode()  # where the master sets the next inputs
+
     def _check(self, status: int, what: str, time: Optional[float] = None) -> None:
         if status > 1:
             name = STATUS_NAMES[status] if status < len(STATUS_NAMES) else str(status)
             raise _Failure(f"{self.solver}: {what} returned {name} at t = {self.time if time is None else time:.9g} s")
 
-    def _rk4(self, t: float, h: float) -> None:
-        """RK4 over ``substeps`` sub-steps (see the module docstring). The states are Python floats
-        (IEEE doubles, the same operations as on numpy arrays, without numpy's per-call cost on a
-        few states); the FMU is called through its C functions with preallocated buffers."""
+    def _rk4(self, t: float, h: float, first: int = 0) -> None:
+        """RK4 over ``substeps`` sub-steps (see the module docstring), from sub-step ``first`` on. The
+        states are Python floats (IEEE doubles, the same operations as on numpy arrays, without
+        numpy's per-call cost on a few states); the FMU is called through its C functions with
+        preallocated buffers. (The compiled loop makes the same operations in C, ``me_rk4``.)"""
         n = self.nx
         substeps = self.substeps
         dt = h / substeps
@@ -288,7 +383,7 @@ class _ModelExchange:
             return dx_buffer[:n]
 
         x = x_buffer[:n]
-        for j in range(substeps):
+        for j in range(first, substeps):
             tj = t + j * dt
             k1 = f(tj, x)
             k2 = f(tj + half, [a + half * b for a, b in zip(x, k1)])
@@ -347,6 +442,11 @@ class _ModelExchange:
         time_event = self.next_event_time is not None and time >= self.next_event_time - 1e-12 * max(1.0, abs(time))
         if not (step_event or state_event or time_event):
             return False
+        return self._handle_event()
+
+    def _handle_event(self) -> bool:
+        """The event found at the end of a (sub-)step: event mode, the event iteration, back to
+        continuous-time mode with the FMU's states and event indicators; True."""
         self.fmu.enterEventMode()
         self._event_iteration()
         if self._terminate_requested:

@@ -453,6 +453,8 @@ class Master:
                 elif status == stepper.OUT_OF_RANGE:  # a staged FMI 3.0 integer that int cannot hold
                     spec["range_check"]()  # logs which value does not fit
                     status = ERROR
+                elif spec.get("before_fail") is not None:  # e.g. a Model Exchange call's log line
+                    status = spec["before_fail"](status)
                 fail(spec["index"], status, t, spec.get("step"))
         return steps
 

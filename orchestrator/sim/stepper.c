@@ -195,10 +195,143 @@ static int run_op(const ftc_op *op, double t, int *needs_python) {
     return ((ftc_call5)op->function)(op->instance, op->vr, op->count, op->stage, op->count);
 }
 
-static int me_step(void *me, double t, double h, int *needs_python) {
-    (void)me; (void)t; (void)h;
-    *needs_python = 1;
+/* A Model Exchange component (orchestrator/fmu/model_exchange.py, MeState): its FMU's functions and
+ * buffers, its solver and where its integration stands. */
+typedef struct {
+    void *instance;
+    void *set_time, *set_x, *get_dx, *get_z, *completed;
+    int fmi_major;            /* 2: fmi2Boolean (int) arguments of completedIntegratorStep; 3: bool */
+    int needs_completed;      /* call completedIntegratorStep after each (sub-)step */
+    int solver;               /* FTC_RK4 or FTC_CVODE */
+    int python_steps;         /* 1: each step is Python's (inputs set in event mode) */
+    long nx, nz;
+    double *x, *dx, *z;       /* the component's buffers of states, derivatives, event indicators */
+    double *scratch;          /* 5 nx + nz doubles */
+    long substeps;            /* RK4 sub-steps per communication step */
+    double time;              /* where the integration stands (s) */
+    int next_event_defined;
+    double next_event_time;   /* the FMU's next time event (s), if defined */
+    int terminate_requested;
+    long event_substep;       /* what = 3: the sub-step at whose end an event is to be handled, or -1:
+                                 the whole step is Python's */
+    int failed_call;          /* a call that failed: FTC_ME_SET_TIME ..., else 0 */
+    int failed_status;
+    double failed_time;
+} ftc_me;
+
+enum { FTC_RK4 = 0, FTC_CVODE = 1 };
+enum { FTC_ME_SET_TIME = 1, FTC_ME_SET_X, FTC_ME_GET_DX, FTC_ME_COMPLETED, FTC_ME_GET_Z };
+
+typedef int (*ftc_set_time)(void *instance, double time);
+typedef int (*ftc_vector)(void *instance, double *values, size_t count);
+typedef int (*ftc_completed2)(void *instance, int no_set_prior_state, int *enter_event_mode, int *terminate);
+typedef int (*ftc_completed3)(void *instance, bool no_set_prior_state, bool *enter_event_mode, bool *terminate);
+
+/* a failed FMI call of the integration: remembered for Python's log line; the step's status is Error */
+static int me_failed(ftc_me *me, int call, int status, double time) {
+    me->failed_call = call;
+    me->failed_status = status;
+    me->failed_time = time;
+    return 3;
+}
+
+/* the derivatives at (time, me->x) into me->dx, as model_exchange.py's f */
+static int me_derivatives(ftc_me *me, double time) {
+    int status = ((ftc_set_time)me->set_time)(me->instance, time);
+    if (status > 1) return me_failed(me, FTC_ME_SET_TIME, status, time);
+    status = ((ftc_vector)me->set_x)(me->instance, me->x, (size_t)me->nx);
+    if (status > 1) return me_failed(me, FTC_ME_SET_X, status, time);
+    status = ((ftc_vector)me->get_dx)(me->instance, me->dx, (size_t)me->nx);
+    if (status > 1) return me_failed(me, FTC_ME_GET_DX, status, time);
     return 0;
+}
+
+/* completedIntegratorStep and the event check at the end of a (sub-)step at `time`, as
+ * _after_step up to the event handling: 0 (no event), 1 (an event: Python handles it), or the
+ * status to stop with (2: the FMU asks to terminate; 3: a call failed) */
+static int me_after_step(ftc_me *me, double time, int root) {
+    int step_event = 0, state_event = 0, time_event, status;
+    long i;
+    if (me->needs_completed) {
+        int enter, stop;
+        if (me->fmi_major == 2) {
+            status = ((ftc_completed2)me->completed)(me->instance, 1, &enter, &stop);
+        } else {
+            bool enter3 = false, stop3 = false;
+            status = ((ftc_completed3)me->completed)(me->instance, true, &enter3, &stop3);
+            enter = enter3; stop = stop3;
+        }
+        if (status > 1) return me_failed(me, FTC_ME_COMPLETED, status, me->time);
+        if (stop) {
+            me->terminate_requested = 1;
+            return 2;
+        }
+        step_event = enter != 0;
+    }
+    if (me->nz) {
+        double *before = me->scratch + 5 * me->nx;
+        memcpy(before, me->z, (size_t)me->nz * sizeof(double));
+        status = ((ftc_vector)me->get_z)(me->instance, me->z, (size_t)me->nz);
+        if (status > 1) return me_failed(me, FTC_ME_GET_Z, status, me->time);
+        state_event = root;
+        for (i = 0; i < me->nz && !state_event; i++)
+            if ((before[i] > 0) != (me->z[i] > 0)) state_event = 1;
+    }
+    time_event = me->next_event_defined &&
+                 time >= me->next_event_time - 1e-12 * (fabs(time) > 1.0 ? fabs(time) : 1.0);
+    return (step_event || state_event || time_event) ? 1 : 0;
+}
+
+/* RK4 over the component's sub-steps from `first` on, with the operations of model_exchange.py's
+ * _rk4 in its order (so the same doubles) */
+static int me_rk4(ftc_me *me, double t, double h, long first, int *needs_python) {
+    long n = me->nx, substeps = me->substeps, j, i;
+    double dt = h / (double)substeps, half = 0.5 * dt, sixth = dt / 6.0;
+    double *x = me->scratch, *k1 = x + n, *k2 = k1 + n, *k3 = k2 + n, *k4 = k3 + n;
+    int status;
+    memcpy(x, me->x, (size_t)n * sizeof(double));
+    for (j = first; j < substeps; j++) {
+        double tj = t + (double)j * dt, end;
+        memcpy(me->x, x, (size_t)n * sizeof(double));
+        if ((status = me_derivatives(me, tj)) != 0) return status;
+        memcpy(k1, me->dx, (size_t)n * sizeof(double));
+        for (i = 0; i < n; i++) me->x[i] = x[i] + half * k1[i];
+        if ((status = me_derivatives(me, tj + half)) != 0) return status;
+        memcpy(k2, me->dx, (size_t)n * sizeof(double));
+        for (i = 0; i < n; i++) me->x[i] = x[i] + half * k2[i];
+        if ((status = me_derivatives(me, tj + half)) != 0) return status;
+        memcpy(k3, me->dx, (size_t)n * sizeof(double));
+        for (i = 0; i < n; i++) me->x[i] = x[i] + dt * k3[i];
+        if ((status = me_derivatives(me, tj + dt)) != 0) return status;
+        memcpy(k4, me->dx, (size_t)n * sizeof(double));
+        for (i = 0; i < n; i++) x[i] = x[i] + sixth * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        end = j == substeps - 1 ? t + h : tj + dt;
+        me->time = end;
+        status = ((ftc_set_time)me->set_time)(me->instance, end);
+        if (status > 1) return me_failed(me, FTC_ME_SET_TIME, status, end);
+        memcpy(me->x, x, (size_t)n * sizeof(double));
+        status = ((ftc_vector)me->set_x)(me->instance, me->x, (size_t)n);
+        if (status > 1) return me_failed(me, FTC_ME_SET_X, status, end);
+        status = me_after_step(me, end, 0);
+        if (status == 1) {
+            me->event_substep = j;
+            *needs_python = 1;
+            return 0;
+        }
+        if (status > 1) return status;
+    }
+    return 0;
+}
+
+static int me_step(void *state, double t, double h, int *needs_python) {
+    ftc_me *me = (ftc_me *)state;
+    me->failed_call = 0;
+    if (me->python_steps || me->solver != FTC_RK4) {
+        me->event_substep = -1;
+        *needs_python = 1;
+        return 0;
+    }
+    return me_rk4(me, t, h, 0, needs_python);
 }
 
 /* Steps k0 .. k1 - 1; with resume >= 0, step k0 starts at its advance operation `resume` (after
