@@ -67,3 +67,69 @@ def test_an_int64_output_beyond_32_bits_stops_both_loops_naming_it(test_fmus):
     message = str(caught.value)
     assert "lag failed reading" in message and "at t = 0.03 s" in message
     assert "count = 2147483648 does not fit the orchestrator's 32-bit integer connections (Int64" in message
+
+
+def demo_loop(**plant_keys) -> System:
+    """The demo's closed loop (step reference, our PID controller, our mass-spring-damper)."""
+    system = System(stop=1.0, step=1e-3)
+    system.add("reference", "signal_source", parameters=dict(shape="step", amplitude=1.0, t_start=0.5))
+    system.add("controller", "pid_controller", parameters=dict(kp=50.0, ki=80.0, kd=8.0, tf=0.01))
+    system.add("plant", "mass_spring_damper", parameters=dict(m=1.0, c=0.4, k=4.0), **plant_keys)
+    system.connect("reference.y", "controller.r")
+    system.connect("plant.x", "controller.y")
+    system.connect("controller.u", "plant.f")
+    return system
+
+
+def count_go_on(monkeypatch):
+    """The calls of the ME components' ``go_on`` (the compiled loop handing a step to Python), by sub-step."""
+    from orchestrator.fmu import model_exchange
+
+    calls = []
+    original = model_exchange._ModelExchange.go_on
+
+    def spy(self, t, h):
+        calls.append(self._me.event_substep)
+        return original(self, t, h)
+    monkeypatch.setattr(model_exchange._ModelExchange, "go_on", spy)
+    return calls
+
+
+@pytest.mark.parametrize("fmi", [2, 3])
+@pytest.mark.parametrize("solver", ["rk4", "cvode"])
+def test_our_me_plant_is_integrated_in_c(monkeypatch, runs_through_both_loops, fmi, solver):
+    calls = count_go_on(monkeypatch)
+    keys = dict(substeps=10) if solver == "rk4" else dict(tolerance=1e-8)
+    result = demo_loop(interface="model-exchange", solver=solver, fmi=fmi, **keys).run()
+    assert result.info["status"] == "completed" and runs_through_both_loops[-1][1] == "compiled"
+    assert calls == []  # no event: Python made no part of any step (its loop, run first, calls integrate)
+    cs = demo_loop().run()  # the CS plant: RK4 with 10 sub-steps inside its doStep
+    if solver == "rk4":  # the same arithmetic: bit for bit
+        assert np.array_equal(result["plant.x"], cs["plant.x"])
+    else:
+        assert 0.0 < np.max(np.abs(result["plant.x"] - cs["plant.x"])) <= 1000 * 1e-8
+
+
+@pytest.mark.parametrize("fmi", [2, 3])
+@pytest.mark.parametrize("solver", ["rk4", "cvode"])
+def test_state_events_hand_only_their_step_to_python(monkeypatch, tmp_path_factory, runs_through_both_loops, fmi,
+                                                     solver):
+    """The Reference FMU BouncingBall (h = 1, e = 0.7) bounces at t = sqrt(2 / g) = 0.4515 s, then
+    0.7 times the previous flight later: impacts at 0.45 s and 1.08 s (the third at 1.53 s), each found by the compiled loop, which hands
+    Python the event (its iteration) and the rest of that step only."""
+    from tests.native_fmu import build_reference_fmu
+
+    calls = count_go_on(monkeypatch)
+    path = build_reference_fmu("BouncingBall", fmi, tmp_path_factory.mktemp(f"bouncing{fmi}"))
+    system = System(stop=1.5, step=1e-2)
+    keys = dict(substeps=10) if solver == "rk4" else dict(tolerance=1e-8)
+    system.add("ball", str(path), interface="model-exchange", solver=solver, **keys)
+    result = system.run()
+    assert runs_through_both_loops[-1][1] == "compiled"
+    g, e = 9.81, 0.7
+    t1 = (2.0 / g) ** 0.5
+    impacts = [t1 + 2.0 * e * g * t1 / g, t1 + 2.0 * e * g * t1 / g * (1.0 + e)]
+    expected = 1 + sum(1 for impact in impacts if impact < 1.5)
+    assert len(calls) == expected
+    assert all(c == -2 for c in calls) if solver == "cvode" else all(0 <= c < 10 for c in calls)
+    assert result["ball.v"][int(t1 / 0.01) + 2] > 0  # it bounced

@@ -57,7 +57,7 @@ from __future__ import annotations
 
 import ctypes
 import math
-from typing import Any, Dict, List, Optional
+from typing import Any, Dict, List, Optional, Tuple
 
 import numpy as np
 
@@ -128,12 +128,109 @@ class MeState(ctypes.Structure):
                 ("scratch", ctypes.c_void_p), ("substeps", ctypes.c_long), ("time", ctypes.c_double),
                 ("next_event_defined", ctypes.c_int), ("next_event_time", ctypes.c_double),
                 ("terminate_requested", ctypes.c_int), ("event_substep", ctypes.c_long),
-                ("failed_call", ctypes.c_int), ("failed_status", ctypes.c_int), ("failed_time", ctypes.c_double)]
+                ("failed_call", ctypes.c_int), ("failed_status", ctypes.c_int), ("failed_time", ctypes.c_double),
+                ("cvode_mem", ctypes.c_void_p), ("cvode", ctypes.c_void_p), ("cvode_reinit", ctypes.c_void_p),
+                ("cvode_root_info", ctypes.c_void_p), ("y", ctypes.c_void_p), ("y_data", ctypes.c_void_p),
+                ("abstol_data", ctypes.c_void_p), ("get_x", ctypes.c_void_p), ("get_nominals", ctypes.c_void_p),
+                ("reltol", ctypes.c_double), ("discrete", ctypes.c_int), ("stale", ctypes.c_int),
+                ("n_inputs", ctypes.c_long), ("input_vr", ctypes.c_void_p), ("get_real", ctypes.c_void_p),
+                ("inputs", ctypes.c_void_p), ("last_inputs", ctypes.c_void_p), ("roots", ctypes.c_void_p),
+                ("error_code", ctypes.c_int), ("error_function", ctypes.c_char * 128),
+                ("error_file", ctypes.c_char * 256), ("error_message", ctypes.c_char * 512)]
 
 
 #: ``MeState.failed_call``: the FMI call of a failed integration step in the compiled loop
 _FAILED_CALLS = {1: "setTime", 2: "setContinuousStates", 3: "getDerivatives", 4: "completedIntegratorStep",
-                 5: "getEventIndicators"}
+                 5: "getEventIndicators", 6: "CVode", 7: "getContinuousStates", 8: "getNominalsOfContinuousStates",
+                 9: "getReal"}
+_CVODE_FAILED = 6
+
+
+class CompiledCVode:
+    """CVode for the compiled loop: set up with the calls, settings and order of FMPy's
+    ``CVodeSolver`` (``fmpy/sundials/__init__.py``; the same SUNDIALS library), but with the
+    right-hand side, root and error functions of ``stepper.c``, which call the FMU directly
+    (``functions``: their addresses); ``component``'s :class:`MeState` is their user data."""
+
+    def __init__(self, component, functions: Dict[str, Any], start_time: float, max_step: float,
+                 max_steps: int = 100000) -> None:
+        from fmpy.sundials import (CV_BDF, CVodeCreate, CVodeGetRootInfo, CVodeInit, CVodeReInit, CVodeRootInit,
+                                   CVodeSetLinearSolver, CVodeSetMaxNumSteps, CVodeSetMaxStep,
+                                   CVodeSetNoInactiveRootWarn, CVodeSVtolerances, CVode, CVRhsFn, CVRootFn,
+                                   N_VNew_Serial, NV_DATA_S, SUN_COMM_NULL, SUNContext, SUNContext_Create,
+                                   SUNContext_PushErrHandler, SUNDenseMatrix, SUNErrHandlerFn, SUNLinSol_Dense)
+        from fmpy.sundials.libraries import sundials_cvode
+
+        me, fmu = component._me, component.fmu
+        self.discrete = component.nx == 0
+        nx = 1 if self.discrete else component.nx
+        self.sunctx = SUNContext()
+        SUNContext_Create(SUN_COMM_NULL, ctypes.byref(self.sunctx))
+        self.x = N_VNew_Serial(nx, self.sunctx)
+        self.abstol = N_VNew_Serial(nx, self.sunctx)
+        px, pabstol = NV_DATA_S(self.x), NV_DATA_S(self.abstol)
+        abstol = np.ctypeslib.as_array(pabstol, (nx,))
+        if self.discrete:
+            np.ctypeslib.as_array(px, (nx,))[:] = 1.0
+            abstol[:] = 1.0
+        else:
+            fmu.getContinuousStates(px, nx)
+            fmu.getNominalsOfContinuousStates(pabstol, nx)
+        abstol *= component.tolerance
+        self.cvode_mem = CVodeCreate(CV_BDF, self.sunctx)
+        # the C functions, through FMPy's prototypes of them
+        self.f_ = ctypes.cast(functions["rhs"], CVRhsFn)
+        self.g_ = ctypes.cast(functions["root"], CVRootFn)
+        self.ehfun_ = ctypes.cast(functions["error"], SUNErrHandlerFn)
+        CVodeInit(self.cvode_mem, self.f_, start_time, self.x)
+        CVodeSVtolerances(self.cvode_mem, component.tolerance, self.abstol)
+        CVodeRootInit(self.cvode_mem, component.nz, self.g_)
+        self.A = SUNDenseMatrix(nx, nx, self.sunctx)
+        self.LS = SUNLinSol_Dense(self.x, self.A, self.sunctx)
+        CVodeSetLinearSolver(self.cvode_mem, self.LS, self.A)
+        CVodeSetMaxStep(self.cvode_mem, max_step)
+        CVodeSetMaxNumSteps(self.cvode_mem, max_steps)
+        CVodeSetNoInactiveRootWarn(self.cvode_mem)
+        SUNContext_PushErrHandler(self.sunctx, self.ehfun_, ctypes.cast(ctypes.pointer(me), ctypes.c_void_p))
+        sundials_cvode.CVodeSetUserData(ctypes.c_void_p(self.cvode_mem), ctypes.cast(ctypes.pointer(me),
+                                                                                     ctypes.c_void_p))
+        self._free = sundials_cvode.CVodeFree
+        # what stepper.c's me_cvode needs
+        dll, prefix = fmu.dll, f"fmi{component.fmi_major}"
+        me.cvode_mem = self.cvode_mem
+        me.cvode, me.cvode_reinit, me.cvode_root_info = (ctypes.cast(f, ctypes.c_void_p).value
+                                                         for f in (CVode, CVodeReInit, CVodeGetRootInfo))
+        me.y = ctypes.cast(self.x, ctypes.c_void_p).value
+        me.y_data = ctypes.cast(px, ctypes.c_void_p).value
+        me.abstol_data = ctypes.cast(pabstol, ctypes.c_void_p).value
+        me.get_x = ctypes.cast(getattr(dll, f"{prefix}GetContinuousStates"), ctypes.c_void_p).value
+        me.get_nominals = ctypes.cast(getattr(dll, f"{prefix}GetNominalsOfContinuousStates"), ctypes.c_void_p).value
+        me.reltol, me.discrete, me.stale = component.tolerance, int(self.discrete), 1
+        inputs = [v.value_reference for v in component.variables.values() if v.causality == "input"]
+        self.input_vr = (ctypes.c_uint * max(1, len(inputs)))(*inputs)
+        self.inputs = (ctypes.c_double * max(1, len(inputs)))()
+        self.last_inputs = (ctypes.c_double * max(1, len(inputs)))()
+        self.roots = (ctypes.c_int * max(1, component.nz))()
+        me.n_inputs, me.input_vr = len(inputs), ctypes.addressof(self.input_vr)
+        me.get_real = ctypes.cast(getattr(dll, "fmi2GetReal" if component.fmi_major == 2 else "fmi3GetFloat64"),
+                                  ctypes.c_void_p).value
+        me.inputs, me.last_inputs = ctypes.addressof(self.inputs), ctypes.addressof(self.last_inputs)
+        me.roots = ctypes.addressof(self.roots)
+        self._resume = functions["cvode_resume"]
+        self._me = me
+        self._needs_python = ctypes.c_int(0)
+
+    def resume(self, t: float, h: float) -> Tuple[int, bool]:
+        """The rest of the step ``(t, h)`` after an event handled at ``MeState.time``: (status, True
+        if it stopped at another event for Python to handle)."""
+        status = self._resume(ctypes.byref(self._me), t, h, ctypes.byref(self._needs_python))
+        return status, bool(self._needs_python.value)
+
+    def __del__(self) -> None:
+        try:
+            self._free(ctypes.byref(ctypes.c_void_p(self.cvode_mem)))
+        except Exception:
+            pass
 
 
 class _Events:
@@ -257,6 +354,7 @@ class _ModelExchange:
     def _make_cvode(self, start_time: float, stop_time: float):
         from fmpy.sundials import CVodeSolver
 
+        self._max_step = float(stop_time - start_time)
         fmu = self.fmu
         return CVodeSolver(nx=self.nx, nz=self.nz, get_x=fmu.getContinuousStates, set_x=fmu.setContinuousStates,
                            get_dx=fmu.getDerivatives if self.fmi_major == 2 else fmu.getContinuousStateDerivatives,
@@ -287,17 +385,40 @@ class _ModelExchange:
         there; where it needs Python (an event at the end of a sub-step, a step starting in event
         mode, CVode) it returns and ``go_on`` makes the rest of the step; ``before_fail`` logs a
         call of the loop's that failed, as :meth:`integrate` would."""
-        return {"kind": "model_exchange", "instance": self.handle, "me": self._me, "go_on": self.go_on,
+        spec = {"kind": "model_exchange", "instance": self.handle, "me": self._me, "go_on": self.go_on,
                 "before_fail": self._log_compiled_failure}
+        self._me.python_steps = int(self.event_points)
+        self._compiled_cvode = None
+        if self.solver == "cvode":
+            if all(v.fmi_type in ("Real", "Float64") or (self.fmi_major == 2 and v.type == "Real")
+                   for v in self.variables.values() if v.causality == "input"):
+                spec["prepare"] = self._prepare_compiled_cvode
+            else:  # a Float32 input (read as Float64 by the C loop): each step is Python's
+                self._me.python_steps = 1
+        return spec
+
+    def _prepare_compiled_cvode(self, functions: Dict[str, Any]) -> None:
+        """Before a run of the compiled loop (after :meth:`initialize`): its own CVode."""
+        self._compiled_cvode = CompiledCVode(self, functions, self.time, self._max_step)
+
+    def _compiled_failure(self) -> Optional[str]:
+        """The log line of the call of the compiled loop's integration that failed, or None."""
+        me = self._me
+        if not me.failed_call:
+            return None
+        code = me.failed_status
+        me.failed_call, call = 0, me.failed_call
+        if call == _CVODE_FAILED:
+            text = (f"CVode error (code {me.error_code}) in module {me.error_function.decode()}, function "
+                    f"{me.error_file.decode()}: {me.error_message.decode()}")
+            return f"{self.solver} failed: {' '.join(text.split())}"
+        name = STATUS_NAMES[code] if 0 <= code < len(STATUS_NAMES) else str(code)
+        return f"{self.solver}: {_FAILED_CALLS[call]} returned {name} at t = {me.failed_time:.9g} s"
 
     def _log_compiled_failure(self, status: int) -> int:
-        me = self._me
-        if me.failed_call:
-            code = me.failed_status
-            name = STATUS_NAMES[code] if code < len(STATUS_NAMES) else str(code)
-            self.log.append((ERROR, f"{self.solver}: {_FAILED_CALLS[me.failed_call]} returned {name} at "
-                                    f"t = {me.failed_time:.9g} s"))
-            me.failed_call = 0
+        text = self._compiled_failure()
+        if text is not None:
+            self.log.append((ERROR, text))
         return status
 
     # ------------------------------------------------------------------ integration
@@ -310,14 +431,24 @@ class _ModelExchange:
         """The rest of the step ``(t, h)`` the compiled loop began (``MeState.event_substep``: the
         RK4 sub-step at whose end it found an event, or -1: it made nothing); status as :meth:`integrate`."""
         first = self._me.event_substep
-        if first < 0:
+        if first == -1:
             return self.integrate(t, h)
         return self._guarded(self._go_on, t, h, first)
 
     def _go_on(self, t: float, h: float, substep: int) -> None:
         if self._handle_event() and self._terminate_requested:
             return
-        self._rk4(t, h, substep + 1)
+        if substep >= 0:  # RK4: the sub-steps after the event's
+            self._rk4(t, h, substep + 1)
+            return
+        while True:  # CVode (substep -2): the compiled CVode from the event on, until the next one
+            status, event = self._compiled_cvode.resume(t, h)
+            if status > 1 and not self._terminate_requested:
+                raise _Failure(self._compiled_failure() or f"{self.solver} failed at t = {self.time:.9g} s")
+            if not event or self._terminate_requested:
+                return
+            if self._handle_event() and self._terminate_requested:
+                return
 
     def _guarded(self, integration, *arguments) -> int:
         try:

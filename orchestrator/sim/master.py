@@ -421,6 +421,9 @@ class Master:
             return array
 
         specs = exchange_ops + advance_ops
+        for spec in advance_ops:
+            if spec.get("prepare") is not None:  # e.g. a Model Exchange component's CVode with stepper.c's functions
+                spec["prepare"](stepper.functions())
         exchange_table, advance_table = table(exchange_ops), table(advance_ops)
         result = stepper.StepResult()
         (real_rows, reals), (int_rows, ints) = blocks

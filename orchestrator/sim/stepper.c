@@ -217,10 +217,27 @@ typedef struct {
     int failed_call;          /* a call that failed: FTC_ME_SET_TIME ..., else 0 */
     int failed_status;
     double failed_time;
+    /* CVode (SUNDIALS, the library FMPy ships; set up by model_exchange.py as FMPy's CVodeSolver) */
+    void *cvode_mem;
+    void *cvode, *cvode_reinit, *cvode_root_info;   /* CVode, CVodeReInit, CVodeGetRootInfo */
+    void *y;                  /* the N_Vector CVode returns its states in */
+    double *y_data, *abstol_data;
+    void *get_x, *get_nominals;
+    double reltol;
+    int discrete;             /* no continuous states: one dummy state of derivative 0 (as FMPy) */
+    int stale;                /* re-initialize CVode at the next step */
+    long n_inputs;            /* the Float64 inputs: a change at a communication point re-initializes */
+    const unsigned int *input_vr;
+    void *get_real;           /* fmi2GetReal / fmi3GetFloat64 */
+    double *inputs, *last_inputs;
+    int *roots;
+    int error_code;           /* CVode's error handler: what it said last */
+    char error_function[128], error_file[256], error_message[512];
 } ftc_me;
 
 enum { FTC_RK4 = 0, FTC_CVODE = 1 };
-enum { FTC_ME_SET_TIME = 1, FTC_ME_SET_X, FTC_ME_GET_DX, FTC_ME_COMPLETED, FTC_ME_GET_Z };
+enum { FTC_ME_SET_TIME = 1, FTC_ME_SET_X, FTC_ME_GET_DX, FTC_ME_COMPLETED, FTC_ME_GET_Z, FTC_ME_CVODE,
+       FTC_ME_GET_X, FTC_ME_GET_NOMINALS, FTC_ME_GET_INPUT };
 
 typedef int (*ftc_set_time)(void *instance, double time);
 typedef int (*ftc_vector)(void *instance, double *values, size_t count);
@@ -323,14 +340,162 @@ static int me_rk4(ftc_me *me, double t, double h, long first, int *needs_python)
     return 0;
 }
 
+/* ---------------------------------------------------------------- CVode */
+typedef int (*ftc_cvode_fn)(void *mem, double tout, void *yout, double *tret, int itask);
+typedef int (*ftc_cvode_reinit_fn)(void *mem, double t0, void *y0);
+typedef int (*ftc_cvode_root_info_fn)(void *mem, int *roots_found);
+typedef int (*ftc_get_real2)(void *instance, const unsigned int *vr, size_t count, double *values);
+typedef int (*ftc_get_real3)(void *instance, const unsigned int *vr, size_t count, double *values, size_t n);
+#define FTC_CV_NORMAL 1
+
+/* the data of a serial N_Vector (NV_DATA_S of nvector_serial.h, as FMPy reads it) */
+typedef struct { int64_t length; int own_data; double *data; } ftc_serial_content;
+static double *nv_data(void *vector) { return ((ftc_serial_content *)(*(void **)vector))->data; }
+
+/* CVode's right-hand side and root functions, as FMPy's CVodeSolver.f and .g (statuses unchecked there) */
+FTC_EXPORT int ftc_cvode_rhs(double t, void *y, void *ydot, void *user_data) {
+    ftc_me *me = (ftc_me *)user_data;
+    ((ftc_set_time)me->set_time)(me->instance, t);
+    if (me->discrete) {
+        nv_data(ydot)[0] = 0.0;
+    } else {
+        ((ftc_vector)me->set_x)(me->instance, nv_data(y), (size_t)me->nx);
+        ((ftc_vector)me->get_dx)(me->instance, nv_data(ydot), (size_t)me->nx);
+    }
+    return 0;
+}
+
+FTC_EXPORT int ftc_cvode_root(double t, void *y, double *gout, void *user_data) {
+    ftc_me *me = (ftc_me *)user_data;
+    ((ftc_set_time)me->set_time)(me->instance, t);
+    if (!me->discrete) ((ftc_vector)me->set_x)(me->instance, nv_data(y), (size_t)me->nx);
+    ((ftc_vector)me->get_z)(me->instance, gout, (size_t)me->nz);
+    return 0;
+}
+
+static void copy_text(char *to, size_t size, const char *from) {
+    if (from == NULL) from = "";
+    strncpy(to, from, size - 1);
+    to[size - 1] = '\0';
+}
+
+FTC_EXPORT void ftc_cvode_error(int line, const char *function, const char *file, const char *message, int code,
+                                void *user_data, void *context) {
+    ftc_me *me = (ftc_me *)user_data;
+    (void)line; (void)context;
+    me->error_code = code;
+    copy_text(me->error_function, sizeof me->error_function, function);
+    copy_text(me->error_file, sizeof me->error_file, file);
+    copy_text(me->error_message, sizeof me->error_message, message);
+}
+
+/* CVodeSolver.reset: the FMU's states and nominals (abstol = nominal x reltol), CVodeReInit */
+static int cvode_reset(ftc_me *me, double time) {
+    int status;
+    long i;
+    if (!me->discrete) {
+        status = ((ftc_vector)me->get_x)(me->instance, me->y_data, (size_t)me->nx);
+        if (status > 1) return me_failed(me, FTC_ME_GET_X, status, time);
+        status = ((ftc_vector)me->get_nominals)(me->instance, me->abstol_data, (size_t)me->nx);
+        if (status > 1) return me_failed(me, FTC_ME_GET_NOMINALS, status, time);
+        for (i = 0; i < me->nx; i++) me->abstol_data[i] *= me->reltol;
+    }
+    ((ftc_cvode_reinit_fn)me->cvode_reinit)(me->cvode_mem, time, me->y);
+    return 0;
+}
+
+/* the inputs, one call each (as the Python path's get_value) */
+static int read_inputs(ftc_me *me, double *values) {
+    long i;
+    int status;
+    for (i = 0; i < me->n_inputs; i++) {
+        status = me->fmi_major == 2
+                     ? ((ftc_get_real2)me->get_real)(me->instance, &me->input_vr[i], 1, &values[i])
+                     : ((ftc_get_real3)me->get_real)(me->instance, &me->input_vr[i], 1, &values[i], 1);
+        if (status > 1) return me_failed(me, FTC_ME_GET_INPUT, status, me->time);
+    }
+    return 0;
+}
+
+/* math.isclose(a, b, rel_tol=1e-12, abs_tol=1e-15), as CPython computes it */
+static int close_to(double a, double b) {
+    double difference;
+    if (a == b) return 1;
+    if (isinf(a) || isinf(b)) return 0;
+    difference = fabs(b - a);
+    return difference <= fabs(1e-12 * b) || difference <= fabs(1e-12 * a) || difference <= 1e-15;
+}
+
+/* model_exchange.py's _cvode_step from `time` on (after_event: from an event Python handled there) */
+static int me_cvode(ftc_me *me, double t, double h, double time, int after_event, int *needs_python) {
+    double end = t + h;
+    int status;
+    long i;
+    if (after_event) {
+        if ((status = cvode_reset(me, time)) != 0) return status;
+        if ((status = read_inputs(me, me->last_inputs)) != 0) return status;
+    } else {
+        int changed = 0;
+        if ((status = read_inputs(me, me->inputs)) != 0) return status;
+        for (i = 0; i < me->n_inputs; i++)
+            if (me->inputs[i] != me->last_inputs[i]) changed = 1;
+        if (me->stale || changed) {
+            if ((status = cvode_reset(me, t)) != 0) return status;
+            memcpy(me->last_inputs, me->inputs, (size_t)me->n_inputs * sizeof(double));
+            me->stale = 0;
+        }
+    }
+    while (time < end && !close_to(time, end)) {
+        double target = end, reached = 0.0;
+        int flag;
+        if (me->next_event_defined && time < me->next_event_time && me->next_event_time < end)
+            target = me->next_event_time;
+        if (!me->discrete) {
+            status = ((ftc_vector)me->get_x)(me->instance, me->y_data, (size_t)me->nx);
+            if (status > 1) return me_failed(me, FTC_ME_GET_X, status, time);
+        }
+        flag = ((ftc_cvode_fn)me->cvode)(me->cvode_mem, target, me->y, &reached, FTC_CV_NORMAL);
+        if (!me->discrete) {
+            status = ((ftc_vector)me->set_x)(me->instance, me->y_data, (size_t)me->nx);
+            if (status > 1) return me_failed(me, FTC_ME_SET_X, status, time);
+        }
+        if (flag == 2) {  /* CV_ROOT_RETURN */
+            ((ftc_cvode_root_info_fn)me->cvode_root_info)(me->cvode_mem, me->roots);
+        } else if (flag < 0) {
+            return me_failed(me, FTC_ME_CVODE, flag, time);
+        }
+        time = close_to(reached, end) ? end : (end < reached ? end : reached);
+        me->time = time;
+        status = ((ftc_set_time)me->set_time)(me->instance, time);
+        if (status > 1) return me_failed(me, FTC_ME_SET_TIME, status, time);
+        status = me_after_step(me, time, flag > 0);
+        if (status == 1) {
+            me->event_substep = -2;
+            *needs_python = 1;
+            return 0;
+        }
+        if (status > 1) return status;
+    }
+    return 0;
+}
+
+/* After Python handled the event the compiled CVode found at me->time: the rest of the step (t, h);
+ * *needs_python as me_step's */
+FTC_EXPORT int ftc_me_cvode_resume(ftc_me *me, double t, double h, int *needs_python) {
+    me->failed_call = 0;
+    *needs_python = 0;
+    return me_cvode(me, t, h, me->time, 1, needs_python);
+}
+
 static int me_step(void *state, double t, double h, int *needs_python) {
     ftc_me *me = (ftc_me *)state;
     me->failed_call = 0;
-    if (me->python_steps || me->solver != FTC_RK4) {
+    if (me->python_steps) {
         me->event_substep = -1;
         *needs_python = 1;
         return 0;
     }
+    if (me->solver == FTC_CVODE) return me_cvode(me, t, h, t, 0, needs_python);
     return me_rk4(me, t, h, 0, needs_python);
 }
 

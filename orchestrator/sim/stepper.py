@@ -18,7 +18,7 @@ import subprocess
 import sys
 import tempfile
 from pathlib import Path
-from typing import Optional
+from typing import Any, Dict, Optional
 
 SOURCE = Path(__file__).with_name("stepper.c")
 FLAGS = ("-std=c99", "-O2", "-ffp-contract=off", "-fno-fast-math", "-fvisibility=hidden", "-fPIC", "-shared")
@@ -127,3 +127,17 @@ def load():
     function.restype = None
     _loaded = function
     return function
+
+
+def functions() -> Dict[str, Any]:
+    """What a Model Exchange component's CVode in the compiled loop needs of the loaded library: the
+    addresses of its right-hand side, root and error functions (``rhs``, ``root``, ``error``) and
+    ``cvode_resume`` (``ftc_me_cvode_resume``, callable)."""
+    library = ctypes.CDLL(str(_build()))
+    resume = library.ftc_me_cvode_resume
+    resume.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_void_p]
+    resume.restype = ctypes.c_int
+    return {"rhs": ctypes.cast(library.ftc_cvode_rhs, ctypes.c_void_p).value,
+            "root": ctypes.cast(library.ftc_cvode_root, ctypes.c_void_p).value,
+            "error": ctypes.cast(library.ftc_cvode_error, ctypes.c_void_p).value,
+            "cvode_resume": resume}
