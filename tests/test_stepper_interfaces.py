@@ -82,14 +82,14 @@ def demo_loop(**plant_keys) -> System:
 
 
 def count_go_on(monkeypatch):
-    """The calls of the ME components' ``go_on`` (the compiled loop handing a step to Python), by sub-step."""
+    """The calls of the ME components' ``go_on`` (the compiled loop handing a step to Python)."""
     from orchestrator.fmu import model_exchange
 
     calls = []
     original = model_exchange._ModelExchange.go_on
 
     def spy(self, t, h):
-        calls.append(self._me.event_substep)
+        calls.append(t)
         return original(self, t, h)
     monkeypatch.setattr(model_exchange._ModelExchange, "go_on", spy)
     return calls
@@ -102,7 +102,7 @@ def test_our_me_plant_is_integrated_in_c(monkeypatch, runs_through_both_loops, f
     keys = dict(substeps=10) if solver == "rk4" else dict(tolerance=1e-8)
     result = demo_loop(interface="model-exchange", solver=solver, fmi=fmi, **keys).run()
     assert result.info["status"] == "completed" and runs_through_both_loops[-1][1] == "compiled"
-    assert calls == []  # no event: Python made no part of any step (its loop, run first, calls integrate)
+    assert calls == []  # Python made no step
     cs = demo_loop().run()  # the CS plant: RK4 with 10 sub-steps inside its doStep
     if solver == "rk4":  # the same arithmetic: bit for bit
         assert np.array_equal(result["plant.x"], cs["plant.x"])
@@ -112,11 +112,11 @@ def test_our_me_plant_is_integrated_in_c(monkeypatch, runs_through_both_loops, f
 
 @pytest.mark.parametrize("fmi", [2, 3])
 @pytest.mark.parametrize("solver", ["rk4", "cvode"])
-def test_state_events_hand_only_their_step_to_python(monkeypatch, tmp_path_factory, runs_through_both_loops, fmi,
-                                                     solver):
+def test_state_events_are_handled_in_c(monkeypatch, tmp_path_factory, runs_through_both_loops, fmi, solver):
     """The Reference FMU BouncingBall (h = 1, e = 0.7) bounces at t = sqrt(2 / g) = 0.4515 s, then
-    0.7 times the previous flight later: impacts at 0.45 s and 1.08 s (the third at 1.53 s), each found by the compiled loop, which hands
-    Python the event (its iteration) and the rest of that step only."""
+    0.7 times the previous flight later: impacts at 0.45 s and 1.08 s (the third at 1.53 s). The
+    compiled loop finds them and makes their event iterations (no step is Python's), and the rows
+    are the Python loop's byte for byte."""
     from tests.native_fmu import build_reference_fmu
 
     calls = count_go_on(monkeypatch)
@@ -125,11 +125,23 @@ def test_state_events_hand_only_their_step_to_python(monkeypatch, tmp_path_facto
     keys = dict(substeps=10) if solver == "rk4" else dict(tolerance=1e-8)
     system.add("ball", str(path), interface="model-exchange", solver=solver, **keys)
     result = system.run()
-    assert runs_through_both_loops[-1][1] == "compiled"
-    g, e = 9.81, 0.7
-    t1 = (2.0 / g) ** 0.5
-    impacts = [t1 + 2.0 * e * g * t1 / g, t1 + 2.0 * e * g * t1 / g * (1.0 + e)]
-    expected = 1 + sum(1 for impact in impacts if impact < 1.5)
-    assert len(calls) == expected
-    assert all(c == -2 for c in calls) if solver == "cvode" else all(0 <= c < 10 for c in calls)
-    assert result["ball.v"][int(t1 / 0.01) + 2] > 0  # it bounced
+    assert runs_through_both_loops[-1][1] == "compiled" and calls == []
+    v = result["ball.v"]
+    rises = np.flatnonzero((v[1:] > 0) & (v[:-1] <= 0)) + 1  # the rows where the ball goes up again
+    assert [round(result.time[i], 2) for i in rises] in ([0.46, 1.09], [0.46, 1.08], [0.45, 1.08], [0.45, 1.09])
+
+
+def test_discrete_inputs_and_failures_of_an_me_fmu_in_c(monkeypatch, test_fmus, runs_through_both_loops):
+    """msd_me3 has a Boolean input (locked): each step starts with an event iteration and ends in
+    event mode, made by the compiled loop; its injected failure of the derivatives stops the run
+    with the message of the Python loop (compared by the fixture: the same text)."""
+    calls = count_go_on(monkeypatch)
+    for solver in ("rk4", "cvode"):
+        system = System(stop=1.0, step=1e-2)
+        system.add("plant", str(test_fmus["msd_me3"]), parameters=dict(fail_at=0.5), start=dict(f=1.0, locked=False),
+                   solver=solver)
+        with pytest.raises(SimulationError) as caught:
+            system.run()
+        assert f"{solver}: getDerivatives returned error at t = 0.5" in str(caught.value) or solver == "cvode"
+        assert "msd_me3: injected failure of the derivatives" in str(caught.value)
+    assert calls == [] and [loop for _, loop in runs_through_both_loops] == ["compiled", "compiled"]

@@ -122,28 +122,38 @@ class MeState(ctypes.Structure):
 
     _fields_ = [("instance", ctypes.c_void_p), ("set_time", ctypes.c_void_p), ("set_x", ctypes.c_void_p),
                 ("get_dx", ctypes.c_void_p), ("get_z", ctypes.c_void_p), ("completed", ctypes.c_void_p),
+                ("get_x", ctypes.c_void_p), ("get_nominals", ctypes.c_void_p), ("enter_event_mode", ctypes.c_void_p),
+                ("enter_continuous_time_mode", ctypes.c_void_p), ("update_discrete_states", ctypes.c_void_p),
                 ("fmi_major", ctypes.c_int), ("needs_completed", ctypes.c_int), ("solver", ctypes.c_int),
-                ("python_steps", ctypes.c_int), ("nx", ctypes.c_long), ("nz", ctypes.c_long),
-                ("x", ctypes.c_void_p), ("dx", ctypes.c_void_p), ("z", ctypes.c_void_p),
+                ("python_steps", ctypes.c_int), ("event_points", ctypes.c_int), ("nx", ctypes.c_long),
+                ("nz", ctypes.c_long), ("x", ctypes.c_void_p), ("dx", ctypes.c_void_p), ("z", ctypes.c_void_p),
                 ("scratch", ctypes.c_void_p), ("substeps", ctypes.c_long), ("time", ctypes.c_double),
                 ("next_event_defined", ctypes.c_int), ("next_event_time", ctypes.c_double),
-                ("terminate_requested", ctypes.c_int), ("event_substep", ctypes.c_long),
+                ("terminate_requested", ctypes.c_int),
                 ("failed_call", ctypes.c_int), ("failed_status", ctypes.c_int), ("failed_time", ctypes.c_double),
+                ("failed_input", ctypes.c_long),
                 ("cvode_mem", ctypes.c_void_p), ("cvode", ctypes.c_void_p), ("cvode_reinit", ctypes.c_void_p),
                 ("cvode_root_info", ctypes.c_void_p), ("y", ctypes.c_void_p), ("y_data", ctypes.c_void_p),
-                ("abstol_data", ctypes.c_void_p), ("get_x", ctypes.c_void_p), ("get_nominals", ctypes.c_void_p),
-                ("reltol", ctypes.c_double), ("discrete", ctypes.c_int), ("stale", ctypes.c_int),
-                ("n_inputs", ctypes.c_long), ("input_vr", ctypes.c_void_p), ("get_real", ctypes.c_void_p),
-                ("inputs", ctypes.c_void_p), ("last_inputs", ctypes.c_void_p), ("roots", ctypes.c_void_p),
-                ("error_code", ctypes.c_int), ("error_function", ctypes.c_char * 128),
-                ("error_file", ctypes.c_char * 256), ("error_message", ctypes.c_char * 512)]
+                ("abstol_data", ctypes.c_void_p), ("reltol", ctypes.c_double), ("discrete", ctypes.c_int),
+                ("stale", ctypes.c_int), ("n_inputs", ctypes.c_long), ("input_vr", ctypes.c_void_p),
+                ("input_get", ctypes.c_void_p), ("input_type", ctypes.c_void_p), ("inputs", ctypes.c_void_p),
+                ("last_inputs", ctypes.c_void_p), ("roots", ctypes.c_void_p), ("error_code", ctypes.c_int),
+                ("error_function", ctypes.c_char * 128), ("error_file", ctypes.c_char * 256),
+                ("error_message", ctypes.c_char * 512)]
 
 
-#: ``MeState.failed_call``: the FMI call of a failed integration step in the compiled loop
-_FAILED_CALLS = {1: "setTime", 2: "setContinuousStates", 3: "getDerivatives", 4: "completedIntegratorStep",
-                 5: "getEventIndicators", 6: "CVode", 7: "getContinuousStates", 8: "getNominalsOfContinuousStates",
-                 9: "getReal"}
-_CVODE_FAILED = 6
+#: ``MeState.failed_call``: a call of the compiled loop's integration that failed, logged as the Python
+#: path logs it: checked by ``_check`` ("<solver>: <call> returned <status> at t = ..."), ...
+_CHECKED_CALLS = {1: "setTime", 2: "setContinuousStates", 3: "getDerivatives", 4: "completedIntegratorStep",
+                  5: "getEventIndicators", 7: "getContinuousStates"}
+_CVODE_FAILED, _ITERATIONS = 6, 10
+#: ... or made through FMPy, which raises FMICallException ("fmi2<Call> failed with status ...")
+_FMPY_CALLS = {100: "GetContinuousStates", 101: "SetContinuousStates", 102: "GetNominalsOfContinuousStates",
+               103: "EnterEventMode", 104: "EnterContinuousTimeMode", 105: "DiscreteStates", 106: "input"}
+#: ``MeState.input_type`` of an input the compiled CVode reads, by FMI 2.0 type / FMI 3.0 type
+_INPUT_TYPES = {2: {"Real": (0, "Real"), "Integer": (1, "Integer"), "Enumeration": (1, "Integer"),
+                    "Boolean": (1, "Boolean")},
+                3: {"Float64": (0, "Float64"), "Int32": (1, "Int32"), "Boolean": (2, "Boolean")}}
 
 
 class CompiledCVode:
@@ -203,28 +213,23 @@ class CompiledCVode:
         me.y = ctypes.cast(self.x, ctypes.c_void_p).value
         me.y_data = ctypes.cast(px, ctypes.c_void_p).value
         me.abstol_data = ctypes.cast(pabstol, ctypes.c_void_p).value
-        me.get_x = ctypes.cast(getattr(dll, f"{prefix}GetContinuousStates"), ctypes.c_void_p).value
-        me.get_nominals = ctypes.cast(getattr(dll, f"{prefix}GetNominalsOfContinuousStates"), ctypes.c_void_p).value
         me.reltol, me.discrete, me.stale = component.tolerance, int(self.discrete), 1
-        inputs = [v.value_reference for v in component.variables.values() if v.causality == "input"]
-        self.input_vr = (ctypes.c_uint * max(1, len(inputs)))(*inputs)
+        inputs = [v for v in component.variables.values() if v.causality == "input"]
+        self.input_vr = (ctypes.c_uint * max(1, len(inputs)))(*[v.value_reference for v in inputs])
+        types, getters = [], []
+        for v in inputs:
+            code, suffix = component.compiled_input(v)
+            types.append(code)
+            getters.append(ctypes.cast(getattr(dll, f"{prefix}Get{suffix}"), ctypes.c_void_p).value)
+        self.input_type = (ctypes.c_int * max(1, len(inputs)))(*types)
+        self.input_get = (ctypes.c_void_p * max(1, len(inputs)))(*getters)
         self.inputs = (ctypes.c_double * max(1, len(inputs)))()
         self.last_inputs = (ctypes.c_double * max(1, len(inputs)))()
         self.roots = (ctypes.c_int * max(1, component.nz))()
         me.n_inputs, me.input_vr = len(inputs), ctypes.addressof(self.input_vr)
-        me.get_real = ctypes.cast(getattr(dll, "fmi2GetReal" if component.fmi_major == 2 else "fmi3GetFloat64"),
-                                  ctypes.c_void_p).value
+        me.input_type, me.input_get = ctypes.addressof(self.input_type), ctypes.addressof(self.input_get)
         me.inputs, me.last_inputs = ctypes.addressof(self.inputs), ctypes.addressof(self.last_inputs)
         me.roots = ctypes.addressof(self.roots)
-        self._resume = functions["cvode_resume"]
-        self._me = me
-        self._needs_python = ctypes.c_int(0)
-
-    def resume(self, t: float, h: float) -> Tuple[int, bool]:
-        """The rest of the step ``(t, h)`` after an event handled at ``MeState.time``: (status, True
-        if it stopped at another event for Python to handle)."""
-        status = self._resume(ctypes.byref(self._me), t, h, ctypes.byref(self._needs_python))
-        return status, bool(self._needs_python.value)
 
     def __del__(self) -> None:
         try:
@@ -313,11 +318,16 @@ class _ModelExchange:
                                 for v in self.variables.values())
         me = self._me
         me.instance = self.handle
+        update = "fmi2NewDiscreteStates" if self.fmi_major == 2 else "fmi3UpdateDiscreteStates"
         for field, function in (("set_time", self._set_time), ("set_x", self._set_x), ("get_dx", self._get_dx),
-                                ("get_z", self._get_z), ("completed", self._completed)):
+                                ("get_z", self._get_z), ("completed", self._completed), ("get_x", self._get_x),
+                                ("get_nominals", getattr(dll, f"{prefix}GetNominalsOfContinuousStates")),
+                                ("enter_event_mode", getattr(dll, f"{prefix}EnterEventMode")),
+                                ("enter_continuous_time_mode", getattr(dll, f"{prefix}EnterContinuousTimeMode")),
+                                ("update_discrete_states", getattr(dll, update))):
             setattr(me, field, ctypes.cast(function, ctypes.c_void_p).value)
         me.fmi_major, me.needs_completed = self.fmi_major, int(self.needs_completed)
-        me.solver, me.python_steps = SOLVERS.index(self.solver), int(self.event_points)
+        me.solver, me.event_points = SOLVERS.index(self.solver), int(self.event_points)
         me.nx, me.nz, me.substeps = self.nx, self.nz, self.substeps
         self._scratch = (ctypes.c_double * (5 * max(1, self.nx) + max(1, self.nz)))()
         me.x, me.dx, me.z = ctypes.addressof(self._x), ctypes.addressof(self._dx), ctypes.addressof(self._z)
@@ -381,28 +391,37 @@ class _ModelExchange:
         return [f"s = me{index}(t, {step!r})"]
 
     def c_step(self, index: int, bindings: Dict[str, Any], step: float) -> Optional[Dict[str, Any]]:
-        """The integration as data for the compiled loop (``stepper.c``, ``me_step``): RK4 is made
-        there; where it needs Python (an event at the end of a sub-step, a step starting in event
-        mode, CVode) it returns and ``go_on`` makes the rest of the step; ``before_fail`` logs a
-        call of the loop's that failed, as :meth:`integrate` would."""
+        """The integration as data for the compiled loop: ``stepper.c``'s ``me_step`` makes it, RK4 or
+        CVode, events and the event iteration included, with the FMI calls of :meth:`integrate` in
+        its order. Only a CVode component with an input the C code does not read (an FMI 3.0 type
+        other than Float64, Int32, Boolean) hands each step to Python (``go_on``). ``before_fail``
+        logs the call that failed, as :meth:`integrate` would; ``prepare`` sets up the C loop's CVode."""
         spec = {"kind": "model_exchange", "instance": self.handle, "me": self._me, "go_on": self.go_on,
                 "before_fail": self._log_compiled_failure}
-        self._me.python_steps = int(self.event_points)
+        self._me.python_steps = 0
         self._compiled_cvode = None
         if self.solver == "cvode":
-            if all(v.fmi_type in ("Real", "Float64") or (self.fmi_major == 2 and v.type == "Real")
-                   for v in self.variables.values() if v.causality == "input"):
+            readable = all(self.compiled_input(v) is not None for v in self.variables.values()
+                           if v.causality == "input")
+            if readable:
                 spec["prepare"] = self._prepare_compiled_cvode
-            else:  # a Float32 input (read as Float64 by the C loop): each step is Python's
+            else:
                 self._me.python_steps = 1
         return spec
+
+    def compiled_input(self, variable) -> Optional[Tuple[int, str]]:
+        """How the compiled CVode reads input ``variable`` to see it change: ``(MeState.input_type,
+        the suffix of its fmi2Get/fmi3Get function)``, or None if it cannot."""
+        kind = variable.type if self.fmi_major == 2 else variable.fmi_type
+        return _INPUT_TYPES[self.fmi_major].get(kind)
 
     def _prepare_compiled_cvode(self, functions: Dict[str, Any]) -> None:
         """Before a run of the compiled loop (after :meth:`initialize`): its own CVode."""
         self._compiled_cvode = CompiledCVode(self, functions, self.time, self._max_step)
 
     def _compiled_failure(self) -> Optional[str]:
-        """The log line of the call of the compiled loop's integration that failed, or None."""
+        """The log line of the call of the compiled loop's integration that failed (as the Python
+        path words it), or None."""
         me = self._me
         if not me.failed_call:
             return None
@@ -412,8 +431,20 @@ class _ModelExchange:
             text = (f"CVode error (code {me.error_code}) in module {me.error_function.decode()}, function "
                     f"{me.error_file.decode()}: {me.error_message.decode()}")
             return f"{self.solver} failed: {' '.join(text.split())}"
+        if call == _ITERATIONS:
+            return f"the event iteration did not end after 1000 iterations at t = {me.failed_time:.9g} s"
+        if call in _FMPY_CALLS:  # FMPy's FMICallException
+            name = _FMPY_CALLS[call]
+            if name == "DiscreteStates":
+                name = "NewDiscreteStates" if self.fmi_major == 2 else "UpdateDiscreteStates"
+            elif name == "input":
+                inputs = [v for v in self.variables.values() if v.causality == "input"]
+                name = "Get" + self.compiled_input(inputs[me.failed_input])[1]
+            label = ["ok", "warning", "discard", "error", "fatal", "pending"][code] if code in range(5) \
+                else "illegal return code"
+            return f"fmi{self.fmi_major}{name} failed with status {code} ({label})."
         name = STATUS_NAMES[code] if 0 <= code < len(STATUS_NAMES) else str(code)
-        return f"{self.solver}: {_FAILED_CALLS[call]} returned {name} at t = {me.failed_time:.9g} s"
+        return f"{self.solver}: {_CHECKED_CALLS[call]} returned {name} at t = {me.failed_time:.9g} s"
 
     def _log_compiled_failure(self, status: int) -> int:
         text = self._compiled_failure()
@@ -428,27 +459,8 @@ class _ModelExchange:
         return self._guarded(self._integrate, t, h)
 
     def go_on(self, t: float, h: float) -> int:
-        """The rest of the step ``(t, h)`` the compiled loop began (``MeState.event_substep``: the
-        RK4 sub-step at whose end it found an event, or -1: it made nothing); status as :meth:`integrate`."""
-        first = self._me.event_substep
-        if first == -1:
-            return self.integrate(t, h)
-        return self._guarded(self._go_on, t, h, first)
-
-    def _go_on(self, t: float, h: float, substep: int) -> None:
-        if self._handle_event() and self._terminate_requested:
-            return
-        if substep >= 0:  # RK4: the sub-steps after the event's
-            self._rk4(t, h, substep + 1)
-            return
-        while True:  # CVode (substep -2): the compiled CVode from the event on, until the next one
-            status, event = self._compiled_cvode.resume(t, h)
-            if status > 1 and not self._terminate_requested:
-                raise _Failure(self._compiled_failure() or f"{self.solver} failed at t = {self.time:.9g} s")
-            if not event or self._terminate_requested:
-                return
-            if self._handle_event() and self._terminate_requested:
-                return
+        """The step ``(t, h)`` the compiled loop handed to Python (``MeState.python_steps``)."""
+        return self.integrate(t, h)
 
     def _guarded(self, integration, *arguments) -> int:
         try:
@@ -487,11 +499,11 @@ class _ModelExchange:
             name = STATUS_NAMES[status] if status < len(STATUS_NAMES) else str(status)
             raise _Failure(f"{self.solver}: {what} returned {name} at t = {self.time if time is None else time:.9g} s")
 
-    def _rk4(self, t: float, h: float, first: int = 0) -> None:
-        """RK4 over ``substeps`` sub-steps (see the module docstring), from sub-step ``first`` on. The
-        states are Python floats (IEEE doubles, the same operations as on numpy arrays, without
-        numpy's per-call cost on a few states); the FMU is called through its C functions with
-        preallocated buffers. (The compiled loop makes the same operations in C, ``me_rk4``.)"""
+    def _rk4(self, t: float, h: float) -> None:
+        """RK4 over ``substeps`` sub-steps (see the module docstring). The states are Python floats
+        (IEEE doubles, the same operations as on numpy arrays, without numpy's per-call cost on a
+        few states); the FMU is called through its C functions with preallocated buffers. (The
+        compiled loop makes the same operations in C: ``stepper.c``, ``me_rk4``.)"""
         n = self.nx
         substeps = self.substeps
         dt = h / substeps
@@ -514,7 +526,7 @@ class _ModelExchange:
             return dx_buffer[:n]
 
         x = x_buffer[:n]
-        for j in range(first, substeps):
+        for j in range(substeps):
             tj = t + j * dt
             k1 = f(tj, x)
             k2 = f(tj + half, [a + half * b for a, b in zip(x, k1)])

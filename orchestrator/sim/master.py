@@ -448,7 +448,7 @@ class Master:
                 state[:] = (result.n, k, t)
                 spec = specs[result.op]
                 status = result.status
-                if what == 3:  # a Model Exchange component's event: Python goes on with its step
+                if what == 3:  # a Model Exchange component's step that Python makes; then the loop goes on
                     status = spec["go_on"](t, spec["step"])
                     if status <= 1:
                         k0, n, resume = k, result.n, result.op - len(exchange_ops) + 1

@@ -68,7 +68,7 @@ typedef struct {
     long n;      /* rows in the pending block */
     long k;      /* the step at which it stopped (what != 0), else -1 */
     int what;    /* 0: done; 1: operation `op` returned `status`; 2: Reals not finite at k;
-                    3: operation `op` (Model Exchange) needs Python to go on (an event) */
+                    3: operation `op` (a Model Exchange step) is to be made by Python */
     int op;
     int status;
 } ftc_result;
@@ -196,14 +196,17 @@ static int run_op(const ftc_op *op, double t, int *needs_python) {
 }
 
 /* A Model Exchange component (orchestrator/fmu/model_exchange.py, MeState): its FMU's functions and
- * buffers, its solver and where its integration stands. */
+ * buffers, its solver and where its integration stands. Each function below is the Python
+ * method of model_exchange.py it names, with the same FMI calls in the same order. */
 typedef struct {
     void *instance;
-    void *set_time, *set_x, *get_dx, *get_z, *completed;
-    int fmi_major;            /* 2: fmi2Boolean (int) arguments of completedIntegratorStep; 3: bool */
+    void *set_time, *set_x, *get_dx, *get_z, *completed, *get_x, *get_nominals;
+    void *enter_event_mode, *enter_continuous_time_mode, *update_discrete_states;
+    int fmi_major;            /* 2: fmi2Boolean (int) arguments, fmi2EventInfo; 3: bool arguments */
     int needs_completed;      /* call completedIntegratorStep after each (sub-)step */
     int solver;               /* FTC_RK4 or FTC_CVODE */
-    int python_steps;         /* 1: each step is Python's (inputs set in event mode) */
+    int python_steps;         /* 1: each step is Python's (CVode with inputs it cannot read here) */
+    int event_points;         /* discrete inputs: each step starts and ends in event mode */
     long nx, nz;
     double *x, *dx, *z;       /* the component's buffers of states, derivatives, event indicators */
     double *scratch;          /* 5 nx + nz doubles */
@@ -212,23 +215,22 @@ typedef struct {
     int next_event_defined;
     double next_event_time;   /* the FMU's next time event (s), if defined */
     int terminate_requested;
-    long event_substep;       /* what = 3: the sub-step at whose end an event is to be handled, or -1:
-                                 the whole step is Python's */
-    int failed_call;          /* a call that failed: FTC_ME_SET_TIME ..., else 0 */
+    int failed_call;          /* a call that failed (FTC_ME_...), else 0; Python logs it */
     int failed_status;
     double failed_time;
+    long failed_input;
     /* CVode (SUNDIALS, the library FMPy ships; set up by model_exchange.py as FMPy's CVodeSolver) */
     void *cvode_mem;
     void *cvode, *cvode_reinit, *cvode_root_info;   /* CVode, CVodeReInit, CVodeGetRootInfo */
     void *y;                  /* the N_Vector CVode returns its states in */
     double *y_data, *abstol_data;
-    void *get_x, *get_nominals;
     double reltol;
     int discrete;             /* no continuous states: one dummy state of derivative 0 (as FMPy) */
     int stale;                /* re-initialize CVode at the next step */
-    long n_inputs;            /* the Float64 inputs: a change at a communication point re-initializes */
+    long n_inputs;            /* the inputs: a change at a communication point re-initializes CVode */
     const unsigned int *input_vr;
-    void *get_real;           /* fmi2GetReal / fmi3GetFloat64 */
+    void *const *input_get;   /* each input's getter (fmi2GetReal, fmi3GetBoolean, ...) */
+    const int *input_type;    /* FTC_INPUT_FLOAT64, _INT32 (also fmi2Boolean), _BOOL (fmi3Boolean) */
     double *inputs, *last_inputs;
     int *roots;
     int error_code;           /* CVode's error handler: what it said last */
@@ -236,15 +238,29 @@ typedef struct {
 } ftc_me;
 
 enum { FTC_RK4 = 0, FTC_CVODE = 1 };
+enum { FTC_INPUT_FLOAT64 = 0, FTC_INPUT_INT32 = 1, FTC_INPUT_BOOL = 2 };
+/* failed_call: a call checked as model_exchange.py's _check checks it ("<solver>: <call> returned ..."),
+ * CVode's own failure, the event iteration's end, or (>= 100) a call FMPy makes there, which raises
+ * FMICallException ("fmi2<Call> failed with status ...") */
 enum { FTC_ME_SET_TIME = 1, FTC_ME_SET_X, FTC_ME_GET_DX, FTC_ME_COMPLETED, FTC_ME_GET_Z, FTC_ME_CVODE,
-       FTC_ME_GET_X, FTC_ME_GET_NOMINALS, FTC_ME_GET_INPUT };
+       FTC_ME_GET_X, FTC_ME_ITERATIONS = 10,
+       FTC_FMPY_GET_X = 100, FTC_FMPY_SET_X, FTC_FMPY_GET_NOMINALS, FTC_FMPY_ENTER_EVENT_MODE,
+       FTC_FMPY_ENTER_CONTINUOUS_TIME_MODE, FTC_FMPY_UPDATE_DISCRETE_STATES, FTC_FMPY_GET_INPUT };
 
 typedef int (*ftc_set_time)(void *instance, double time);
 typedef int (*ftc_vector)(void *instance, double *values, size_t count);
+typedef int (*ftc_instance_call)(void *instance);
 typedef int (*ftc_completed2)(void *instance, int no_set_prior_state, int *enter_event_mode, int *terminate);
 typedef int (*ftc_completed3)(void *instance, bool no_set_prior_state, bool *enter_event_mode, bool *terminate);
+typedef struct {
+    int new_discrete_states_needed, terminate_simulation, nominals_changed, values_changed, next_event_time_defined;
+    double next_event_time;
+} ftc_event_info2;            /* fmi2EventInfo */
+typedef int (*ftc_new_discrete_states2)(void *instance, ftc_event_info2 *info);
+typedef int (*ftc_update_discrete_states3)(void *instance, bool *needed, bool *terminate, bool *nominals_changed,
+                                           bool *values_changed, bool *next_time_defined, double *next_time);
 
-/* a failed FMI call of the integration: remembered for Python's log line; the step's status is Error */
+/* a failed call of the integration: remembered for Python's log line; the step's status is Error */
 static int me_failed(ftc_me *me, int call, int status, double time) {
     me->failed_call = call;
     me->failed_status = status;
@@ -252,7 +268,70 @@ static int me_failed(ftc_me *me, int call, int status, double time) {
     return 3;
 }
 
-/* the derivatives at (time, me->x) into me->dx, as model_exchange.py's f */
+/* _event_iteration: newDiscreteStates / updateDiscreteStates until no update is needed; the next
+ * time event; *changed: the FMU changed its continuous states (or their nominals) */
+static int me_event_iteration(ftc_me *me, int *changed) {
+    int iteration, status;
+    me->next_event_defined = 0;
+    me->next_event_time = 0.0;
+    *changed = 0;
+    for (iteration = 0; iteration < 1000; iteration++) {
+        int needed, terminate, nominals, values, defined;
+        double next_time;
+        if (me->fmi_major == 2) {
+            ftc_event_info2 info = {0, 0, 0, 0, 0, 0.0};
+            status = ((ftc_new_discrete_states2)me->update_discrete_states)(me->instance, &info);
+            needed = info.new_discrete_states_needed != 0; terminate = info.terminate_simulation != 0;
+            nominals = info.nominals_changed != 0; values = info.values_changed != 0;
+            defined = info.next_event_time_defined != 0; next_time = info.next_event_time;
+        } else {
+            bool needed3 = false, terminate3 = false, nominals3 = false, values3 = false, defined3 = false;
+            next_time = 0.0;
+            status = ((ftc_update_discrete_states3)me->update_discrete_states)(
+                me->instance, &needed3, &terminate3, &nominals3, &values3, &defined3, &next_time);
+            needed = needed3; terminate = terminate3; nominals = nominals3; values = values3; defined = defined3;
+        }
+        if (status > 1) return me_failed(me, FTC_FMPY_UPDATE_DISCRETE_STATES, status, me->time);
+        *changed = *changed || nominals || values;
+        if (terminate) {
+            me->terminate_requested = 1;
+            return 0;
+        }
+        me->next_event_defined = defined;
+        me->next_event_time = defined ? next_time : 0.0;
+        if (!needed) return 0;
+    }
+    return me_failed(me, FTC_ME_ITERATIONS, 3, me->time);
+}
+
+/* back to continuous-time mode with the FMU's states and event indicators */
+static int me_continuous_time_mode(ftc_me *me) {
+    int status = ((ftc_instance_call)me->enter_continuous_time_mode)(me->instance);
+    if (status > 1) return me_failed(me, FTC_FMPY_ENTER_CONTINUOUS_TIME_MODE, status, me->time);
+    status = ((ftc_vector)me->get_x)(me->instance, me->x, (size_t)me->nx);
+    if (status > 1) return me_failed(me, FTC_ME_GET_X, status, me->time);
+    if (me->nz) {
+        status = ((ftc_vector)me->get_z)(me->instance, me->z, (size_t)me->nz);
+        if (status > 1) return me_failed(me, FTC_ME_GET_Z, status, me->time);
+    }
+    return 0;
+}
+
+static int me_enter_event_mode(ftc_me *me) {
+    int status = ((ftc_instance_call)me->enter_event_mode)(me->instance);
+    return status > 1 ? me_failed(me, FTC_FMPY_ENTER_EVENT_MODE, status, me->time) : 0;
+}
+
+/* _handle_event */
+static int me_handle_event(ftc_me *me) {
+    int status, changed;
+    if ((status = me_enter_event_mode(me)) != 0) return status;
+    if ((status = me_event_iteration(me, &changed)) != 0) return status;
+    if (me->terminate_requested) return 0;
+    return me_continuous_time_mode(me);
+}
+
+/* the derivatives at (time, me->x) into me->dx, as _rk4's f */
 static int me_derivatives(ftc_me *me, double time) {
     int status = ((ftc_set_time)me->set_time)(me->instance, time);
     if (status > 1) return me_failed(me, FTC_ME_SET_TIME, status, time);
@@ -263,9 +342,8 @@ static int me_derivatives(ftc_me *me, double time) {
     return 0;
 }
 
-/* completedIntegratorStep and the event check at the end of a (sub-)step at `time`, as
- * _after_step up to the event handling: 0 (no event), 1 (an event: Python handles it), or the
- * status to stop with (2: the FMU asks to terminate; 3: a call failed) */
+/* _after_step at the end of a (sub-)step at `time` (root: CVode located a state event there):
+ * 0 (no event), 1 (an event, handled), 2 (the FMU asks to terminate), 3 (a call failed) */
 static int me_after_step(ftc_me *me, double time, int root) {
     int step_event = 0, state_event = 0, time_event, status;
     long i;
@@ -296,18 +374,19 @@ static int me_after_step(ftc_me *me, double time, int root) {
     }
     time_event = me->next_event_defined &&
                  time >= me->next_event_time - 1e-12 * (fabs(time) > 1.0 ? fabs(time) : 1.0);
-    return (step_event || state_event || time_event) ? 1 : 0;
+    if (!(step_event || state_event || time_event)) return 0;
+    if ((status = me_handle_event(me)) != 0) return status;
+    return me->terminate_requested ? 2 : 1;
 }
 
-/* RK4 over the component's sub-steps from `first` on, with the operations of model_exchange.py's
- * _rk4 in its order (so the same doubles) */
-static int me_rk4(ftc_me *me, double t, double h, long first, int *needs_python) {
+/* _rk4: RK4 over the component's sub-steps, the operations in _rk4's order (so the same doubles) */
+static int me_rk4(ftc_me *me, double t, double h) {
     long n = me->nx, substeps = me->substeps, j, i;
     double dt = h / (double)substeps, half = 0.5 * dt, sixth = dt / 6.0;
     double *x = me->scratch, *k1 = x + n, *k2 = k1 + n, *k3 = k2 + n, *k4 = k3 + n;
     int status;
     memcpy(x, me->x, (size_t)n * sizeof(double));
-    for (j = first; j < substeps; j++) {
+    for (j = 0; j < substeps; j++) {
         double tj = t + (double)j * dt, end;
         memcpy(me->x, x, (size_t)n * sizeof(double));
         if ((status = me_derivatives(me, tj)) != 0) return status;
@@ -330,12 +409,8 @@ static int me_rk4(ftc_me *me, double t, double h, long first, int *needs_python)
         status = ((ftc_vector)me->set_x)(me->instance, me->x, (size_t)n);
         if (status > 1) return me_failed(me, FTC_ME_SET_X, status, end);
         status = me_after_step(me, end, 0);
-        if (status == 1) {
-            me->event_substep = j;
-            *needs_python = 1;
-            return 0;
-        }
         if (status > 1) return status;
+        if (status == 1) memcpy(x, me->x, (size_t)n * sizeof(double));  /* an event may have changed them */
     }
     return 0;
 }
@@ -344,32 +419,37 @@ static int me_rk4(ftc_me *me, double t, double h, long first, int *needs_python)
 typedef int (*ftc_cvode_fn)(void *mem, double tout, void *yout, double *tret, int itask);
 typedef int (*ftc_cvode_reinit_fn)(void *mem, double t0, void *y0);
 typedef int (*ftc_cvode_root_info_fn)(void *mem, int *roots_found);
-typedef int (*ftc_get_real2)(void *instance, const unsigned int *vr, size_t count, double *values);
-typedef int (*ftc_get_real3)(void *instance, const unsigned int *vr, size_t count, double *values, size_t n);
+typedef int (*ftc_get_double2)(void *instance, const unsigned int *vr, size_t count, double *values);
+typedef int (*ftc_get_double3)(void *instance, const unsigned int *vr, size_t count, double *values, size_t n);
+typedef int (*ftc_get_int2)(void *instance, const unsigned int *vr, size_t count, int *values);
+typedef int (*ftc_get_int3)(void *instance, const unsigned int *vr, size_t count, int *values, size_t n);
+typedef int (*ftc_get_bool3)(void *instance, const unsigned int *vr, size_t count, bool *values, size_t n);
 #define FTC_CV_NORMAL 1
 
 /* the data of a serial N_Vector (NV_DATA_S of nvector_serial.h, as FMPy reads it) */
 typedef struct { int64_t length; int own_data; double *data; } ftc_serial_content;
 static double *nv_data(void *vector) { return ((ftc_serial_content *)(*(void **)vector))->data; }
 
-/* CVode's right-hand side and root functions, as FMPy's CVodeSolver.f and .g (statuses unchecked there) */
+/* CVode's right-hand side and root functions, as FMPy's CVodeSolver.f and .g: an FMI call that fails
+ * raises FMPy's FMICallException there, which ends the callback (ctypes then returns -1 to CVode,
+ * an unrecoverable failure); so here */
 FTC_EXPORT int ftc_cvode_rhs(double t, void *y, void *ydot, void *user_data) {
     ftc_me *me = (ftc_me *)user_data;
-    ((ftc_set_time)me->set_time)(me->instance, t);
+    if (((ftc_set_time)me->set_time)(me->instance, t) > 1) return -1;
     if (me->discrete) {
         nv_data(ydot)[0] = 0.0;
-    } else {
-        ((ftc_vector)me->set_x)(me->instance, nv_data(y), (size_t)me->nx);
-        ((ftc_vector)me->get_dx)(me->instance, nv_data(ydot), (size_t)me->nx);
+        return 0;
     }
+    if (((ftc_vector)me->set_x)(me->instance, nv_data(y), (size_t)me->nx) > 1) return -1;
+    if (((ftc_vector)me->get_dx)(me->instance, nv_data(ydot), (size_t)me->nx) > 1) return -1;
     return 0;
 }
 
 FTC_EXPORT int ftc_cvode_root(double t, void *y, double *gout, void *user_data) {
     ftc_me *me = (ftc_me *)user_data;
-    ((ftc_set_time)me->set_time)(me->instance, t);
-    if (!me->discrete) ((ftc_vector)me->set_x)(me->instance, nv_data(y), (size_t)me->nx);
-    ((ftc_vector)me->get_z)(me->instance, gout, (size_t)me->nz);
+    if (((ftc_set_time)me->set_time)(me->instance, t) > 1) return -1;
+    if (!me->discrete && ((ftc_vector)me->set_x)(me->instance, nv_data(y), (size_t)me->nx) > 1) return -1;
+    if (((ftc_vector)me->get_z)(me->instance, gout, (size_t)me->nz) > 1) return -1;
     return 0;
 }
 
@@ -395,24 +475,39 @@ static int cvode_reset(ftc_me *me, double time) {
     long i;
     if (!me->discrete) {
         status = ((ftc_vector)me->get_x)(me->instance, me->y_data, (size_t)me->nx);
-        if (status > 1) return me_failed(me, FTC_ME_GET_X, status, time);
+        if (status > 1) return me_failed(me, FTC_FMPY_GET_X, status, time);
         status = ((ftc_vector)me->get_nominals)(me->instance, me->abstol_data, (size_t)me->nx);
-        if (status > 1) return me_failed(me, FTC_ME_GET_NOMINALS, status, time);
+        if (status > 1) return me_failed(me, FTC_FMPY_GET_NOMINALS, status, time);
         for (i = 0; i < me->nx; i++) me->abstol_data[i] *= me->reltol;
     }
     ((ftc_cvode_reinit_fn)me->cvode_reinit)(me->cvode_mem, time, me->y);
     return 0;
 }
 
-/* the inputs, one call each (as the Python path's get_value) */
+/* the inputs, one call each (as _cvode_step's get_value) */
 static int read_inputs(ftc_me *me, double *values) {
     long i;
     int status;
     for (i = 0; i < me->n_inputs; i++) {
-        status = me->fmi_major == 2
-                     ? ((ftc_get_real2)me->get_real)(me->instance, &me->input_vr[i], 1, &values[i])
-                     : ((ftc_get_real3)me->get_real)(me->instance, &me->input_vr[i], 1, &values[i], 1);
-        if (status > 1) return me_failed(me, FTC_ME_GET_INPUT, status, me->time);
+        const unsigned int *vr = &me->input_vr[i];
+        void *get = me->input_get[i];
+        if (me->input_type[i] == FTC_INPUT_FLOAT64) {
+            status = me->fmi_major == 2 ? ((ftc_get_double2)get)(me->instance, vr, 1, &values[i])
+                                        : ((ftc_get_double3)get)(me->instance, vr, 1, &values[i], 1);
+        } else if (me->input_type[i] == FTC_INPUT_INT32) {
+            int value = 0;
+            status = me->fmi_major == 2 ? ((ftc_get_int2)get)(me->instance, vr, 1, &value)
+                                        : ((ftc_get_int3)get)(me->instance, vr, 1, &value, 1);
+            values[i] = (double)value;
+        } else {
+            bool value = false;
+            status = ((ftc_get_bool3)get)(me->instance, vr, 1, &value, 1);
+            values[i] = value ? 1.0 : 0.0;
+        }
+        if (status > 1) {
+            me->failed_input = i;
+            return me_failed(me, FTC_FMPY_GET_INPUT, status, me->time);
+        }
     }
     return 0;
 }
@@ -426,38 +521,32 @@ static int close_to(double a, double b) {
     return difference <= fabs(1e-12 * b) || difference <= fabs(1e-12 * a) || difference <= 1e-15;
 }
 
-/* model_exchange.py's _cvode_step from `time` on (after_event: from an event Python handled there) */
-static int me_cvode(ftc_me *me, double t, double h, double time, int after_event, int *needs_python) {
-    double end = t + h;
-    int status;
+/* _cvode_step */
+static int me_cvode(ftc_me *me, double t, double h) {
+    double end = t + h, time = t;
+    int status, changed = 0;
     long i;
-    if (after_event) {
-        if ((status = cvode_reset(me, time)) != 0) return status;
-        if ((status = read_inputs(me, me->last_inputs)) != 0) return status;
-    } else {
-        int changed = 0;
-        if ((status = read_inputs(me, me->inputs)) != 0) return status;
-        for (i = 0; i < me->n_inputs; i++)
-            if (me->inputs[i] != me->last_inputs[i]) changed = 1;
-        if (me->stale || changed) {
-            if ((status = cvode_reset(me, t)) != 0) return status;
-            memcpy(me->last_inputs, me->inputs, (size_t)me->n_inputs * sizeof(double));
-            me->stale = 0;
-        }
+    if ((status = read_inputs(me, me->inputs)) != 0) return status;
+    for (i = 0; i < me->n_inputs; i++)
+        if (me->inputs[i] != me->last_inputs[i]) changed = 1;
+    if (me->stale || changed) {
+        if ((status = cvode_reset(me, t)) != 0) return status;
+        memcpy(me->last_inputs, me->inputs, (size_t)me->n_inputs * sizeof(double));
+        me->stale = 0;
     }
     while (time < end && !close_to(time, end)) {
         double target = end, reached = 0.0;
         int flag;
         if (me->next_event_defined && time < me->next_event_time && me->next_event_time < end)
             target = me->next_event_time;
-        if (!me->discrete) {
+        if (!me->discrete) {  /* CVodeSolver.step */
             status = ((ftc_vector)me->get_x)(me->instance, me->y_data, (size_t)me->nx);
-            if (status > 1) return me_failed(me, FTC_ME_GET_X, status, time);
+            if (status > 1) return me_failed(me, FTC_FMPY_GET_X, status, time);
         }
         flag = ((ftc_cvode_fn)me->cvode)(me->cvode_mem, target, me->y, &reached, FTC_CV_NORMAL);
         if (!me->discrete) {
             status = ((ftc_vector)me->set_x)(me->instance, me->y_data, (size_t)me->nx);
-            if (status > 1) return me_failed(me, FTC_ME_SET_X, status, time);
+            if (status > 1) return me_failed(me, FTC_FMPY_SET_X, status, time);
         }
         if (flag == 2) {  /* CV_ROOT_RETURN */
             ((ftc_cvode_root_info_fn)me->cvode_root_info)(me->cvode_mem, me->roots);
@@ -469,38 +558,40 @@ static int me_cvode(ftc_me *me, double t, double h, double time, int after_event
         status = ((ftc_set_time)me->set_time)(me->instance, time);
         if (status > 1) return me_failed(me, FTC_ME_SET_TIME, status, time);
         status = me_after_step(me, time, flag > 0);
-        if (status == 1) {
-            me->event_substep = -2;
-            *needs_python = 1;
-            return 0;
-        }
         if (status > 1) return status;
+        if (status == 1) {  /* an event: CVode starts afresh there */
+            if ((status = cvode_reset(me, time)) != 0) return status;
+            if ((status = read_inputs(me, me->last_inputs)) != 0) return status;
+        }
     }
     return 0;
 }
 
-/* After Python handled the event the compiled CVode found at me->time: the rest of the step (t, h);
- * *needs_python as me_step's */
-FTC_EXPORT int ftc_me_cvode_resume(ftc_me *me, double t, double h, int *needs_python) {
-    me->failed_call = 0;
-    *needs_python = 0;
-    return me_cvode(me, t, h, me->time, 1, needs_python);
-}
-
+/* _integrate: the step (t, h) of the component */
 static int me_step(void *state, double t, double h, int *needs_python) {
     ftc_me *me = (ftc_me *)state;
+    int status;
     me->failed_call = 0;
     if (me->python_steps) {
-        me->event_substep = -1;
         *needs_python = 1;
         return 0;
     }
-    if (me->solver == FTC_CVODE) return me_cvode(me, t, h, t, 0, needs_python);
-    return me_rk4(me, t, h, 0, needs_python);
+    if (me->event_points) {  /* the inputs set at t (discrete ones in event mode) take effect */
+        int changed;
+        if ((status = me_event_iteration(me, &changed)) != 0) return status;
+        if (me->terminate_requested) return 2;
+        if ((status = me_continuous_time_mode(me)) != 0) return status;
+        if (changed) me->stale = 1;
+    }
+    status = me->solver == FTC_CVODE ? me_cvode(me, t, h) : me_rk4(me, t, h);
+    if (status > 2) return status;
+    if (me->terminate_requested) return 2;
+    if (me->event_points && (status = me_enter_event_mode(me)) != 0) return status;  /* for the next inputs */
+    return 0;
 }
 
 /* Steps k0 .. k1 - 1; with resume >= 0, step k0 starts at its advance operation `resume` (after
- * Python went on with operation resume - 1 of that step: its exchange and row are done). */
+ * Python made operation resume - 1 of that step: its exchange and row are done). */
 FTC_EXPORT void ftc_steps(const ftc_op *exchange, int n_exchange, const ftc_op *advance, int n_advance,
                           long k0, long k1, double t0, double h,
                           const double *reals, long n_reals, int check_finite, long decimation,

@@ -129,15 +129,9 @@ def load():
     return function
 
 
-def functions() -> Dict[str, Any]:
-    """What a Model Exchange component's CVode in the compiled loop needs of the loaded library: the
-    addresses of its right-hand side, root and error functions (``rhs``, ``root``, ``error``) and
-    ``cvode_resume`` (``ftc_me_cvode_resume``, callable)."""
+def functions() -> Dict[str, int]:
+    """The addresses of the loaded library's CVode right-hand side, root and error functions
+    (``rhs``, ``root``, ``error``), which a Model Exchange component's CVode in the compiled loop calls."""
     library = ctypes.CDLL(str(_build()))
-    resume = library.ftc_me_cvode_resume
-    resume.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_void_p]
-    resume.restype = ctypes.c_int
-    return {"rhs": ctypes.cast(library.ftc_cvode_rhs, ctypes.c_void_p).value,
-            "root": ctypes.cast(library.ftc_cvode_root, ctypes.c_void_p).value,
-            "error": ctypes.cast(library.ftc_cvode_error, ctypes.c_void_p).value,
-            "cvode_resume": resume}
+    return {name: ctypes.cast(getattr(library, f"ftc_cvode_{name}"), ctypes.c_void_p).value
+            for name in ("rhs", "root", "error")}
