@@ -86,12 +86,11 @@ def count_go_on(monkeypatch):
     from orchestrator.fmu import model_exchange
 
     calls = []
-    original = model_exchange._ModelExchange.go_on
-
-    def spy(self, t, h):
-        calls.append(t)
-        return original(self, t, h)
-    monkeypatch.setattr(model_exchange._ModelExchange, "go_on", spy)
+    for cls in (model_exchange.ModelExchange2Component, model_exchange.ModelExchange3Component):
+        def spy(self, t, h, _original=cls.go_on):
+            calls.append(t)
+            return _original(self, t, h)
+        monkeypatch.setattr(cls, "go_on", spy)
     return calls
 
 

@@ -51,6 +51,14 @@ an event iteration (the new inputs take effect at ``t``) before continuous-time 
 continuous inputs only stays in continuous-time mode. ``terminateSimulation`` from
 the FMU ends the run as ``"terminated"`` at the communication point before the step (like a CS FMU
 that returns ``terminateSimulation``).
+
+The master's compiled step loop (``orchestrator/sim/stepper.c``) makes all of this in C with the
+same FMI calls in the same order (``me_step``: ``_integrate``, ``_rk4``, ``_cvode_step``,
+``_after_step``, ``_event_iteration``), so results.csv is the same byte for byte: the component's
+time, next time event and request to terminate live in a :class:`MeState` shared with it, and its
+CVode (:class:`CompiledCVode`) is set up as FMPy's ``CVodeSolver`` sets up its own, in the same
+SUNDIALS library, with the C loop's right-hand side and root functions. A call that fails there is
+logged with this module's words (``before_fail``).
 """
 
 from __future__ import annotations

@@ -30,8 +30,10 @@ The hot loop makes one batched ``fmi2SetReal``/``fmi2GetReal`` call per componen
 with value references resolved once, into one preallocated buffer (outputs are written in place,
 inputs passed from their slots or gathered first). The steps run in chunks (up to the next
 64-step clock check, or the recorder's room): by the compiled loop of :mod:`orchestrator.sim.stepper`
-(C, one ctypes call per chunk) where a C compiler is, else by a generated Python function making
-the same calls (one ctypes call per FMI call); both record the same rows, byte for byte.
+(C, one ctypes call per chunk; every interface, Model Exchange integration included: the
+components give it their calls as data, ``c_access``, ``c_step``) where a C compiler is, else by a
+generated Python function making the same calls (one ctypes call per FMI call); both record the
+same rows, byte for byte (``result.info["step_loop"]`` says which ran).
 """
 
 from __future__ import annotations

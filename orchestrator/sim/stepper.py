@@ -7,6 +7,10 @@ byte); without a compiler it says so once per process, in one line. The library 
 ``$FTC_FMU_CACHE`` (default: the per-user cache, :func:`ftc_fmu.locations.cache_dir`), named by
 the hash of its source and compiler flags, written by an atomic rename (concurrent processes are
 safe); a failed compile is remembered for the process only.
+
+The loop makes FMI 2.0 and 3.0 co-simulation calls and integrates Model Exchange components (RK4,
+CVode through the SUNDIALS library FMPy ships, events): :class:`Op` is one call of the master's
+plan, ``orchestrator.fmu.model_exchange.MeState`` an ME component's state.
 """
 
 from __future__ import annotations
