@@ -144,3 +144,22 @@ def test_discrete_inputs_and_failures_of_an_me_fmu_in_c(monkeypatch, test_fmus, 
         assert f"{solver}: getDerivatives returned error at t = 0.5" in str(caught.value) or solver == "cvode"
         assert "msd_me3: injected failure of the derivatives" in str(caught.value)
     assert calls == [] and [loop for _, loop in runs_through_both_loops] == ["compiled", "compiled"]
+
+
+@pytest.mark.parametrize("fmi", [2, 3])
+def test_an_me_cvode_component_finishes_the_step_another_ended(tmp_path_factory, runs_through_both_loops, fmi):
+    """The Reference FMU Stair (co-simulation) ends the run in its completed step at 9 s; VanDerPol
+    (Model Exchange, CVode), after it in the step order, still makes its step, which Python makes,
+    with the compiled loop's CVode (so with its history, as the Python loop's CVode has its own):
+    the rows are the Python loop's byte for byte, the last is the full communication point 9 s."""
+    from tests.native_fmu import build_reference_fmu
+
+    folder = tmp_path_factory.mktemp(f"stair{fmi}")
+    system = System(stop=10.0, step=0.2)
+    system.add("stair", str(build_reference_fmu("Stair", fmi, folder)))
+    system.add("vdp", str(build_reference_fmu("VanDerPol", fmi, folder)), interface="model-exchange",
+               solver="cvode")
+    result = system.run()
+    assert result.info["status"] == "terminated" and result.time[-1] == 9.0
+    assert runs_through_both_loops[-1][1] == "compiled"
+    assert np.ptp(result["vdp.x0"][-10:]) > 0.1  # still oscillating at the end

@@ -238,6 +238,12 @@ class CompiledCVode:
         me.input_type, me.input_get = ctypes.addressof(self.input_type), ctypes.addressof(self.input_get)
         me.inputs, me.last_inputs = ctypes.addressof(self.inputs), ctypes.addressof(self.last_inputs)
         me.roots = ctypes.addressof(self.roots)
+        self._step, self._me = functions["cvode_step"], me
+
+    def step(self, t: float, h: float) -> int:
+        """``stepper.c``'s ``me_cvode`` over ``(t, h)``, called from Python: 0, 2 (the FMU asks to
+        terminate) or 3 (a call failed: ``MeState.failed_call``)."""
+        return self._step(ctypes.addressof(self._me), t, h)
 
     def __del__(self) -> None:
         try:
@@ -317,6 +323,7 @@ class _ModelExchange:
         self._stop = (ctypes.c_int if self.fmi_major == 2 else ctypes.c_bool)(0)
         self._true = (ctypes.c_int if self.fmi_major == 2 else ctypes.c_bool)(1)
         self._cvode = None
+        self._compiled_cvode: Optional[CompiledCVode] = None  # the compiled loop's, in its runs
         self._terminate_requested = False
         self.next_event_time = None
         self.time = 0.0
@@ -495,6 +502,7 @@ class _ModelExchange:
                 self._check(self._get_z(self._h, self._z, self._nz), "getEventIndicators")
             if changed:  # (a changed input restarts CVode anyway)
                 self._cvode_stale = True
+                self._me.stale = 1
         if self.solver == "rk4":
             self._rk4(t, h)
         else:
@@ -551,6 +559,10 @@ class _ModelExchange:
             x = x_buffer[:n]  # an event may have changed the states
 
     def _cvode_step(self, t: float, h: float) -> None:
+        if self._compiled_cvode is not None:  # this run's CVode is the compiled loop's: go on with it
+            if self._compiled_cvode.step(t, h) > 2:
+                raise _Failure(self._compiled_failure())
+            return
         end = t + h
         solver = self._cvode
         inputs = [self.get_value(name) for name in self._inputs]

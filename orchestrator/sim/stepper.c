@@ -567,6 +567,13 @@ static int me_cvode(ftc_me *me, double t, double h) {
     return 0;
 }
 
+/* _cvode_step, for Python: a step of this run's CVode that Python makes (the rest of a step after
+ * another component asked to end the run) is made by it too, so it goes on with its history */
+FTC_EXPORT int ftc_me_cvode_step(ftc_me *me, double t, double h) {
+    me->failed_call = 0;
+    return me_cvode(me, t, h);
+}
+
 /* _integrate: the step (t, h) of the component */
 static int me_step(void *state, double t, double h, int *needs_python) {
     ftc_me *me = (ftc_me *)state;

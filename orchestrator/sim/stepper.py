@@ -133,9 +133,15 @@ def load():
     return function
 
 
-def functions() -> Dict[str, int]:
-    """The addresses of the loaded library's CVode right-hand side, root and error functions
-    (``rhs``, ``root``, ``error``), which a Model Exchange component's CVode in the compiled loop calls."""
+def functions() -> Dict[str, Any]:
+    """What a Model Exchange component's CVode in the compiled loop needs of the loaded library: the
+    addresses of its right-hand side, root and error functions (``rhs``, ``root``, ``error``), and
+    ``cvode_step(me, t, h)`` (``ftc_me_cvode_step``: a step of that CVode made from Python)."""
     library = ctypes.CDLL(str(_build()))
-    return {name: ctypes.cast(getattr(library, f"ftc_cvode_{name}"), ctypes.c_void_p).value
-            for name in ("rhs", "root", "error")}
+    table: Dict[str, Any] = {name: ctypes.cast(getattr(library, f"ftc_cvode_{name}"), ctypes.c_void_p).value
+                             for name in ("rhs", "root", "error")}
+    step = library.ftc_me_cvode_step
+    step.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double]
+    step.restype = ctypes.c_int
+    table["cvode_step"] = step
+    return table
