@@ -652,3 +652,13 @@ FTC_EXPORT void ftc_steps(const ftc_op *exchange, int n_exchange, const ftc_op *
     }
     result->n = n;
 }
+
+/* The sizes of the structures, which stepper.py compares with its ctypes mirrors before any use. */
+FTC_EXPORT size_t ftc_struct_size(int which) {
+    switch (which) {
+    case 0: return sizeof(ftc_op);
+    case 1: return sizeof(ftc_result);
+    case 2: return sizeof(ftc_me);
+    default: return 0;
+    }
+}

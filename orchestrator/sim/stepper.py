@@ -24,6 +24,8 @@ import tempfile
 from pathlib import Path
 from typing import Any, Dict, Optional
 
+from ..fmu.model_exchange import MeState
+
 SOURCE = Path(__file__).with_name("stepper.c")
 FLAGS = ("-std=c99", "-O2", "-ffp-contract=off", "-fno-fast-math", "-fvisibility=hidden", "-fPIC", "-shared")
 
@@ -58,6 +60,7 @@ class StepResult(ctypes.Structure):
 
 
 _loaded = None
+_library = None
 _failed = False
 
 
@@ -107,9 +110,17 @@ def _build() -> Optional[Path]:
     return target
 
 
+def _same_layout(library) -> bool:
+    """True if :class:`Op`, :class:`StepResult` and the Model Exchange ``MeState`` have the sizes of
+    ``ftc_op``, ``ftc_result`` and ``ftc_me`` in the compiled library."""
+    size = library.ftc_struct_size
+    size.argtypes, size.restype = [ctypes.c_int], ctypes.c_size_t
+    return [size(0), size(1), size(2)] == [ctypes.sizeof(Op), ctypes.sizeof(StepResult), ctypes.sizeof(MeState)]
+
+
 def load():
     """``ftc_steps`` of the compiled loop (argument types set), or None: use the Python loop."""
-    global _loaded, _failed
+    global _loaded, _failed, _library
     if os.environ.get("FTC_FMU_STEPPER", "").lower() == "python":
         return None
     if _loaded is not None or _failed:
@@ -119,7 +130,10 @@ def load():
         if path is None:
             _failed = True
             return None
-        function = ctypes.CDLL(str(path)).ftc_steps
+        library = ctypes.CDLL(str(path))
+        function = library.ftc_steps
+        if not _same_layout(library):
+            raise RuntimeError("the ctypes structures do not match stepper.c's")
     except Exception:  # no cache folder (no home), a compiler that fails, a library that does not load
         _failed = True
         return None
@@ -129,7 +143,7 @@ def load():
                          p, ctypes.c_long, ctypes.c_int, ctypes.c_long,
                          p, p, p, ctypes.c_long, p, ctypes.c_long, ctypes.c_int, ctypes.POINTER(StepResult)]
     function.restype = None
-    _loaded = function
+    _loaded, _library = function, library
     return function
 
 
@@ -137,7 +151,7 @@ def functions() -> Dict[str, Any]:
     """What a Model Exchange component's CVode in the compiled loop needs of the loaded library: the
     addresses of its right-hand side, root and error functions (``rhs``, ``root``, ``error``), and
     ``cvode_step(me, t, h)`` (``ftc_me_cvode_step``: a step of that CVode made from Python)."""
-    library = ctypes.CDLL(str(_build()))
+    library = _library  # (called only in a run of the compiled loop: load() loaded it)
     table: Dict[str, Any] = {name: ctypes.cast(getattr(library, f"ftc_cvode_{name}"), ctypes.c_void_p).value
                              for name in ("rhs", "root", "error")}
     step = library.ftc_me_cvode_step
