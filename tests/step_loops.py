@@ -4,8 +4,10 @@ A test module opts in with ``pytestmark = pytest.mark.usefixtures("runs_through_
 (the fixture is imported into the module). Each ``Master.run`` of its tests is then made twice:
 first by a fresh master of the same system with the generated Python loop (``FTC_FMU_STEPPER =
 python``), then by the test's own master with the compiled loop (orchestrator/sim/stepper.c)
-where a C compiler is; the two results.csv must be equal byte for byte, and so must the way the run
-ended (status, message, time). The test goes on with the compiled loop's result.
+where a C compiler is (there it must be the compiled loop that ran: every interface runs in it, only
+an algebraic loop's fixed-point iteration does not); the two results.csv must be equal byte for
+byte, and so must the way the run ended (status, message, steps). The test goes on with the
+compiled loop's result.
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ import itertools
 import pytest
 
 from orchestrator.errors import SimulationError
+from orchestrator.sim import stepper
 from orchestrator.sim.master import Master
 
 
@@ -47,8 +50,11 @@ def runs_through_both_loops(monkeypatch, tmp_path_factory):
             twin.close()
         with monkeypatch.context() as patch:
             patch.delenv("FTC_FMU_STEPPER", raising=False)
+            compiled_available = stepper.load() is not None
             result, error = _run(original, self, compiled_csv, progress=progress, timeout=timeout, on_start=on_start)
         assert python_result.info["step_loop"] == "python"
+        if compiled_available and not self.loop_mode:  # every interface runs in the compiled loop
+            assert result.info["step_loop"] == "compiled", "the compiled loop did not run"
         assert compiled_csv.read_bytes() == python_csv.read_bytes(), (
             f"results.csv of the compiled loop ({result.info['step_loop']}) differs from the Python loop's")
         assert str(error) == str(python_error)

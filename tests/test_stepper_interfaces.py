@@ -163,3 +163,16 @@ def test_an_me_cvode_component_finishes_the_step_another_ended(tmp_path_factory,
     assert result.info["status"] == "terminated" and result.time[-1] == 9.0
     assert runs_through_both_loops[-1][1] == "compiled"
     assert np.ptp(result["vdp.x0"][-10:]) > 0.1  # still oscillating at the end
+
+
+def test_a_cvode_component_with_inputs_c_cannot_read_hands_its_steps_to_python(monkeypatch, runs_through_both_loops):
+    """(As if its input were of an FMI 3.0 type the C code does not read, e.g. Float32.) The
+    compiled loop hands each of its steps to Python and goes on with the next operation; the rows
+    are the Python loop's byte for byte."""
+    from orchestrator.fmu import model_exchange
+
+    monkeypatch.setattr(model_exchange.ModelExchange2Component, "compiled_input", lambda self, variable: None)
+    calls = count_go_on(monkeypatch)
+    result = demo_loop(interface="model-exchange", solver="cvode", fmi=2).run()
+    assert result.info["status"] == "completed" and runs_through_both_loops[-1][1] == "compiled"
+    assert len(calls) == 1000 and calls[:2] == [0.0, 0.001]
