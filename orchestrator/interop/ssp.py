@@ -48,7 +48,7 @@ import zipfile
 from pathlib import Path
 from typing import Any, Dict, Iterable, List, Optional, Tuple, Union
 
-from ftc_fmu.fmi.units import base_unit
+from ftc_fmu.fmu.units import base_unit
 
 from ..errors import ScenarioError
 from ..figures.schema import FigureSpec
