@@ -57,7 +57,7 @@ def build_test_fmu(name: str, out_dir: Path) -> Path:
     ``out_dir/<name>.fmu`` (linux64 binary; FMI 3.0: ``binaries/x86_64-linux``); see TEST_FMUS."""
     out_dir.mkdir(parents=True, exist_ok=True)
     fmi = TEST_FMUS[name]
-    runtime = Path(__file__).resolve().parent.parent / "ftc_fmu" / "native" / "runtime"
+    from ftc_fmu.backends.native.build import RUNTIME_DIR as runtime  # its FMI headers
     library = out_dir / f"{name}.so"
     subprocess.run(["gcc", "-shared", "-fPIC", "-O2", f"-I{runtime / f'fmi{fmi}'}", f"-I{HERE}",
                     str(HERE / f"{name}.c"), "-o", str(library), "-lm"], check=True, capture_output=True, text=True)
