@@ -13,6 +13,7 @@ timeout = 60.0                      # s, optional wall-clock limit per run
 folder = "results/campaigns/demo_noise"  # relative to the current directory; --out overrides
 timeseries = ["plant.x"]            # optional: per-run time series (true: every output)
 decimation = 10                     # optional: keep every n-th point of the time series
+figures = true                      # optional: each run draws the base scenario's figures (or ["name", ...])
 
 [design.fixed]                      # set in every run, on top of the base scenario
 reference.shape = "noise"
@@ -36,6 +37,10 @@ parameters = ["reference.seed"]     # or { "reference.seed" = 0, "fault.seed" = 
 
 [metrics]                           # optional, the scenario format (default: the base's [metrics])
 rms_e = { kind = "rms", signal = "controller.e", after = 0.5 }
+
+[report]                            # optional: what the campaign report (orchestrator.campaign.report) compares
+baseline = "healthy"                # the scenario the others are compared with on the same seeds
+pairs = [["rms_e", "rms_e_other"]]  # metrics compared within each run (e.g. two loops side by side)
 ```
 
 The runs are the product scenarios x grid points x LHS samples x seeds (a missing dimension
@@ -65,7 +70,7 @@ from typing import Any, Callable, Dict, List, Optional, Tuple
 import numpy as np
 
 from ..errors import ScenarioError, check_keys, did_you_mean
-from ..results.metrics import check_definition
+from ..results.metrics import check_definition, check_signal_type, metric_fields
 from ..sim.run import apply_overrides
 from ..sim.scenario import parse_scenario
 from ..sim.system import System
@@ -75,9 +80,9 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-_TOP = {"base", "name", "experiment", "output", "design", "metrics"}
+_TOP = {"base", "name", "experiment", "output", "design", "metrics", "report"}
 _EXPERIMENT = {"start", "stop", "step", "algorithm", "loop_solver", "timeout"}
-_OUTPUT = {"folder", "timeseries", "decimation"}
+_OUTPUT = {"folder", "timeseries", "decimation", "figures"}
 _DESIGN = {"fixed", "scenarios", "grid", "lhs", "seeds"}
 _SEEDS = {"count", "first", "values", "parameters"}
 _LHS = {"samples", "seed", "ranges"}
@@ -147,6 +152,10 @@ class Campaign:
     output_folder: Optional[Path] = None
     timeseries: Any = False  # False, True (every output) or a list of signals
     decimation: int = 1
+    #: the base scenario's figures each run draws into ``runs/run_<id>/`` (``output.figures``)
+    figures: List[Any] = field(default_factory=list)
+    #: the ``[report]`` options (:func:`orchestrator.campaign.report.check_report_options`)
+    report: Dict[str, Any] = field(default_factory=dict)
     _runs: Optional[List[RunSpec]] = None
 
     # ------------------------------------------------------------------ columns
@@ -164,11 +173,13 @@ class Campaign:
         return columns
 
     def metric_columns(self) -> List[str]:
-        """The table's metric columns (a ``violations`` metric gives three)."""
+        """The table's metric columns (a ``violations`` metric gives three, the fault metrics of
+        :data:`orchestrator.results.fault_metrics.FIELDS` one per field)."""
         columns: List[str] = []
         for name, definition in self.metrics.items():
-            if definition["kind"] == "violations":
-                columns += [f"{name}.{f}" for f in VIOLATION_FIELDS]
+            fields = metric_fields(definition)
+            if fields:
+                columns += [f"{name}.{f}" for f in fields]
             else:
                 columns.append(name)
         return columns
@@ -201,9 +212,12 @@ class Campaign:
     # ------------------------------------------------------------------ runs
     def fingerprint(self) -> Dict[str, Any]:
         """What every run of this campaign shares (hashed into each run's key)."""
-        return {"base": hashlib.sha256(self.base_text.encode()).hexdigest(), "experiment": self.experiment,
-                "timeout": self.timeout, "fixed": self.fixed, "metrics": self.metrics,
-                "timeseries": self.timeseries, "decimation": self.decimation}
+        shared = {"base": hashlib.sha256(self.base_text.encode()).hexdigest(), "experiment": self.experiment,
+                  "timeout": self.timeout, "fixed": self.fixed, "metrics": self.metrics,
+                  "timeseries": self.timeseries, "decimation": self.decimation}
+        if self.figures:  # runs recorded without figures run again to draw them
+            shared["figures"] = [figure.name for figure in self.figures]
+        return shared
 
     def lhs_points(self) -> List[Dict[str, float]]:
         """The LHS samples as ``{name: value}`` (empty list without ``[design.lhs]``)."""
@@ -368,6 +382,9 @@ def _check_metrics(metrics: Any, checker: _Checker, source: str) -> Tuple[Dict[s
     for name, definition in metrics.items():
         for entry, signal in check_definition(name, definition, source):
             signals.append(checker.output(signal, entry))
+            component, variable = signal.split(".", 1)
+            check_signal_type(definition, entry, checker.system.description(component).variables[variable].type,
+                              source)
     if not metrics:
         raise ScenarioError("a campaign needs metrics: give [metrics] in the campaign or the base scenario",
                             source, "metrics")
@@ -447,8 +464,14 @@ def parse_campaign(text: str, source: str = "<string>", base_dir: Optional[Path]
                                 f"at {system.stop:g} s", metrics_source, f"metrics.{metric_name}.after")
     campaign.metrics = metrics
 
-    campaign.output_folder, campaign.timeseries, campaign.decimation = _output(data.get("output", {}), checker, source)
+    output = data.get("output", {})
+    campaign.output_folder, campaign.timeseries, campaign.decimation = _output(output, checker, source)
     timeseries = campaign.timeseries
+    campaign.figures, figure_signals = _figures(output.get("figures", False), system, source)
+
+    from .report import check_report_options
+
+    campaign.report = check_report_options(data.get("report", {}), campaign, source)
 
     # One warning for inputs left at their FMU start value (the ones the design sets are not left).
     system.warn_unconnected_inputs(ignore=campaign.design_columns() + list(campaign.seed_parameters), stacklevel=2)
@@ -458,7 +481,7 @@ def parse_campaign(text: str, source: str = "<string>", base_dir: Optional[Path]
         system.record = None
     else:
         record: List[str] = []
-        for signal in signals + list(timeseries or []):
+        for signal in signals + list(timeseries or []) + figure_signals:
             if signal not in record:
                 record.append(signal)
         system.record = record
@@ -614,6 +637,34 @@ def _output(output: Any, checker: "_Checker", source: str) -> Tuple[Optional[Pat
         raise ScenarioError(f"decimation = {decimation!r} is not allowed: expected an integer >= 1", source,
                             "output.decimation")
     return folder, timeseries, decimation
+
+
+def _figures(figures: Any, system: System, source: str) -> Tuple[List[Any], List[str]]:
+    """``output.figures``: the base scenario's figures each run draws (true: all of them, or a list
+    of their names) and the signals they read (recorded in every run)."""
+    base_figures = {figure.name: figure for figure in system.figures}
+    chosen: List[Any] = []
+    if figures is True:
+        chosen = list(system.figures)
+        if not chosen:
+            raise ScenarioError("figures = true, but the base scenario has no [[figures]]", source, "output.figures")
+    elif isinstance(figures, list) and all(isinstance(f, str) for f in figures):
+        for index, figure_name in enumerate(figures):
+            if figure_name not in base_figures:
+                raise ScenarioError(f"figure {figure_name!r} is not one of the base scenario's figures"
+                                    f"{did_you_mean(figure_name, base_figures)}; its figures: "
+                                    f"{', '.join(base_figures) or 'none'}", source, f"output.figures[{index}]")
+        chosen = [base_figures[f] for f in dict.fromkeys(figures)]
+    elif figures is not False:
+        raise ScenarioError(f"figures = {figures!r} is not allowed: expected true, false or a list of the base "
+                            f"scenario's figure names", source, "output.figures")
+    signals: List[str] = []
+    if chosen:
+        from ..figures.plotting import check_figure
+
+        for figure in chosen:
+            check_figure(figure, lambda signal, entry: signals.append(signal), str(system.source))
+    return chosen, signals
 
 
 def load_campaign(path: Path) -> Campaign:

@@ -17,9 +17,9 @@ import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Dict, List, Optional
+from typing import Any, Dict, List, Optional, Tuple
 
-from .design import VIOLATION_FIELDS, RunSpec
+from .design import RunSpec
 
 #: Masters kept per process (least recently used ones are closed beyond this).
 MAX_CACHED_MASTERS = 4
@@ -41,6 +41,10 @@ class WorkerContext:
     timeout: Optional[float]
     timeseries: Any
     decimation: int
+    #: figure definitions (``FigureSpec.to_dict()``) each run draws into ``<out>/runs/run_<id>/``
+    figures: Tuple[Dict[str, Any], ...] = ()
+    #: the campaign's output folder (absolute), where the runs' figures go
+    out: Optional[str] = None
 
 
 class _Entry:
@@ -154,28 +158,43 @@ def _number(value: Any) -> Any:
 
 def compute_metrics(metrics: Dict[str, Dict[str, Any]], result, source: str) -> Dict[str, Any]:
     """The flat metric values of one completed run (``violations`` give three columns)."""
-    from ..results.metrics import MetricUndefined, evaluate
+    values, _ = compute_metrics_with_reasons(metrics, result, source)
+    return values
+
+
+def compute_metrics_with_reasons(metrics: Dict[str, Dict[str, Any]], result,
+                                 source: str) -> Tuple[Dict[str, Any], Dict[str, str]]:
+    """The flat metric values of one completed run and, by column, why a value is None."""
+    from ..results.metrics import MetricUndefined, evaluate, metric_fields
 
     values: Dict[str, Any] = {}
+    reasons: Dict[str, str] = {}
     for name, definition in metrics.items():
+        fields = metric_fields(definition)
         try:
             value = evaluate(definition, result, name, source)
-        except MetricUndefined:  # no value for this run (e.g. never settles): an empty cell
-            value = ({f: None for f in VIOLATION_FIELDS} if definition.get("kind") == "violations" else None)
-        if isinstance(value, dict):
-            for field_name in VIOLATION_FIELDS:
+        except MetricUndefined as exc:  # no value for this run (e.g. never settles): an empty cell
+            value = {f: None for f in fields} if fields else None
+            reasons.update({f"{name}.{f}": exc.reason for f in fields} if fields else {name: exc.reason})
+        if fields:
+            for field_name in fields:
                 values[f"{name}.{field_name}"] = _number(value[field_name])
+            for field_name, reason in getattr(value, "reasons", {}).items():
+                reasons[f"{name}.{field_name}"] = reason
         else:
             values[name] = _number(value)
-    return values
+    return values, reasons
 
 
 def empty_metrics(metrics: Dict[str, Dict[str, Any]]) -> Dict[str, Any]:
     """Metric columns of a failed run: all None."""
+    from ..results.metrics import metric_fields
+
     values: Dict[str, Any] = {}
     for name, definition in metrics.items():
-        if definition.get("kind") == "violations":
-            values.update({f"{name}.{f}": None for f in VIOLATION_FIELDS})
+        fields = metric_fields(definition)
+        if fields:
+            values.update({f"{name}.{f}": None for f in fields})
         else:
             values[name] = None
     return values
@@ -224,7 +243,10 @@ def run_one(context: WorkerContext, run: RunSpec) -> Dict[str, Any]:
         else:
             keep = True
             try:
-                record["metrics"] = compute_metrics(context.metrics, result, context.scenario_source)
+                record["metrics"], reasons = compute_metrics_with_reasons(context.metrics, result,
+                                                                          context.scenario_source)
+                if reasons:
+                    record["metric_reasons"] = reasons
                 record["status"] = result.info.get("status", "completed")  # or "terminated" (by an FMU)
                 if record["status"] == "terminated":
                     record["error"] = result.info.get("message")
@@ -232,6 +254,8 @@ def run_one(context: WorkerContext, run: RunSpec) -> Dict[str, Any]:
                 record.update(status="metric_error", error=f"{type(exc).__name__}: {exc}")
             if context.timeseries:
                 record["timeseries"] = _decimated(result, context.timeseries, context.decimation)
+            if context.figures and context.out:
+                _draw_figures(context, run, result, record)
     except Exception as exc:  # anything else: report it, drop the master
         keep = False
         record.update(status="error", error=f"{type(exc).__name__}: {exc}")
@@ -239,6 +263,26 @@ def run_one(context: WorkerContext, run: RunSpec) -> Dict[str, Any]:
         _release(context, entry, keep)
     record["wall_time"] = time.perf_counter() - started
     return record
+
+
+#: The folder of a run's figures, relative to the campaign's output folder.
+def run_folder(run_id: int) -> str:
+    """``runs/run_<id>``: where run ``run_id`` draws its figures (relative to the output folder)."""
+    return f"runs/run_{run_id:06d}"
+
+
+def _draw_figures(context: WorkerContext, run: RunSpec, result, record: Dict[str, Any]) -> None:
+    """Draw the campaign's per-run figures; a figure that fails is reported, never fails the run."""
+    from ..figures.schema import FigureSpec
+
+    folder = Path(context.out) / run_folder(run.run_id)
+    result.figures = [FigureSpec.from_dict(dict(f)) for f in context.figures]
+    try:
+        paths = result.plot_figures(folder)
+    except Exception as exc:  # e.g. a full disk: the run and its metrics stand
+        record["figure_error"] = f"{type(exc).__name__}: {exc}"
+        return
+    record["figures"] = [Path(p).relative_to(context.out).as_posix() for p in paths]
 
 
 def _decimated(result, signals: Any, decimation: int):
