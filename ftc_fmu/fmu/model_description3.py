@@ -32,8 +32,8 @@ from xml.etree.ElementTree import Element, SubElement
 from ..core import Block
 from ..core.analysis import Variable, kernel_reads, output_sources
 from .declaration import FmiVariable, FmuDeclaration, fmi_variables, time_value_reference
-from .description_xml import (add_units_categories_and_experiment, range_attributes, serialize,
-                              signed_model_description, start_text)
+from .description_xml import (add_units_categories_and_experiment, annotate_optional_input, range_attributes,
+                              serialize, signed_model_description, start_text)
 from .model_description import LOG_CATEGORIES
 
 #: The generation tool written into every FMI 3.0 FMU.
@@ -134,6 +134,8 @@ def model_description3(slave_class: type[FmuDeclaration], token: str = "") -> El
         if start is not None and variable.type_name != "String":
             attributes["start"] = start
         node = SubElement(model_variables, FMI3_TYPES[variable.type_name], attributes)
+        if variable.causality == "input":
+            annotate_optional_input(node, port, fmi_version=3)
         if start is not None and variable.type_name == "String":
             SubElement(node, "Start", value=start)
 

@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any, Dict, List, Optional, Tuple
 
 from ..errors import FmuLoadError, ScenarioError
+from .optional_inputs import optional_inputs
 
 #: The values of a component's ``interface`` key.
 INTERFACES = ("co-simulation", "model-exchange")
@@ -178,6 +179,8 @@ class FmuDescription:
                 variability=v.variability, unit=(v.unit or (v.declaredType.unit if v.declaredType else None) or ""),
                 start=v.start, min=optional_float(v.min), max=optional_float(v.max), description=v.description or "",
                 dependencies=dependencies, fmi_type=v.type)
+        #: inputs the FMU marks optional (they run unconnected at their start value without a warning)
+        self.optional_inputs = optional_inputs(self.path)
         experiment = md.defaultExperiment
         self.default_step = optional_float(experiment.stepSize) if experiment else None
         self.default_stop = optional_float(experiment.stopTime) if experiment else None
