@@ -76,7 +76,7 @@ SENSOR_STAGES: Tuple[Tuple[str, ...], ...] = (("bias",), ("drift",), ("loss_of_a
 SENSOR_SOLO = ("freeze",)
 
 
-def _combinations(groups: Sequence[Tuple[str, ...]]) -> List[str]:
+def effect_combinations(groups: Sequence[Tuple[str, ...]]) -> List[str]:
     """Every non-empty choice of at most one name per group, in canonical order, smallest first."""
     combos = []
     for choice in itertools.product(*[(None,) + g for g in groups]):
@@ -89,8 +89,8 @@ def _combinations(groups: Sequence[Tuple[str, ...]]) -> List[str]:
     return ["+".join(sorted(names, key=order.__getitem__)) for names in combos]
 
 
-ACTUATOR_EFFECTS: Tuple[str, ...] = ("none", *_combinations(ACTUATOR_STAGES), *ACTUATOR_SOLO, *ACTUATOR_ALIASES)
-SENSOR_EFFECTS: Tuple[str, ...] = ("none", *_combinations(SENSOR_STAGES), *SENSOR_SOLO)
+ACTUATOR_EFFECTS: Tuple[str, ...] = ("none", *effect_combinations(ACTUATOR_STAGES), *ACTUATOR_SOLO, *ACTUATOR_ALIASES)
+SENSOR_EFFECTS: Tuple[str, ...] = ("none", *effect_combinations(SENSOR_STAGES), *SENSOR_SOLO)
 
 
 ACTUATOR_FORMAT = StageSet(ACTUATOR_STAGES, ACTUATOR_SOLO, tuple(ACTUATOR_ALIASES.items()))

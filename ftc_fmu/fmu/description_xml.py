@@ -1,7 +1,8 @@
 """What the model descriptions of every FMI version write alike (FMI 2.0, 3.0, Model Exchange).
 
 Numbers and start values as text, the ``UnitDefinitions`` of the units a model uses, the
-``LogCategories`` and ``DefaultExperiment`` elements, a variable's ``min``/``max``, and the
+``LogCategories`` and ``DefaultExperiment`` elements, a variable's ``min``/``max``, the tool
+annotation of an optional input (:func:`annotate_optional_input`), and the
 serialization with a GUID (FMI 2.0) or instantiation token (FMI 3.0) made from a hash of the
 description itself, so that the same block always gives the same bytes.
 """
@@ -32,6 +33,21 @@ def start_text(type_name: str, value: Any) -> str:
     if type_name == "Boolean":
         return "true" if value else "false"
     return str(value)
+
+
+#: The tool name of the variable annotations our FMUs carry.
+ANNOTATION_TOOL = "ftc-fmu"
+
+
+def annotate_optional_input(node: Element, port: Any, fmi_version: int = 2) -> None:
+    """Mark the variable ``node`` as an optional input if its declaration ``port`` says so: FMI 2.0
+    ``<Annotations><Tool name="ftc-fmu"><Input optional="true"/>``, FMI 3.0 ``<Annotations>
+    <Annotation type="ftc-fmu"><Input optional="true"/>``."""
+    if getattr(port, "optional", False):
+        annotations = SubElement(node, "Annotations")
+        tool = (SubElement(annotations, "Tool", name=ANNOTATION_TOOL) if fmi_version == 2
+                else SubElement(annotations, "Annotation", type=ANNOTATION_TOOL))
+        SubElement(tool, "Input", optional="true")
 
 
 def unit_definitions(units: List[str]) -> Element:

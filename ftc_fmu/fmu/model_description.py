@@ -8,6 +8,9 @@ Written here (not by pythonfmu) so that it is complete and reproducible:
 * ``ModelStructure/Outputs`` with truthful ``dependencies`` (empty for state outputs, the inputs
   read for direct-feedthrough outputs) and ``ModelStructure/InitialUnknowns`` listing every output
   (``initial="calculated"``), without a ``dependencies`` attribute;
+* an input the block declares ``optional`` (it runs unconnected, at its start value) carries the
+  tool annotation ``<Annotations><Tool name="ftc-fmu"><Input optional="true"/></Tool></Annotations>``
+  (FMI 3.0: ``<Annotation type="ftc-fmu">``; :func:`annotate_optional_input`);
 * no ``generationDateAndTime``, and a ``guid`` derived from a hash of the rest of the description:
   the same block gives the same bytes.
 """
@@ -19,7 +22,8 @@ from xml.etree.ElementTree import Element, SubElement
 
 from ..core import Block
 from .declaration import FmuDeclaration, fmi_variables
-from .description_xml import add_units_categories_and_experiment, range_attributes, signed_model_description, start_text
+from .description_xml import (add_units_categories_and_experiment, annotate_optional_input, range_attributes,
+                              signed_model_description, start_text)
 
 #: The generation tool written into every FMU.
 GENERATION_TOOL = "ftc-fmu (fmi2_python wrapper)"
@@ -67,6 +71,8 @@ def model_description(slave_class: type[FmuDeclaration], guid: str = "") -> Elem
             type_attributes["unit"] = unit
         type_attributes.update(range_attributes(variable))
         SubElement(node, variable.type_name, type_attributes)
+        if variable.causality == "input":
+            annotate_optional_input(node, port)
 
     structure = SubElement(root, "ModelStructure")
     index = {v.name: v.value_reference + 1 for v in variables}

@@ -2,7 +2,9 @@
 
 ``design`` (campaign files, the runs of a design), ``worker`` (one run in a worker process, cached
 masters), ``results`` (the run log, the table, the summary and its figures), ``runner``
-(:func:`run_campaign` on a local process pool or a Dask cluster).
+(:func:`run_campaign` on a local process pool or a Dask cluster), ``manifest`` (campaign.json:
+the design a report reads), ``report`` (report.html, the campaign report; its statistics in
+``report_stats``, its inline SVG figures in ``report_figures``, its template in ``templates/``).
 """
 
 from .design import Campaign, RunSpec, load_campaign, parse_campaign

@@ -13,6 +13,7 @@ timeout = 60.0                      # s, optional wall-clock limit per run
 folder = "results/campaigns/demo_noise"  # relative to the current directory; --out overrides
 timeseries = ["plant.x"]            # optional: per-run time series (true: every output)
 decimation = 10                     # optional: keep every n-th point of the time series
+figures = true                      # optional: each run draws the base scenario's figures (or ["name", ...])
 
 [design.fixed]                      # set in every run, on top of the base scenario
 reference.shape = "noise"
@@ -23,6 +24,9 @@ controller.u_max = 5.0
 
 [design.grid]                       # full factorial grid
 controller.kp = [10.0, 20.0, 30.0]
+
+[design.linked]                     # optional: parameters that take another's value in every run
+"controller.kp" = ["controller.kp_2"]  # e.g. one threshold for the channels of a detector
 
 [design.lhs]                        # Latin hypercube samples of Real parameters
 samples = 20
@@ -36,6 +40,10 @@ parameters = ["reference.seed"]     # or { "reference.seed" = 0, "fault.seed" = 
 
 [metrics]                           # optional, the scenario format (default: the base's [metrics])
 rms_e = { kind = "rms", signal = "controller.e", after = 0.5 }
+
+[report]                            # optional: what the campaign report (orchestrator.campaign.report) compares
+baseline = "healthy"                # the scenario the others are compared with on the same seeds
+pairs = [["rms_e", "rms_e_other"]]  # metrics compared within each run (e.g. two loops side by side)
 ```
 
 The runs are the product scenarios x grid points x LHS samples x seeds (a missing dimension
@@ -44,7 +52,8 @@ seeds and sampled values derive from the file only, never from scheduling. Param
 ``component.parameter`` (or ``component.input`` for an input's start value), written quoted
 (``"plant.k" = ...``) or as TOML dotted keys (``plant.k = ...``). Precedence: base scenario <
 ``fixed`` < the run's scenario < grid / LHS / seeds; one parameter may be in only one of
-scenarios, grid, LHS and seeds.
+scenarios, grid, LHS and seeds. A ``[design.linked]`` parameter is set, in every run, to the
+value its leader (the key) has in that run, after everything else; it is no design column.
 
 Every run sets each parameter that any run of the design changes, to its own value or the base
 value, so a run never depends on what an instance did before (``fmi2Reset`` of some FMUs keeps
@@ -65,7 +74,7 @@ from typing import Any, Callable, Dict, List, Optional, Tuple
 import numpy as np
 
 from ..errors import ScenarioError, check_keys, did_you_mean
-from ..results.metrics import check_definition
+from ..results.metrics import check_definition, check_signal_type, metric_fields
 from ..sim.run import apply_overrides
 from ..sim.scenario import parse_scenario
 from ..sim.system import System
@@ -75,10 +84,10 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-_TOP = {"base", "name", "experiment", "output", "design", "metrics"}
+_TOP = {"base", "name", "experiment", "output", "design", "metrics", "report"}
 _EXPERIMENT = {"start", "stop", "step", "algorithm", "loop_solver", "timeout"}
-_OUTPUT = {"folder", "timeseries", "decimation"}
-_DESIGN = {"fixed", "scenarios", "grid", "lhs", "seeds"}
+_OUTPUT = {"folder", "timeseries", "decimation", "figures"}
+_DESIGN = {"fixed", "scenarios", "grid", "lhs", "seeds", "linked"}
 _SEEDS = {"count", "first", "values", "parameters"}
 _LHS = {"samples", "seed", "ranges"}
 #: Columns of a ``violations`` metric ``NAME``: ``NAME.count``, ``NAME.first_time``, ``NAME.worst_excess``.
@@ -143,10 +152,16 @@ class Campaign:
     lhs_ranges: Dict[str, Tuple[float, float]] = field(default_factory=dict)
     seeds: List[int] = field(default_factory=list)
     seed_parameters: Dict[str, int] = field(default_factory=dict)
+    #: ``[design.linked]``: leader -> the parameters set to the leader's value in every run
+    linked: Dict[str, List[str]] = field(default_factory=dict)
     metrics: Dict[str, Dict[str, Any]] = field(default_factory=dict)
     output_folder: Optional[Path] = None
     timeseries: Any = False  # False, True (every output) or a list of signals
     decimation: int = 1
+    #: the base scenario's figures each run draws into ``runs/run_<id>/`` (``output.figures``)
+    figures: List[Any] = field(default_factory=list)
+    #: the ``[report]`` options (:func:`orchestrator.campaign.report.check_report_options`)
+    report: Dict[str, Any] = field(default_factory=dict)
     _runs: Optional[List[RunSpec]] = None
 
     # ------------------------------------------------------------------ columns
@@ -164,11 +179,13 @@ class Campaign:
         return columns
 
     def metric_columns(self) -> List[str]:
-        """The table's metric columns (a ``violations`` metric gives three)."""
+        """The table's metric columns (a ``violations`` metric gives three, the fault metrics of
+        :data:`orchestrator.results.fault_metrics.FIELDS` one per field)."""
         columns: List[str] = []
         for name, definition in self.metrics.items():
-            if definition["kind"] == "violations":
-                columns += [f"{name}.{f}" for f in VIOLATION_FIELDS]
+            fields = metric_fields(definition)
+            if fields:
+                columns += [f"{name}.{f}" for f in fields]
             else:
                 columns.append(name)
         return columns
@@ -201,9 +218,14 @@ class Campaign:
     # ------------------------------------------------------------------ runs
     def fingerprint(self) -> Dict[str, Any]:
         """What every run of this campaign shares (hashed into each run's key)."""
-        return {"base": hashlib.sha256(self.base_text.encode()).hexdigest(), "experiment": self.experiment,
-                "timeout": self.timeout, "fixed": self.fixed, "metrics": self.metrics,
-                "timeseries": self.timeseries, "decimation": self.decimation}
+        shared = {"base": hashlib.sha256(self.base_text.encode()).hexdigest(), "experiment": self.experiment,
+                  "timeout": self.timeout, "fixed": self.fixed, "metrics": self.metrics,
+                  "timeseries": self.timeseries, "decimation": self.decimation}
+        if self.linked:
+            shared["linked"] = self.linked
+        if self.figures:  # runs recorded without figures run again to draw them
+            shared["figures"] = [figure.name for figure in self.figures]
+        return shared
 
     def lhs_points(self) -> List[Dict[str, float]]:
         """The LHS samples as ``{name: value}`` (empty list without ``[design.lhs]``)."""
@@ -239,6 +261,9 @@ class Campaign:
                         overrides.update(lhs_point)
                         if seed is not None:
                             overrides.update({n: seed + offset for n, offset in self.seed_parameters.items()})
+                        for leader, followers in self.linked.items():
+                            if overrides.get(leader) is not None:
+                                overrides.update({f: overrides[leader] for f in followers})
                         design = {n: overrides.get(n) for n in self.design_columns()}
                         run_id = len(runs)
                         key = hashlib.sha256(json.dumps(
@@ -368,6 +393,9 @@ def _check_metrics(metrics: Any, checker: _Checker, source: str) -> Tuple[Dict[s
     for name, definition in metrics.items():
         for entry, signal in check_definition(name, definition, source):
             signals.append(checker.output(signal, entry))
+            component, variable = signal.split(".", 1)
+            check_signal_type(definition, entry, checker.system.description(component).variables[variable].type,
+                              source)
     if not metrics:
         raise ScenarioError("a campaign needs metrics: give [metrics] in the campaign or the base scenario",
                             source, "metrics")
@@ -437,6 +465,9 @@ def parse_campaign(text: str, source: str = "<string>", base_dir: Optional[Path]
     if "seeds" in design:
         campaign.seeds, campaign.seed_parameters = _seeds(design["seeds"], checker, claim, source)
 
+    if "linked" in design:
+        campaign.linked = _linked(design["linked"], checker, owner, source)
+
     metrics_source = source if "metrics" in data else str(base_path)
     metrics, signals = _check_metrics(data.get("metrics", system.metrics), _Checker(system, metrics_source),
                                       metrics_source)
@@ -447,8 +478,14 @@ def parse_campaign(text: str, source: str = "<string>", base_dir: Optional[Path]
                                 f"at {system.stop:g} s", metrics_source, f"metrics.{metric_name}.after")
     campaign.metrics = metrics
 
-    campaign.output_folder, campaign.timeseries, campaign.decimation = _output(data.get("output", {}), checker, source)
+    output = data.get("output", {})
+    campaign.output_folder, campaign.timeseries, campaign.decimation = _output(output, checker, source)
     timeseries = campaign.timeseries
+    campaign.figures, figure_signals = _figures(output.get("figures", False), system, source)
+
+    from .report import check_report_options
+
+    campaign.report = check_report_options(data.get("report", {}), campaign, source)
 
     # One warning for inputs left at their FMU start value (the ones the design sets are not left).
     system.warn_unconnected_inputs(ignore=campaign.design_columns() + list(campaign.seed_parameters), stacklevel=2)
@@ -458,7 +495,7 @@ def parse_campaign(text: str, source: str = "<string>", base_dir: Optional[Path]
         system.record = None
     else:
         record: List[str] = []
-        for signal in signals + list(timeseries or []):
+        for signal in signals + list(timeseries or []) + figure_signals:
             if signal not in record:
                 record.append(signal)
         system.record = record
@@ -514,6 +551,37 @@ def _grid(design: Dict[str, Any], checker: "_Checker", claim: Callable[[str, str
         claim(key, "design.grid", entry)
         grid[key] = list(values)
     return grid
+
+
+def _linked(table: Any, checker: "_Checker", owner: Dict[str, str], source: str) -> Dict[str, List[str]]:
+    """``[design.linked]``: ``{leader: [follower, ...]}``, each follower of the leader's type, in
+    no other part of the design and following one leader only."""
+    linked: Dict[str, List[str]] = {}
+    followed: Dict[str, str] = {}
+    for leader, followers in _flatten(table, source, "design.linked").items():
+        entry = f"design.linked.{leader}"
+        kind = checker.variable(leader, entry).type
+        if not isinstance(followers, list) or not followers or not all(isinstance(f, str) for f in followers):
+            raise ScenarioError(f"expected a non-empty list of parameter names, e.g. {leader} = "
+                                f"[\"component.parameter\"]", source, entry)
+        for index, follower in enumerate(followers):
+            where = f"{entry}[{index}]"
+            if checker.variable(follower, where).type != kind:
+                raise ScenarioError(f"{follower} is {checker.variable(follower, where).type}, its leader {leader} "
+                                    f"{kind}: a linked parameter takes its leader's value, of the same type",
+                                    source, where)
+            if follower in owner or follower in followed or follower in linked or follower == leader:
+                other = owner.get(follower) or (f"design.linked.{followed[follower]}" if follower in followed
+                                                else "design.linked (as a leader)")
+                raise ScenarioError(f"{follower} is already set by {other}; a linked parameter follows one leader "
+                                    f"and is varied by nothing else", source, where)
+            followed[follower] = leader
+        linked[leader] = list(followers)
+    for leader in linked:
+        if leader in followed:
+            raise ScenarioError(f"{leader} follows {followed[leader]} and leads others: link each to "
+                                f"{followed[leader]} directly", source, f"design.linked.{leader}")
+    return linked
 
 
 def _lhs(lhs: Any, checker: "_Checker", claim: Callable[[str, str, str], None],
@@ -614,6 +682,34 @@ def _output(output: Any, checker: "_Checker", source: str) -> Tuple[Optional[Pat
         raise ScenarioError(f"decimation = {decimation!r} is not allowed: expected an integer >= 1", source,
                             "output.decimation")
     return folder, timeseries, decimation
+
+
+def _figures(figures: Any, system: System, source: str) -> Tuple[List[Any], List[str]]:
+    """``output.figures``: the base scenario's figures each run draws (true: all of them, or a list
+    of their names) and the signals they read (recorded in every run)."""
+    base_figures = {figure.name: figure for figure in system.figures}
+    chosen: List[Any] = []
+    if figures is True:
+        chosen = list(system.figures)
+        if not chosen:
+            raise ScenarioError("figures = true, but the base scenario has no [[figures]]", source, "output.figures")
+    elif isinstance(figures, list) and all(isinstance(f, str) for f in figures):
+        for index, figure_name in enumerate(figures):
+            if figure_name not in base_figures:
+                raise ScenarioError(f"figure {figure_name!r} is not one of the base scenario's figures"
+                                    f"{did_you_mean(figure_name, base_figures)}; its figures: "
+                                    f"{', '.join(base_figures) or 'none'}", source, f"output.figures[{index}]")
+        chosen = [base_figures[f] for f in dict.fromkeys(figures)]
+    elif figures is not False:
+        raise ScenarioError(f"figures = {figures!r} is not allowed: expected true, false or a list of the base "
+                            f"scenario's figure names", source, "output.figures")
+    signals: List[str] = []
+    if chosen:
+        from ..figures.plotting import check_figure
+
+        for figure in chosen:
+            check_figure(figure, lambda signal, entry: signals.append(signal), str(system.source))
+    return chosen, signals
 
 
 def load_campaign(path: Path) -> Campaign:

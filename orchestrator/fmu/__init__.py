@@ -7,5 +7,6 @@ C calls the hot loop makes), ``component`` (an FMI 2.0 co-simulation instance), 
 (an FMI 3.0 co-simulation instance), ``model_exchange`` (FMI 2.0/3.0 Model Exchange instances
 integrated by the orchestrator), ``interfaces`` (which component class runs a description),
 ``archives`` (safe extraction of FMU and SSP zip archives), ``binary`` (the FMU's binary exports every
-FMI function of the interface run, checked before FMPy loads it).
+FMI function of the interface run, checked before FMPy loads it), ``optional_inputs`` (the inputs an
+FMU marks optional with an ftc-fmu tool annotation: run unconnected without a warning).
 """
