@@ -18,6 +18,8 @@ import pytest
 
 RUNTIME = Path(__file__).resolve().parents[1] / "ftc_fmu" / "native" / "runtime"
 SOURCE = RUNTIME / "ftc_rng.c"
+#: The math functions ftc_rng.c's ziggurat calls (exp, log1p: ftc_libm.c, musl's, compiled on its own).
+PORTABLE_MATH = Path(__file__).resolve().parents[1] / "ftc_fmu" / "core" / "portable_math"
 CC = shutil.which("gcc")
 FLAGS = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-O2", "-ffp-contract=off"]
 
@@ -72,9 +74,14 @@ def _compile(out_dir: Path, name: str, extra: list[str]) -> ctypes.CDLL:
     shim = out_dir / "ftc_rng_test_shim.c"
     shim.write_text(SHIM)
     lib_path = out_dir / f"{name}.so"
-    cmd = [CC, *FLAGS, *extra, "-fPIC", "-shared", f"-I{RUNTIME}", str(shim), "-o", str(lib_path), "-lm"]
-    done = subprocess.run(cmd, capture_output=True, text=True)
-    assert done.returncode == 0, f"{' '.join(cmd)}\n{done.stdout}{done.stderr}"
+    libm_object = out_dir / f"{name}_libm.o"
+    libm = [CC, "-std=c99", "-O2", "-ffp-contract=off", "-fno-builtin", *extra, "-fPIC", "-c",
+            str(PORTABLE_MATH / "ftc_libm.c"), "-o", str(libm_object)]
+    cmd = [CC, *FLAGS, *extra, "-fPIC", "-shared", f"-I{RUNTIME}", f"-I{PORTABLE_MATH}", str(shim), str(libm_object),
+           "-o", str(lib_path)]
+    for command in (libm, cmd):
+        done = subprocess.run(command, capture_output=True, text=True)
+        assert done.returncode == 0, f"{' '.join(command)}\n{done.stdout}{done.stderr}"
     lib = ctypes.CDLL(str(lib_path))
     p = ctypes.POINTER(Rng)
     size_t = ctypes.c_size_t
@@ -326,7 +333,7 @@ def test_compiles_without_warnings(tmp_path, extra):
     strict = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2", "-ffp-contract=off",
               "-Wshadow", "-Wstrict-prototypes", "-Wmissing-prototypes", "-Wcast-qual",
               "-Wconversion", "-Wsign-conversion", "-Wdouble-promotion", "-Wundef"]
-    cmd = [CC, *strict, *extra, "-c", str(SOURCE), "-o", str(tmp_path / "ftc_rng.o")]
+    cmd = [CC, *strict, *extra, f"-I{PORTABLE_MATH}", "-c", str(SOURCE), "-o", str(tmp_path / "ftc_rng.o")]
     done = subprocess.run(cmd, capture_output=True, text=True)
     assert done.returncode == 0 and not done.stderr, f"{' '.join(cmd)}\n{done.stderr}"
 

@@ -22,7 +22,8 @@ from .trace import (CondStatement, DelayPush, DelayReset, FoldStatement, Node, R
 _BINARY = {"+", "-", "*", "/", "%", "<", "<=", ">", ">=", "==", "!="}
 #: Operations whose Python value is a bool.
 _BOOLEAN = {"<", "<=", ">", ">=", "==", "!=", "&&", "||", "!"}
-#: Python functions of the C calls the tracer records (the C library's, through ``math``).
+#: Python functions of the C calls the tracer records (``_m``: :data:`ftc_fmu.core.libm.FUNCTIONS`,
+#: the native runtime's math functions).
 _FUNCTIONS = {
     "sin": "_m.sin", "cos": "_m.cos", "tan": "_m.tan", "asin": "_m.asin", "acos": "_m.acos", "atan": "_m.atan",
     "atan2": "_m.atan2", "sinh": "_m.sinh", "cosh": "_m.cosh", "tanh": "_m.tanh", "exp": "_m.exp",
@@ -179,7 +180,7 @@ class PythonWriter:
             generator = f"self.{self.block_class.kernel_rngs[rng]}"
             if function == "ftc_rng_random":
                 return f"{generator}.random()"
-            return f"float({generator}.standard_normal())"
+            return f"_normal({generator})"
         if op == "one_of":
             return f"({self.operand(args[0])} in {self.constant(frozenset(args[2]))})"
         if op == "delay_read":
@@ -386,7 +387,9 @@ def compile_kernels(block_class: type, constants: Optional[Dict[str, Any]] = Non
     rngs = {name: k for k, name in enumerate(block_class.kernel_rngs)}
     from .formats import parse_numbers
 
-    namespace: Dict[str, Any] = {"_m": math, "_sign": _sign, "_nan": math.nan, "_inf": math.inf,
+    from .libm import FUNCTIONS
+
+    namespace: Dict[str, Any] = {"_m": FUNCTIONS, "_normal": FUNCTIONS.standard_normal, "_sign": _sign, "_nan": math.nan, "_inf": math.inf,
                                  "_numbers": parse_numbers, "_delay_line": FLOAT_OPS.delay_line,
                                  "_message": requirement_message,
                                  "_default_rng": FLOAT_OPS.default_rng, "_requirement": KernelRequirementError}

@@ -7,8 +7,9 @@ A :class:`KernelBlock` writes its equations as four methods over an ``ops`` argu
     kernel_outputs(self, ops)          every output from inputs, state and self.time
     kernel_advance(self, ops, t, h)    the state from t to t + h with the inputs valid at t
 
-At run time the block calls them with :data:`FLOAT_OPS`, whose functions are the C library's
-(``math.exp`` is libm's ``exp``), so ``self`` is the block itself. To build a native FMU the same
+At run time the block calls them with :data:`FLOAT_OPS`, whose functions are the native FMUs'
+own C code (:mod:`ftc_fmu.core.libm`: ``ops.exp`` is ``ftc_libm_exp`` of ftc_libm.c, musl's), so
+``self`` is the block itself. To build a native FMU the same
 methods are called with a symbolic ``ops`` and a namespace standing in for ``self`` (see
 ``ftc_fmu.native``): every operation is recorded and written out as C that performs the same IEEE
 operations in the same order, which is why the native FMU agrees with the Python block bit for bit.
@@ -45,6 +46,7 @@ import numpy as np
 from .block import Block
 from .errors import FtcFmuError, ParameterError
 from .formats import Numbers, parse_numbers, shown
+from .libm import FUNCTIONS as _libm
 from .rng import make_rng
 
 
@@ -161,34 +163,35 @@ def _index(values: Sequence[Any], i: Any) -> Any:
 
 
 class FloatOps:
-    """The run-time backend of kernels: Python floats and the C library's math functions.
+    """The run-time backend of kernels: Python floats and the native runtime's math functions.
 
     Every function here has a symbolic twin in ``ftc_fmu.native.trace.SymbolicOps`` that emits the
-    same C library call, so that the two agree bit for bit.
+    call of the same C function (ftc_libm.c, :mod:`ftc_fmu.core.libm`), so that the two agree bit
+    for bit; the exact ones (sqrt, floor, ceil, copysign) are the math module's.
     """
 
     symbolic = False
     pi = math.pi
     inf = math.inf
 
-    sin = staticmethod(math.sin)
-    cos = staticmethod(math.cos)
-    tan = staticmethod(math.tan)
-    asin = staticmethod(math.asin)
-    acos = staticmethod(math.acos)
-    atan = staticmethod(math.atan)
-    atan2 = staticmethod(math.atan2)
-    sinh = staticmethod(math.sinh)
-    cosh = staticmethod(math.cosh)
-    tanh = staticmethod(math.tanh)
-    exp = staticmethod(math.exp)
-    expm1 = staticmethod(math.expm1)
-    log = staticmethod(math.log)
-    log1p = staticmethod(math.log1p)
+    sin = staticmethod(_libm.sin)
+    cos = staticmethod(_libm.cos)
+    tan = staticmethod(_libm.tan)
+    asin = staticmethod(_libm.asin)
+    acos = staticmethod(_libm.acos)
+    atan = staticmethod(_libm.atan)
+    atan2 = staticmethod(_libm.atan2)
+    sinh = staticmethod(_libm.sinh)
+    cosh = staticmethod(_libm.cosh)
+    tanh = staticmethod(_libm.tanh)
+    exp = staticmethod(_libm.exp)
+    expm1 = staticmethod(_libm.expm1)
+    log = staticmethod(_libm.log)
+    log1p = staticmethod(_libm.log1p)
     sqrt = staticmethod(math.sqrt)
     floor = staticmethod(math.floor)
     ceil = staticmethod(math.ceil)
-    pow = staticmethod(math.pow)
+    pow = staticmethod(_libm.pow)
     copysign = staticmethod(math.copysign)
     abs = staticmethod(abs)
     #: Python's ``min(a, b)``/``max(a, b)``: ``b if b < a else a`` (C: the same comparison).
@@ -261,8 +264,8 @@ class FloatOps:
 
     @staticmethod
     def standard_normal(rng: np.random.Generator) -> float:
-        """One ``rng.standard_normal()`` draw."""
-        return float(rng.standard_normal())
+        """One ``rng.standard_normal()`` draw (numpy's ziggurat with the native runtime's exp and log1p)."""
+        return _libm.standard_normal(rng)
 
 
 #: The backend kernels run with in Python.

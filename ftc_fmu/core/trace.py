@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 from .errors import FtcFmuError
+from .libm import FUNCTIONS as _libm
 
 
 class TraceError(FtcFmuError, TypeError):
@@ -362,7 +363,8 @@ class SymbolicOps:
     """The tracing backend: every function of :class:`~ftc_fmu.core.kernels.FloatOps`, on nodes.
 
     Functions of Python numbers only are computed in Python (they are constants of the kernel),
-    so that the C code sees exactly the value Python computed.
+    with the functions the C code calls (:mod:`ftc_fmu.core.libm`), so that the C code sees
+    exactly the value Python computed.
     """
 
     symbolic = True
@@ -378,24 +380,24 @@ class SymbolicOps:
             return python(*args)
         return _call(name, *args)
 
-    def sin(self, x): return self._math("sin", math.sin, x)
-    def cos(self, x): return self._math("cos", math.cos, x)
-    def tan(self, x): return self._math("tan", math.tan, x)
-    def asin(self, x): return self._math("asin", math.asin, x)
-    def acos(self, x): return self._math("acos", math.acos, x)
-    def atan(self, x): return self._math("atan", math.atan, x)
-    def atan2(self, y, x): return self._math("atan2", math.atan2, y, x)
-    def sinh(self, x): return self._math("sinh", math.sinh, x)
-    def cosh(self, x): return self._math("cosh", math.cosh, x)
-    def tanh(self, x): return self._math("tanh", math.tanh, x)
-    def exp(self, x): return self._math("exp", math.exp, x)
-    def expm1(self, x): return self._math("expm1", math.expm1, x)
-    def log(self, x): return self._math("log", math.log, x)
-    def log1p(self, x): return self._math("log1p", math.log1p, x)
+    def sin(self, x): return self._math("sin", _libm.sin, x)
+    def cos(self, x): return self._math("cos", _libm.cos, x)
+    def tan(self, x): return self._math("tan", _libm.tan, x)
+    def asin(self, x): return self._math("asin", _libm.asin, x)
+    def acos(self, x): return self._math("acos", _libm.acos, x)
+    def atan(self, x): return self._math("atan", _libm.atan, x)
+    def atan2(self, y, x): return self._math("atan2", _libm.atan2, y, x)
+    def sinh(self, x): return self._math("sinh", _libm.sinh, x)
+    def cosh(self, x): return self._math("cosh", _libm.cosh, x)
+    def tanh(self, x): return self._math("tanh", _libm.tanh, x)
+    def exp(self, x): return self._math("exp", _libm.exp, x)
+    def expm1(self, x): return self._math("expm1", _libm.expm1, x)
+    def log(self, x): return self._math("log", _libm.log, x)
+    def log1p(self, x): return self._math("log1p", _libm.log1p, x)
     def sqrt(self, x): return self._math("sqrt", math.sqrt, x)
     def floor(self, x): return self._math("floor", math.floor, x)
     def ceil(self, x): return self._math("ceil", math.ceil, x)
-    def pow(self, x, y): return self._math("pow", math.pow, x, y)
+    def pow(self, x, y): return self._math("pow", _libm.pow, x, y)
     def copysign(self, x, y): return self._math("copysign", math.copysign, x, y)
     def abs(self, x): return self._math("fabs", abs, x)
     def min(self, a, b): return self._math("ftc_min", min, a, b)

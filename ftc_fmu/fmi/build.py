@@ -77,7 +77,7 @@ def describe(name: str) -> str:
 def _source_mtime(script: Path) -> float:
     newest = script.stat().st_mtime
     for path in PACKAGE_DIR.rglob("*"):
-        if path.suffix in (".py", ".c") and "__pycache__" not in path.parts:
+        if path.suffix in (".py", ".c", ".h") and "__pycache__" not in path.parts:
             newest = max(newest, path.stat().st_mtime)
     return newest
 
@@ -183,8 +183,8 @@ def backends_for(name: str, backend: str) -> List[str]:
 
 
 def _native_sources_mtime() -> float:
-    runtime = PACKAGE_DIR / "native" / "runtime"
-    return max(p.stat().st_mtime for p in runtime.rglob("*") if p.is_file())
+    folders = (PACKAGE_DIR / "native" / "runtime", PACKAGE_DIR / "core" / "portable_math")
+    return max(p.stat().st_mtime for folder in folders for p in folder.rglob("*") if p.is_file())
 
 
 def is_up_to_date(name: str, out_dir: Optional[Path] = None, backend: str = "python", fmi_version: int = 2,
@@ -262,6 +262,8 @@ def fmu_files(script: SlaveScript, cache_dir: Path) -> Dict[str, bytes]:
     for root, path in script.roots.items():
         arcname = f"resources/{path.name}" if path.is_file() else f"resources/{root}"
         files.update(copy_tree_files(path, arcname))
+    if "ftc_fmu" in script.roots:
+        files.update(_portable_math_extension())
     script_name = f"{name}.py"
     files[f"resources/{script_name}"] = script.path.read_bytes()
     roots = [path.name if path.is_file() else root for root, path in script.roots.items()]
@@ -277,6 +279,18 @@ def fmu_files(script: SlaveScript, cache_dir: Path) -> Dict[str, bytes]:
     for relative, data in write_documentation_files(block_class, name).items():
         files[f"documentation/{relative}"] = data
     return files
+
+
+def _portable_math_extension() -> Dict[str, bytes]:
+    """The compiled math extension (:mod:`ftc_fmu.core.libm`) the FMU's ``ftc_fmu`` loads first, so
+    that the Python FMU computes what its native twin does without a compiler where it runs (an
+    interpreter it does not load in compiles it from the sources the FMU carries, or falls back)."""
+    from ..core import libm
+
+    if libm.EXTENSION is None:
+        return {}
+    relative = libm.prebuilt_path().relative_to(PACKAGE_DIR).as_posix()
+    return {f"resources/ftc_fmu/{relative}": Path(libm.EXTENSION.__file__).read_bytes()}
 
 
 def _hash_of_members(files: Dict[str, bytes], roots: Sequence[str]) -> str:

@@ -26,12 +26,17 @@ from pathlib import Path
 from typing import Dict, List, Optional, Tuple
 from xml.etree.ElementTree import Element, SubElement, fromstring
 
+from ..core import libm
 from ..core.errors import FtcFmuError
 from .model import NativeModelError, generate_model
 
 RUNTIME_DIR = Path(__file__).resolve().parent / "runtime"
+#: The math functions every native FMU compiles (musl's, shared with the Python path: ftc_fmu.core.libm).
+LIBM_DIR = libm.SOURCE_DIR
+LIBM_SOURCES = libm.LIBRARY_SOURCES
+LIBM_FILES = (*libm.LIBRARY_HEADERS, libm.LICENSE)
 #: Runtime sources every native FMU compiles, whatever its FMI version, besides its generated model.c.
-COMMON_SOURCES = ("ftc_instance.c", "ftc_format.c", "ftc_strings.c", "ftc_rng.c")
+COMMON_SOURCES = ("ftc_instance.c", "ftc_format.c", "ftc_strings.c", "ftc_rng.c", *LIBM_SOURCES)
 #: The API layer of each FMI version.
 FMI_SOURCES = {2: "fmi2_cosim.c", 3: "fmi3_cosim.c"}
 #: The interfaces a native FMU can have: co-simulation, and Model Exchange (plants only).
@@ -51,7 +56,7 @@ FMI_HEADERS = {2: FMI2_HEADERS, 3: FMI3_HEADERS}
 FMI_VERSIONS = (2, 3)
 #: Flags without which C would not repeat Python's arithmetic exactly: no fused multiply-add,
 #: and no replacement of libm calls by inline approximations (pow(x, 2.0) -> x*x and the like).
-EXACT_FLAGS = ("-std=c99", "-O2", "-ffp-contract=off", "-fno-builtin", "-fno-fast-math")
+EXACT_FLAGS = libm.EXACT_FLAGS
 MINGW_COMPILER = "x86_64-w64-mingw32-gcc"
 
 
@@ -132,14 +137,16 @@ def _check_version(fmi_version: int) -> None:
 
 def _compile(compiler: str, sources_dir: Path, output: Path, extra: List[str], fmi_version: int = 2,
              interface: str = "cs") -> None:
-    # relative file names, compiled in the sources folder: nothing of the build machine's paths
-    # ends up in the binary, so the same sources give the same bytes
+    # relative file names, compiled in the sources folder, the output too (MinGW's linker derives
+    # a DLL's image base from the output's name): nothing of the build machine's paths ends up in
+    # the binary, so the same sources give the same bytes
     sources = ["model.c", *runtime_sources(fmi_version, interface)]
     command = [compiler, "-shared", *EXACT_FLAGS, "-fvisibility=hidden", "-I.", *extra, *sources,
-               "-o", str(output), "-lm"]
+               "-o", output.name]
     completed = subprocess.run(command, capture_output=True, text=True, cwd=sources_dir)
     if completed.returncode != 0:
         raise NativeBuildError(f"compiling {output.name} failed ({' '.join(command)}):\n{completed.stderr.strip()}")
+    shutil.move(str(sources_dir / output.name), str(output))
 
 
 def native_model_description(python_description: Element) -> Element:
@@ -218,7 +225,10 @@ def write_sources(name: str, folder: Path, description: Optional[bytes] = None, 
     # a Model Exchange layer includes the co-simulation one (the functions both interfaces have)
     included = (FMI_SOURCES[fmi_version], *ME_HEADERS) if interface == "me" else ()
     for file_name in (*runtime_sources(fmi_version, interface), *included, *RUNTIME_HEADERS, "LICENSE-numpy.txt"):
-        shutil.copyfile(RUNTIME_DIR / file_name, folder / file_name)
+        if file_name not in LIBM_SOURCES:
+            shutil.copyfile(RUNTIME_DIR / file_name, folder / file_name)
+    for file_name in (*LIBM_SOURCES, *LIBM_FILES):
+        shutil.copyfile(LIBM_DIR / file_name, folder / file_name)
     for file_name in FMI_HEADERS[fmi_version]:
         shutil.copyfile(RUNTIME_DIR / f"fmi{fmi_version}" / file_name, folder / file_name)
     if fmi_version == 3:
@@ -269,7 +279,10 @@ def build_native_fmu(name: str, out_dir: Path, fmi_version: int = 2, slave_class
         sources = write_sources(name, Path(temp) / "sources", description, fmi_version, slave_class, interface)
         platform = _platform_folder()
         binary = Path(temp) / f"{name}{_shared_suffix(platform)}"
-        _compile(compiler, sources, binary, ["-fPIC"] if platform != "win64" else [], fmi_version, interface)
+        # no libm: every math function is ftc_libm.c's, and a call left to the platform's fails the link
+        linux = ["-fPIC", "-Wl,--no-undefined"] if platform == "linux64" else []
+        _compile(compiler, sources, binary, linux or (["-fPIC"] if platform != "win64" else []), fmi_version,
+                 interface)
         files[f"binaries/{_binary_folder(platform, fmi_version)}/{binary.name}"] = binary.read_bytes()
         mingw = shutil.which(MINGW_COMPILER)
         if platform != "win64" and mingw:

@@ -22,6 +22,11 @@ _COMPARE = {"<": "<", "<=": "<=", ">": ">", ">=": ">=", "==": "==", "!=": "!="}
 _CALLS = {"sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sinh", "cosh", "tanh", "exp", "expm1", "log",
           "log1p", "sqrt", "floor", "ceil", "pow", "copysign", "fabs", "rint", "ftc_min", "ftc_max", "ftc_sign",
           "ftc_isfinite"}
+#: The C library's names the tracer records, and the functions of the runtime's own libm
+#: (ftc_libm.c) the C code calls instead: no result depends on the platform's C library.
+_LIBM = {name: f"ftc_libm_{name}" for name in ("sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sinh", "cosh",
+                                          "tanh", "exp", "expm1", "log", "log1p", "sqrt", "floor", "ceil", "pow",
+                                          "copysign", "fabs", "rint")}
 _STORAGE = {"v": "inst->values", "s": "inst->states"}
 _FORMAT_SPEC = re.compile(r"^(\.(\d+))?([gef])?$")
 
@@ -105,7 +110,7 @@ class KernelWriter:
             function = args[0]
             if function not in _CALLS:
                 raise TraceError(f"no C function for {function!r}")
-            return f"{function}({', '.join(self.operand(a) for a in args[1:])})"
+            return f"{_LIBM.get(function, function)}({', '.join(self.operand(a) for a in args[1:])})"
         if op == "index":
             table, index = args
             if table not in self.tables:

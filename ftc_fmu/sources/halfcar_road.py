@@ -156,9 +156,9 @@ class HalfCarRoad(KernelBlock):
         if self.road_case != 3:
             return
         alpha, sigma = self._random_coefficients()
-        decay = math.exp(-alpha * h)
+        decay = FLOAT_OPS.exp(-alpha * h)  # the portable exp, as the kernels' (ftc_fmu.core.libm)
         spread = sigma * math.sqrt((1.0 - decay * decay) / (2.0 * alpha))
-        self.random_height = decay * self.random_height + spread * float(self.rng.standard_normal())
+        self.random_height = decay * self.random_height + spread * FLOAT_OPS.standard_normal(self.rng)
         self.history_times.append(t + h)
         self.history_heights.append(self.random_height)
         # Keep only what the rear delay can still read (two samples of margin).

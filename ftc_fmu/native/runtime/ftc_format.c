@@ -17,7 +17,7 @@ void ftc_python_repr(double value, int integer, char *out, size_t size)
     char buffer[64];
     size_t length = 0;
 
-    if (integer && isfinite(value) && fabs(value) < 9007199254740992.0 && value == floor(value)) {
+    if (integer && isfinite(value) && ftc_libm_fabs(value) < 9007199254740992.0 && value == ftc_libm_floor(value)) {
         snprintf(out, size, "%.0f", value);
         return;
     }

@@ -36,9 +36,8 @@
  *     SSE2-class double arithmetic (FLT_EVAL_METHOD == 0; x87 excess
  *     precision is rejected at compile time) and without -ffast-math; with
  *     gcc in GNU mode (-std=gnu99, the default) pass -ffp-contract=off.
- *     standard_normal's rare slow branches call libm's exp() and log1p(), as
- *     numpy does; bit-identity there assumes the same libm as numpy's build
- *     (e.g. glibc on Linux).
+ *     standard_normal's rare slow branches need exp() and log1p(): they are
+ *     ftc_libm's (ftc_normal.h), as in the Python blocks, not the platform's.
  */
 #ifndef FTC_RNG_H
 #define FTC_RNG_H

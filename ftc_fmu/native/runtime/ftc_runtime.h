@@ -20,6 +20,7 @@
 #include <stdint.h>
 
 #include "model.h"
+#include "ftc_libm.h"
 #include "ftc_rng.h"
 
 /* No fused multiply-add in the kernels: every operation rounds as Python's does. The build passes
@@ -224,11 +225,11 @@ double ftc_cell(const ftc_numbers *numbers, double row, double column);
 /* Python's float % (the sign of the divisor; CPython's float_rem). */
 static inline double ftc_pymod(double a, double b)
 {
-    double m = fmod(a, b);
+    double m = ftc_libm_fmod(a, b);
     if (m != 0.0) {
         if ((b < 0.0) != (m < 0.0)) m += b;
     } else {
-        m = copysign(0.0, b);
+        m = ftc_libm_copysign(0.0, b);
     }
     return m;
 }
