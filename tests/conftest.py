@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Callable, Dict
 
@@ -9,8 +10,9 @@ import pytest
 
 from ftc_fmu.fmi.build import available_scripts, ensure_built
 
-#: The folder with the specs' reference traces (CI has ../shared beside the checkout).
-REFERENCE_DIR = Path(__file__).resolve().parents[2] / "shared" / "reference"
+#: The folder with the specs' reference traces (CI has ../shared beside the checkout;
+#: ``FTC_FMU_SHARED`` names another place, e.g. for a git worktree one folder deeper).
+REFERENCE_DIR = Path(os.environ.get("FTC_FMU_SHARED") or Path(__file__).resolve().parents[2] / "shared") / "reference"
 
 
 @pytest.fixture(scope="session")

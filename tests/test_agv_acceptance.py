@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 
 from ftc_fmu.controllers.agv_comparison import (CONTROLLERS, CSV_COLUMNS, MANEUVERS, all_cases, case_metrics,
-                                                comparison_markdown, run_case)
+                                                comparison_markdown, component_parameters, run_case)
 
 from .conftest import REFERENCE_DIR
 
@@ -150,10 +150,9 @@ def test_every_run_reproduces_the_reference_implementation(runs, reference, case
     spin-out time 0.1 s. The speed-error figures of the second half are tiny (below 1e-5 m/s on the
     DLC with PPC-FTC and CBC-FTC, about 2e-3 m/s in the DLC runs whose steering saturates for 8-13 %
     of the time, where they follow the bang-bang steering through e_d kappa): they get an absolute
-    1e-6 m/s, and 10 % relative in those saturating runs: they move by up to 6 % when 1 % of the
-    path table's curvature samples move by one ulp (measured for DLC + CBC over six random
-    choices of samples: -6.2 % to -0.5 % of the reference), and numpy's SIMD tanh/arctan give such
-    last-bit differences between CPUs (see test_the_checked_in_comparison_table_is_current).
+    1e-6 m/s. In the runs whose steering saturates they move by percent when the initial state or
+    the path table moves by one ulp, so one run says little about them: they are compared through
+    the mean of an ensemble of runs (test_chattering_figures_against_an_ensemble).
     """
     m, ref = metrics(runs, *case), reference[case]
     diverged = case == ("dlc", "+", "PPC")
@@ -162,9 +161,9 @@ def test_every_run_reproduces_the_reference_implementation(runs, reference, case
     rel = 0.03 if diverged else 0.01
     for key in NUMERIC:
         assert m[key] == pytest.approx(ref[key], rel=rel, abs=1e-12), key
-    saturating = ref["frac_u_saturated"] > 0.01
-    for key in CHATTERING:
-        assert m[key] == pytest.approx(ref[key], rel=0.10 if saturating else rel, abs=1e-6), key
+    if ref["frac_u_saturated"] <= 0.01:
+        for key in CHATTERING:
+            assert m[key] == pytest.approx(ref[key], rel=rel, abs=1e-6), key
     assert m["ep_within_bounds"] == ref["ep_within_bounds"]
     assert m["ev_within_bounds"] == ref["ev_within_bounds"]
     if ref["first_ep_violation_t"] is None:
@@ -174,36 +173,78 @@ def test_every_run_reproduces_the_reference_implementation(runs, reference, case
 
 
 def test_the_checked_in_comparison_table_is_current(runs):
-    """scenarios/agv/comparison.csv and comparison.md (written by scenarios/agv/compare.py) hold these runs.
+    """scenarios/agv/comparison.csv and comparison.md (written by scenarios/agv/compare.py) hold these runs,
+    every figure of every run to 1e-9 and every Markdown line as written.
 
-    Exactly (1e-9) for every run whose steering does not saturate. The three DLC runs whose steering
-    saturates (CBC, and PPC from IC -) amplify last-bit differences of the path table into their
-    figures: numpy computes the DLC table's tanh/arctan/power with the SIMD code it picks for the
-    CPU at run time (AVX-512 or AVX2), whose last bits differ. Measured between two such machines
-    (the table's and an AVX2-only one): 1e-15 relative on every non-saturating run, up to 1.3e-3 on
-    the saturating runs' figures and 5.7e-2 on their tiny speed-error figures (rms_ev_t10,
-    max_ev_2nd_half: ~2e-3 m/s following the bang-bang steering). Those runs are checked at 1e-2
-    (1e-1 for the speed-error pair), and their markdown lines, rounded to 4 digits, are not compared.
+    Exact for the runs whose steering saturates too: their figures are sensitive to the last bit of
+    every value, and no value depends on the CPU, the operating system or the C library any more
+    (the path tables and the kernels compute with ftc_fmu.core.libm; tests/test_cpu_dispatch.py,
+    tests/test_platforms.py).
     """
     rows = list(csv.DictReader((SCENARIO_DIR / "comparison.csv").open()))
     assert [(r["maneuver"], r["ic"], r["controller"]) for r in rows] == all_cases()
     assert list(rows[0]) == list(CSV_COLUMNS)
-    saturating = []
     for row in rows:
         m = metrics(runs, row["maneuver"], row["ic"], row["controller"])
-        saturating.append(m["frac_u_saturated"] > 0.01)
         for key in NUMERIC + ("rms_ev_t10", "t_end"):
-            rel = 1e-9 if not saturating[-1] else (1e-1 if key in CHATTERING else 1e-2)
-            assert float(row[key]) == pytest.approx(m[key], rel=rel, abs=1e-15), (row["controller"], key)
+            assert float(row[key]) == pytest.approx(m[key], rel=1e-9, abs=1e-15), (row["controller"], key)
         assert row["ep_within_bounds"] == str(m["ep_within_bounds"])
     table_rows = [dict(maneuver=c[0], ic=c[1], controller=c[2], **metrics(runs, *c)) for c in all_cases()]
     reference_rows = json.loads(SPEC_RESULTS.read_text())
-    expected = comparison_markdown(table_rows, reference_rows).splitlines()
-    written = (SCENARIO_DIR / "comparison.md").read_text().splitlines()[-len(expected):]
-    assert written[:2] == expected[:2]  # the header
-    for line, (got, want) in enumerate(zip(written[2:], expected[2:])):
-        if not saturating[line]:
-            assert got == want, all_cases()[line]
+    assert (SCENARIO_DIR / "comparison.md").read_text().endswith(comparison_markdown(table_rows, reference_rows))
+
+
+# ---------------------------------------------------------------------------------------------- ensemble
+#: Runs per ensemble: the initial Y of the vehicle moved by +-1 .. +-ENSEMBLE_SIZE/2 ulp.
+ENSEMBLE_SIZE = 12
+#: The runs whose steering saturates (DLC with PPC or CBC; test_the_saturating_runs_are_the_ensembles').
+SATURATING = [case for case in all_cases() if case[0] == "dlc" and case[2] in ("PPC", "CBC")]
+
+
+def _ulps(x: float, k: int) -> float:
+    """``x`` moved by ``k`` units in the last place (towards +inf for k > 0)."""
+    for _ in range(abs(k)):
+        x = math.nextafter(x, math.inf if k > 0 else -math.inf)
+    return x
+
+
+@pytest.fixture(scope="module")
+def ensembles():
+    """For every run whose steering saturates: the figures of ENSEMBLE_SIZE runs whose initial
+    world Y differs from the case's by a few ulp (about 4e-16 m: nothing physical)."""
+    out = {}
+    for case in SATURATING:
+        y0 = component_parameters(*case)["vehicle"]["y0"]
+        shifts = [k for j in range(1, ENSEMBLE_SIZE // 2 + 1) for k in (j, -j)]
+        out[case] = [case_metrics(run_case(*case, overrides={"vehicle": {"y0": _ulps(y0, k)}}),
+                                  MANEUVERS[case[0]].duration) for k in shifts]
+    return out
+
+
+def test_the_saturating_runs_are_the_ensembles(reference):
+    """The ensembles cover every run whose steering saturates for more than 1 % of the time."""
+    assert SATURATING == [case for case in all_cases() if reference[case]["frac_u_saturated"] > 0.01]
+
+
+@pytest.mark.parametrize("case", SATURATING, ids=lambda c: "_".join(c))
+def test_chattering_figures_against_an_ensemble(ensembles, runs, reference, case, record_property):
+    """The speed-error figures of the saturating runs (rms_ev_t10, max_ev_2nd_half: ~2e-3 m/s that
+    follow the bang-bang steering) judged by what they are: the ensemble's mean within 5 % of the
+    reference implementation's figure (what one run was held to before b558265; one run moves by up
+    to 6 % with one ulp of the path table), and the run itself inside the ensemble's range widened
+    by one standard deviation. Mean and spread are reported (``record_property``, the message)."""
+    ref = reference[case]
+    m = metrics(runs, *case)
+    for key in CHATTERING:
+        values = [figures[key] for figures in ensembles[case]]
+        mean = sum(values) / len(values)
+        spread = math.sqrt(sum((v - mean) ** 2 for v in values) / (len(values) - 1))
+        summary = (f"{'_'.join(case)} {key}: {len(values)} runs, mean {mean:.6g}, std {spread:.3g} "
+                   f"(range {min(values):.6g} .. {max(values):.6g}); this run {m[key]:.6g}, reference {ref[key]:.6g}")
+        record_property(key, summary)
+        print(summary)
+        assert mean == pytest.approx(ref[key], rel=0.05, abs=1e-6), summary
+        assert min(values) - spread <= m[key] <= max(values) + spread, summary
 
 
 # ---------------------------------------------------------------------------------------------- robustness

@@ -24,3 +24,17 @@ def test_native_and_python_fmus_give_the_same_results(scenario):
     comparison = compare_backends(scenario, stop)
     assert comparison.identical, comparison.line()
     assert comparison.rows > 0
+
+
+#: At full horizon: the most sensitive scenario of each system (the AGV's saturating DLC runs,
+#: whose bang-bang steering turns one ulp anywhere into percent of their figures).
+FULL_HORIZON = ["agv/dlc_neg_cbc.toml", "agv/dlc_pos_cbc.toml", "agv/dlc_neg_ppc.toml", "arm/sensor_noise.toml",
+                "halfcar/s1_active_faulty.toml", "hosys/ex2_stuck.toml", "mimo/quad_mixed.toml"]
+
+
+@pytest.mark.parametrize("name", FULL_HORIZON)
+def test_native_and_python_fmus_give_the_same_results_at_full_horizon(name):
+    scenario = ROOT / "scenarios" / name
+    comparison = compare_backends(scenario, load_scenario(scenario).stop)
+    assert comparison.identical, comparison.line()
+    assert comparison.rows > 0

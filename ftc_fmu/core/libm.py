@@ -81,8 +81,8 @@ def find_c_compiler() -> Optional[str]:
 
 def _compile_command(compiler: str, output: str) -> list:
     include = sysconfig.get_paths()["include"]
-    return [compiler, "-shared", "-fPIC", *EXACT_FLAGS, "-fvisibility=hidden", "-I.", f"-I{include}",
-            *LIBRARY_SOURCES, BINDING_SOURCE, "-o", output]
+    return [compiler, "-shared", "-fPIC", *EXACT_FLAGS, f"-ffile-prefix-map={SOURCE_DIR}=.", "-fvisibility=hidden",
+            "-I.", f"-I{include}", *LIBRARY_SOURCES, BINDING_SOURCE, "-o", output]
 
 
 def build_extension(target: Path, compiler: Optional[str] = None) -> Path:

@@ -139,10 +139,11 @@ def _compile(compiler: str, sources_dir: Path, output: Path, extra: List[str], f
              interface: str = "cs") -> None:
     # relative file names, compiled in the sources folder, the output too (MinGW's linker derives
     # a DLL's image base from the output's name): nothing of the build machine's paths ends up in
-    # the binary, so the same sources give the same bytes
+    # the binary (-ffile-prefix-map too, for __FILE__ and any debug information a user's CFLAGS
+    # add), so the same sources give the same bytes (tests/test_reproducible_builds.py)
     sources = ["model.c", *runtime_sources(fmi_version, interface)]
-    command = [compiler, "-shared", *EXACT_FLAGS, "-fvisibility=hidden", "-I.", *extra, *sources,
-               "-o", output.name]
+    command = [compiler, "-shared", *EXACT_FLAGS, f"-ffile-prefix-map={sources_dir}=.", "-fvisibility=hidden",
+               "-I.", *extra, *sources, "-o", output.name]
     completed = subprocess.run(command, capture_output=True, text=True, cwd=sources_dir)
     if completed.returncode != 0:
         raise NativeBuildError(f"compiling {output.name} failed ({' '.join(command)}):\n{completed.stderr.strip()}")

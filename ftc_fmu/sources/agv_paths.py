@@ -12,6 +12,12 @@ A path is stored sampled by arc length, every ``ds`` metres, as (s, x, y, psi_s,
 
 The speed plan of the S-curve (:func:`scurve_speed_plan`, eq. (53)) is in closed form; the double
 lane change runs at constant speed.
+
+The tables' transcendental functions (sin, cos, tanh, atan, powers) are computed one value at a
+time by the native runtime's math functions (:data:`ftc_fmu.core.libm.FUNCTIONS`), not by numpy's
+array functions, whose SIMD code numpy picks for the CPU at run time (AVX-512 and AVX2 give other
+last bits): a table is the same on every machine. numpy does only + - * / sqrt on arrays (exactly
+rounded, whatever the CPU) and the sequential cumulative sums and interpolation.
 """
 
 from __future__ import annotations
@@ -21,6 +27,14 @@ from functools import lru_cache
 from typing import Any, Tuple
 
 import numpy as np
+
+from ..core.libm import FUNCTIONS as _libm
+
+
+def _each(function, values: np.ndarray) -> np.ndarray:
+    """``function`` (a scalar function of :mod:`ftc_fmu.core.libm`) of every element of ``values``."""
+    return np.fromiter((function(v) for v in np.asarray(values, dtype=float).tolist()), dtype=float,
+                       count=np.size(values))
 
 
 class PathTable:
@@ -56,8 +70,8 @@ class PathTable:
         self.psi = tuple(psi.tolist())
         self.kappa = tuple(kappa.tolist())
         self.dkappa = tuple(dkappa.tolist())
-        self.cos_psi = tuple(np.cos(psi).tolist())
-        self.sin_psi = tuple(np.sin(psi).tolist())
+        self.cos_psi = tuple(_libm.cos(v) for v in self.psi)
+        self.sin_psi = tuple(_libm.sin(v) for v in self.psi)
 
     @property
     def length(self) -> float:
@@ -138,8 +152,9 @@ def _scurve_path(half_length: float, kappa_max: float, leadout: float, ds: float
     s = ds * np.arange(n + 1)
     psi, kappa, dkappa = scurve_curvature(s, half_length, kappa_max, leadout)
     psi_mid, _, _ = scurve_curvature(s[:-1] + 0.5 * ds, half_length, kappa_max, leadout)
-    dx = ds / 6.0 * (np.cos(psi[:-1]) + 4.0 * np.cos(psi_mid) + np.cos(psi[1:]))
-    dy = ds / 6.0 * (np.sin(psi[:-1]) + 4.0 * np.sin(psi_mid) + np.sin(psi[1:]))
+    cos_psi, sin_psi = _each(_libm.cos, psi), _each(_libm.sin, psi)
+    dx = ds / 6.0 * (cos_psi[:-1] + 4.0 * _each(_libm.cos, psi_mid) + cos_psi[1:])
+    dy = ds / 6.0 * (sin_psi[:-1] + 4.0 * _each(_libm.sin, psi_mid) + sin_psi[1:])
     x = np.concatenate(([0.0], np.cumsum(dx)))
     y = np.concatenate(([0.0], np.cumsum(dy)))
     return PathTable("scurve", (half_length, kappa_max, leadout, ds), ds, x, y, psi, kappa, dkappa)
@@ -194,12 +209,12 @@ def dlc_lateral(x: np.ndarray, dy1: float, dy2: float, dx1: float, dx2: float, x
     for sign, dy, dx, xs in ((1.0, dy1, dx1, xs1), (-1.0, dy2, dx2, xs2)):
         k = 2.4 / dx
         z = k * (x - xs) - 1.2
-        t = np.tanh(z)
+        t = _each(_libm.tanh, z)
         sech2 = 1.0 - t * t
         y += sign * dy / 2.0 * (1.0 + t)
         y1 += sign * dy / 2.0 * k * sech2
         y2 += -sign * dy * k * k * t * sech2
-        y3 += -sign * dy * k ** 3 * sech2 * (sech2 - 2.0 * t * t)
+        y3 += -sign * dy * _libm.pow(k, 3.0) * sech2 * (sech2 - 2.0 * t * t)
     return y, y1, y2, y3
 
 
@@ -229,8 +244,9 @@ def _dlc_path(stretch: float, dy1: float, dy2: float, dx1: float, dx2: float, xs
     x = np.interp(s, arc, fine)
     y, y1, y2, y3 = dlc_lateral(x, dy1, dy2, dx1, dx2, xs1, xs2)
     q = 1.0 + y1 * y1
-    psi = np.arctan(y1)
-    kappa = y2 / q ** 1.5
-    dkappa_dx = y3 / q ** 1.5 - 3.0 * y1 * y2 * y2 / q ** 2.5
+    psi = _each(_libm.atan, y1)
+    q_15, q_25 = _each(lambda v: _libm.pow(v, 1.5), q), _each(lambda v: _libm.pow(v, 2.5), q)
+    kappa = y2 / q_15
+    dkappa_dx = y3 / q_15 - 3.0 * y1 * y2 * y2 / q_25
     dkappa = dkappa_dx / np.sqrt(q)
     return PathTable("dlc", arguments, ds, x, y, psi, kappa, dkappa)
