@@ -66,7 +66,16 @@ def prebuilt_path() -> Path:
 
 
 def _cache_dir() -> Path:
-    return Path(os.environ.get("FTC_FMU_CACHE") or Path.home() / ".cache" / "ftc-fmu")
+    """``$FTC_FMU_CACHE``, else the per-user cache folder: what :func:`ftc_fmu.locations.cache_dir`
+    gives (a layer above core, so not imported here)."""
+    configured = os.environ.get("FTC_FMU_CACHE")
+    if configured:
+        return Path(configured)
+    try:
+        import platformdirs
+    except ImportError:
+        return Path.home() / ".cache" / "ftc-fmu"
+    return Path(platformdirs.user_cache_dir("ftc-fmu", appauthor=False))
 
 
 def find_c_compiler() -> Optional[str]:
