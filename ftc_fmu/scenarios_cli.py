@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Dict
 
 from . import locations
+from .terminal import line_width
 
 
 def _summary(path: Path) -> str:
@@ -37,8 +38,6 @@ def _print_names(title: str, files: Dict[str, Path], width: int) -> None:
 
 
 def _cmd_list(args: argparse.Namespace) -> int:
-    from .cli import _line_width
-
     scenarios = locations.packaged_scenarios()
     if args.system:
         scenarios = {n: p for n, p in scenarios.items() if n.split("/")[0] == args.system}
@@ -47,7 +46,7 @@ def _cmd_list(args: argparse.Namespace) -> int:
 
             systems = sorted({n.split("/")[0] for n in locations.packaged_scenarios() if "/" in n})
             raise UnknownNameError(f"no research system {args.system!r}: expected one of {', '.join(systems)}")
-    width = _line_width()
+    width = line_width()
     _print_names(f"scenarios ({locations.scenarios_dir()}; run one with 'ftc-fmu run NAME'):", scenarios, width)
     if not args.system:
         _print_names(f"campaigns ({locations.campaigns_dir()}; run one with 'ftc-fmu campaign NAME'):",

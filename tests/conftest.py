@@ -8,7 +8,8 @@ from typing import Callable, Dict
 
 import pytest
 
-from ftc_fmu.fmi.build import available_scripts, ensure_built
+from ftc_fmu.backends.build import ensure_built
+from ftc_fmu.fmu.registry import available_scripts
 
 #: The folder with the specs' reference traces (CI has ../shared beside the checkout;
 #: ``FTC_FMU_SHARED`` names another place, e.g. for a git worktree one folder deeper).

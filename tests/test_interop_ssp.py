@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from lxml import etree
 
-from ftc_fmu.fmi.units import base_unit
+from ftc_fmu.fmu.units import base_unit
 from orchestrator import Result, ScenarioError, System, load_scenario, run_scenario
 from orchestrator.interop.ssp import NS, export_ssp, import_ssp, schema_problems
 

@@ -1,4 +1,4 @@
-"""The native C random-number runtime (ftc_fmu/native/runtime/ftc_rng.c) against numpy.
+"""The native C random-number runtime (ftc_fmu/backends/native/runtime/ftc_rng.c) against numpy.
 
 The C file is compiled with gcc into shared libraries in a temporary folder (once per module),
 loaded with ctypes and compared with ``numpy.random.default_rng`` bit for bit: every float64
@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-RUNTIME = Path(__file__).resolve().parents[1] / "ftc_fmu" / "native" / "runtime"
+RUNTIME = Path(__file__).resolve().parents[1] / "ftc_fmu" / "backends" / "native" / "runtime"
 SOURCE = RUNTIME / "ftc_rng.c"
 #: The math functions ftc_rng.c's ziggurat calls (exp, log1p: ftc_libm.c, musl's, compiled on its own).
 PORTABLE_MATH = Path(__file__).resolve().parents[1] / "ftc_fmu" / "core" / "portable_math"

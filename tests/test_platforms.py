@@ -29,7 +29,7 @@ from typing import Dict, List, Optional
 import fmpy
 import pytest
 
-from ftc_fmu.fmi.build import available_scripts, has_kernels
+from ftc_fmu.fmu.registry import available_scripts, has_kernels
 
 NATIVE = Path(__file__).resolve().parent / "native"
 KERNEL_FMUS = sorted(name for name in available_scripts() if has_kernels(name))

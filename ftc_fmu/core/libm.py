@@ -43,7 +43,7 @@ LICENSE = "LICENSE-musl.txt"
 BINDING_SOURCE = "ftc_libm_python.c"
 #: Flags without which C would not repeat the same IEEE operations everywhere: no fused
 #: multiply-add, no replacement of libm calls by the compiler's own (pow(x, 2.0) -> x*x ...).
-#: The native FMUs are compiled with them too (``ftc_fmu.native.build``).
+#: The native FMUs are compiled with them too (``ftc_fmu.backends.native.build``).
 EXACT_FLAGS = ("-std=c99", "-O2", "-ffp-contract=off", "-fno-builtin", "-fno-fast-math")
 EXTENSION_NAME = "ftc_fmu_libm"
 #: The functions computed by ftc_libm.c (the others of FUNCTIONS are exact).

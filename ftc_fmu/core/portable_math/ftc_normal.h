@@ -12,7 +12,7 @@
  * Ported from NumPy 2.x: numpy.random distributions.c, ziggurat_constants.h, Copyright (c) 2019
  * Kevin Sheppard, NCSA / BSD-3-Clause; NumPy, Copyright (c) 2005-2025, NumPy Developers,
  * BSD-3-Clause. Permission notices: LICENSE-numpy.txt (in every native FMU's sources/ and in
- * ftc_fmu/native/runtime/); they must accompany every copy or substantial portion of this file.
+ * ftc_fmu/backends/native/runtime/); they must accompany every copy or substantial portion of this file.
  */
 #ifndef FTC_NORMAL_H
 #define FTC_NORMAL_H
