@@ -6,7 +6,11 @@
 - ``prebuilt/``: the native FMU (FMI 2.0 co-simulation) of every FMU and the Python FMUs' binary
   ``fmi2_python``, built by ``python -m ftc_fmu.prebuilt`` from the very files the wheel ships,
   when a C compiler is found (``$CC``, cc, gcc, clang); with MinGW-w64 (``x86_64-w64-mingw32-gcc``)
-  each native FMU carries ``binaries/win64`` beside ``binaries/linux64``.
+  each native FMU carries ``binaries/win64`` beside ``binaries/linux64``;
+- ``ftc_fmu/core/portable_math/ftc_fmu_libm<EXT_SUFFIX>``: the math extension of the Python path
+  (:mod:`ftc_fmu.core.libm`), compiled for the building interpreter, so that an installed wheel
+  computes as its native FMUs do without a compiler (another interpreter compiles its own or
+  falls back to ``math``, saying so).
 
 A wheel with prebuilt FMUs is tagged for the platform of their binaries (``manylinux_2_X_x86_64``,
 X the newest glibc symbol version they use); without a compiler, or with ``FTC_FMU_PREBUILT=0``, the
@@ -70,6 +74,12 @@ class BuildPyWithData(build_py):
         if completed.returncode != 0:
             raise SystemExit(f"ftc-fmu: building the prebuilt FMUs failed (exit {completed.returncode}); "
                              f"FTC_FMU_PREBUILT=0 builds a wheel without them")
+        # the portable math functions of the Python path (ftc_fmu.core.libm), compiled for this
+        # interpreter next to their sources: loaded first, so that no compiler is needed to use them
+        completed = subprocess.run([sys.executable, "-c", "from ftc_fmu.core import libm; "
+                                    "libm.build_extension(libm.prebuilt_path())"], env=env)
+        if completed.returncode != 0:
+            raise SystemExit(f"ftc-fmu: building the math extension failed (exit {completed.returncode})")
 
 
 def _linux_binaries(prebuilt: Path):

@@ -20,7 +20,7 @@ from ..fmu.model_description_me import check_model_exchange
 from ..fmu.registry import available_scripts, default_build_dir, has_kernels, is_plant, load_slave_class, script_for
 from ..fmu.script import PACKAGE_DIR, load_script
 from ..fmu.toolchain import windows_cross_compiler
-from .native.build import RUNTIME_DIR, build_native_fmu
+from .native.build import PORTABLE_MATH_DIR, RUNTIME_DIR, build_native_fmu
 from .python.build import build_fmu, write_python_fmu
 
 __all__ = ["build_script", "ensure_built", "fmu_path", "is_up_to_date", "check_fmi_version", "check_interface",
@@ -30,7 +30,7 @@ __all__ = ["build_script", "ensure_built", "fmu_path", "is_up_to_date", "check_f
 def _source_mtime(script: Path) -> float:
     newest = script.stat().st_mtime
     for path in PACKAGE_DIR.rglob("*"):
-        if path.suffix in (".py", ".c") and "__pycache__" not in path.parts:
+        if path.suffix in (".py", ".c", ".h") and "__pycache__" not in path.parts:
             newest = max(newest, path.stat().st_mtime)
     return newest
 
@@ -119,7 +119,8 @@ def backends_for(name: str, backend: str) -> List[str]:
 
 
 def _native_sources_mtime() -> float:
-    return max(p.stat().st_mtime for p in RUNTIME_DIR.rglob("*") if p.is_file())
+    folders = (RUNTIME_DIR, PORTABLE_MATH_DIR)
+    return max(p.stat().st_mtime for folder in folders for p in folder.rglob("*") if p.is_file())
 
 
 def is_up_to_date(name: str, out_dir: Optional[Path] = None, backend: str = "python", fmi_version: int = 2,

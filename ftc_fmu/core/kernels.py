@@ -8,10 +8,11 @@ A :class:`KernelBlock` writes its equations as four methods over an ``ops`` argu
     kernel_advance(self, ops, t, h)    the state from t to t + h with the inputs valid at t
 
 At run time the block calls them with :data:`~ftc_fmu.core.ops.FLOAT_OPS` (:mod:`ftc_fmu.core.ops`),
-whose functions are the C library's (``math.exp`` is libm's ``exp``), so ``self`` is the block
-itself. To build a native FMU the same methods are called with a symbolic ``ops`` and a namespace
-standing in for ``self`` (:mod:`ftc_fmu.core.trace`, :mod:`ftc_fmu.backends.native`): every operation is recorded and written out as C that performs the same IEEE
-operations in the same order, which is why the native FMU agrees with the Python block bit for bit.
+whose math functions are the native FMUs' own C code (:mod:`ftc_fmu.core.libm`: ``ops.exp`` is
+``ftc_libm_exp`` of ftc_libm.c, musl's), so ``self`` is the block itself. To build a native FMU
+the same methods are called with a symbolic ``ops`` and a namespace standing in for ``self``
+(:mod:`ftc_fmu.core.trace`, :mod:`ftc_fmu.backends.native`): every operation is recorded and
+written out as C that performs the same IEEE operations in the same order, which is why the native FMU agrees with the Python block bit for bit.
 
 Rules a kernel follows (the tracer refuses anything else, naming the line):
 
