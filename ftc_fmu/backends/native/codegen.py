@@ -7,7 +7,8 @@ in its refusals), the default values, and the four kernels traced to C.
 
 from __future__ import annotations
 
-from typing import Dict, List, Tuple
+import re
+from typing import Dict, List, Sequence, Tuple
 from xml.etree.ElementTree import Element
 
 from ...core import Block
@@ -49,6 +50,27 @@ def variables_from_model_description(root: Element, block_class: type[Block]) ->
     return variables
 
 
+def c_names(prefix: str, names: Sequence[str]) -> List[str]:
+    """C identifiers ``<prefix><name>`` of ``names`` (other characters become ``_``; repeats get ``_2``, ...)."""
+    out: List[str] = []
+    for name in names:
+        base = prefix + re.sub(r"[^A-Za-z0-9_]", "_", name)
+        candidate, k = base, 1
+        while candidate in out:
+            k += 1
+            candidate = f"{base}_{k}"
+        out.append(candidate)
+    return out
+
+
+def _enum(type_name: str, comment: str, names: Sequence[str]) -> List[str]:
+    """``typedef enum { name = 0, ... } type_name;``: the C names of the slots of one array, by index."""
+    if not names:
+        return []
+    return [f"/* {comment} */", "typedef enum {",
+            *(f"    {name} = {k}," for k, name in enumerate(names)), f"}} {type_name};", ""]
+
+
 def _unit_text(unit: str) -> str:
     return f" {unit}" if unit not in ("", "1") else ""
 
@@ -61,7 +83,8 @@ def _spellings(block_class: type[Block], parameter: Parameter) -> List[Tuple[str
 class FormatTables:
     """The C data of the string formats of one model: stage sets, number rows and their checks."""
 
-    def __init__(self) -> None:
+    def __init__(self, slot_names: Dict[str, List[str]]) -> None:
+        self.slot_names = slot_names
         self.lines: List[str] = []
         self.stage_sets: List[Tuple[StageSet, str]] = []
         self.numbers: Dict[int, int] = {}        # value reference -> slot in inst->state.numbers
@@ -102,13 +125,14 @@ class FormatTables:
                 return slot, name
         name = f"ftc_check_numbers_{len(self.checks)}"
         root = trace_numbers_check(fmt.check)
-        self.functions.append("static " + write_kernel(name, root, (), tables, self.numbers, candidate=True))
+        self.functions.append("static " + write_kernel(name, root, (), tables, self.numbers, candidate=True,
+                                                         slot_names=self.slot_names))
         self.checks.append((fmt.check, name))
         return slot, name
 
 
-def _variable_entry(block_class: type[Block], variable: Variable, formats: "FormatTables",
-                    tables: List[Tuple[float, ...]]) -> str:
+def _variable_entry(block_class: type[Block], variable: Variable, vr_name: str, formats: "FormatTables",
+                    tables: List[Tuple[float, ...]]) -> Tuple[str, str]:
     declaration = variable.declaration
     has_min = has_max = 0
     minimum = maximum = 0.0
@@ -152,11 +176,28 @@ def _variable_entry(block_class: type[Block], variable: Variable, formats: "Form
         allow_nonfinite = int(declaration.allow_nonfinite)
         if declaration.kind is str:
             raise NativeModelError(f"{block_class.__name__}: string input {declaration.name!r} is not supported")
-    entry = (f"    {{{c_string(variable.name)}, {_TYPE_CODES[variable.type_name]}, "
-             f"{_CAUSALITY_CODES[variable.causality]}, {has_min}, {has_max}, {c_double(minimum)}, {c_double(maximum)}, "
-             f"{c_string(unit_text)}, {c_string(allowed_text)}, {n_choices}, {choices_name}, {n_spellings}, "
-             f"{spellings_name}, {codes_name}, {allow_nonfinite}, {stage_set}, {numbers_slot}, {c_string(numbers_what)}, "
-             f"{rows}, {columns}, {length}, {check}, {c_string(default_text)}}},")
+    # designated initializers: a field left out is 0 / NULL
+    fields = [f".name = {c_string(variable.name)}", f".type = {_TYPE_CODES[variable.type_name]}",
+              f".causality = {_CAUSALITY_CODES[variable.causality]}"]
+    if has_min:
+        fields.append(f".has_min = 1, .min = {c_double(minimum)}")
+    if has_max:
+        fields.append(f".has_max = 1, .max = {c_double(maximum)}")
+    fields.append(f".unit_text = {c_string(unit_text)}, .allowed_text = {c_string(allowed_text)}")
+    if n_choices:
+        fields.append(f".n_choices = {n_choices}, .choices = {choices_name}")
+    if n_spellings:
+        fields.append(f".n_spellings = {n_spellings}, .spellings = {spellings_name}, .spelling_codes = {codes_name}")
+    if allow_nonfinite:
+        fields.append(".allow_nonfinite = 1")
+    if stage_set != "NULL":
+        fields.append(f".stage_set = {stage_set}")
+    fields.append(f".numbers_slot = {numbers_slot}")
+    if numbers_slot >= 0:
+        fields.append(f".numbers_what = {c_string(numbers_what)}, .numbers_max_rows = {rows}, "
+                      f".numbers_max_columns = {columns}, .numbers_max_length = {length}, .numbers_check = {check}, "
+                      f".default_text = {c_string(default_text)}")
+    entry = f"    [{vr_name}] = {{{', '.join(fields)}}},"
     return "\n".join(lines), entry
 
 
@@ -172,15 +213,17 @@ def _default(variable: Variable) -> float:
     return 0.0
 
 
-def _native_option_checks(block_class: type[KernelBlock], slots: Dict[str, Slot], fmu_name: str) -> str:
+def _native_option_checks(block_class: type[KernelBlock], slots: Dict[str, Slot], fmu_name: str,
+                          value_names: Sequence[str]) -> str:
     """C refusing, at initialization, the parameter values only the Python FMU can run."""
     lines = []
     for name, (allowed, reason) in block_class.native_options.items():
         slot = slots[name]
+        vr = value_names[slot.index]
         codes = [float(slot.choices.index(a)) if slot.choices else float(a) for a in allowed]
-        condition = " || ".join(f"inst->values[{slot.index}] == {c_double(c)}" for c in codes)
-        shown = (f"ftc_message_text(inst, ftc_variables[{slot.index}].choices[(int)inst->values[{slot.index}]]);"
-                 if slot.choices else f"ftc_message_repr(inst, inst->values[{slot.index}], {int(slot.integer)});")
+        condition = " || ".join(f"inst->values[{vr}] == {c_double(c)}" for c in codes)
+        shown = (f"ftc_message_text(inst, ftc_variables[{vr}].choices[(int)inst->values[{vr}]]);"
+                 if slot.choices else f"ftc_message_repr(inst, inst->values[{vr}], {int(slot.integer)});")
         allowed_text = ", ".join(repr(a) for a in allowed)
         tail = (f" is not available in the native FMU ({reason}); allowed here: {allowed_text}. Use the Python "
                 f"FMU of {fmu_name} (ftc-fmu build --backend python {fmu_name}) for this option")
@@ -254,12 +297,15 @@ def generate_model(block_class: type[Block], fmu_name: str, model_description: E
     rngs = {name: k for k, name in enumerate(block_class.kernel_rngs)}
     states = [*block_class.kernel_states, *extra]
     kernels = _me_kernels(block_class) if me else model_kernels(block_class)
+    value_names = c_names("vr_", [v.name for v in variables])
+    state_names = c_names("st_", states)
+    slot_names = {"v": value_names, "s": state_names}
     tables: List[Tuple[float, ...]] = []
-    formats = FormatTables()
+    formats = FormatTables(slot_names)
     table_entries = []
     declarations = []
-    for variable in variables:
-        declaration, entry = _variable_entry(block_class, variable, formats, tables)
+    for variable, vr_name in zip(variables, value_names):
+        declaration, entry = _variable_entry(block_class, variable, vr_name, formats, tables)
         if declaration:
             declarations.append(declaration)
         table_entries.append(entry)
@@ -267,15 +313,16 @@ def generate_model(block_class: type[Block], fmu_name: str, model_description: E
     for c_name, function, arguments, writable in kernels:
         def namespace(tracer, writable=writable):
             return TraceNamespace(block_class, slots, rngs, writable, tracer)
+
         try:
             root, _ = trace_kernel(function, namespace, *arguments)
         except TraceError as exc:
             raise NativeModelError(f"{block_class.__name__}.{function.__name__} (FMU {fmu_name}): {exc}") from None
-        text = write_kernel(c_name, root, arguments, tables, formats.numbers)
+        text = write_kernel(c_name, root, arguments, tables, formats.numbers, slot_names=slot_names)
         if c_name == "ftc_model_check" and block_class.native_options:
-            extra = _native_option_checks(block_class, slots, fmu_name)
+            extra = _native_option_checks(block_class, slots, fmu_name, value_names)
             text = text.replace("    return 0;\n}\n", extra + "\n    return 0;\n}\n")
-        functions.append(text)
+        functions.append(_section_comment(block_class, c_name, function) + text)
     experiment = block_class.default_experiment
     guid = model_description.get("guid") or model_description.get("instantiationToken")  # FMI 2.0 or 3.0
     header = "\n".join([
@@ -300,14 +347,36 @@ def generate_model(block_class: type[Block], fmu_name: str, model_description: E
         f"/* {fmu_name}: generated by ftc-fmu from {block_class.__module__}.{block_class.__qualname__}; do not edit.",
         " * Each statement is one operation of the block's kernels, in the order Python performs them. */",
         '#include "ftc_runtime.h"', "",
+        *_enum("ftc_value_reference", "the FMI variables: value reference = index in inst->values", value_names),
+        *_enum("ftc_state_slot", "the kernel states: index in inst->states", state_names),
         *formats.lines, *declarations, "",
         *formats.functions, "",
+        "/* the variable table: type, causality, range and the texts of the refusals, by value reference */",
         "const ftc_variable ftc_variables[FTC_N_VALUES] = {", *table_entries, "};", "",
         f"const double ftc_defaults[FTC_N_VALUES] = {{{defaults}}};", "",
         write_tables(tables),
         *(_me_tables(block_class) if me else ()),
         *functions])
     return {"model.h": header, "model.c": source}
+
+
+#: What each kernel function of model.c does, for the comment that opens its section.
+_KERNEL_ROLES = {
+    "ftc_model_check": "refuse parameter values before initialization (returns 1 with a message)",
+    "ftc_model_init": "the kernel states at the start time",
+    "ftc_model_outputs": "the outputs at inst->state.time from the inputs and kernel states",
+    "ftc_model_advance": "the kernel states from t to t + h (one communication step)",
+    "ftc_model_derivatives": "the derivatives of the continuous states (Model Exchange)",
+    "ftc_model_event_indicators": "the event indicators (Model Exchange)",
+    "ftc_model_event_update": "the kernel states after an event (Model Exchange)",
+}
+
+
+def _section_comment(block_class: type[KernelBlock], c_name: str, function: object) -> str:
+    """The comment that opens the section of one kernel in model.c: what it computes, traced from where."""
+    role = _KERNEL_ROLES.get(c_name, "")
+    source = f"{getattr(function, '__module__', block_class.__module__)}.{getattr(function, '__qualname__', c_name)}"
+    return f"/* ---- {c_name}: {role}; traced from {source} */\n"
 
 
 def _me_header(block_class: type[KernelBlock], model_description: Element) -> List[str]:

@@ -54,10 +54,22 @@ def c_string(text: str) -> str:
 class KernelWriter(TraceWriter):
     """Writes one traced kernel as the body of a C function."""
 
-    def __init__(self, tables: List[Tuple[float, ...]], numbers_slots: Optional[Dict[int, int]] = None) -> None:
+    def __init__(self, tables: List[Tuple[float, ...]], numbers_slots: Optional[Dict[int, int]] = None,
+                 slot_names: Optional[Dict[str, List[str]]] = None) -> None:
         super().__init__()
         self.numbers_slots = numbers_slots or {}
         self.tables = tables
+        self.slot_names = slot_names or {}
+
+    def slot(self, storage: str, index: int) -> str:
+        """``inst->values[vr_x]`` / ``inst->states[st_x]``: a value or kernel state by its C name."""
+        names = self.slot_names.get(storage)
+        return f"{_STORAGE[storage]}[{names[index] if names else index}]"
+
+    def value_name(self, index: int) -> str:
+        """The C name of value reference ``index`` (``vr_<name>``), or the number."""
+        names = self.slot_names.get("v")
+        return names[index] if names else str(index)
 
     def operand(self, value: Any) -> str:
         if isinstance(value, Node):
@@ -120,7 +132,7 @@ class KernelWriter(TraceWriter):
             storage, index = args[0]
             if storage == "time":
                 return "inst->state.time"
-            return f"{_STORAGE[storage]}[{index}]"
+            return self.slot(storage, index)
         raise TraceError(f"cannot write node {op!r} as C")
 
     def emit(self, region: Region, indent: int) -> None:
@@ -135,7 +147,7 @@ class KernelWriter(TraceWriter):
                     self.lines.append(f"{pad}const double {self.name(item)} = {self.expression(item)};")
             elif isinstance(item, Store):
                 storage, index = item.slot
-                self.lines.append(f"{pad}{_STORAGE[storage]}[{index}] = {self.operand(item.value)};  /* {item.name} */")
+                self.lines.append(f"{pad}{self.slot(storage, index)} = {self.operand(item.value)};")
             elif isinstance(item, SeedRng):
                 seeds = ", ".join(self.operand(s) for s in item.seeds)
                 self.lines.append(f"{pad}{{ const double seeds[] = {{{seeds}}}; "
@@ -174,7 +186,7 @@ class KernelWriter(TraceWriter):
             precision, kind = match.group(2), match.group(3)
             if isinstance(value, Node) and value.op == "load" and value.choices:
                 storage, index = value.args[0]
-                text = f"ftc_variables[{index}].choices[(int){self.operand(value)}]"
+                text = f"ftc_variables[{self.value_name(index)}].choices[(int){self.operand(value)}]"
                 self.lines.append(f"{pad}    ftc_message_string(inst, {text}, {int(conversion == 'r')});")
             elif isinstance(value, Node) and value.op == "load" and value.args[0][1] in self.numbers_slots:
                 text = f"inst->state.numbers[{self.numbers_slots[value.args[0][1]]}].text"
@@ -226,15 +238,18 @@ class KernelWriter(TraceWriter):
 
 
 def write_kernel(name: str, root: Region, arguments: Tuple[str, ...], tables: List[Tuple[float, ...]],
-                 numbers_slots: Optional[Dict[int, int]] = None, candidate: bool = False) -> str:
+                 numbers_slots: Optional[Dict[int, int]] = None, candidate: bool = False,
+                 slot_names: Optional[Dict[str, List[str]]] = None) -> str:
     """The C function ``int name(ftc_instance *inst, double args...)`` of a traced kernel body.
 
     ``numbers_slots`` maps the value reference of each ``NumberRows`` parameter to its slot in
     ``inst->state.numbers``; ``candidate`` adds the ``const ftc_numbers *candidate`` argument of a
-    format check.
+    format check; ``slot_names`` gives the C names of the values (``"v"``: ``vr_<name>`` by value
+    reference) and kernel states (``"s"``: ``st_<name>``) the code addresses them by (default:
+    their numbers).
     """
     mark_live(root)
-    writer = KernelWriter(tables, numbers_slots)
+    writer = KernelWriter(tables, numbers_slots, slot_names)
     writer.name_arguments(root)
     writer.emit(root, 1)
     parameters = "".join(f", double {a}" for a in arguments) + (", const ftc_numbers *candidate" if candidate else "")
