@@ -80,44 +80,53 @@ class ActuatorFault(FaultBlock):
               State("channels", "", "per channel: Markov mode, stuck latch, random onset, noise sample, "
                                     "transport-delay line"))
     default_experiment = Experiment(0.0, 10.0, 1e-3)
+    channel_kernels = {"kernel_check": (None, (("check_channel",),)),
+                       "kernel_init": ("seed_rng", (("init_channel",), ("draw_channel",))),
+                       "kernel_outputs": (None, (("outputs_channel",),)),
+                       "kernel_advance": (None, (("advance_channel",),))}
 
-    def kernel_check(self, ops) -> None:
-        for i in range(1, self.n_channels + 1):
-            self.check_activation(ops, i)
-            self.profile_check(ops, i, "rho", "effectiveness", self.has_stage(ops, i, "loe"), 0.0, 1.0)
-            markov = self.has_stage(ops, i, "markov_loe")
-            n_factors = ops.numbers(self.channel_parameter("markov_scaling", i)).columns
-            n_modes = self.n_modes(ops, i)
-            ops.require(ops.logical_not(ops.logical_and(markov, n_factors != n_modes)),
-                        f"channel {i}: markov_scaling_{i} = {{!r}} has {{:g}} factors but markov_q_{i} has {{:g}} modes",
-                        self.channel_parameter("markov_scaling", i), n_factors, n_modes)
-            lo, hi = self.channel_parameter("sat_min", i), self.channel_parameter("sat_max", i)
-            ops.require(ops.logical_not(ops.logical_and(self.has_stage(ops, i, "saturation"), ops.logical_not(lo < hi))),
-                        f"channel {i}: sat_min_{i} = {{:g}} must be below sat_max_{i} = {{:g}}", lo, hi)
-            zone = self.has_stage(ops, i, "dead_zone")
-            b_l, b_r = self.channel_parameter("b_l", i), self.channel_parameter("b_r", i)
-            ops.require(ops.logical_not(ops.logical_and(zone, ops.logical_not(b_l < b_r))),
-                        f"channel {i}: dead zone b_l_{i} = {{:g}} must be below b_r_{i} = {{:g}}", b_l, b_r)
-            for side, trig in (("l", "sin"), ("r", "cos")):
-                h0 = self.channel_parameter(f"h_{side}0", i)
-                h1 = self.channel_parameter(f"h_{side}_{trig}", i)
-                ops.require(ops.logical_not(ops.logical_and(zone, ops.abs(h1) > h0)),
-                            f"channel {i}: dead zone slope h_{side}(u) = {{:g}} + {{:g}} {trig}(u) becomes negative: "
-                            f"|h_{side}_{trig}_{i}| must not exceed h_{side}0_{i}", h0, h1)
+    def check_channel(self, ops, i: int) -> None:
+        """The relations between the parameters of channel ``i``."""
+        self.check_activation(ops, i)
+        self.profile_check(ops, i, "rho", "effectiveness", self.has_stage(ops, i, "loe"), 0.0, 1.0)
+        markov = self.has_stage(ops, i, "markov_loe")
+        n_factors = ops.numbers(self.channel_parameter("markov_scaling", i)).columns
+        n_modes = self.n_modes(ops, i)
+        ops.require(ops.logical_not(ops.logical_and(markov, n_factors != n_modes)),
+                    f"channel {i}: markov_scaling_{i} = {{!r}} has {{:g}} factors but markov_q_{i} has {{:g}} modes",
+                    self.channel_parameter("markov_scaling", i), n_factors, n_modes)
+        lo, hi = self.channel_parameter("sat_min", i), self.channel_parameter("sat_max", i)
+        ops.require(ops.logical_not(ops.logical_and(self.has_stage(ops, i, "saturation"), ops.logical_not(lo < hi))),
+                    f"channel {i}: sat_min_{i} = {{:g}} must be below sat_max_{i} = {{:g}}", lo, hi)
+        zone = self.has_stage(ops, i, "dead_zone")
+        b_l, b_r = self.channel_parameter("b_l", i), self.channel_parameter("b_r", i)
+        ops.require(ops.logical_not(ops.logical_and(zone, ops.logical_not(b_l < b_r))),
+                    f"channel {i}: dead zone b_l_{i} = {{:g}} must be below b_r_{i} = {{:g}}", b_l, b_r)
+        for side, trig in (("l", "sin"), ("r", "cos")):
+            h0 = self.channel_parameter(f"h_{side}0", i)
+            h1 = self.channel_parameter(f"h_{side}_{trig}", i)
+            ops.require(ops.logical_not(ops.logical_and(zone, ops.abs(h1) > h0)),
+                        f"channel {i}: dead zone slope h_{side}(u) = {{:g}} + {{:g}} {trig}(u) becomes negative: "
+                        f"|h_{side}_{trig}_{i}| must not exceed h_{side}0_{i}", h0, h1)
 
-    def kernel_init(self, ops) -> None:
+    def seed_rng(self, ops) -> None:
+        """The block's generator from ``seed``."""
         self.rng = ops.default_rng(self.seed)
-        for i in range(1, self.n_channels + 1):
-            self.init_activation(ops, i)
-            setattr(self, f"latched_{i}", False)
-            setattr(self, f"latch_{i}", 0.0)
-            setattr(self, f"z_{i}", 0.0)
-            setattr(self, f"n_delay_{i}", 0)
-            setattr(self, f"line_{i}", ops.delay_line())
-        for i in range(1, self.n_channels + 1):  # initialization draws, in channel order
-            self.draw_onset(ops, i, self.rng)
-            setattr(self, f"z_{i}", ops.cond(self.has_stage(ops, i, "noise"), lambda: ops.standard_normal(self.rng),
-                                             lambda: getattr(self, f"z_{i}")))
+
+    def init_channel(self, ops, i: int) -> None:
+        """Channel ``i``'s initial state (no draws)."""
+        self.init_activation(ops, i)
+        setattr(self, f"latched_{i}", False)
+        setattr(self, f"latch_{i}", 0.0)
+        setattr(self, f"z_{i}", 0.0)
+        setattr(self, f"n_delay_{i}", 0)
+        setattr(self, f"line_{i}", ops.delay_line())
+
+    def draw_channel(self, ops, i: int) -> None:
+        """Channel ``i``'s initialization draws (after every channel's :meth:`init_channel`)."""
+        self.draw_onset(ops, i, self.rng)
+        setattr(self, f"z_{i}", ops.cond(self.has_stage(ops, i, "noise"), lambda: ops.standard_normal(self.rng),
+                                         lambda: getattr(self, f"z_{i}")))
 
     def is_active(self, ops, i: int, t):
         """Ground truth of channel ``i`` at ``t``: activation on and (Markov LOE) a faulty mode."""
@@ -161,39 +170,39 @@ class ActuatorFault(FaultBlock):
                         lambda: ops.cond(ops.logical_or(self.has_stage(ops, i, "stuck_hold"),
                                                         self.has_stage(ops, i, "stuck_value")), stuck, stages))
 
-    def kernel_outputs(self, ops) -> None:
+    def outputs_channel(self, ops, i: int) -> None:
+        """Channel ``i``'s outputs at ``self.time``."""
         t = self.time
-        for i in range(1, self.n_channels + 1):
-            active = self.is_active(ops, i, t)
-            u = getattr(self, f"u_{i}")
-            y, rho, b = ops.cond(active, lambda: self.faulty_output(ops, i, u, t), lambda: (u, 1.0, 0.0))
-            setattr(self, f"y_{i}", y)
-            setattr(self, f"active_{i}", active)
-            setattr(self, f"mode_{i}", self.mode_output(ops, i, active))
-            setattr(self, f"rho_{i}", rho)
-            setattr(self, f"bias_{i}", b)
+        active = self.is_active(ops, i, t)
+        u = getattr(self, f"u_{i}")
+        y, rho, b = ops.cond(active, lambda: self.faulty_output(ops, i, u, t), lambda: (u, 1.0, 0.0))
+        setattr(self, f"y_{i}", y)
+        setattr(self, f"active_{i}", active)
+        setattr(self, f"mode_{i}", self.mode_output(ops, i, active))
+        setattr(self, f"rho_{i}", rho)
+        setattr(self, f"bias_{i}", b)
 
-    def kernel_advance(self, ops, t, h) -> None:
-        for i in range(1, self.n_channels + 1):
-            u = getattr(self, f"u_{i}")
-            line = getattr(self, f"line_{i}")
-            delay = self.has_stage(ops, i, "delay")
-            first = ops.logical_and(delay, ops.delay_count(line) == 0)
-            n = ops.where(first, ops.round(self.channel_parameter("delay", i) / h), getattr(self, f"n_delay_{i}"))
-            ops.require(n <= DelayLine.CAPACITY,
-                        f"channel {i}: delay_{i} = {{:g}} s is {{:g}} steps of {{:g}} s; a transport delay keeps at most "
-                        f"{DelayLine.CAPACITY} steps", self.channel_parameter("delay", i), n, h)
-            setattr(self, f"n_delay_{i}", n)
-            ops.cond(delay, lambda: (ops.delay_push(line, u), 0.0)[1], lambda: 0.0)
-            hold = self.has_stage(ops, i, "stuck_hold")
-            active = self.is_active(ops, i, t)
-            latched = getattr(self, f"latched_{i}")
-            setattr(self, f"latch_{i}", ops.where(ops.logical_and(ops.logical_and(hold, active), ops.logical_not(latched)),
-                                                  u, getattr(self, f"latch_{i}")))
-            setattr(self, f"latched_{i}", ops.where(hold, active, latched))
-            self.advance_chain(ops, i, self.rng, t, h)
-            setattr(self, f"z_{i}", ops.cond(self.has_stage(ops, i, "noise"), lambda: ops.standard_normal(self.rng),
-                                             lambda: getattr(self, f"z_{i}")))
+    def advance_channel(self, ops, i: int, t, h) -> None:
+        """Channel ``i``'s state from ``t`` to ``t + h`` (s)."""
+        u = getattr(self, f"u_{i}")
+        line = getattr(self, f"line_{i}")
+        delay = self.has_stage(ops, i, "delay")
+        first = ops.logical_and(delay, ops.delay_count(line) == 0)
+        n = ops.where(first, ops.round(self.channel_parameter("delay", i) / h), getattr(self, f"n_delay_{i}"))
+        ops.require(n <= DelayLine.CAPACITY,
+                    f"channel {i}: delay_{i} = {{:g}} s is {{:g}} steps of {{:g}} s; a transport delay keeps at most "
+                    f"{DelayLine.CAPACITY} steps", self.channel_parameter("delay", i), n, h)
+        setattr(self, f"n_delay_{i}", n)
+        ops.cond(delay, lambda: (ops.delay_push(line, u), 0.0)[1], lambda: 0.0)
+        hold = self.has_stage(ops, i, "stuck_hold")
+        active = self.is_active(ops, i, t)
+        latched = getattr(self, f"latched_{i}")
+        setattr(self, f"latch_{i}", ops.where(ops.logical_and(ops.logical_and(hold, active), ops.logical_not(latched)),
+                                              u, getattr(self, f"latch_{i}")))
+        setattr(self, f"latched_{i}", ops.where(hold, active, latched))
+        self.advance_chain(ops, i, self.rng, t, h)
+        setattr(self, f"z_{i}", ops.cond(self.has_stage(ops, i, "noise"), lambda: ops.standard_normal(self.rng),
+                                         lambda: getattr(self, f"z_{i}")))
 
 
 def _actuator_channel_ports(i: int):

@@ -15,7 +15,7 @@ a 'probability' activation, s) and ``cum_<a><b>_i`` / ``cum_h_i`` (row-wise cumu
 from __future__ import annotations
 
 import math
-from typing import Any, ClassVar, Dict, List, Sequence, Tuple
+from typing import Any, ClassVar, Dict, List, Optional, Sequence, Tuple
 
 from ..core import Parameter
 from ..core.formats import StageSet
@@ -71,6 +71,34 @@ class FaultBlock(KernelBlock):
     chain_stages: ClassVar[Tuple[str, ...]] = ()
     #: Every effect name (the effect parameters' choices).
     effect_names: ClassVar[Tuple[str, ...]] = ()
+    #: The four kernels, each written per channel: ``{kernel: (shared method or None, loops)}``.
+    #: The shared method ``m(ops, *arguments)`` runs first; then each loop, a tuple of methods
+    #: ``m(ops, i, *arguments)``, runs them for channel 1, then for channel 2, ... (the kernels
+    #: below do exactly this). The native backend writes each method once, as a C function of one
+    #: channel's slots, so an N-channel block is not N copies of the 1-channel code.
+    channel_kernels: ClassVar[Dict[str, Tuple[Optional[str], Tuple[Tuple[str, ...], ...]]]] = {}
+
+    def run_channels(self, ops, kernel: str, *arguments) -> None:
+        """Run ``kernel`` as :attr:`channel_kernels` spells it: the shared part, then the channel loops."""
+        shared, loops = self.channel_kernels[kernel]
+        if shared is not None:
+            getattr(self, shared)(ops, *arguments)
+        for loop in loops:
+            for i in range(1, self.n_channels + 1):
+                for method in loop:
+                    getattr(self, method)(ops, i, *arguments)
+
+    def kernel_check(self, ops) -> None:
+        self.run_channels(ops, "kernel_check")
+
+    def kernel_init(self, ops) -> None:
+        self.run_channels(ops, "kernel_init")
+
+    def kernel_outputs(self, ops) -> None:
+        self.run_channels(ops, "kernel_outputs")
+
+    def kernel_advance(self, ops, t, h) -> None:
+        self.run_channels(ops, "kernel_advance", t, h)
 
     # ------------------------------------------------------------------ per-channel helpers
     def channel_parameter(self, base: str, i: int) -> Any:

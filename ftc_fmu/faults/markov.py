@@ -113,11 +113,14 @@ def _expm(ops, a):
     scale = ops.pow(2.0, squarings)
     scaled = [[a[i][j] / scale for j in range(n)] for i in range(n)]
     identity = [[1.0 if i == j else 0.0 for j in range(n)] for i in range(n)]
-    series = identity
-    for k in range(_TAYLOR_TERMS, 0, -1):
-        product = _matmul(scaled, series)
-        series = [[identity[i][j] + product[i][j] / k for j in range(n)] for i in range(n)]
-    flat = tuple(v for row in series for v in row)
+
+    def taylor_step(step, *cells):
+        """Horner step ``k = _TAYLOR_TERMS - step`` (from the highest term down): ``I + scaled @ series / k``."""
+        k = _TAYLOR_TERMS - step
+        product = _matmul(scaled, [list(cells[i * n:(i + 1) * n]) for i in range(n)])
+        return tuple(identity[i][j] + product[i][j] / k for i in range(n) for j in range(n))
+
+    flat = ops.fold(_TAYLOR_TERMS, taylor_step, tuple(v for row in identity for v in row))
 
     def square(j, *cells):
         m = [list(cells[i * n:(i + 1) * n]) for i in range(n)]

@@ -93,31 +93,37 @@ class SensorFault(FaultBlock):
               State("fault_rngs", "", "fault generators, channel i: default_rng([seed, i])"),
               State("channels", "", "per channel: noise samples, Markov mode, freeze latch, onset, last healthy value"))
     default_experiment = Experiment(0.0, 10.0, 1e-3)
+    channel_kernels = {"kernel_check": (None, (("check_channel",),)),
+                       "kernel_init": (None, (("seed_channel",), ("init_channel",))),
+                       "kernel_outputs": (None, (("outputs_channel",),)),
+                       "kernel_advance": (None, (("advance_channel",),))}
 
-    def kernel_check(self, ops) -> None:
-        for i in range(1, self.n_channels + 1):
-            self.check_activation(ops, i)
-            self.profile_check(ops, i, "kappa", "effectiveness", self.has_stage(ops, i, "loss_of_effectiveness"),
-                               0.0, 1.0)
+    def check_channel(self, ops, i: int) -> None:
+        """The relations between the parameters of channel ``i``."""
+        self.check_activation(ops, i)
+        self.profile_check(ops, i, "kappa", "effectiveness", self.has_stage(ops, i, "loss_of_effectiveness"),
+                           0.0, 1.0)
 
-    def kernel_init(self, ops) -> None:
-        for i in range(1, self.n_channels + 1):
-            setattr(self, f"noise_rng_{i}", ops.default_rng(self.seed + i - 1))
-            setattr(self, f"fault_rng_{i}", ops.default_rng(self.seed, i))
-        for i in range(1, self.n_channels + 1):
-            rng = getattr(self, f"fault_rng_{i}")
-            self.init_activation(ops, i)
-            setattr(self, f"latched_{i}", False)
-            setattr(self, f"latch_{i}", 0.0)
-            setattr(self, f"has_last_healthy_{i}", False)
-            setattr(self, f"last_healthy_{i}", 0.0)
-            setattr(self, f"z_{i}", ops.standard_normal(getattr(self, f"noise_rng_{i}")))
-            setattr(self, f"w_{i}", ops.cond(self.has_stage(ops, i, "noise"), lambda: ops.standard_normal(rng),
-                                             lambda: 0.0))
-            self.draw_onset(ops, i, rng)
-            random_loa = ops.logical_and(self.has_stage(ops, i, "loss_of_accuracy"),
-                                         self.channel_parameter("loa_shape", i) == "random")
-            setattr(self, f"loa_uniform_{i}", ops.cond(random_loa, lambda: ops.random(rng), lambda: 0.5))
+    def seed_channel(self, ops, i: int) -> None:
+        """Channel ``i``'s two generators from ``seed``."""
+        setattr(self, f"noise_rng_{i}", ops.default_rng(self.seed + i - 1))
+        setattr(self, f"fault_rng_{i}", ops.default_rng(self.seed, i))
+
+    def init_channel(self, ops, i: int) -> None:
+        """Channel ``i``'s initial state and initialization draws (after every channel's seeding)."""
+        rng = getattr(self, f"fault_rng_{i}")
+        self.init_activation(ops, i)
+        setattr(self, f"latched_{i}", False)
+        setattr(self, f"latch_{i}", 0.0)
+        setattr(self, f"has_last_healthy_{i}", False)
+        setattr(self, f"last_healthy_{i}", 0.0)
+        setattr(self, f"z_{i}", ops.standard_normal(getattr(self, f"noise_rng_{i}")))
+        setattr(self, f"w_{i}", ops.cond(self.has_stage(ops, i, "noise"), lambda: ops.standard_normal(rng),
+                                         lambda: 0.0))
+        self.draw_onset(ops, i, rng)
+        random_loa = ops.logical_and(self.has_stage(ops, i, "loss_of_accuracy"),
+                                     self.channel_parameter("loa_shape", i) == "random")
+        setattr(self, f"loa_uniform_{i}", ops.cond(random_loa, lambda: ops.random(rng), lambda: 0.5))
 
     def faulty_terms(self, ops, i: int, t):
         """``(kappa, b)`` of an active, non-frozen channel ``i`` at time ``t``."""
@@ -160,43 +166,43 @@ class SensorFault(FaultBlock):
         return ops.cond(active, lambda: ops.cond(self.has_stage(ops, i, "freeze"), frozen, faulty),
                         lambda: (u + meas_noise, 0.0, 1.0, 0.0, meas_noise))
 
-    def kernel_outputs(self, ops) -> None:
+    def outputs_channel(self, ops, i: int) -> None:
+        """Channel ``i``'s outputs at ``self.time``."""
         t = self.time
-        for i in range(1, self.n_channels + 1):
-            active = self.activation_active(ops, i, t)
-            y, f, kappa, b, noise = self.channel_output(ops, i, getattr(self, f"u_{i}"), t, active)
-            setattr(self, f"y_{i}", y)
-            setattr(self, f"f_{i}", f)
-            setattr(self, f"active_{i}", active)
-            setattr(self, f"mode_{i}", self.mode_output(ops, i, active))
-            setattr(self, f"kappa_{i}", kappa)
-            setattr(self, f"bias_{i}", b)
-            setattr(self, f"noise_{i}", noise)
+        active = self.activation_active(ops, i, t)
+        y, f, kappa, b, noise = self.channel_output(ops, i, getattr(self, f"u_{i}"), t, active)
+        setattr(self, f"y_{i}", y)
+        setattr(self, f"f_{i}", f)
+        setattr(self, f"active_{i}", active)
+        setattr(self, f"mode_{i}", self.mode_output(ops, i, active))
+        setattr(self, f"kappa_{i}", kappa)
+        setattr(self, f"bias_{i}", b)
+        setattr(self, f"noise_{i}", noise)
 
-    def kernel_advance(self, ops, t, h) -> None:
-        for i in range(1, self.n_channels + 1):
-            rng = getattr(self, f"fault_rng_{i}")
-            u = getattr(self, f"u_{i}")
-            freeze = self.has_stage(ops, i, "freeze")
-            active = self.activation_active(ops, i, t)
-            latched = getattr(self, f"latched_{i}")
-            latch = ops.cond(ops.logical_and(ops.logical_and(freeze, active), ops.logical_not(latched)),
-                             lambda: self.channel_output(ops, i, u, t, True)[0], lambda: getattr(self, f"latch_{i}"))
-            healthy = ops.logical_and(freeze, ops.logical_not(active))
-            measured = u + self.channel_parameter("meas_noise_mean", i) + self.channel_parameter("meas_noise_std", i) * \
-                getattr(self, f"z_{i}")
-            setattr(self, f"latch_{i}", latch)
-            setattr(self, f"latched_{i}", ops.where(freeze, active, latched))
-            setattr(self, f"last_healthy_{i}", ops.where(healthy, measured, getattr(self, f"last_healthy_{i}")))
-            setattr(self, f"has_last_healthy_{i}", ops.logical_or(healthy, getattr(self, f"has_last_healthy_{i}")))
-            setattr(self, f"z_{i}", ops.standard_normal(getattr(self, f"noise_rng_{i}")))
-            setattr(self, f"w_{i}", ops.cond(self.has_stage(ops, i, "noise"), lambda: ops.standard_normal(rng),
-                                             lambda: getattr(self, f"w_{i}")))
-            self.advance_chain(ops, i, rng, t, h)
-            random_loa = ops.logical_and(self.has_stage(ops, i, "loss_of_accuracy"),
-                                         self.channel_parameter("loa_shape", i) == "random")
-            setattr(self, f"loa_uniform_{i}", ops.cond(random_loa, lambda: ops.random(rng),
-                                                       lambda: getattr(self, f"loa_uniform_{i}")))
+    def advance_channel(self, ops, i: int, t, h) -> None:
+        """Channel ``i``'s state from ``t`` to ``t + h`` (s)."""
+        rng = getattr(self, f"fault_rng_{i}")
+        u = getattr(self, f"u_{i}")
+        freeze = self.has_stage(ops, i, "freeze")
+        active = self.activation_active(ops, i, t)
+        latched = getattr(self, f"latched_{i}")
+        latch = ops.cond(ops.logical_and(ops.logical_and(freeze, active), ops.logical_not(latched)),
+                         lambda: self.channel_output(ops, i, u, t, True)[0], lambda: getattr(self, f"latch_{i}"))
+        healthy = ops.logical_and(freeze, ops.logical_not(active))
+        measured = u + self.channel_parameter("meas_noise_mean", i) + self.channel_parameter("meas_noise_std", i) * \
+            getattr(self, f"z_{i}")
+        setattr(self, f"latch_{i}", latch)
+        setattr(self, f"latched_{i}", ops.where(freeze, active, latched))
+        setattr(self, f"last_healthy_{i}", ops.where(healthy, measured, getattr(self, f"last_healthy_{i}")))
+        setattr(self, f"has_last_healthy_{i}", ops.logical_or(healthy, getattr(self, f"has_last_healthy_{i}")))
+        setattr(self, f"z_{i}", ops.standard_normal(getattr(self, f"noise_rng_{i}")))
+        setattr(self, f"w_{i}", ops.cond(self.has_stage(ops, i, "noise"), lambda: ops.standard_normal(rng),
+                                         lambda: getattr(self, f"w_{i}")))
+        self.advance_chain(ops, i, rng, t, h)
+        random_loa = ops.logical_and(self.has_stage(ops, i, "loss_of_accuracy"),
+                                     self.channel_parameter("loa_shape", i) == "random")
+        setattr(self, f"loa_uniform_{i}", ops.cond(random_loa, lambda: ops.random(rng),
+                                                   lambda: getattr(self, f"loa_uniform_{i}")))
 
 
 def _sensor_channel_ports(i: int):

@@ -18,6 +18,7 @@ from ...core.kernels import KernelBlock
 from ...core.ports import Input, Parameter
 from ...core.trace import Slot, TraceError, TraceNamespace, trace_kernel, trace_numbers_check
 from ...fmu.declaration import me_value_references
+from .channels_c import ChannelTable, channel_call_loops
 from .emit_c import c_double, c_string, write_kernel, write_tables
 
 _TYPE_CODES = {"Real": "FTC_REAL", "Integer": "FTC_INTEGER", "Boolean": "FTC_BOOLEAN", "String": "FTC_STRING"}
@@ -310,15 +311,29 @@ def generate_model(block_class: type[Block], fmu_name: str, model_description: E
             declarations.append(declaration)
         table_entries.append(entry)
     functions = []
+    # per-channel functions where there is more than one channel (with one, the kernel is its one copy)
+    channel_kernels = getattr(block_class, "channel_kernels", {})
+    if me or getattr(block_class, "n_channels", 0) < 2:
+        channel_kernels = {}
+    channels = ChannelTable(getattr(block_class, "n_channels", 0))
     for c_name, function, arguments, writable in kernels:
         def namespace(tracer, writable=writable):
             return TraceNamespace(block_class, slots, rngs, writable, tracer)
 
-        try:
-            root, _ = trace_kernel(function, namespace, *arguments)
-        except TraceError as exc:
-            raise NativeModelError(f"{block_class.__name__}.{function.__name__} (FMU {fmu_name}): {exc}") from None
-        text = write_kernel(c_name, root, arguments, tables, formats.numbers, slot_names=slot_names)
+        def trace(kernel, name=function.__name__):
+            try:
+                return trace_kernel(kernel, namespace, *arguments)[0]
+            except TraceError as exc:
+                raise NativeModelError(f"{block_class.__name__}.{name} (FMU {fmu_name}): {exc}") from None
+        written = None
+        if function.__name__ in channel_kernels:
+            written = _channel_kernel(block_class, c_name, channel_kernels[function.__name__], arguments, trace,
+                                      channels, tables, formats, slot_names)
+        if written is not None:
+            parts, text = written
+            functions += parts
+        else:
+            text = write_kernel(c_name, trace(function), arguments, tables, formats.numbers, slot_names=slot_names)
         if c_name == "ftc_model_check" and block_class.native_options:
             extra = _native_option_checks(block_class, slots, fmu_name, value_names)
             text = text.replace("    return 0;\n}\n", extra + "\n    return 0;\n}\n")
@@ -356,8 +371,45 @@ def generate_model(block_class: type[Block], fmu_name: str, model_description: E
         f"const double ftc_defaults[FTC_N_VALUES] = {{{defaults}}};", "",
         write_tables(tables),
         *(_me_tables(block_class) if me else ()),
+        *(channels.declaration() if channels.fields else ()),
         *functions])
     return {"model.h": header, "model.c": source}
+
+
+def _channel_kernel(block_class: type[KernelBlock], c_name: str, spelled: Tuple[object, Tuple[Tuple[str, ...], ...]],
+                    arguments: Tuple[str, ...], trace, channels: ChannelTable, tables: List[Tuple[float, ...]],
+                    formats: FormatTables, slot_names: Dict[str, List[str]]) -> "Tuple[List[str], str] | None":
+    """A kernel written per channel (``channel_kernels``): its channel functions and the kernel calling them.
+
+    Each part is traced for every channel and written once (:class:`ChannelTable`); None when the
+    channels' texts differ in more than their slots, messages and indices (the kernel is then
+    written out channel after channel, as any kernel).
+    """
+    shared, loops = spelled
+    fields = dict(channels.fields)
+    parts = []
+    for loop in loops:
+        for part in loop:
+            texts = []
+            for i in range(1, block_class.n_channels + 1):
+                root = trace(lambda ns, ops, *a, part=part, i=i: getattr(ns, part)(ops, i, *a), part)
+                texts.append(write_kernel(f"ftc_{part}", root, arguments, tables, formats.numbers,
+                                          slot_names=slot_names))
+            text = channels.template(texts)
+            if text is None:
+                channels.fields = fields
+                return None
+            text = text.replace("(ftc_instance *inst", "(ftc_instance *inst, const ftc_channel *ch", 1)
+            method = getattr(block_class, part)
+            summary = (method.__doc__ or part).strip().splitlines()[0]
+            summary = re.sub(r":\w+:`([^`]*)`", r"\1", summary).replace("``", "")  # reST markup out
+            parts.append(f"/* ---- ftc_{part}: {summary} (one channel, "
+                         f"ch = &ftc_channels[i - 1]); traced from {method.__module__}.{method.__qualname__} */\n"
+                         f"static {text}")
+    body = (lambda ns, ops, *a: getattr(ns, shared)(ops, *a)) if shared else (lambda ns, ops, *a: None)
+    text = write_kernel(c_name, trace(body), arguments, tables, formats.numbers, slot_names=slot_names)
+    head, tail = text.rsplit("    return 0;\n}\n", 1)
+    return parts, head + channel_call_loops(loops, block_class.n_channels, arguments) + "    return 0;\n}\n" + tail
 
 
 #: What each kernel function of model.c does, for the comment that opens its section.
