@@ -22,6 +22,11 @@ _COMPARE = {"<": "<", "<=": "<=", ">": ">", ">=": ">=", "==": "==", "!=": "!="}
 _CALLS = {"sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sinh", "cosh", "tanh", "exp", "expm1", "log",
           "log1p", "sqrt", "floor", "ceil", "pow", "copysign", "fabs", "rint", "ftc_min", "ftc_max", "ftc_sign",
           "ftc_isfinite"}
+#: The C library's names the tracer records, and the functions of the runtime's own libm
+#: (ftc_libm.c) the C code calls instead: no result depends on the platform's C library.
+_LIBM = {name: f"ftc_libm_{name}" for name in ("sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sinh", "cosh",
+                                          "tanh", "exp", "expm1", "log", "log1p", "sqrt", "floor", "ceil", "pow",
+                                          "copysign", "fabs", "rint")}
 _STORAGE = {"v": "inst->values", "s": "inst->states"}
 _FORMAT_SPEC = re.compile(r"^(\.(\d+))?([gef])?$")
 
@@ -54,10 +59,22 @@ def c_string(text: str) -> str:
 class KernelWriter(TraceWriter):
     """Writes one traced kernel as the body of a C function."""
 
-    def __init__(self, tables: List[Tuple[float, ...]], numbers_slots: Optional[Dict[int, int]] = None) -> None:
+    def __init__(self, tables: List[Tuple[float, ...]], numbers_slots: Optional[Dict[int, int]] = None,
+                 slot_names: Optional[Dict[str, List[str]]] = None) -> None:
         super().__init__()
         self.numbers_slots = numbers_slots or {}
         self.tables = tables
+        self.slot_names = slot_names or {}
+
+    def slot(self, storage: str, index: int) -> str:
+        """``inst->values[vr_x]`` / ``inst->states[st_x]``: a value or kernel state by its C name."""
+        names = self.slot_names.get(storage)
+        return f"{_STORAGE[storage]}[{names[index] if names else index}]"
+
+    def value_name(self, index: int) -> str:
+        """The C name of value reference ``index`` (``vr_<name>``), or the number."""
+        names = self.slot_names.get("v")
+        return names[index] if names else str(index)
 
     def operand(self, value: Any) -> str:
         if isinstance(value, Node):
@@ -91,7 +108,7 @@ class KernelWriter(TraceWriter):
             function = args[0]
             if function not in _CALLS:
                 raise TraceError(f"no C function for {function!r}")
-            return f"{function}({', '.join(self.operand(a) for a in args[1:])})"
+            return f"{_LIBM.get(function, function)}({', '.join(self.operand(a) for a in args[1:])})"
         if op == "index":
             table, index = args
             if table not in self.tables:
@@ -120,7 +137,7 @@ class KernelWriter(TraceWriter):
             storage, index = args[0]
             if storage == "time":
                 return "inst->state.time"
-            return f"{_STORAGE[storage]}[{index}]"
+            return self.slot(storage, index)
         raise TraceError(f"cannot write node {op!r} as C")
 
     def emit(self, region: Region, indent: int) -> None:
@@ -135,7 +152,7 @@ class KernelWriter(TraceWriter):
                     self.lines.append(f"{pad}const double {self.name(item)} = {self.expression(item)};")
             elif isinstance(item, Store):
                 storage, index = item.slot
-                self.lines.append(f"{pad}{_STORAGE[storage]}[{index}] = {self.operand(item.value)};  /* {item.name} */")
+                self.lines.append(f"{pad}{self.slot(storage, index)} = {self.operand(item.value)};")
             elif isinstance(item, SeedRng):
                 seeds = ", ".join(self.operand(s) for s in item.seeds)
                 self.lines.append(f"{pad}{{ const double seeds[] = {{{seeds}}}; "
@@ -174,7 +191,7 @@ class KernelWriter(TraceWriter):
             precision, kind = match.group(2), match.group(3)
             if isinstance(value, Node) and value.op == "load" and value.choices:
                 storage, index = value.args[0]
-                text = f"ftc_choice_text(&ftc_variables[{index}], {self.operand(value)})"
+                text = f"ftc_choice_text(&ftc_variables[{self.value_name(index)}], {self.operand(value)})"
                 self.lines.append(f"{pad}    ftc_message_string(inst, {text}, {int(conversion == 'r')});")
             elif isinstance(value, Node) and value.op == "load" and value.args[0][1] in self.numbers_slots:
                 text = f"inst->state.numbers[{self.numbers_slots[value.args[0][1]]}].text"
@@ -226,15 +243,18 @@ class KernelWriter(TraceWriter):
 
 
 def write_kernel(name: str, root: Region, arguments: Tuple[str, ...], tables: List[Tuple[float, ...]],
-                 numbers_slots: Optional[Dict[int, int]] = None, candidate: bool = False) -> str:
+                 numbers_slots: Optional[Dict[int, int]] = None, candidate: bool = False,
+                 slot_names: Optional[Dict[str, List[str]]] = None) -> str:
     """The C function ``int name(ftc_instance *inst, double args...)`` of a traced kernel body.
 
     ``numbers_slots`` maps the value reference of each ``NumberRows`` parameter to its slot in
     ``inst->state.numbers``; ``candidate`` adds the ``const ftc_numbers *candidate`` argument of a
-    format check.
+    format check; ``slot_names`` gives the C names of the values (``"v"``: ``vr_<name>`` by value
+    reference) and kernel states (``"s"``: ``st_<name>``) the code addresses them by (default:
+    their numbers).
     """
     mark_live(root)
-    writer = KernelWriter(tables, numbers_slots)
+    writer = KernelWriter(tables, numbers_slots, slot_names)
     writer.name_arguments(root)
     writer.emit(root, 1)
     parameters = "".join(f", double {a}" for a in arguments) + (", const ftc_numbers *candidate" if candidate else "")

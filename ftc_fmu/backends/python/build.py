@@ -15,6 +15,7 @@ import sysconfig
 from pathlib import Path
 from typing import Dict, List, Optional, Sequence
 
+from ...core import libm
 from ...fmu.archive import write_archive
 from ...fmu.documentation import write_documentation_files
 from ...fmu.model_description import model_description_bytes
@@ -56,6 +57,8 @@ def fmu_files(script: SlaveScript, cache_dir: Path) -> Dict[str, bytes]:
     for root, path in script.roots.items():
         arcname = f"resources/{path.name}" if path.is_file() else f"resources/{root}"
         files.update(copy_tree_files(path, arcname))
+    if "ftc_fmu" in script.roots:
+        files.update(_portable_math_extension())
     script_name = f"{name}.py"
     files[f"resources/{script_name}"] = script.path.read_bytes()
     roots = [path.name if path.is_file() else root for root, path in script.roots.items()]
@@ -71,6 +74,16 @@ def fmu_files(script: SlaveScript, cache_dir: Path) -> Dict[str, bytes]:
     for relative, data in write_documentation_files(block_class, name).items():
         files[f"documentation/{relative}"] = data
     return files
+
+
+def _portable_math_extension() -> Dict[str, bytes]:
+    """The compiled math extension (:mod:`ftc_fmu.core.libm`) the FMU's ``ftc_fmu`` loads first, so
+    that the Python FMU computes what its native twin does without a compiler where it runs (an
+    interpreter it does not load in compiles it from the sources the FMU carries, or falls back)."""
+    if libm.EXTENSION is None:
+        return {}
+    relative = libm.prebuilt_path().relative_to(libm.SOURCE_DIR.parents[1]).as_posix()
+    return {f"resources/ftc_fmu/{relative}": Path(libm.EXTENSION.__file__).read_bytes()}
 
 
 def _hash_of_members(files: Dict[str, bytes], roots: Sequence[str]) -> str:
