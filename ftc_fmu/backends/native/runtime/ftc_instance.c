@@ -330,7 +330,8 @@ ftc_status ftc_do_step(ftc_instance *inst, const char *function, double t, doubl
         ftc_refuse_call(inst, function, text);
         return FTC_ERROR;
     }
-    if (!(fabs(t - time) <= FTC_TIME_TOLERANCE * fmax(1.0, fabs(time)))) {
+    double scale = ftc_libm_fabs(time) > 1.0 ? ftc_libm_fabs(time) : 1.0;  /* the vendored libm: no -lm */
+    if (!(ftc_libm_fabs(t - time) <= FTC_TIME_TOLERANCE * scale)) {
         ftc_python_repr(t, 0, shown, sizeof shown);
         ftc_python_repr(time, 0, expected, sizeof expected);
         snprintf(text, sizeof text, "currentCommunicationPoint = %s s is not the FMU's time: expected %s s", shown,
