@@ -35,6 +35,9 @@ class Variable:
     type_name: str
     causality: str
     declaration: object
+    #: fixed, tunable (parameters), discrete or continuous (FMI's default): a fixed parameter is
+    #: refused once initialization has ended
+    variability: str = "continuous"
 
 
 def model_slots(block_class: type[KernelBlock], variables: Sequence[Variable],

@@ -23,6 +23,10 @@ from .emit_c import c_double, c_string, write_kernel, write_tables
 
 _TYPE_CODES = {"Real": "FTC_REAL", "Integer": "FTC_INTEGER", "Boolean": "FTC_BOOLEAN", "String": "FTC_STRING"}
 _CAUSALITY_CODES = {"parameter": "FTC_PARAMETER", "input": "FTC_INPUT", "output": "FTC_OUTPUT"}
+#: A variable's variability as the runtime's ftc_variability (a fixed parameter is refused after
+#: initialization; FMI's default variability is continuous).
+_VARIABILITY_CODES = {"fixed": "FTC_FIXED", "tunable": "FTC_TUNABLE", "discrete": "FTC_DISCRETE",
+                      "continuous": "FTC_CONTINUOUS"}
 
 
 #: FMI 3.0's variable elements by the FMI 2.0 type name the runtime uses.
@@ -44,7 +48,7 @@ def variables_from_model_description(root: Element, block_class: type[Block]) ->
             continue
         type_name = scalar[0].tag if scalar.tag == "ScalarVariable" else _FMI3_TYPES[scalar.tag]
         variables.append(Variable(int(scalar.get("valueReference")), name, type_name, scalar.get("causality"),
-                                  declarations[name]))
+                                  declarations[name], scalar.get("variability", "continuous")))
     variables.sort(key=lambda v: v.value_reference)
     if [v.value_reference for v in variables] != list(range(len(variables))):
         raise NativeModelError("the native runtime needs value references 0..N-1")
@@ -198,6 +202,7 @@ def _variable_entry(block_class: type[Block], variable: Variable, vr_name: str, 
         fields.append(f".numbers_what = {c_string(numbers_what)}, .numbers_max_rows = {rows}, "
                       f".numbers_max_columns = {columns}, .numbers_max_length = {length}, .numbers_check = {check}, "
                       f".default_text = {c_string(default_text)}")
+    fields.append(f".variability = {_VARIABILITY_CODES[variable.variability]}")
     entry = f"    [{vr_name}] = {{{', '.join(fields)}}},"
     return "\n".join(lines), entry
 
