@@ -76,8 +76,13 @@ class BuildPyWithData(build_py):
                              f"FTC_FMU_PREBUILT=0 builds a wheel without them")
         # the portable math functions of the Python path (ftc_fmu.core.libm), compiled for this
         # interpreter next to their sources: loaded first, so that no compiler is needed to use them
-        completed = subprocess.run([sys.executable, "-c", "from ftc_fmu.core import libm; "
-                                    "libm.build_extension(libm.prebuilt_path())"], env=env)
+        # (an explicit target in build_lib: "python -c" imports the source tree's ftc_fmu, whose
+        # prebuilt_path() is the source folder, not the wheel's)
+        target = (Path(self.build_lib) / "ftc_fmu" / "core" / "portable_math").resolve()
+        completed = subprocess.run([sys.executable, "-c", "import sys; from pathlib import Path; "
+                                    "from ftc_fmu.core import libm; "
+                                    "libm.build_extension(Path(sys.argv[1]) / libm.extension_file_name())",
+                                    str(target)], env=env)
         if completed.returncode != 0:
             raise SystemExit(f"ftc-fmu: building the math extension failed (exit {completed.returncode})")
 

@@ -7,6 +7,8 @@ import math
 import numpy as np
 import pytest
 
+from ftc_fmu.core import libm
+
 from ftc_fmu.core.errors import ParameterError
 from ftc_fmu.faults import (ACTUATOR_EFFECTS, ActuatorFault1, ActuatorFault2, ActuatorFault4, Profile,
                             SensorFault1, actuator_fault_block, dead_zone, hazard_rate, sensor_fault_block)
@@ -68,7 +70,7 @@ def test_loe_factor_gain_and_bias():
     names = [f"{p}_{i}" for i in range(1, 5) for p in ("y", "rho", "bias", "active", "mode")]
     t, out = run(block, 3000, 1e-3, u, names)
     uu = {i: np.array([3.0 * math.cos(x) + i for x in t]) for i in range(1, 5)}
-    sin_t = np.array([math.sin(x) for x in t])
+    sin_t = np.array([libm.FUNCTIONS.sin(x) for x in t])  # the blocks' sin (musl's, issue 26), not glibc's
     assert np.array_equal(out["y_1"], 0.4 * uu[1]) and np.all(out["rho_1"] == 0.4)
     assert np.array_equal(out["y_2"], (1.0 + 0.8 * sin_t) * uu[2])
     assert np.array_equal(out["rho_2"], 1.0 + 0.8 * sin_t)

@@ -164,7 +164,14 @@ def test_invalid_parameters_are_refused_at_set_time_with_a_logged_error(fmu, nam
         assert any(logged in line for line in handle.log), handle.log
         after = handle.fmu.getString([handle.vr[variable]]) if handle.types[variable] == "String" else \
             handle.fmu.getReal([handle.vr[variable]])
-        assert after == before  # the old value stays, and the instance goes on with it
+        assert after == before  # the old value stays
+        # FMI 2.0 (2.1.3): after fmi2Error the instance goes on only after fmi2Reset (or fmi2SetFMUstate)
+        with pytest.raises(FMICallException, match="fmi2ExitInitializationMode failed with status 3"):
+            handle.fmu.exitInitializationMode()
+        assert any("not allowed in state 'error'" in line for line in handle.log), handle.log
+        handle.fmu.reset()
+        handle.fmu.setupExperiment(startTime=0.0)
+        handle.fmu.enterInitializationMode()
         handle.fmu.exitInitializationMode()
         handle.fmu.doStep(0.0, 1e-3)
 

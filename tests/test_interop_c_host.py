@@ -139,7 +139,8 @@ def test_every_fmu_runs_in_the_c_host_and_it_exits_cleanly(c_host, built_fmus, t
             rows = np.loadtxt(completed.stdout.splitlines(), ndmin=2)
             assert rows.shape[0] == 21 and np.all(np.isfinite(rows)), name
     aborts = sum(code != 0 for runs in codes.values() for code in runs)
-    assert len(codes) == 34 and aborts == 0
+    scripts = {p.stem for p in (Path(__file__).resolve().parents[1] / "fmus").glob("*.py") if not p.name.startswith("_")}
+    assert set(codes) == scripts and aborts == 0  # every slave script of fmus/
 
 
 def test_a_c_host_without_a_usable_libpython_gets_a_clear_error(c_host, fmu, tmp_path):

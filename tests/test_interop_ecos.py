@@ -76,7 +76,9 @@ def test_ecos_applies_every_parameter_and_reproduces_our_jacobi_run(tmp_path):
     states = [s for s in ours.signals
               if system.description(s.split(".")[0]).variables[s.split(".", 1)[1]].type == "Real"
               and not system.description(s.split(".")[0]).variables[s.split(".", 1)[1]].dependencies]
-    assert {"plant.x", "plant.v", "reference.y", "actuator.rho_1"} <= set(states)
+    # the fault's rho_1 is no longer among them: it depends on the channel's trigger inputs (issue 29's
+    # condition activation); the fault shows in plant.x after 5 s
+    assert {"plant.x", "plant.v", "reference.y"} <= set(states)
     ecos = run_ecos(ssp, system.step, steps, states, PARAMETER_SET, tmp_path / "ecos.npy")
     for i, name in enumerate(states):
         assert np.array_equal(ecos[:, i], ours[name]), (name, float(np.max(np.abs(ecos[:, i] - ours[name]))))

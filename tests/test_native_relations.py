@@ -97,7 +97,7 @@ def _draw(parameter, rng: random.Random, native_values: Dict[str, Tuple[Any, ...
     low = parameter.min if parameter.min is not None else -1e6
     high = parameter.max if parameter.max is not None else 1e6
     if keep_default < 0.4 and rng.random() < 0.5:  # targeted: the ends of the range
-        return rng.choice([low, high]) if parameter.kind is float else int(rng.choice([low, min(high, low + 12)]))
+        return rng.choice([low, high]) if parameter.kind is float else int(rng.choice([low, min(high, low + 12), high]))
     if parameter.kind is int:
         return rng.randint(int(low), int(min(high, low + 12)))
     span = max(abs(float(parameter.default)) * 3.0, 1.0)
