@@ -261,12 +261,14 @@ def _cmd_validate(args: argparse.Namespace) -> int:
                                       interface=args.interface)
     else:
         paths = ensure_built(backend=_backend(args), fmi_version=args.fmi, interface=args.interface)
-    failures = 0
+    failures = unreadable = 0
     for path in paths:
         verdict = validate(path, simulate=not args.no_simulate)
         print(verdict.line())
         failures += not verdict.ok
-    return 1 if failures else 0
+        unreadable += verdict.unreadable
+    # 2: a file that is not a readable FMU (bad input, as for run and info); 1: an FMU that breaks a rule
+    return 2 if unreadable else 1 if failures else 0
 
 
 def _add_backend_option(parser: argparse.ArgumentParser) -> None:

@@ -6,8 +6,9 @@ an FMU: one line naming the file and what is wrong, never a traceback.
 * ``corrupt.fmu``: our co-simulation FMU re-zipped with deflate and 40 bytes of its binary's
   compressed data damaged (``zlib.error: Error -3 while decompressing data`` before).
 
-``run``, ``run-ssp`` and ``info`` exit with 2, ``validate`` with 1 (its verdict "FAIL" for an FMU
-that is not valid), a campaign records the run as ``load_error`` with the same line.
+``run``, ``run-ssp``, ``info`` and ``validate`` exit with 2 (``validate`` prints its verdict "FAIL"
+line; it exits 1 only for a readable FMU that breaks a rule), a campaign records the run as
+``load_error`` with the same line.
 """
 
 from __future__ import annotations
@@ -74,7 +75,7 @@ def test_run_names_the_file_and_what_is_wrong(damaged, capsys, case, expected):
 
 @pytest.mark.parametrize("case,expected", [("no_me", LACKS), ("corrupt", DAMAGED)])
 def test_validate_fails_the_fmu_in_one_line(damaged, capsys, case, expected):
-    assert cli_main(["validate", str(damaged[case])]) == 1
+    assert cli_main(["validate", str(damaged[case])]) == 2
     out = capsys.readouterr().out.strip().splitlines()
     assert len(out) == 1 and out[0].startswith(f"FAIL  {case}.fmu: ") and expected in out[0], out
 

@@ -18,6 +18,10 @@ class Verdict:
     simulated_steps: int = 0
     #: (what was simulated, e.g. "FMI 3.0 co-simulation", steps) per interface of the FMU
     runs: List[Tuple[str, int]] = field(default_factory=list)
+    #: True when the file cannot be read as an FMU at all (missing, not a zip, damaged archive
+    #: members, unreadable modelDescription.xml, FMI functions missing from the binary): bad
+    #: input rather than an FMU that breaks a rule (``ftc-fmu validate`` exits 2 then, not 1)
+    unreadable: bool = False
 
     @property
     def ok(self) -> bool:
@@ -50,15 +54,18 @@ def validate(path: Path, simulate: bool = True) -> Verdict:
     verdict = Verdict(path)
     if not path.is_file():
         verdict.problems.append(f"no such file: {path}")
+        verdict.unreadable = True
         return verdict
     import zipfile
 
     if not zipfile.is_zipfile(path):
         verdict.problems.append("not an FMU: the file is not a zip archive")
+        verdict.unreadable = True
         return verdict
     damaged = damaged_members(path)
     if damaged:
         verdict.problems.append("a damaged archive: " + "; ".join(damaged))
+        verdict.unreadable = True
         return verdict
     try:
         verdict.problems.extend(validate_fmu(str(path)))
@@ -70,6 +77,7 @@ def validate(path: Path, simulate: bool = True) -> Verdict:
         description = fmpy.read_model_description(str(path))
     except Exception as exc:
         verdict.problems.append(f"modelDescription.xml cannot be read: {type(exc).__name__}: {exc}")
+        verdict.unreadable = True
         return verdict
     version = "3.0" if str(description.fmiVersion).startswith("3") else str(description.fmiVersion)
     interfaces = [(kind, label) for kind, label, element in (
@@ -83,6 +91,7 @@ def validate(path: Path, simulate: bool = True) -> Verdict:
         lacking = _lacking_functions(path, description, kind, version)
         if lacking:
             verdict.problems.append(lacking)
+            verdict.unreadable = True
             continue
         steps = _simulate(path, description, kind, verdict.problems,
                           f"{label}: " if len(interfaces) > 1 else "")
