@@ -35,8 +35,9 @@ def test_validate_fails_on_a_broken_fmu(tmp_path, built_fmus):
     broken = tmp_path / "broken.fmu"
     broken.write_bytes(b"not a zip file")
     completed = run_cli("validate", str(built_fmus["signal_source"]), str(broken))
-    assert completed.returncode == 1
-    assert "FAIL  broken.fmu" in completed.stdout
+    assert completed.returncode == 2  # not a readable FMU: bad input (1 is for an FMU that breaks a rule)
+    assert "OK    signal_source.fmu" in completed.stdout
+    assert "FAIL  broken.fmu: not an FMU: the file is not a zip archive" in completed.stdout
 
 
 def test_unknown_fmu_name_gives_a_clear_error():
