@@ -79,6 +79,7 @@ def test_ecos_applies_every_parameter_and_reproduces_our_jacobi_run(tmp_path):
     # the fault's rho_1 is no longer among them: it depends on the channel's trigger inputs (issue 29's
     # condition activation); the fault shows in plant.x after 5 s
     assert {"plant.x", "plant.v", "reference.y"} <= set(states)
+    assert system.description("actuator").variables["rho_1"].dependencies == ("trigger_1", "trigger_label_1")
     ecos = run_ecos(ssp, system.step, steps, states, PARAMETER_SET, tmp_path / "ecos.npy")
     for i, name in enumerate(states):
         assert np.array_equal(ecos[:, i], ours[name]), (name, float(np.max(np.abs(ecos[:, i] - ours[name]))))
