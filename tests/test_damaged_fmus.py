@@ -13,6 +13,7 @@ line; it exits 1 only for a readable FMU that breaks a rule), a campaign records
 
 from __future__ import annotations
 
+import tempfile
 import zipfile
 from pathlib import Path
 
@@ -87,7 +88,9 @@ def test_run_ssp_names_the_fmu_and_what_is_wrong(damaged, capsys, case, expected
     capsys.readouterr()
     assert cli_main(["run-ssp", str(ssp), "--out", str(damaged["folder"] / f"ssp_{case}"), "--no-plots"]) == 2
     line = _one_error_line(capsys)
-    assert f"{case}.fmu" in line and expected in line, line
+    # the .ssp and the FMU's member in it, not the temporary folder it was unpacked into (gone at exit)
+    assert f"{ssp}: resources/{case}.fmu" in line and expected in line, line
+    assert tempfile.gettempdir() not in line.replace(str(ssp), ""), line
 
 
 def test_info_of_an_fmu_with_a_damaged_model_description_is_one_line(damaged, capsys, tmp_path):

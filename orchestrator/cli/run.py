@@ -114,10 +114,11 @@ def run_command(scenario, out: Optional[Path], stop: Optional[float], step: Opti
 def run_ssp_command(path: Path, out, stop, step, sets, timeout, plots: bool = True, formats=None,
                     fmu_logging: bool = False) -> int:
     """``ftc-fmu run FILE.ssp``: import the SSP and run it like a scenario; returns the exit code."""
-    from ..interop.ssp import import_ssp
+    from ..interop.ssp import errors_name_the_ssp, import_ssp
 
-    return run_command(import_ssp(path, stop=stop, step=step), out, None, None, sets, timeout, plots, label=path,
-                       formats=formats, fmu_logging=fmu_logging)
+    with errors_name_the_ssp():
+        return run_command(import_ssp(path, stop=stop, step=step), out, None, None, sets, timeout, plots,
+                           label=path, formats=formats, fmu_logging=fmu_logging)
 
 
 def _cmd_run(args: argparse.Namespace) -> int:

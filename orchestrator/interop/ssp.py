@@ -45,12 +45,13 @@ import os
 import shutil
 import tempfile
 import zipfile
+from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, Dict, Iterable, List, Optional, Tuple, Union
+from typing import Any, Dict, Iterable, Iterator, List, Optional, Tuple, Union
 
 from ftc_fmu.fmu.units import base_unit
 
-from ..errors import ScenarioError
+from ..errors import FmuLoadError, ScenarioError
 from ..figures.schema import FigureSpec
 from ..sim.output_folder import OutputLock, check_file_target
 from ..sim.system import System
@@ -316,12 +317,32 @@ def export_ssp(scenario: Union[str, Path, System], out: Union[str, Path], parame
 
 # ---------------------------------------------------------------------------------------- import
 _EXTRACTED_SSPS: List[str] = []
+#: The .ssp archive each extraction folder of :data:`_EXTRACTED_SSPS` came from.
+_SSP_OF_FOLDER: Dict[str, str] = {}
+
+
+@contextmanager
+def errors_name_the_ssp() -> Iterator[None]:
+    """Re-raise an :class:`FmuLoadError` about an FMU inside an extracted SSP so that it names the
+    ``.ssp`` and the member (``plant.ssp: resources/plant.fmu is a corrupt FMU: ...``), not the
+    temporary folder the archive was unpacked into, which is gone when the process ends."""
+    try:
+        yield
+    except FmuLoadError as exc:
+        message = str(exc)
+        for folder, ssp in _SSP_OF_FOLDER.items():
+            prefix = folder.rstrip("/\\") + os.sep
+            if prefix in message:
+                raise FmuLoadError(f"{ssp}: {message.replace(prefix, '')}") from None
+        raise
 
 
 def remove_extracted_ssps() -> None:
     """Delete every folder this process extracted SSP archives into (also run at exit)."""
     while _EXTRACTED_SSPS:
-        shutil.rmtree(_EXTRACTED_SSPS.pop(), ignore_errors=True)
+        folder = _EXTRACTED_SSPS.pop()
+        _SSP_OF_FOLDER.pop(folder, None)
+        shutil.rmtree(folder, ignore_errors=True)
 
 
 atexit.register(remove_extracted_ssps)
@@ -351,6 +372,7 @@ def _open_ssd(path: Path) -> Tuple[Path, Path]:
         raise ScenarioError(f"{path} is not an SSP: it has no SystemStructure.ssd at its root", str(path))
     folder = extract(path, "SSP", "ftc_fmu_ssp_", str(path))
     _EXTRACTED_SSPS.append(folder)
+    _SSP_OF_FOLDER[folder] = str(path)
     return Path(folder), Path(folder) / "SystemStructure.ssd"
 
 
@@ -856,4 +878,6 @@ def run_ssp(path: Union[str, Path], **kwargs: Any):
     """Import an SSP and run it with :func:`orchestrator.run_scenario` (same keyword arguments)."""
     from ..sim.scenario import run_scenario
 
-    return run_scenario(import_ssp(path, stop=kwargs.pop("stop", None), step=kwargs.pop("step", None)), **kwargs)
+    with errors_name_the_ssp():
+        return run_scenario(import_ssp(path, stop=kwargs.pop("stop", None), step=kwargs.pop("step", None)),
+                            **kwargs)
