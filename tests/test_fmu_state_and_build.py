@@ -63,6 +63,26 @@ def test_a_pickle_payload_is_refused_by_deserialize_and_never_executed(fmu, tmp_
     assert message and "pickle data is never loaded" in message[0], handle.log
 
 
+@pytest.mark.parametrize("name", ["pid_controller", "actuator_fault_3"])
+def test_a_native_state_carries_zlibs_crc32(native_fmu, name):
+    """The native runtime's CRC-32 (slicing by 8) is zlib's, for a small state and for a state of
+    megabytes (actuator_fault_3's delay lines), and any one flipped bit is refused."""
+    with open_fmu(native_fmu(name)) as handle:
+        handle.initialize()
+        for k in range(25):
+            handle.fmu.doStep(k * 1e-3, 1e-3)
+        data = bytes(handle.fmu.serializeFMUstate(handle.fmu.getFMUstate()))
+        magic, version, runtime, size, crc, _, guid = HEADER.unpack_from(data)
+        assert (magic, runtime, size) == (b"FTCSTATE", 1, len(data) - HEADER.size)
+        assert guid.rstrip(b"\0").decode() == handle.description.guid
+        assert crc == zlib.crc32(data[:24] + b"\0" * 4 + data[28:])
+        for position in (3, HEADER.size + 7, len(data) // 2 + 5, len(data) - 1):
+            flipped = bytearray(data)
+            flipped[position] ^= 0x01
+            with pytest.raises(FMICallException):
+                handle.fmu.deSerializeFMUstate(bytes(flipped))
+
+
 def test_a_written_state_has_the_documented_header(fmu):
     """The header's fields as HEADER reads them, its CRC-32 as zlib computes it (independent of the
     binary), and one flipped bit anywhere is refused."""

@@ -666,17 +666,46 @@ ftc_status ftc_free_state(ftc_instance *inst, const char *function, void **state
     return FTC_OK;
 }
 
-/* CRC-32 (ISO-HDLC, zlib's crc32) of bytes[0..n), continuing from crc (0 to start). */
+/* The little-endian 64-bit word at bytes[0..8), the same on every platform (one load: memcpy). */
+static uint64_t ftc_le64(const unsigned char *bytes)
+{
+    uint64_t word;
+    memcpy(&word, bytes, sizeof word);
+#if defined(__BYTE_ORDER__) && defined(__ORDER_BIG_ENDIAN__) && __BYTE_ORDER__ == __ORDER_BIG_ENDIAN__
+    word = ((word & 0x00000000000000FFull) << 56) | ((word & 0x000000000000FF00ull) << 40) |
+           ((word & 0x0000000000FF0000ull) << 24) | ((word & 0x00000000FF000000ull) << 8) |
+           ((word & 0x000000FF00000000ull) >> 8) | ((word & 0x0000FF0000000000ull) >> 24) |
+           ((word & 0x00FF000000000000ull) >> 40) | ((word & 0xFF00000000000000ull) >> 56);
+#endif
+    return word;
+}
+
+/* CRC-32 (ISO-HDLC, zlib's crc32) of bytes[0..n), continuing from crc (0 to start).
+
+   Slicing by 8 (eight bytes per round through eight tables, the byte-wise loop for the rest): a
+   state with delay lines is megabytes, and the byte-wise loop made its checksum most of the cost of
+   fmi2SerializeFMUstate. The tables are built on each call (2,048 entries, microseconds), so the
+   function keeps no static state two instances could race on. */
 static uint32_t ftc_crc32(uint32_t crc, const unsigned char *bytes, size_t n)
 {
-    uint32_t table[256];
+    uint32_t table[8][256];
     for (uint32_t k = 0; k < 256; ++k) {
         uint32_t c = k;
         for (int bit = 0; bit < 8; ++bit) c = (c & 1u) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
-        table[k] = c;
+        table[0][k] = c;
     }
+    for (uint32_t k = 0; k < 256; ++k)
+        for (int slice = 1; slice < 8; ++slice)
+            table[slice][k] = (table[slice - 1][k] >> 8) ^ table[0][table[slice - 1][k] & 0xFFu];
     crc = ~crc;
-    for (size_t i = 0; i < n; ++i) crc = table[(crc ^ bytes[i]) & 0xFFu] ^ (crc >> 8);
+    for (; n >= 8; bytes += 8, n -= 8) {
+        uint64_t word = ftc_le64(bytes);
+        uint32_t low = crc ^ (uint32_t)word, high = (uint32_t)(word >> 32);
+        crc = table[7][low & 0xFFu] ^ table[6][(low >> 8) & 0xFFu] ^ table[5][(low >> 16) & 0xFFu] ^
+              table[4][low >> 24] ^ table[3][high & 0xFFu] ^ table[2][(high >> 8) & 0xFFu] ^
+              table[1][(high >> 16) & 0xFFu] ^ table[0][high >> 24];
+    }
+    for (; n > 0; ++bytes, --n) crc = table[0][(crc ^ *bytes) & 0xFFu] ^ (crc >> 8);
     return ~crc;
 }
 
