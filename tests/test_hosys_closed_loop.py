@@ -298,7 +298,8 @@ def test_example2_tolerates_the_faults_inside_the_papers_assumptions(name, fault
     """Spec §4: LOE (scaled slopes), a bias (a bounded d(u) term) and time-varying slopes
     (kappa(t) D(u), kappa in [0.6, 1]) stay within Assumption 4: the funnels (E2-1), the final
     band from 1 s on (E2-3) and boundedness (E2-6, with theta_hat_3 <= 20: a weaker actuator
-    needs a larger estimate, 12.5 measured for LOE 0.6) must hold."""
+    needs a larger estimate, 12.32 measured for LOE 0.6, 12.30 to 12.92 over runs with one
+    parameter moved by one ulp: the chatter from 12.5 s, see the test below) must hold."""
     result = example2_diagram(fault=fault).run(0.0, EX2_STOP, EX2_STEP)
     t = result["time"]
     if "t_on_1" in fault:
@@ -308,6 +309,49 @@ def test_example2_tolerates_the_faults_inside_the_papers_assumptions(name, fault
     assert np.all(np.abs(result["ctrl.e_1"][t >= 1.0]) < 0.35)
     assert all(-1e-9 <= np.min(result[f"ctrl.theta_hat_{i}"]) for i in (1, 2, 3))
     assert np.max(result["ctrl.theta_hat_3"]) <= 20.0 and all_finite(result)
+
+
+LOE_FAULT = channel(1, effect="loe", activation="window", t_on=10.0, rho_offset=0.6)  # scenarios/hosys/ex2_loe.toml
+
+
+def test_example2_loe_amplifies_one_ulp_from_12_5_s_as_the_change_of_libm_does(monkeypatch):
+    """Why ex2_loe.toml's ``ctrl.u`` moved by up to 11.5 (t = 13.92 s) when musl's libm replaced
+    glibc's (issue 26), while the other scenarios moved in their last bits: with kappa = 0.6 the
+    loop chatters from about 12.5 s on (u swinging between -11 and +12.5, through the dead zone
+    and its non-monotone part), where two trajectories 1e-10 apart separate to O(1) within 0.2 s.
+
+    Shown on the first 15 s: (a) the platform's ``math`` functions in place of the portable ones
+    (what 1e30280 computed with; the first difference is one sin of the dead zone at t = 0.103 s,
+    musl 0.56 ulp from exact, glibc 0.44) and (b) the LOE factor 0.6 moved by one ulp, with the
+    portable functions, each against the portable run: both differences stay below 1e-8 up to
+    12.4 s, then grow to the same size (> 5) in [12.5, 15] s. So the move is the loop's
+    sensitivity, not a function of the vendored libm gone wrong (every call is within 0.75 ulp,
+    README "The same numbers on every machine")."""
+    from ftc_fmu.core import libm
+
+    if not libm.PORTABLE:
+        pytest.skip("the portable math extension did not build here: nothing to compare with the math module")
+    stop, record = 15.0, ["ctrl.u", "ctrl.funnel_violation"]
+
+    def run(kappa: float) -> Dict[str, np.ndarray]:
+        fault = dict(LOE_FAULT, rho_offset_1=kappa)
+        return example2_diagram(fault=fault).run(0.0, stop, EX2_STEP, record=record)
+
+    portable = run(0.6)
+    one_ulp = run(math.nextafter(0.6, 1.0))
+    with monkeypatch.context() as patch:
+        for name in libm.COMPUTED:  # the generated kernels look the functions up at each call
+            patch.setattr(libm.FUNCTIONS, name, getattr(math, name))
+        platform = run(0.6)
+    t = portable["time"]
+    calm, chatter = t < 12.4, (t >= 12.5) & (t <= stop)
+    for other, what in ((platform, "platform math"), (one_ulp, "kappa + 1 ulp")):
+        difference = np.abs(other["ctrl.u"] - portable["ctrl.u"])
+        assert 0.0 < np.max(difference[calm]) < 1e-8, what
+        assert np.max(difference[chatter]) > 5.0, what
+        assert other["ctrl.funnel_violation"][-1] == 0, what
+    # the regime change: within E2-5's bound for t >= 5 s (|u| <= 8) until 12 s, beyond it in the chatter
+    assert np.max(np.abs(portable["ctrl.u"][(t >= 5.0) & (t < 12.0)])) <= 8.0 < np.max(np.abs(portable["ctrl.u"][chatter]))
 
 
 @pytest.mark.parametrize("name, fault, before", [
