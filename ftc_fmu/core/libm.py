@@ -25,6 +25,7 @@ import importlib.machinery
 import importlib.util
 import math
 import os
+import shlex
 import shutil
 import subprocess
 import sys
@@ -33,7 +34,7 @@ import tempfile
 import types
 import warnings
 from pathlib import Path
-from typing import Optional
+from typing import List, Optional
 
 #: The C sources: the library every native FMU compiles, and the extension's binding.
 SOURCE_DIR = Path(__file__).resolve().with_name("portable_math")
@@ -78,23 +79,30 @@ def _cache_dir() -> Path:
     return Path(platformdirs.user_cache_dir("ftc-fmu", appauthor=False))
 
 
-def find_c_compiler() -> Optional[str]:
-    """``$CC``, else the first of cc, gcc, clang on ``PATH``; None if there is none."""
-    candidates = [os.environ["CC"]] if os.environ.get("CC") else ["cc", "gcc", "clang"]
-    for candidate in candidates:
+def find_c_compiler() -> Optional[List[str]]:
+    """The C compiler as command words: ``$CC`` split as a shell splits it (``CC="ccache gcc"``
+    gives ``[".../ccache", "gcc"]``, its first word looked up on ``PATH``), else the first of cc,
+    gcc, clang on ``PATH``; None if there is none. The one compiler finder of the project
+    (:func:`ftc_fmu.fmu.toolchain.find_compiler` raises where this returns None)."""
+    variable = os.environ.get("CC", "").strip()
+    if variable:
+        words = shlex.split(variable, posix=os.name != "nt")
+        found = shutil.which(words[0])
+        return [found, *words[1:]] if found else None
+    for candidate in ("cc", "gcc", "clang"):
         found = shutil.which(candidate)
         if found:
-            return found
+            return [found]
     return None
 
 
-def _compile_command(compiler: str, output: str) -> list:
+def _compile_command(compiler: List[str], output: str) -> List[str]:
     include = sysconfig.get_paths()["include"]
-    return [compiler, "-shared", "-fPIC", *EXACT_FLAGS, f"-ffile-prefix-map={SOURCE_DIR}=.", "-fvisibility=hidden",
+    return [*compiler, "-shared", "-fPIC", *EXACT_FLAGS, f"-ffile-prefix-map={SOURCE_DIR}=.", "-fvisibility=hidden",
             "-I.", f"-I{include}", *LIBRARY_SOURCES, BINDING_SOURCE, "-o", output]
 
 
-def build_extension(target: Path, compiler: Optional[str] = None) -> Path:
+def build_extension(target: Path, compiler: Optional[List[str]] = None) -> Path:
     """Compile the extension into the file ``target`` (written by an atomic rename); returns it.
 
     The compiler runs in the sources folder on relative file names, so the same sources and
@@ -123,12 +131,12 @@ def build_extension(target: Path, compiler: Optional[str] = None) -> Path:
     return target
 
 
-def cached_extension_path(compiler: str) -> Path:
+def cached_extension_path(compiler: List[str]) -> Path:
     """The cache file of the extension compiled by ``compiler`` from the present sources."""
     digest = hashlib.sha256()
     for name in (*LIBRARY_SOURCES, *LIBRARY_HEADERS, BINDING_SOURCE):
         digest.update((SOURCE_DIR / name).read_bytes())
-    digest.update(" ".join((compiler, *EXACT_FLAGS, sys.version)).encode())
+    digest.update(" ".join((*compiler, *EXACT_FLAGS, sys.version)).encode())
     return _cache_dir() / f"libm-{digest.hexdigest()[:16]}{Path(extension_file_name()).suffix}"
 
 

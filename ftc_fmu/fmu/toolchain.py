@@ -11,9 +11,10 @@ from __future__ import annotations
 
 import os
 import shutil
-from typing import Optional
+from typing import List, Optional
 
 from ..core.errors import FtcFmuError
+from ..core.libm import find_c_compiler
 
 #: The MinGW-w64 cross compiler: native FMUs built on Linux or macOS get a Windows binary too where it is installed.
 MINGW_COMPILER = "x86_64-w64-mingw32-gcc"
@@ -29,22 +30,23 @@ class ToolchainError(FtcFmuError, RuntimeError):
     """The C compiler an FMU build needs is not there."""
 
 
-def find_compiler() -> str:
-    """The C compiler to use: ``$CC`` or the first of cc, gcc, clang on ``PATH`` (its path).
+def find_compiler() -> List[str]:
+    """The C compiler to use, as command words: ``$CC`` (split as a shell splits it, so
+    ``CC="ccache gcc"`` works) or the first of cc, gcc, clang on ``PATH``
+    (:func:`ftc_fmu.core.libm.find_c_compiler`).
 
     Raises
     ------
     ToolchainError
         If there is none (the message says how to get one).
     """
-    candidates = [os.environ["CC"]] if os.environ.get("CC") else ["cc", "gcc", "clang"]
-    for candidate in candidates:
-        found = shutil.which(candidate)
-        if found:
-            return found
+    found = find_c_compiler()
+    if found:
+        return found
+    looked = f"CC={os.environ['CC']!r}" if os.environ.get("CC", "").strip() else "cc, gcc, clang"
     raise ToolchainError(
         "building an FMU needs a C compiler and none was found (looked for "
-        f"{', '.join(candidates)}; set CC to choose one). Install gcc or clang (Debian/Ubuntu: apt install gcc; "
+        f"{looked}; set CC to choose one). Install gcc or clang (Debian/Ubuntu: apt install gcc; "
         "macOS: xcode-select --install; Windows: MinGW-w64)")
 
 

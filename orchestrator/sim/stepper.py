@@ -22,7 +22,7 @@ import subprocess
 import sys
 import tempfile
 from pathlib import Path
-from typing import Any, Dict, Optional
+from typing import Any, Dict, List, Optional
 
 from ..fmu.model_exchange import MeState
 
@@ -70,7 +70,7 @@ def _cache_dir() -> Path:
     return cache_dir()
 
 
-def _compiler() -> Optional[str]:
+def _compiler() -> Optional[List[str]]:
     try:
         from ftc_fmu.fmu.toolchain import find_compiler
 
@@ -91,7 +91,7 @@ def _build() -> Optional[Path]:
             "(the same results, slower)")
         return None
     source = SOURCE.read_bytes()
-    key = hashlib.sha256(source + " ".join((compiler,) + FLAGS).encode()).hexdigest()[:16]
+    key = hashlib.sha256(source + " ".join((*compiler, *FLAGS)).encode()).hexdigest()[:16]
     target = _cache_dir() / f"stepper-{key}.so"
     if target.exists():
         return target
@@ -99,7 +99,7 @@ def _build() -> Optional[Path]:
     handle, temporary = tempfile.mkstemp(prefix=".stepper-", suffix=".so", dir=target.parent)
     os.close(handle)
     try:
-        completed = subprocess.run([compiler, *FLAGS, "-o", temporary, str(SOURCE), "-lm"],
+        completed = subprocess.run([*compiler, *FLAGS, "-o", temporary, str(SOURCE), "-lm"],
                                    capture_output=True, text=True)
         if completed.returncode != 0:
             return None

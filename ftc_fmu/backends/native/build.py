@@ -92,14 +92,14 @@ def _check_version(fmi_version: int) -> None:
                                f"{', '.join(map(str, FMI_VERSIONS))}")
 
 
-def _compile(compiler: str, sources_dir: Path, output: Path, extra: List[str], fmi_version: int = 2,
+def _compile(compiler: List[str], sources_dir: Path, output: Path, extra: List[str], fmi_version: int = 2,
              interface: str = "cs") -> None:
     # relative file names, compiled in the sources folder, the output too (MinGW's linker derives
     # a DLL's image base from the output's name): nothing of the build machine's paths ends up in
     # the binary (-ffile-prefix-map too, for __FILE__ and any debug information a user's CFLAGS
     # add), so the same sources give the same bytes (tests/test_reproducible_builds.py)
     sources = ["model.c", *runtime_sources(fmi_version, interface)]
-    command = [compiler, "-shared", *EXACT_FLAGS, f"-ffile-prefix-map={sources_dir}=.", "-fvisibility=hidden",
+    command = [*compiler, "-shared", *EXACT_FLAGS, f"-ffile-prefix-map={sources_dir}=.", "-fvisibility=hidden",
                "-I.", *extra, *sources, "-o", output.name]
     completed = subprocess.run(command, capture_output=True, text=True, cwd=sources_dir)
     if completed.returncode != 0:
@@ -229,7 +229,7 @@ def build_native_fmu(name: str, out_dir: Path, fmi_version: int = 2, slave_class
         mingw = windows_cross_compiler()
         if platform != WINDOWS_PLATFORM and mingw:
             windows = Path(temp) / f"{name}{shared_library_suffix(WINDOWS_PLATFORM)}"
-            _compile(mingw, sources, windows, ["-static-libgcc", "-Wl,--no-insert-timestamp"], fmi_version,
+            _compile([mingw], sources, windows, ["-static-libgcc", "-Wl,--no-insert-timestamp"], fmi_version,
                      interface)
             files[f"binaries/{binaries_folder(WINDOWS_PLATFORM, fmi_version)}/{windows.name}"] = windows.read_bytes()
         for path in sorted(sources.iterdir()):

@@ -53,7 +53,7 @@ def wrapper_library(cache_dir: Path) -> Path:
     """The compiled FMU binary, built into ``cache_dir`` if not there yet (without a C compiler: the
     installed wheel's prebuilt one, if it has one)."""
     try:
-        command = [find_compiler()]
+        command = find_compiler()
     except ToolchainError:
         from ...locations import prebuilt_wrapper
 
