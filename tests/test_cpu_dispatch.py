@@ -9,9 +9,11 @@ too), so with and without the variable:
 
 * every DLC run of the AGV corpus (the runs whose saturating steering turns one ulp of the path
   table into percent of their figures) and one scenario per other research system give the same
-  ``results.csv`` byte for byte with the Python FMUs, at full horizon;
-* the native FMUs those scenarios use, built under either, are the same bytes (the DLC table of
-  ``agv_path_reference`` is data inside its C code).
+  ``results.csv`` byte for byte, at full horizon, with the Python FMUs and with the native FMUs
+  (the same native FMUs in both runs: those of the build folder);
+* that a native FMU built under either is the same bytes (the DLC table of ``agv_path_reference``
+  is data inside its C code) is shown, for every native FMU, by
+  ``tests/test_reproducible_builds.py``: its second build runs with the variable set.
 
 The tests run wherever the variable changes numpy's dispatch (this CPU has one of the features
 it names) and skip, saying so, elsewhere.
@@ -34,9 +36,6 @@ DISABLED = "X86_V4 AVX512_ICL AVX512_SPR"
 #: The DLC runs of the AGV corpus, and one scenario per other system (its stop time its own).
 SCENARIOS = [*(f"agv/dlc_{ic}_{c}" for ic in ("pos", "neg") for c in ("ppc_ftc", "ppc", "cbc_ftc", "cbc")),
              "arm/sensor_noise", "halfcar/s1_active_faulty", "hosys/ex2_stuck", "mimo/quad_mixed"]
-#: The native FMUs of those scenarios whose build computes tables (the AGV path) and one per system.
-NATIVE_FMUS = ["agv_path_reference", "agv_path_controller", "agv_vehicle", "arm_one_link", "halfcar_road",
-               "hosys_plant3", "mimo_quadrotor_attitude_plant"]
 
 
 def _environment(disabled: Optional[str]) -> Dict[str, str]:
@@ -91,12 +90,12 @@ def test_the_path_tables_are_the_same():
     assert _python(code, None) == _python(code, DISABLED)
 
 
-def _results(scenario: str, out: Path, disabled: Optional[str]) -> str:
+def _results(scenario: str, out: Path, disabled: Optional[str], backend: str) -> str:
     code = ("from pathlib import Path\n"
             "from orchestrator import run_scenario\n"
             "from orchestrator.errors import SimulationError\n"
             f"try:\n    run_scenario(Path({str(REPO / 'scenarios' / (scenario + '.toml'))!r}), out=Path({str(out)!r}),"
-            " plots=False, backend='python')\n"
+            f" plots=False, backend={backend!r})\n"
             "except SimulationError:\n    pass\n")
     _python(code, disabled)
     return hashlib.sha256((out / "results.csv").read_bytes()).hexdigest()
@@ -104,19 +103,14 @@ def _results(scenario: str, out: Path, disabled: Optional[str]) -> str:
 
 @pytest.mark.parametrize("scenario", SCENARIOS)
 def test_python_fmus_give_the_same_results_csv(tmp_path, scenario):
-    default = _results(scenario, tmp_path / "default", None)
-    disabled = _results(scenario, tmp_path / "disabled", DISABLED)
+    default = _results(scenario, tmp_path / "default", None, "python")
+    disabled = _results(scenario, tmp_path / "disabled", DISABLED, "python")
     assert default == disabled, f"{scenario}: results.csv differs with NPY_DISABLE_CPU_FEATURES={DISABLED!r}"
 
 
-def test_native_fmus_built_under_either_are_the_same_bytes(tmp_path):
-    built = {}
-    for label, disabled in (("default", None), ("disabled", DISABLED)):
-        out = tmp_path / label
-        completed = subprocess.run([sys.executable, "-m", "ftc_fmu.cli", "build", *NATIVE_FMUS, "--backend", "native",
-                                    "--force", "--out", str(out)], capture_output=True, text=True, cwd=REPO,
-                                   env=_environment(disabled), timeout=1800)
-        assert completed.returncode == 0, completed.stderr[-3000:]
-        built[label] = {name: (out / "native" / f"{name}.fmu").read_bytes() for name in NATIVE_FMUS}
-    different = [name for name in NATIVE_FMUS if built["default"][name] != built["disabled"][name]]
-    assert not different, f"native FMUs that differ when built with NPY_DISABLE_CPU_FEATURES: {different}"
+@pytest.mark.parametrize("scenario", SCENARIOS)
+def test_native_fmus_give_the_same_results_csv(tmp_path, scenario):
+    default = _results(scenario, tmp_path / "default", None, "native")
+    disabled = _results(scenario, tmp_path / "disabled", DISABLED, "native")
+    assert default == disabled, (f"{scenario}: results.csv of the native FMUs differs with "
+                                 f"NPY_DISABLE_CPU_FEATURES={DISABLED!r}")
