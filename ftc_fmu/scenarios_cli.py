@@ -45,7 +45,9 @@ def _cmd_list(args: argparse.Namespace) -> int:
             from .core.errors import UnknownNameError
 
             systems = sorted({n.split("/")[0] for n in locations.packaged_scenarios() if "/" in n})
-            raise UnknownNameError(f"no research system {args.system!r}: expected one of {', '.join(systems)}")
+            raise UnknownNameError(f"no scenario folder {args.system!r} (a research system, or detection/faults "
+                                   f"for the detector and fault-trigger examples): expected one of "
+                                   f"{', '.join(systems)}")
     width = line_width()
     _print_names(f"scenarios ({locations.scenarios_dir()}; run one with 'ftc-fmu run NAME'):", scenarios, width)
     if not args.system:
@@ -69,8 +71,8 @@ def add_subcommands(sub) -> None:
     p = sub.add_parser("scenarios", help="list the scenario and campaign files shipped with ftc-fmu, or copy "
                                          "them into a folder to edit")
     group = p.add_subparsers(dest="scenarios_command", required=True)
-    q = group.add_parser("list", help="the shipped scenarios (by research system) and campaigns, by name")
-    q.add_argument("system", nargs="?", default=None, help="only this research system's scenarios (e.g. arm)")
+    q = group.add_parser("list", help="the shipped scenarios (by folder: research system, detection, faults) and campaigns, by name")
+    q.add_argument("system", nargs="?", default=None, help="only this folder's scenarios (a research system such as arm, or detection, faults)")
     q.set_defaults(handler=_cmd_list)
     q = group.add_parser("copy", help="copy every shipped scenario and campaign into FOLDER/scenarios and "
                                       "FOLDER/campaigns (nothing is overwritten)")

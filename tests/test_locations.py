@@ -114,7 +114,8 @@ def test_scenarios_list_names_each_system_s_scenarios_and_the_campaigns():
     assert {line.split()[0] for line in only_arm.stdout.splitlines() if line.startswith("  ")} == \
         {n for n in locations.packaged_scenarios() if n.startswith("arm/")}
     unknown = run_cli("scenarios", "list", "boat")
-    assert unknown.returncode == 2 and "expected one of agv, arm, detection, faults, halfcar, hosys, mimo" in unknown.stderr
+    assert unknown.returncode == 2 and "no scenario folder 'boat'" in unknown.stderr
+    assert "expected one of agv, arm, detection, faults, halfcar, hosys, mimo" in unknown.stderr
 
 
 def test_the_version_is_written_in_one_place():
