@@ -7,6 +7,7 @@ Subcommands: ``list``, ``info``, ``build``, ``validate`` (this module), and the 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import warnings
 from pathlib import Path
@@ -262,13 +263,25 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     else:
         paths = ensure_built(backend=_backend(args), fmi_version=args.fmi, interface=args.interface)
     failures = unreadable = 0
-    for path in paths:
+    for path, label in zip(paths, _distinct_labels(paths)):
         verdict = validate(path, simulate=not args.no_simulate)
-        print(verdict.line())
+        print(verdict.line(label))
         failures += not verdict.ok
         unreadable += verdict.unreadable
     # 2: a file that is not a readable FMU (bad input, as for run and info); 1: an FMU that breaks a rule
     return 2 if unreadable else 1 if failures else 0
+
+
+def _distinct_labels(paths: List[Path]) -> List[str]:
+    """Each FMU's file name, or, where two share it (``--backend both``: a Python and a native
+    ``pid_controller.fmu``), its path below the folders they have in common
+    (``native/pid_controller.fmu``)."""
+    names = [path.name for path in paths]
+    if len(set(names)) == len(names):
+        return names
+    common = Path(os.path.commonpath([str(path.resolve().parent) for path in paths]))
+    return [path.resolve().relative_to(common).as_posix() if names.count(path.name) > 1 else path.name
+            for path in paths]
 
 
 def _add_backend_option(parser: argparse.ArgumentParser) -> None:

@@ -31,6 +31,14 @@ def test_validate_prints_one_verdict_per_fmu_and_exits_zero(built_fmus):
     assert len(lines) == 2 and all(line.startswith("OK") and "0 problems" in line for line in lines)
 
 
+def test_validate_with_both_backends_tells_the_two_fmus_apart(built_fmus, native_fmu):
+    """``--backend both`` validates a Python and a native FMU of one name: each line says which."""
+    completed = run_cli("validate", "pid_controller", "--backend", "both", "--no-simulate")
+    assert completed.returncode == 0, completed.stdout + completed.stderr
+    labels = [line.split()[1].rstrip(":") for line in completed.stdout.strip().splitlines()]
+    assert labels == ["pid_controller.fmu", "native/pid_controller.fmu"], completed.stdout
+
+
 def test_validate_fails_on_a_broken_fmu(tmp_path, built_fmus):
     broken = tmp_path / "broken.fmu"
     broken.write_bytes(b"not a zip file")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import List, Tuple
+from typing import List, Optional, Tuple
 
 from .integrity import INTERFACE_NAMES, damaged_members, fmpy_class, lacking_message, missing_functions, needed_functions
 
@@ -27,12 +27,13 @@ class Verdict:
     def ok(self) -> bool:
         return not self.problems
 
-    def line(self) -> str:
-        """A one-line verdict for the console."""
+    def line(self, label: Optional[str] = None) -> str:
+        """A one-line verdict for the console, naming the FMU ``label`` (default: its file name)."""
+        label = label or self.path.name
         if self.ok:
             runs = ", ".join(f"{steps} steps ({what})" for what, steps in self.runs)
-            return f"OK    {self.path.name}: 0 problems, simulated {runs or '0 steps'}"
-        return f"FAIL  {self.path.name}: " + "; ".join(self.problems)
+            return f"OK    {label}: 0 problems, simulated {runs or '0 steps'}"
+        return f"FAIL  {label}: " + "; ".join(self.problems)
 
 
 def validate(path: Path, simulate: bool = True) -> Verdict:
