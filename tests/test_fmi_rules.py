@@ -61,6 +61,67 @@ FUNCTIONS = {
 }
 #: Rules whose call is legal: it must succeed (a tunable parameter stays settable).
 ALLOWED_CALLS = {"set_tunable_parameter_after_initialization"}
+
+#: The typed rules (``tests/native/fmi_rules.c``, one child for all): each rule that concerns a variable, checked
+#: with every type, as "<rule>.<type>" (FMI 2.0: Real, Integer, Boolean, String; FMI 3.0: Float64, Int32, Boolean,
+#: String), on the first variable of that type with what the rule needs; by rule: (co-simulation, Model Exchange,
+#: also with the Real type (False: a rule above checks Real), the variable it needs: "any", "settable" (an input
+#: or a parameter), "output", "local", "calculatedParameter", "fixed", "tunable", "input", or None).
+TYPED_RULES = {
+    "get_unknown_value_reference": (True, True, False, None),
+    "set_unknown_value_reference": (True, True, False, None),
+    "get_null_array": (True, True, False, "any"),
+    "set_null_array": (True, True, True, "settable"),
+    "set_output": (True, True, False, "output"),
+    "set_local": (True, True, True, "local"),
+    "set_calculated_parameter": (True, True, True, "calculatedParameter"),
+    "set_fixed_parameter_after_initialization": (True, True, False, "fixed"),
+    "set_tunable_parameter_after_initialization": (True, True, False, "tunable"),
+    "set_input_after_initialization": (True, True, True, "input"),
+    "set_discrete_input_in_continuous_time_mode": (False, True, False, "input"),
+    "get_before_initialization": (True, True, True, "any"),
+    "get_in_initialization_mode": (True, True, True, "any"),
+    "get_after_initialization": (True, True, True, "any"),
+    "get_in_event_mode": (False, True, True, "any"),
+    "get_after_terminate": (True, True, True, "any"),
+    "get_after_error": (True, True, True, "any"),
+}
+TYPE_NAMES = {2: ("Real", "Integer", "Boolean", "String"), 3: ("Float64", "Int32", "Boolean", "String")}
+#: Typed rules whose call is legal (FMI 2.0 and 3.0): it must succeed. FMI 3.0 allows the getters in the
+#: instantiated state too, FMI 2.0 does not (the Reference FMUs' masks: MASK_fmi2GetReal, MASK_fmi3GetFloat64).
+ALLOWED_TYPED = {"set_tunable_parameter_after_initialization", "set_input_after_initialization",
+                 "get_in_initialization_mode", "get_after_initialization", "get_in_event_mode", "get_after_terminate",
+                 "get_after_error"}
+ALLOWED_TYPED_FMI3 = ALLOWED_TYPED | {"get_before_initialization"}
+
+_SPEC_CAUSALITY = {"o": "output", "i": "input", "p": "parameter", "l": "local", "c": "calculatedParameter",
+                   "x": "independent"}
+
+
+def typed_rules_expected(spec: Path, version: int, interface: str) -> List[str]:
+    """The typed rules the host checks on an FMU, from its SPEC (the modelDescription's variables): each rule
+    with each type that has a variable the rule needs."""
+    kinds: Dict[str, set] = {letter: set() for letter in "RIBS"}
+    fixed, tunable = set(), set()
+    for line in spec.read_text().splitlines():
+        words = line.split()
+        if words[0] in ("fixed", "tunable"):
+            (fixed if words[0] == "fixed" else tunable).add(words[1])
+        elif words[0] in kinds:
+            kinds[words[0]].add((words[1], _SPEC_CAUSALITY[words[2]]))
+    expected = []
+    for rule, (cs, me, real, needs) in TYPED_RULES.items():
+        if not (cs if interface == "cs" else me):
+            continue
+        for letter, type_name in zip("RIBS", TYPE_NAMES[version]):
+            have = {causality for _, causality in kinds[letter]}
+            parameters = {vr for vr, causality in kinds[letter] if causality == "parameter"}
+            present = {None: True, "any": bool(have - {"independent"}),
+                       "settable": bool(have & {"input", "parameter"}), "fixed": bool(parameters & fixed),
+                       "tunable": bool(parameters & tunable)}.get(needs, needs in have)
+            if (letter != "R" or real) and present:
+                expected.append(f"{rule}.{type_name}")
+    return expected
 #: The rules every co-simulation / Model Exchange FMU is checked against (more when it has a
 #: fixed parameter, a tunable one, an output).
 CS_RULES = {"step_before_initialization", "step_in_initialization_mode", "step_after_terminate", "step_negative",
@@ -133,8 +194,17 @@ def run_rules(host: Path, fmu: Unpacked, interface: str, other: Optional[Unpacke
 
 
 def _function(rule: str, version: int) -> str:
+    if "." in rule:  # a typed rule: fmi2Get<Type>, fmi3Set<Type>, ...
+        base, type_name = rule.split(".")
+        return f"fmi{version}{'Get' if base.startswith('get_') else 'Set'}{type_name}"
     key = "step" if rule.startswith("step_") else rule
     return FUNCTIONS[key][version - 2]
+
+
+def _allowed(rule: str, version: int) -> bool:
+    if "." in rule:
+        return rule.split(".")[0] in (ALLOWED_TYPED_FMI3 if version == 3 else ALLOWED_TYPED)
+    return rule in ALLOWED_CALLS
 
 
 def broken_rules(results: Dict[str, Dict[str, str]], version: int, wording: bool = True) -> List[str]:
@@ -150,9 +220,11 @@ def broken_rules(results: Dict[str, Dict[str, str]], version: int, wording: bool
             if status not in ("3", "absent"):
                 broken.append(f"{rule}: status {status}")
             continue
-        if rule in ALLOWED_CALLS:
+        if _allowed(rule, version):
             if status != "0":
                 broken.append(f"{rule}: status {status}")
+            elif fields.get("reuse") != "same":
+                broken.append(f"{rule}: after fmiReset a run differs from a fresh instance's ({fields.get('reuse')})")
             continue
         if status in ("-2", "-3"):
             broken.append(f"{rule}: could not be set up ({fields['log']})")
@@ -165,8 +237,9 @@ def broken_rules(results: Dict[str, Dict[str, str]], version: int, wording: bool
     return broken
 
 
-def _check_ours(results: Dict[str, Dict[str, str]], version: int, interface: str) -> None:
+def _check_ours(results: Dict[str, Dict[str, str]], version: int, interface: str, fmu: "Unpacked") -> None:
     expected = CS_RULES if interface == "cs" else ME_RULES
+    expected = expected | set(typed_rules_expected(fmu.spec, version, interface))
     assert expected <= set(results), sorted(expected - set(results))
     assert sum(rule.startswith("null_instance_") for rule in results) == 20
     assert broken_rules(results, version) == []
@@ -180,30 +253,34 @@ def _other(names: List[str], name: str) -> str:
 @pytest.mark.parametrize("name", KERNEL_FMUS)
 def test_native_fmi2_cs_keeps_every_rule(rules_hosts, name):
     path, other = ensure_built([name, _other(KERNEL_FMUS, name)], backend="native")
-    results = run_rules(rules_hosts[2], Unpacked(path, 2, "cs"), "cs", Unpacked(other, 2, "cs"))
-    _check_ours(results, 2, "cs")
+    fmu = Unpacked(path, 2, "cs")
+    results = run_rules(rules_hosts[2], fmu, "cs", Unpacked(other, 2, "cs"))
+    _check_ours(results, 2, "cs", fmu)
 
 
 @pytest.mark.parametrize("name", KERNEL_FMUS)
 def test_native_fmi3_cs_keeps_every_rule(rules_hosts, name):
     path, other = ensure_built([name, _other(KERNEL_FMUS, name)], backend="native", fmi_version=3)
-    results = run_rules(rules_hosts[3], Unpacked(path, 3, "cs"), "cs", Unpacked(other, 3, "cs"))
-    _check_ours(results, 3, "cs")
+    fmu = Unpacked(path, 3, "cs")
+    results = run_rules(rules_hosts[3], fmu, "cs", Unpacked(other, 3, "cs"))
+    _check_ours(results, 3, "cs", fmu)
 
 
 @pytest.mark.parametrize("version", (2, 3))
 @pytest.mark.parametrize("name", PLANTS)
 def test_native_model_exchange_keeps_every_rule(rules_hosts, name, version):
     path, other = ensure_built([name, _other(PLANTS, name)], backend="native", fmi_version=version, interface="me")
-    results = run_rules(rules_hosts[version], Unpacked(path, version, "me"), "me", Unpacked(other, version, "me"))
-    _check_ours(results, version, "me")
+    fmu = Unpacked(path, version, "me")
+    results = run_rules(rules_hosts[version], fmu, "me", Unpacked(other, version, "me"))
+    _check_ours(results, version, "me", fmu)
 
 
 @pytest.mark.parametrize("name", PYTHON_FMUS)
 def test_python_fmu_keeps_every_rule(rules_hosts, name):
     path, other = ensure_built([name, _other(PYTHON_FMUS, name)], backend="python")
-    results = run_rules(rules_hosts[2], Unpacked(path, 2, "cs"), "cs", Unpacked(other, 2, "cs"))
-    _check_ours(results, 2, "cs")
+    fmu = Unpacked(path, 2, "cs")
+    results = run_rules(rules_hosts[2], fmu, "cs", Unpacked(other, 2, "cs"))
+    _check_ours(results, 2, "cs", fmu)
 
 
 def test_native_and_python_fmus_refuse_with_the_same_messages(rules_hosts):

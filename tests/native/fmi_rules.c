@@ -47,6 +47,12 @@ typedef fmi3FMUState State;
 static unsigned real_inputs[256], real_outputs[256], fixed_reals[256], tunable_reals[256];
 static double fixed_starts[256], tunable_starts[256];
 static int n_inputs, n_outputs, n_fixed, n_tunable;
+/* Every variable of the four types our FMUs declare, by type (T_REAL ... T_STRING: the spec's R, I, B, S), for the
+   rules checked with each type (the typed rules below). */
+enum { T_REAL, T_INTEGER, T_BOOLEAN, T_STRING, N_TYPES };
+typedef struct { unsigned vr; char causality; int fixed, tunable; char start[256]; } Variable;
+static Variable variables[N_TYPES][256];
+static int n_variables[N_TYPES];
 static size_t nx, nz;
 static int me;
 static const char *token;
@@ -58,7 +64,7 @@ static void read_spec(const char *path)
     char line[70000];
     unsigned fixed[4096], tunable[4096];
     int n_fixed_vr = 0, n_tunable_vr = 0;
-    struct { char type, causality; unsigned vr; double start; } all[4096];
+    struct { char type, causality; unsigned vr; double start; char text[256]; } all[4096];
     int n_all = 0;
     FILE *file = fopen(path, "r");
     if (!file) { perror(path); exit(2); }
@@ -76,9 +82,23 @@ static void read_spec(const char *path)
         all[n_all].causality = causality;
         all[n_all].vr = vr;
         all[n_all].start = atof(line + offset);
+        snprintf(all[n_all].text, sizeof all[n_all].text, "%s", line + offset);
+        all[n_all].text[strcspn(all[n_all].text, "\r\n")] = '\0';
         ++n_all;
     }
     fclose(file);
+    for (int i = 0; i < n_all; ++i) {
+        const char *types = "RIBS";
+        int t = (int)(strchr(types, all[i].type) - types);
+        Variable *v;
+        if (strchr(types, all[i].type) == NULL || n_variables[t] >= 256) continue;
+        v = &variables[t][n_variables[t]++];
+        v->vr = all[i].vr;
+        v->causality = all[i].causality;
+        snprintf(v->start, sizeof v->start, "%s", all[i].text);
+        for (int k = 0; k < n_fixed_vr; ++k) v->fixed |= all[i].causality == 'p' && fixed[k] == all[i].vr;
+        for (int k = 0; k < n_tunable_vr; ++k) v->tunable |= all[i].causality == 'p' && tunable[k] == all[i].vr;
+    }
     for (int i = 0; i < n_all; ++i) {
         if (all[i].type != 'R') continue;
         if (all[i].causality == 'i' && n_inputs < 256) real_inputs[n_inputs++] = all[i].vr;
@@ -571,6 +591,231 @@ static int rule_new_discrete_states_in_continuous_time_mode(Instance i, const ch
     return s;
 }
 
+/* ------------------------------------------------------------------------ the typed rules */
+static void clean_line(char *text);
+/* The rules that concern a variable, checked with each type (FMI 2.0: Real, Integer, Boolean, String; FMI 3.0:
+   Float64, Int32, Boolean, String), on a variable of that type with the causality and variability the rule
+   needs (none: the rule is not checked with that type). For the Real type, the rules above already check
+   the unknown value reference, the NULL array of a getter, an output and the fixed and tunable parameters. */
+#if RULES_FMI == 2
+static const char *const type_names[N_TYPES] = {"Real", "Integer", "Boolean", "String"};
+typedef fmi2Integer IntegerValue;
+typedef fmi2Boolean BooleanValue;
+typedef fmi2String StringValue;
+#else
+static const char *const type_names[N_TYPES] = {"Float64", "Int32", "Boolean", "String"};
+typedef fmi3Int32 IntegerValue;
+typedef fmi3Boolean BooleanValue;
+typedef fmi3String StringValue;
+#endif
+
+/* The values of one call, of one type. */
+typedef struct {
+    double reals[256];
+    IntegerValue integers[256];
+    BooleanValue booleans[256];
+    StringValue strings[256];
+} Values;
+
+static void *values_of(Values *values, int type)
+{
+    void *const arrays[N_TYPES] = {values->reals, values->integers, values->booleans, values->strings};
+    return arrays[type];
+}
+
+/* values[k] = the value a spec's start text says (a missing start, "-": 0, false, ""). */
+static void put_start(Values *values, int type, size_t k, const char *text)
+{
+    int missing = strcmp(text, "-") == 0;
+    switch (type) {
+    case T_REAL: values->reals[k] = missing ? 0.0 : atof(text); break;
+    case T_INTEGER: values->integers[k] = missing ? 0 : (IntegerValue)atol(text); break;
+    case T_BOOLEAN: values->booleans[k] = !missing && (strcmp(text, "true") == 0 || strcmp(text, "1") == 0); break;
+    default: values->strings[k] = missing ? "" : text; break;
+    }
+}
+
+static int get_typed(Api *api, Instance i, int type, const unsigned *vr, size_t n, void *values)
+{
+#if RULES_FMI == 2
+    switch (type) {
+    case T_REAL: return api->get_real(i, vr, n, values);
+    case T_INTEGER: return api->get_integer(i, vr, n, values);
+    case T_BOOLEAN: return api->get_boolean(i, vr, n, values);
+    default: return api->get_string(i, vr, n, values);
+    }
+#else
+    switch (type) {
+    case T_REAL: return api->get_real(i, vr, n, values, n);
+    case T_INTEGER: return api->get_integer(i, vr, n, values, n);
+    case T_BOOLEAN: return api->get_boolean(i, vr, n, values, n);
+    default: return api->get_string(i, vr, n, values, n);
+    }
+#endif
+}
+
+static int set_typed(Api *api, Instance i, int type, const unsigned *vr, size_t n, const void *values)
+{
+#if RULES_FMI == 2
+    switch (type) {
+    case T_REAL: return api->set_real(i, vr, n, values);
+    case T_INTEGER: return api->set_integer(i, vr, n, values);
+    case T_BOOLEAN: return api->set_boolean(i, vr, n, values);
+    default: return api->set_string(i, vr, n, values);
+    }
+#else
+    switch (type) {
+    case T_REAL: return api->set_real(i, vr, n, values, n);
+    case T_INTEGER: return api->set_integer(i, vr, n, values, n);
+    case T_BOOLEAN: return api->set_boolean(i, vr, n, values, n);
+    default: return api->set_string(i, vr, n, values, n);
+    }
+#endif
+}
+
+/* The first variable of a type with a causality ('o', 'i', 'l', 'c', or 'p' with fixed/tunable: 'f', 't';
+   's': settable before initialization, an input or a parameter; 'a': any, an output first), or NULL. */
+static const Variable *variable_of(int type, char kind)
+{
+    const char order[] = {'o', 'p', 'i', 'l', 'c'};
+    if (kind == 'a') {
+        for (size_t k = 0; k < sizeof order; ++k)
+            if (variable_of(type, order[k])) return variable_of(type, order[k]);
+        return NULL;
+    }
+    if (kind == 's') return variable_of(type, 'i') ? variable_of(type, 'i') : variable_of(type, 'p');
+    for (int k = 0; k < n_variables[type]; ++k) {
+        const Variable *v = &variables[type][k];
+        if ((kind == 'f' && v->fixed) || (kind == 't' && v->tunable) || (kind != 'f' && kind != 't' && v->causality == kind))
+            return v;
+    }
+    return NULL;
+}
+
+/* Gets every variable of a type (the independent variable and locals aside: only what any state allows). */
+static int get_all(Instance i, int type)
+{
+    static Values values;
+    unsigned vr[256];
+    size_t n = 0;
+    for (int k = 0; k < n_variables[type]; ++k)
+        if (strchr("opi", variables[type][k].causality)) vr[n++] = variables[type][k].vr;
+    return get_typed(&fmu, i, type, vr, n, values_of(&values, type));
+}
+
+#define NOT_CHECKED (-100)
+enum {
+    GET_UNKNOWN, SET_UNKNOWN, GET_NULL, SET_NULL, SET_OUTPUT, SET_LOCAL, SET_CALCULATED, SET_FIXED, SET_TUNABLE,
+    SET_INPUT, SET_DISCRETE_IN_CT, GET_BEFORE_INIT, GET_IN_INIT, GET_AFTER_INIT, GET_IN_EVENT, GET_AFTER_TERMINATE,
+    GET_AFTER_ERROR, N_TYPED
+};
+typedef struct {
+    const char *id;
+    int cs, me;       /* applies to co-simulation / Model Exchange */
+    int real;         /* also checked with the Real type (0: a rule above checks it) */
+    char needs;       /* the variable it needs (variable_of), 0: none */
+} TypedRule;
+static const TypedRule typed_rules[N_TYPED] = {
+    {"get_unknown_value_reference", 1, 1, 0, 0},
+    {"set_unknown_value_reference", 1, 1, 0, 0},
+    {"get_null_array", 1, 1, 0, 'a'},
+    {"set_null_array", 1, 1, 1, 's'},
+    {"set_output", 1, 1, 0, 'o'},
+    {"set_local", 1, 1, 1, 'l'},
+    {"set_calculated_parameter", 1, 1, 1, 'c'},
+    {"set_fixed_parameter_after_initialization", 1, 1, 0, 'f'},
+    {"set_tunable_parameter_after_initialization", 1, 1, 0, 't'},
+    {"set_input_after_initialization", 1, 1, 1, 'i'},
+    {"set_discrete_input_in_continuous_time_mode", 0, 1, 0, 'i'},
+    {"get_before_initialization", 1, 1, 1, 'a'},
+    {"get_in_initialization_mode", 1, 1, 1, 'a'},
+    {"get_after_initialization", 1, 1, 1, 'a'},
+    {"get_in_event_mode", 0, 1, 1, 'a'},
+    {"get_after_terminate", 1, 1, 1, 'a'},
+    {"get_after_error", 1, 1, 1, 'a'},
+};
+
+/* The illegal (or, for the allowed ones, legal) call of typed rule `rule` with type `type`, on instance i as
+   fmiInstantiate or fmiReset left it; its status. */
+static int typed_call(int rule, int type, Instance i)
+{
+    static Values values;
+    unsigned unknown = 999999;
+    const Variable *v = typed_rules[rule].needs ? variable_of(type, typed_rules[rule].needs) : NULL;
+    void *array = values_of(&values, type);
+    double real = 1.0;
+    if (v) put_start(&values, type, 0, v->start);
+    else put_start(&values, type, 0, "-");
+    switch (rule) {
+    case GET_UNKNOWN: initialize(&fmu, i); return get_typed(&fmu, i, type, &unknown, 1, array);
+    case SET_UNKNOWN: initialize(&fmu, i); return set_typed(&fmu, i, type, &unknown, 1, array);
+    case GET_NULL: initialize(&fmu, i); return get_typed(&fmu, i, type, &v->vr, 1, NULL);
+    case SET_NULL: return set_typed(&fmu, i, type, &v->vr, 1, NULL);
+    case SET_OUTPUT: case SET_LOCAL: case SET_CALCULATED: case SET_FIXED:
+        initialize(&fmu, i);
+        return set_typed(&fmu, i, type, &v->vr, 1, array);
+    case SET_TUNABLE: case SET_INPUT:
+        /* co-simulation: in step mode; Model Exchange: in event mode */
+        initialize(&fmu, i);
+        if (me) fmu.enter_event(i);
+        return set_typed(&fmu, i, type, &v->vr, 1, array);
+    case SET_DISCRETE_IN_CT:
+        /* only continuous-time inputs change in continuous-time mode (FMI 2.0: no fmi2SetInteger/Boolean/String) */
+        initialize(&fmu, i);
+        return set_typed(&fmu, i, type, &v->vr, 1, array);
+    case GET_BEFORE_INIT: return get_all(i, type);
+    case GET_IN_INIT: enter_init(&fmu, i); return get_all(i, type);
+    case GET_AFTER_INIT: initialize(&fmu, i); if (!me) do_step(&fmu, i, 0.0, STEP); return get_all(i, type);
+    case GET_IN_EVENT: initialize(&fmu, i); fmu.enter_event(i); return get_all(i, type);
+    case GET_AFTER_TERMINATE:
+        initialize(&fmu, i);
+        if (!me) do_step(&fmu, i, 0.0, STEP);
+        fmu.terminate(i);
+        return get_all(i, type);
+    default: /* GET_AFTER_ERROR: after a refused call (an unknown value reference) */
+        initialize(&fmu, i);
+        set_reals(&fmu, i, &unknown, 1, &real);
+        return get_all(i, type);
+    }
+}
+
+/* Every typed rule with every type in one child and one instance (fmiReset before each, which FMI allows in
+   every state; the reuse check after each): a line per rule and type, "RULE <rule>.<type> ...". */
+static int run_typed(int start)
+{
+    Instance i = instantiate(&fmu, "typed");
+    int first = 1;
+    if (!i) { printf("RULE typed_rules status=instantiate-failed\n"); return 0; }
+    for (int k = start; k < N_TYPED * N_TYPES; ++k) {
+        int rule = k / N_TYPES, type = k % N_TYPES;
+        if ((me && !typed_rules[rule].me) || (!me && !typed_rules[rule].cs)) continue;
+        {
+            char message[4096];
+            const char *r = "-";
+            int s;
+            if (type == T_REAL && !typed_rules[rule].real) continue;
+            if (typed_rules[rule].needs && !variable_of(type, typed_rules[rule].needs)) continue;
+            printf("BEGIN %d %s.%s\n", k, typed_rules[rule].id, type_names[type]);
+            fflush(stdout);
+            if (!first && (fmu.reset == NULL || fmu.reset(i) > 1)) {
+                printf("RULE %s.%s status=-3 reuse=- log=fmiReset failed before the rule\n", typed_rules[rule].id,
+                       type_names[type]);
+                continue;
+            }
+            first = 0;
+            last_message[0] = '\0';
+            s = typed_call(rule, type, i);
+            snprintf(message, sizeof message, "%s", last_message);
+            clean_line(message);
+            r = reuse(i);
+            printf("RULE %s.%s status=%d reuse=%s log=%s\n", typed_rules[rule].id, type_names[type], s, r, message);
+            fflush(stdout);
+        }
+    }
+    fmu.free_instance(i);
+    return 0;
+}
+
 /* NULL instance: each function in its own child; Error (or nothing, for the void ones). */
 static int null_instance_call(int which)
 {
@@ -657,11 +902,11 @@ static void clean_line(char *text)
 /* A child still running after this many seconds hangs ($FMI_RULES_TIMEOUT, default 10). */
 static unsigned hang_seconds = 10;
 
-/* Runs body in a child; prints the child's line, or its crash or hang. */
-static void in_child(const char *id, int (*body)(int), int argument)
+/* Runs body(argument) in a child (its stdout into out, at most size - 1 bytes); returns its wait status. */
+static int spawn(int (*body)(int), int argument, char *out, size_t size)
 {
     int pipe_ends[2], status;
-    char line[6000];
+    size_t length = 0;
     ssize_t n;
     pid_t pid;
     fflush(stdout);
@@ -674,16 +919,55 @@ static void in_child(const char *id, int (*body)(int), int argument)
         _exit(body(argument));
     }
     close(pipe_ends[1]);
-    n = read(pipe_ends[0], line, sizeof line - 1);
+    while (length < size - 1 && (n = read(pipe_ends[0], out + length, size - 1 - length)) > 0) length += (size_t)n;
     close(pipe_ends[0]);
-    line[n > 0 ? n : 0] = '\0';
+    out[length] = '\0';
     waitpid(pid, &status, 0);
+    return status;
+}
+
+/* Runs body in a child; prints the child's line, or its crash or hang. */
+static void in_child(const char *id, int (*body)(int), int argument)
+{
+    char line[6000];
+    int status = spawn(body, argument, line, sizeof line);
     if (WIFSIGNALED(status)) {
         printf("RULE %s %s=%d\n", id, WTERMSIG(status) == SIGALRM ? "hang" : "crash", WTERMSIG(status));
     } else if (WEXITSTATUS(status) != 0) {
         printf("RULE %s exit=%d %s\n", id, WEXITSTATUS(status), line);
     } else {
         fputs(line, stdout);
+    }
+}
+
+/* The typed rules, all in one child (run_typed); a rule that crashes or hangs it is reported as that rule's
+   result ("BEGIN <k> <id>" lines say which rule runs) and a new child goes on with the next. */
+static void typed_rules_in_children(void)
+{
+    static char out[200000];
+    int start = 0;
+    while (start < N_TYPED * N_TYPES) {
+        int status = spawn(run_typed, start, out, sizeof out), current = -1, finished = 1;
+        char current_id[200] = "typed_rules";
+        for (char *line = strtok(out, "\n"); line; line = strtok(NULL, "\n")) {
+            int k, offset = 0;
+            if (sscanf(line, "BEGIN %d %n", &k, &offset) == 1) {
+                current = k;
+                finished = 0;
+                snprintf(current_id, sizeof current_id, "%s", line + offset);
+                continue;
+            }
+            finished = 1;
+            puts(line);
+        }
+        if (WIFEXITED(status) && WEXITSTATUS(status) == 0) break;
+        if (WIFSIGNALED(status))
+            printf("RULE %s %s=%d\n", finished ? "typed_rules" : current_id, WTERMSIG(status) == SIGALRM ? "hang" : "crash",
+                   WTERMSIG(status));
+        else
+            printf("RULE %s exit=%d\n", finished ? "typed_rules" : current_id, WEXITSTATUS(status));
+        if (current < 0 || finished) break;
+        start = current + 1;
     }
 }
 
@@ -768,6 +1052,7 @@ int main(int argc, char **argv)
             continue;
         in_child(rules[k].id, run_rule, k);
     }
+    typed_rules_in_children();
     for (int k = 0; k < (int)(sizeof null_names / sizeof *null_names); ++k) {
         char id[100];
         snprintf(id, sizeof id, "null_instance_%s", null_names[k]);
