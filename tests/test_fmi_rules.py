@@ -19,6 +19,7 @@ import shutil
 import subprocess
 import sys
 import xml.etree.ElementTree as ElementTree
+import zipfile
 from pathlib import Path
 from typing import Dict, List, Optional, Tuple
 
@@ -283,20 +284,71 @@ def test_python_fmu_keeps_every_rule(rules_hosts, name):
     _check_ours(results, 2, "cs", fmu)
 
 
-def test_native_and_python_fmus_refuse_with_the_same_messages(rules_hosts):
-    """Both backends of one block: the same refusals, word for word (the function, the state, the
-    hint), except where the message names what only one backend has."""
-    name = "mass_spring_damper"
-    native, python = ensure_built([name], backend="both")
-    other_native, other_python = ensure_built(["pid_controller"], backend="both")
+@pytest.mark.parametrize("name", ["mass_spring_damper", "actuator_fault_1"])
+def test_native_and_python_fmus_refuse_with_the_same_messages(rules_hosts, name):
+    """Both backends of one block: the same statuses and refusals, word for word (the function, the state,
+    the hint), except where the message names what only one backend has. actuator_fault_1 has variables of
+    every type (Integer output and parameters, Boolean input, output and parameters, String parameters)."""
+    native = ensure_built([name], backend="native")[0]
+    python = ensure_built([name], backend="python")[0]
+    other_native = ensure_built(["pid_controller"], backend="native")[0]
+    other_python = ensure_built(["pid_controller"], backend="python")[0]
     a = run_rules(rules_hosts[2], Unpacked(native, 2, "cs"), "cs", Unpacked(other_native, 2, "cs"))
     b = run_rules(rules_hosts[2], Unpacked(python, 2, "cs"), "cs", Unpacked(other_python, 2, "cs"))
     assert set(a) == set(b)
+    assert {rule: a[rule]["status"] for rule in a} == {rule: b[rule]["status"] for rule in a}
     same = [rule for rule in a if a[rule]["log"] == b[rule]["log"]]
     differ = sorted(set(a) - set(same))
     # the messages about state bytes say what the payload is (a struct, or codec bytes): only the
     # truncated state's byte counts differ
     assert differ == ["deserialize_truncated"], {rule: (a[rule]["log"], b[rule]["log"]) for rule in differ}
+
+
+#: What the typed rules check on our FMUs, by rule: the types some FMU has a variable of for it (FMI 2.0's names;
+#: FMI 3.0's Float64 and Int32 count as Real and Integer). None of our FMUs has a local or calculated parameter
+#: other than Real states and derivatives (Model Exchange), a tunable parameter other than Real, a String
+#: input or output, or a discrete input in Model Exchange: the control (Feedthrough) checks those.
+EVERY_TYPE = {"Real", "Integer", "Boolean", "String"}
+COVERED_BY_OURS = {
+    "get_unknown_value_reference": EVERY_TYPE - {"Real"},
+    "set_unknown_value_reference": EVERY_TYPE - {"Real"},
+    "get_null_array": EVERY_TYPE - {"Real"},
+    "set_null_array": EVERY_TYPE,
+    "set_output": {"Integer", "Boolean"},
+    "set_local": {"Real"},
+    "set_fixed_parameter_after_initialization": EVERY_TYPE - {"Real"},
+    "set_input_after_initialization": {"Real", "Boolean"},
+    "get_before_initialization": EVERY_TYPE,
+    "get_in_initialization_mode": EVERY_TYPE,
+    "get_after_initialization": EVERY_TYPE,
+    "get_in_event_mode": EVERY_TYPE,
+    "get_after_terminate": EVERY_TYPE,
+    "get_after_error": EVERY_TYPE,
+}
+
+
+def _typed_coverage(paths: List[Tuple[Path, int, str]], folder: Path) -> Dict[str, set]:
+    covered: Dict[str, set] = {}
+    for k, (path, version, interface) in enumerate(paths):
+        with zipfile.ZipFile(path) as archive:
+            (folder / f"{k}.xml").write_bytes(archive.read("modelDescription.xml"))
+        _, spec = write_spec(folder / f"{k}.xml", folder / f"{k}.spec")
+        for rule in typed_rules_expected(spec, version, interface):
+            base, type_name = rule.split(".")
+            covered.setdefault(base, set()).add({"Float64": "Real", "Int32": "Integer"}.get(type_name, type_name))
+    return covered
+
+
+def test_every_type_is_checked_on_some_fmu(tmp_path):
+    """Each typed rule runs with each type on at least one of our FMUs wherever one has such a variable (each
+    FMU's test asserts its own typed rules ran): the union over all FMUs and interfaces, from their
+    modelDescription.xml, is COVERED_BY_OURS."""
+    paths = [(path, 2, "cs") for path in ensure_built(KERNEL_FMUS, backend="native")]
+    paths += [(path, 3, "cs") for path in ensure_built(KERNEL_FMUS, backend="native", fmi_version=3)]
+    paths += [(path, version, "me") for version in (2, 3)
+              for path in ensure_built(PLANTS, backend="native", fmi_version=version, interface="me")]
+    paths += [(path, 2, "cs") for path in ensure_built(PYTHON_FMUS, backend="python")]
+    assert _typed_coverage(paths, tmp_path) == COVERED_BY_OURS
 
 
 # ------------------------------------------------------------------------------ the control
@@ -317,8 +369,12 @@ def reference_breaks(rules_hosts, reference_fmus, version: int, interface: str) 
         if interface == "me" and model == "Stair":
             continue  # co-simulation only
         other = "Dahlquist" if model != "Dahlquist" else "VanDerPol"
-        results = run_rules(rules_hosts[version], Unpacked(reference_fmus[(model, version)], version, interface),
-                            interface, Unpacked(reference_fmus[(other, version)], version, interface), hang_seconds=5)
+        fmu = Unpacked(reference_fmus[(model, version)], version, interface)
+        results = run_rules(rules_hosts[version], fmu, interface,
+                            Unpacked(reference_fmus[(other, version)], version, interface), hang_seconds=5)
+        # the typed rules its variables allow all ran (Feedthrough: also String inputs and outputs, and
+        # discrete inputs in continuous-time mode, which none of ours has)
+        assert set(typed_rules_expected(fmu.spec, version, interface)) <= set(results), model
         found[model] = sorted({line.split(":")[0] for line in broken_rules(results, version, wording=False)})
     return found
 
@@ -327,24 +383,29 @@ def reference_breaks(rules_hosts, reference_fmus, version: int, interface: str) 
 #: expected, not fixed there (README, "Using our FMUs in other tools"). Ours break none of these.
 _CS = ["deserialize_flipped_bit", "set_state_of_another_fmu", "step_inf", "step_nan"]
 _ME = ["deserialize_flipped_bit", "set_state_of_another_fmu"]
+#: Feedthrough's Boolean variables (the typed rules): its FMI 2.0 binary writes through a NULL value array of
+#: fmi2GetBoolean and reads through one of fmi2SetBoolean (a segmentation fault: no NULL check in
+#: GET_BOOLEAN_VARIABLES, SET_BOOLEAN_VARIABLES), and both versions accept setting the Boolean output.
+_BOOLEAN2 = ["get_null_array.Boolean", "set_null_array.Boolean", "set_output.Boolean"]
+_BOOLEAN3 = ["set_output.Boolean"]
 REFERENCE_EXPECTED: Dict[Tuple[int, str], Dict[str, List[str]]] = {
     (2, "cs"): {"BouncingBall": sorted(_CS + ["set_fixed_parameter_after_initialization", "set_state_null"]),
                 "Dahlquist": sorted(_CS + ["set_fixed_parameter_after_initialization", "set_output", "set_state_null"]),
-                "Feedthrough": sorted(_CS + ["set_fixed_parameter_after_initialization", "set_state_null"]),
+                "Feedthrough": sorted(_CS + _BOOLEAN2 + ["set_fixed_parameter_after_initialization", "set_state_null"]),
                 "Stair": sorted(_CS + ["set_state_null"]),
                 "VanDerPol": sorted(_CS + ["set_fixed_parameter_after_initialization", "set_output", "set_state_null"])},
     (3, "cs"): {"BouncingBall": sorted(_CS + ["set_fixed_parameter_after_initialization"]),
                 "Dahlquist": sorted(_CS + ["set_fixed_parameter_after_initialization", "set_output"]),
-                "Feedthrough": sorted(_CS + ["set_fixed_parameter_after_initialization"]),
+                "Feedthrough": sorted(_CS + _BOOLEAN3 + ["set_fixed_parameter_after_initialization"]),
                 "Stair": _CS,
                 "VanDerPol": sorted(_CS + ["set_fixed_parameter_after_initialization", "set_output"])},
     (2, "me"): {"BouncingBall": sorted(_ME + ["set_output", "set_state_null"]),
                 "Dahlquist": sorted(_ME + ["set_output", "set_state_null"]),
-                "Feedthrough": sorted(_ME + ["set_state_null"]),
+                "Feedthrough": sorted(_ME + _BOOLEAN2 + ["set_state_null"]),
                 "VanDerPol": sorted(_ME + ["set_output", "set_state_null"])},
     (3, "me"): {"BouncingBall": sorted(_ME + ["new_discrete_states_in_continuous_time_mode", "set_output"]),
                 "Dahlquist": sorted(_ME + ["new_discrete_states_in_continuous_time_mode", "set_output"]),
-                "Feedthrough": sorted(_ME + ["new_discrete_states_in_continuous_time_mode"]),
+                "Feedthrough": sorted(_ME + _BOOLEAN3 + ["new_discrete_states_in_continuous_time_mode"]),
                 "VanDerPol": sorted(_ME + ["new_discrete_states_in_continuous_time_mode", "set_output"])},
 }
 

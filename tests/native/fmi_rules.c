@@ -751,11 +751,9 @@ static int typed_call(int rule, int type, Instance i)
     case SET_UNKNOWN: initialize(&fmu, i); return set_typed(&fmu, i, type, &unknown, 1, array);
     case GET_NULL: initialize(&fmu, i); return get_typed(&fmu, i, type, &v->vr, 1, NULL);
     case SET_NULL: return set_typed(&fmu, i, type, &v->vr, 1, NULL);
-    case SET_OUTPUT: case SET_LOCAL: case SET_CALCULATED: case SET_FIXED:
-        initialize(&fmu, i);
-        return set_typed(&fmu, i, type, &v->vr, 1, array);
-    case SET_TUNABLE: case SET_INPUT:
-        /* co-simulation: in step mode; Model Exchange: in event mode */
+    case SET_OUTPUT: case SET_LOCAL: case SET_CALCULATED: case SET_FIXED: case SET_TUNABLE: case SET_INPUT:
+        /* co-simulation: in step mode; Model Exchange: in event mode (where every type can be set: what refuses
+           the call is the variable's causality or variability, not the state) */
         initialize(&fmu, i);
         if (me) fmu.enter_event(i);
         return set_typed(&fmu, i, type, &v->vr, 1, array);
