@@ -5,7 +5,12 @@ For every native FMU (FMI 2.0 and 3.0 co-simulation, FMI 2.0 and 3.0 Model Excha
 and every Python FMU, each illegal call returns Error (3), logs a message that begins with the FMI
 function's name, and leaves the FMU usable per FMI: fmiReset and a new run give the same values,
 bit for bit, as a fresh instance. Every function given a NULL instance returns Error (the void
-ones do nothing): no child crashes or hangs.
+ones do nothing): no child crashes or hangs. The rules that concern a variable (an unknown value
+reference, a NULL array, setting an output, a local, a calculated parameter, a fixed parameter after
+initialization, a tunable parameter or an input that stays settable, the getters in the states FMI
+allows them in and not in the others) run with every type the FMU declares (TYPED_RULES), on a
+variable of that type with the causality and variability the rule needs; COVERED_BY_OURS records
+which types some FMU of ours has such a variable of.
 
 The control: the same program on Modelica's Reference FMUs (``tests/reference_fmus``, compiled
 from their sources). They keep most rules; the ones they break are listed in REFERENCE_BREAKS

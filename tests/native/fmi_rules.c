@@ -10,6 +10,9 @@
  * where reuse says whether, after the refusal, fmiReset and a new run of the instance give the
  * same values, bit for bit, as a fresh instance (the FMU stays usable per FMI); a crashed child is
  * "RULE <id> crash=<signal>", a hung one "RULE <id> hang".
+ * The rules that concern a variable are also checked with each type (the typed rules, "RULE <rule>.<type>"):
+ * those run one after the other in one child and one instance (fmiReset before each, the reuse check after
+ * each); one that crashes or hangs the child is that rule's result, and a new child goes on with the next.
  *
  * Built with -DRULES_FMI=2 or 3 against that version's headers.
  * usage: fmi_rules LIBRARY TOKEN cs|me SPEC [OTHER_LIBRARY OTHER_TOKEN]
