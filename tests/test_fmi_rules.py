@@ -93,12 +93,21 @@ TYPED_RULES = {
     "get_after_error": (True, True, True, "any"),
 }
 TYPE_NAMES = {2: ("Real", "Integer", "Boolean", "String"), 3: ("Float64", "Int32", "Boolean", "String")}
+#: FMI 3.0's other types: our FMUs declare no variable of them; the rules that need no variable (an unknown
+#: value reference) check their getters and setters too.
+OTHER_FMI3_TYPES = ("Float32", "Int8", "UInt8", "Int16", "UInt16", "UInt32", "Int64", "UInt64", "Binary")
 #: Typed rules whose call is legal (FMI 2.0 and 3.0): it must succeed. FMI 3.0 allows the getters in the
 #: instantiated state too, FMI 2.0 does not (the Reference FMUs' masks: MASK_fmi2GetReal, MASK_fmi3GetFloat64).
 ALLOWED_TYPED = {"set_tunable_parameter_after_initialization", "set_input_after_initialization",
                  "get_in_initialization_mode", "get_after_initialization", "get_in_event_mode", "get_after_terminate",
                  "get_after_error"}
 ALLOWED_TYPED_FMI3 = ALLOWED_TYPED | {"get_before_initialization"}
+#: Typed rules whose call is made in a state its function is allowed in (Model Exchange: event mode, or
+#: continuous-time mode for the floating-point types' unknown value reference): the refusal must say what is wrong
+#: with the arguments (the value reference, the array), not with the state.
+REFUSED_FOR_THE_ARGUMENTS = {"get_unknown_value_reference", "set_unknown_value_reference", "get_null_array",
+                            "set_null_array", "set_output", "set_local", "set_calculated_parameter",
+                            "set_fixed_parameter_after_initialization"}
 
 _SPEC_CAUSALITY = {"o": "output", "i": "input", "p": "parameter", "l": "local", "c": "calculatedParameter",
                    "x": "independent"}
@@ -127,6 +136,8 @@ def typed_rules_expected(spec: Path, version: int, interface: str) -> List[str]:
                        "tunable": bool(parameters & tunable)}.get(needs, needs in have)
             if (letter != "R" or real) and present:
                 expected.append(f"{rule}.{type_name}")
+        if version == 3 and needs is None:
+            expected += [f"{rule}.{type_name}" for type_name in OTHER_FMI3_TYPES]
     return expected
 #: The rules every co-simulation / Model Exchange FMU is checked against (more when it has a
 #: fixed parameter, a tunable one, an output).
@@ -238,6 +249,10 @@ def broken_rules(results: Dict[str, Dict[str, str]], version: int, wording: bool
             broken.append(f"{rule}: status {status}")
         elif wording and not fields["log"].startswith(f"{_function(rule, version)}:"):
             broken.append(f"{rule}: the message does not name {_function(rule, version)}: {fields['log']!r}")
+        elif (wording and rule.split(".")[0] in REFUSED_FOR_THE_ARGUMENTS and "." in rule
+              and "not allowed in state" in fields["log"]):
+            # a typed rule's call is made in a state its function is allowed in: the arguments are what is wrong
+            broken.append(f"{rule}: refused for the state, not for its arguments: {fields['log']!r}")
         if status == "3" and fields.get("reuse") != "same":
             broken.append(f"{rule}: after fmiReset a run differs from a fresh instance's ({fields.get('reuse')})")
     return broken
@@ -315,8 +330,8 @@ def test_native_and_python_fmus_refuse_with_the_same_messages(rules_hosts, name)
 #: input or output, or a discrete input in Model Exchange: the control (Feedthrough) checks those.
 EVERY_TYPE = {"Real", "Integer", "Boolean", "String"}
 COVERED_BY_OURS = {
-    "get_unknown_value_reference": EVERY_TYPE - {"Real"},
-    "set_unknown_value_reference": EVERY_TYPE - {"Real"},
+    "get_unknown_value_reference": (EVERY_TYPE - {"Real"}) | set(OTHER_FMI3_TYPES),
+    "set_unknown_value_reference": (EVERY_TYPE - {"Real"}) | set(OTHER_FMI3_TYPES),
     "get_null_array": EVERY_TYPE - {"Real"},
     "set_null_array": EVERY_TYPE,
     "set_output": {"Integer", "Boolean"},

@@ -166,6 +166,13 @@ typedef struct {
     fmi3CompletedIntegratorStepTYPE *completed; fmi3SetTimeTYPE *set_time;
     fmi3SetContinuousStatesTYPE *set_x; fmi3GetContinuousStateDerivativesTYPE *get_dx;
     fmi3GetContinuousStatesTYPE *get_x;
+    /* the types our FMUs declare no variable of (only the unknown value reference rules use them) */
+    fmi3GetFloat32TYPE *get_float32; fmi3SetFloat32TYPE *set_float32; fmi3GetInt8TYPE *get_int8;
+    fmi3SetInt8TYPE *set_int8; fmi3GetUInt8TYPE *get_uint8; fmi3SetUInt8TYPE *set_uint8; fmi3GetInt16TYPE *get_int16;
+    fmi3SetInt16TYPE *set_int16; fmi3GetUInt16TYPE *get_uint16; fmi3SetUInt16TYPE *set_uint16;
+    fmi3GetUInt32TYPE *get_uint32; fmi3SetUInt32TYPE *set_uint32; fmi3GetInt64TYPE *get_int64;
+    fmi3SetInt64TYPE *set_int64; fmi3GetUInt64TYPE *get_uint64; fmi3SetUInt64TYPE *set_uint64;
+    fmi3GetBinaryTYPE *get_binary; fmi3SetBinaryTYPE *set_binary;
 #endif
     const char *token, *resources;
 } Api;
@@ -207,6 +214,12 @@ static void load(Api *api, const char *path, const char *guid, const char *resou
     SYM(enter_ct, "fmi3EnterContinuousTimeMode"); SYM(completed, "fmi3CompletedIntegratorStep");
     SYM(set_time, "fmi3SetTime"); SYM(set_x, "fmi3SetContinuousStates"); SYM(get_dx, "fmi3GetContinuousStateDerivatives");
     SYM(get_x, "fmi3GetContinuousStates");
+    SYM(get_float32, "fmi3GetFloat32"); SYM(set_float32, "fmi3SetFloat32"); SYM(get_int8, "fmi3GetInt8");
+    SYM(set_int8, "fmi3SetInt8"); SYM(get_uint8, "fmi3GetUInt8"); SYM(set_uint8, "fmi3SetUInt8");
+    SYM(get_int16, "fmi3GetInt16"); SYM(set_int16, "fmi3SetInt16"); SYM(get_uint16, "fmi3GetUInt16");
+    SYM(set_uint16, "fmi3SetUInt16"); SYM(get_uint32, "fmi3GetUInt32"); SYM(set_uint32, "fmi3SetUInt32");
+    SYM(get_int64, "fmi3GetInt64"); SYM(set_int64, "fmi3SetInt64"); SYM(get_uint64, "fmi3GetUInt64");
+    SYM(set_uint64, "fmi3SetUInt64"); SYM(get_binary, "fmi3GetBinary"); SYM(set_binary, "fmi3SetBinary");
 #endif
 }
 
@@ -601,15 +614,25 @@ static void clean_line(char *text);
    needs (none: the rule is not checked with that type). For the Real type, the rules above already check
    the unknown value reference, the NULL array of a getter, an output and the fixed and tunable parameters. */
 #if RULES_FMI == 2
-static const char *const type_names[N_TYPES] = {"Real", "Integer", "Boolean", "String"};
+#define N_CHECKED_TYPES N_TYPES
+static const char *const type_names[N_CHECKED_TYPES] = {"Real", "Integer", "Boolean", "String"};
 typedef fmi2Integer IntegerValue;
 typedef fmi2Boolean BooleanValue;
 typedef fmi2String StringValue;
+/* 1 for the types whose variables can be continuous (settable in continuous-time mode) */
+static int is_float(int type) { return type == T_REAL; }
 #else
-static const char *const type_names[N_TYPES] = {"Float64", "Int32", "Boolean", "String"};
+/* FMI 3.0's other types: our FMUs declare no variable of them, the unknown value reference rules check them */
+enum {
+    T_FLOAT32 = N_TYPES, T_INT8, T_UINT8, T_INT16, T_UINT16, T_UINT32, T_INT64, T_UINT64, T_BINARY, N_CHECKED_TYPES
+};
+static const char *const type_names[N_CHECKED_TYPES] = {"Float64", "Int32", "Boolean", "String", "Float32", "Int8",
+                                                        "UInt8", "Int16", "UInt16", "UInt32", "Int64", "UInt64",
+                                                        "Binary"};
 typedef fmi3Int32 IntegerValue;
 typedef fmi3Boolean BooleanValue;
 typedef fmi3String StringValue;
+static int is_float(int type) { return type == T_REAL || type == T_FLOAT32; }
 #endif
 
 /* The values of one call, of one type. */
@@ -618,11 +641,30 @@ typedef struct {
     IntegerValue integers[256];
     BooleanValue booleans[256];
     StringValue strings[256];
+#if RULES_FMI == 3
+    fmi3Float32 float32s[256];
+    fmi3Int8 int8s[256];
+    fmi3UInt8 uint8s[256];
+    fmi3Int16 int16s[256];
+    fmi3UInt16 uint16s[256];
+    fmi3UInt32 uint32s[256];
+    fmi3Int64 int64s[256];
+    fmi3UInt64 uint64s[256];
+    fmi3Binary binaries[256];
+    size_t sizes[256];
+#endif
 } Values;
 
 static void *values_of(Values *values, int type)
 {
-    void *const arrays[N_TYPES] = {values->reals, values->integers, values->booleans, values->strings};
+#if RULES_FMI == 2
+    void *const arrays[N_CHECKED_TYPES] = {values->reals, values->integers, values->booleans, values->strings};
+#else
+    void *const arrays[N_CHECKED_TYPES] = {values->reals, values->integers, values->booleans, values->strings,
+                                           values->float32s, values->int8s, values->uint8s, values->int16s,
+                                           values->uint16s, values->uint32s, values->int64s, values->uint64s,
+                                           values->binaries};
+#endif
     return arrays[type];
 }
 
@@ -634,7 +676,8 @@ static void put_start(Values *values, int type, size_t k, const char *text)
     case T_REAL: values->reals[k] = missing ? 0.0 : atof(text); break;
     case T_INTEGER: values->integers[k] = missing ? 0 : (IntegerValue)atol(text); break;
     case T_BOOLEAN: values->booleans[k] = !missing && (strcmp(text, "true") == 0 || strcmp(text, "1") == 0); break;
-    default: values->strings[k] = missing ? "" : text; break;
+    case T_STRING: values->strings[k] = missing ? "" : text; break;
+    default: break;   /* FMI 3.0's other types: zeros (static Values) */
     }
 }
 
@@ -652,7 +695,16 @@ static int get_typed(Api *api, Instance i, int type, const unsigned *vr, size_t 
     case T_REAL: return api->get_real(i, vr, n, values, n);
     case T_INTEGER: return api->get_integer(i, vr, n, values, n);
     case T_BOOLEAN: return api->get_boolean(i, vr, n, values, n);
-    default: return api->get_string(i, vr, n, values, n);
+    case T_STRING: return api->get_string(i, vr, n, values, n);
+    case T_FLOAT32: return api->get_float32(i, vr, n, values, n);
+    case T_INT8: return api->get_int8(i, vr, n, values, n);
+    case T_UINT8: return api->get_uint8(i, vr, n, values, n);
+    case T_INT16: return api->get_int16(i, vr, n, values, n);
+    case T_UINT16: return api->get_uint16(i, vr, n, values, n);
+    case T_UINT32: return api->get_uint32(i, vr, n, values, n);
+    case T_INT64: return api->get_int64(i, vr, n, values, n);
+    case T_UINT64: return api->get_uint64(i, vr, n, values, n);
+    default: { static size_t sizes[256]; return api->get_binary(i, vr, n, sizes, values, n); }
     }
 #endif
 }
@@ -671,7 +723,16 @@ static int set_typed(Api *api, Instance i, int type, const unsigned *vr, size_t 
     case T_REAL: return api->set_real(i, vr, n, values, n);
     case T_INTEGER: return api->set_integer(i, vr, n, values, n);
     case T_BOOLEAN: return api->set_boolean(i, vr, n, values, n);
-    default: return api->set_string(i, vr, n, values, n);
+    case T_STRING: return api->set_string(i, vr, n, values, n);
+    case T_FLOAT32: return api->set_float32(i, vr, n, values, n);
+    case T_INT8: return api->set_int8(i, vr, n, values, n);
+    case T_UINT8: return api->set_uint8(i, vr, n, values, n);
+    case T_INT16: return api->set_int16(i, vr, n, values, n);
+    case T_UINT16: return api->set_uint16(i, vr, n, values, n);
+    case T_UINT32: return api->set_uint32(i, vr, n, values, n);
+    case T_INT64: return api->set_int64(i, vr, n, values, n);
+    case T_UINT64: return api->set_uint64(i, vr, n, values, n);
+    default: { static const size_t sizes[256]; return api->set_binary(i, vr, n, sizes, values, n); }
     }
 #endif
 }
@@ -687,9 +748,11 @@ static const Variable *variable_of(int type, char kind)
         return NULL;
     }
     if (kind == 's') return variable_of(type, 'i') ? variable_of(type, 'i') : variable_of(type, 'p');
+    if (type >= N_TYPES) return NULL;
     for (int k = 0; k < n_variables[type]; ++k) {
         const Variable *v = &variables[type][k];
-        if ((kind == 'f' && v->fixed) || (kind == 't' && v->tunable) || (kind != 'f' && kind != 't' && v->causality == kind))
+        int parameter_kind = kind == 'f' || kind == 't';
+        if ((kind == 'f' && v->fixed) || (kind == 't' && v->tunable) || (!parameter_kind && v->causality == kind))
             return v;
     }
     return NULL;
@@ -701,7 +764,7 @@ static int get_all(Instance i, int type)
     static Values values;
     unsigned vr[256];
     size_t n = 0;
-    for (int k = 0; k < n_variables[type]; ++k)
+    for (int k = 0; type < N_TYPES && k < n_variables[type]; ++k)
         if (strchr("opi", variables[type][k].causality)) vr[n++] = variables[type][k].vr;
     return get_typed(&fmu, i, type, vr, n, values_of(&values, type));
 }
@@ -751,7 +814,12 @@ static int typed_call(int rule, int type, Instance i)
     else put_start(&values, type, 0, "-");
     switch (rule) {
     case GET_UNKNOWN: initialize(&fmu, i); return get_typed(&fmu, i, type, &unknown, 1, array);
-    case SET_UNKNOWN: initialize(&fmu, i); return set_typed(&fmu, i, type, &unknown, 1, array);
+    case SET_UNKNOWN:
+        /* Model Exchange: the floating-point types in continuous-time mode, the others in event mode (each
+           where its setter is allowed: what refuses the call is the value reference) */
+        initialize(&fmu, i);
+        if (me && !is_float(type)) fmu.enter_event(i);
+        return set_typed(&fmu, i, type, &unknown, 1, array);
     case GET_NULL: initialize(&fmu, i); return get_typed(&fmu, i, type, &v->vr, 1, NULL);
     case SET_NULL: return set_typed(&fmu, i, type, &v->vr, 1, NULL);
     case SET_OUTPUT: case SET_LOCAL: case SET_CALCULATED: case SET_FIXED: case SET_TUNABLE: case SET_INPUT:
@@ -787,8 +855,8 @@ static int run_typed(int start)
     Instance i = instantiate(&fmu, "typed");
     int first = 1;
     if (!i) { printf("RULE typed_rules status=instantiate-failed\n"); return 0; }
-    for (int k = start; k < N_TYPED * N_TYPES; ++k) {
-        int rule = k / N_TYPES, type = k % N_TYPES;
+    for (int k = start; k < N_TYPED * N_CHECKED_TYPES; ++k) {
+        int rule = k / N_CHECKED_TYPES, type = k % N_CHECKED_TYPES;
         if ((me && !typed_rules[rule].me) || (!me && !typed_rules[rule].cs)) continue;
         {
             char message[4096];
@@ -947,7 +1015,7 @@ static void typed_rules_in_children(void)
 {
     static char out[200000];
     int start = 0;
-    while (start < N_TYPED * N_TYPES) {
+    while (start < N_TYPED * N_CHECKED_TYPES) {
         int status = spawn(run_typed, start, out, sizeof out), current = -1, finished = 1;
         char current_id[200] = "typed_rules";
         for (char *line = strtok(out, "\n"); line; line = strtok(NULL, "\n")) {
@@ -963,8 +1031,8 @@ static void typed_rules_in_children(void)
         }
         if (WIFEXITED(status) && WEXITSTATUS(status) == 0) break;
         if (WIFSIGNALED(status))
-            printf("RULE %s %s=%d\n", finished ? "typed_rules" : current_id, WTERMSIG(status) == SIGALRM ? "hang" : "crash",
-                   WTERMSIG(status));
+            printf("RULE %s %s=%d\n", finished ? "typed_rules" : current_id,
+                   WTERMSIG(status) == SIGALRM ? "hang" : "crash", WTERMSIG(status));
         else
             printf("RULE %s exit=%d\n", finished ? "typed_rules" : current_id, WEXITSTATUS(status));
         if (current < 0 || finished) break;

@@ -344,15 +344,18 @@ fmi3Status fmi3SetString(fmi3Instance instance, const fmi3ValueReference valueRe
     FTC_RETURN(ftc_set(inst, ftc_function, valueReferences, nValueReferences, FTC_STRING, values, NULL));
 }
 
-/* The types this FMU has no variables of: any value reference is refused. */
+/* The types this FMU has no variables of: any value reference is refused (in the states the function is
+   allowed in: fmi3SetFloat32 as fmi3SetFloat64, in continuous-time mode too; the other setters as the
+   discrete ones). */
 static fmi3Status ftc_fmi3_no_such_type(fmi3Instance instance, const char *function, const char *type,
                                         const fmi3ValueReference valueReferences[], size_t nValueReferences)
 {
     char what[300];
     ftc_instance *inst = (ftc_instance *)instance;
+    unsigned int modes = strncmp(function, "fmi3Get", 7) == 0 ? FTC_MODES_GET
+                         : strcmp(function, "fmi3SetFloat32") == 0 ? FTC_MODES_SET_FLOAT : FTC_MODES_SET_DISCRETE;
     if (inst == NULL) return fmi3Error;
-    if (!ftc_allowed(inst, function, strncmp(function, "fmi3Get", 7) == 0 ? FTC_MODES_GET : FTC_MODES_SET_DISCRETE))
-        return fmi3Error;
+    if (!ftc_allowed(inst, function, modes)) return fmi3Error;
     if (nValueReferences == 0) return fmi3OK;
     if (ftc_null_array(inst, function, "valueReferences", valueReferences, "nValueReferences", nValueReferences))
         return fmi3Error;
