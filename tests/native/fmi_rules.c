@@ -10,6 +10,9 @@
  * where reuse says whether, after the refusal, fmiReset and a new run of the instance give the
  * same values, bit for bit, as a fresh instance (the FMU stays usable per FMI); a crashed child is
  * "RULE <id> crash=<signal>", a hung one "RULE <id> hang".
+ * The rules that concern a variable are also checked with each type (the typed rules, "RULE <rule>.<type>"):
+ * those run one after the other in one child and one instance (fmiReset before each, the reuse check after
+ * each); one that crashes or hangs the child is that rule's result, and a new child goes on with the next.
  *
  * Built with -DRULES_FMI=2 or 3 against that version's headers.
  * usage: fmi_rules LIBRARY TOKEN cs|me SPEC [OTHER_LIBRARY OTHER_TOKEN]
@@ -47,6 +50,12 @@ typedef fmi3FMUState State;
 static unsigned real_inputs[256], real_outputs[256], fixed_reals[256], tunable_reals[256];
 static double fixed_starts[256], tunable_starts[256];
 static int n_inputs, n_outputs, n_fixed, n_tunable;
+/* Every variable of the four types our FMUs declare, by type (T_REAL ... T_STRING: the spec's R, I, B, S), for the
+   rules checked with each type (the typed rules below). */
+enum { T_REAL, T_INTEGER, T_BOOLEAN, T_STRING, N_TYPES };
+typedef struct { unsigned vr; char causality; int fixed, tunable; char start[256]; } Variable;
+static Variable variables[N_TYPES][256];
+static int n_variables[N_TYPES];
 static size_t nx, nz;
 static int me;
 static const char *token;
@@ -58,7 +67,7 @@ static void read_spec(const char *path)
     char line[70000];
     unsigned fixed[4096], tunable[4096];
     int n_fixed_vr = 0, n_tunable_vr = 0;
-    struct { char type, causality; unsigned vr; double start; } all[4096];
+    struct { char type, causality; unsigned vr; double start; char text[256]; } all[4096];
     int n_all = 0;
     FILE *file = fopen(path, "r");
     if (!file) { perror(path); exit(2); }
@@ -76,9 +85,23 @@ static void read_spec(const char *path)
         all[n_all].causality = causality;
         all[n_all].vr = vr;
         all[n_all].start = atof(line + offset);
+        snprintf(all[n_all].text, sizeof all[n_all].text, "%s", line + offset);
+        all[n_all].text[strcspn(all[n_all].text, "\r\n")] = '\0';
         ++n_all;
     }
     fclose(file);
+    for (int i = 0; i < n_all; ++i) {
+        const char *types = "RIBS";
+        int t = (int)(strchr(types, all[i].type) - types);
+        Variable *v;
+        if (strchr(types, all[i].type) == NULL || n_variables[t] >= 256) continue;
+        v = &variables[t][n_variables[t]++];
+        v->vr = all[i].vr;
+        v->causality = all[i].causality;
+        snprintf(v->start, sizeof v->start, "%s", all[i].text);
+        for (int k = 0; k < n_fixed_vr; ++k) v->fixed |= all[i].causality == 'p' && fixed[k] == all[i].vr;
+        for (int k = 0; k < n_tunable_vr; ++k) v->tunable |= all[i].causality == 'p' && tunable[k] == all[i].vr;
+    }
     for (int i = 0; i < n_all; ++i) {
         if (all[i].type != 'R') continue;
         if (all[i].causality == 'i' && n_inputs < 256) real_inputs[n_inputs++] = all[i].vr;
@@ -143,6 +166,13 @@ typedef struct {
     fmi3CompletedIntegratorStepTYPE *completed; fmi3SetTimeTYPE *set_time;
     fmi3SetContinuousStatesTYPE *set_x; fmi3GetContinuousStateDerivativesTYPE *get_dx;
     fmi3GetContinuousStatesTYPE *get_x;
+    /* the types our FMUs declare no variable of (only the unknown value reference rules use them) */
+    fmi3GetFloat32TYPE *get_float32; fmi3SetFloat32TYPE *set_float32; fmi3GetInt8TYPE *get_int8;
+    fmi3SetInt8TYPE *set_int8; fmi3GetUInt8TYPE *get_uint8; fmi3SetUInt8TYPE *set_uint8; fmi3GetInt16TYPE *get_int16;
+    fmi3SetInt16TYPE *set_int16; fmi3GetUInt16TYPE *get_uint16; fmi3SetUInt16TYPE *set_uint16;
+    fmi3GetUInt32TYPE *get_uint32; fmi3SetUInt32TYPE *set_uint32; fmi3GetInt64TYPE *get_int64;
+    fmi3SetInt64TYPE *set_int64; fmi3GetUInt64TYPE *get_uint64; fmi3SetUInt64TYPE *set_uint64;
+    fmi3GetBinaryTYPE *get_binary; fmi3SetBinaryTYPE *set_binary;
 #endif
     const char *token, *resources;
 } Api;
@@ -184,6 +214,12 @@ static void load(Api *api, const char *path, const char *guid, const char *resou
     SYM(enter_ct, "fmi3EnterContinuousTimeMode"); SYM(completed, "fmi3CompletedIntegratorStep");
     SYM(set_time, "fmi3SetTime"); SYM(set_x, "fmi3SetContinuousStates"); SYM(get_dx, "fmi3GetContinuousStateDerivatives");
     SYM(get_x, "fmi3GetContinuousStates");
+    SYM(get_float32, "fmi3GetFloat32"); SYM(set_float32, "fmi3SetFloat32"); SYM(get_int8, "fmi3GetInt8");
+    SYM(set_int8, "fmi3SetInt8"); SYM(get_uint8, "fmi3GetUInt8"); SYM(set_uint8, "fmi3SetUInt8");
+    SYM(get_int16, "fmi3GetInt16"); SYM(set_int16, "fmi3SetInt16"); SYM(get_uint16, "fmi3GetUInt16");
+    SYM(set_uint16, "fmi3SetUInt16"); SYM(get_uint32, "fmi3GetUInt32"); SYM(set_uint32, "fmi3SetUInt32");
+    SYM(get_int64, "fmi3GetInt64"); SYM(set_int64, "fmi3SetInt64"); SYM(get_uint64, "fmi3GetUInt64");
+    SYM(set_uint64, "fmi3SetUInt64"); SYM(get_binary, "fmi3GetBinary"); SYM(set_binary, "fmi3SetBinary");
 #endif
 }
 
@@ -571,6 +607,284 @@ static int rule_new_discrete_states_in_continuous_time_mode(Instance i, const ch
     return s;
 }
 
+/* ------------------------------------------------------------------------ the typed rules */
+static void clean_line(char *text);
+/* The rules that concern a variable, checked with each type (FMI 2.0: Real, Integer, Boolean, String; FMI 3.0:
+   Float64, Int32, Boolean, String), on a variable of that type with the causality and variability the rule
+   needs (none: the rule is not checked with that type). For the Real type, the rules above already check
+   the unknown value reference, the NULL array of a getter, an output and the fixed and tunable parameters. */
+#if RULES_FMI == 2
+#define N_CHECKED_TYPES N_TYPES
+static const char *const type_names[N_CHECKED_TYPES] = {"Real", "Integer", "Boolean", "String"};
+typedef fmi2Integer IntegerValue;
+typedef fmi2Boolean BooleanValue;
+typedef fmi2String StringValue;
+/* 1 for the types whose variables can be continuous (settable in continuous-time mode) */
+static int is_float(int type) { return type == T_REAL; }
+#else
+/* FMI 3.0's other types: our FMUs declare no variable of them, the unknown value reference rules check them */
+enum {
+    T_FLOAT32 = N_TYPES, T_INT8, T_UINT8, T_INT16, T_UINT16, T_UINT32, T_INT64, T_UINT64, T_BINARY, N_CHECKED_TYPES
+};
+static const char *const type_names[N_CHECKED_TYPES] = {"Float64", "Int32", "Boolean", "String", "Float32", "Int8",
+                                                        "UInt8", "Int16", "UInt16", "UInt32", "Int64", "UInt64",
+                                                        "Binary"};
+typedef fmi3Int32 IntegerValue;
+typedef fmi3Boolean BooleanValue;
+typedef fmi3String StringValue;
+static int is_float(int type) { return type == T_REAL || type == T_FLOAT32; }
+#endif
+
+/* The values of one call, of one type. */
+typedef struct {
+    double reals[256];
+    IntegerValue integers[256];
+    BooleanValue booleans[256];
+    StringValue strings[256];
+#if RULES_FMI == 3
+    fmi3Float32 float32s[256];
+    fmi3Int8 int8s[256];
+    fmi3UInt8 uint8s[256];
+    fmi3Int16 int16s[256];
+    fmi3UInt16 uint16s[256];
+    fmi3UInt32 uint32s[256];
+    fmi3Int64 int64s[256];
+    fmi3UInt64 uint64s[256];
+    fmi3Binary binaries[256];
+    size_t sizes[256];
+#endif
+} Values;
+
+static void *values_of(Values *values, int type)
+{
+#if RULES_FMI == 2
+    void *const arrays[N_CHECKED_TYPES] = {values->reals, values->integers, values->booleans, values->strings};
+#else
+    void *const arrays[N_CHECKED_TYPES] = {values->reals, values->integers, values->booleans, values->strings,
+                                           values->float32s, values->int8s, values->uint8s, values->int16s,
+                                           values->uint16s, values->uint32s, values->int64s, values->uint64s,
+                                           values->binaries};
+#endif
+    return arrays[type];
+}
+
+/* values[k] = the value a spec's start text says (a missing start, "-": 0, false, ""). */
+static void put_start(Values *values, int type, size_t k, const char *text)
+{
+    int missing = strcmp(text, "-") == 0;
+    switch (type) {
+    case T_REAL: values->reals[k] = missing ? 0.0 : atof(text); break;
+    case T_INTEGER: values->integers[k] = missing ? 0 : (IntegerValue)atol(text); break;
+    case T_BOOLEAN: values->booleans[k] = !missing && (strcmp(text, "true") == 0 || strcmp(text, "1") == 0); break;
+    case T_STRING: values->strings[k] = missing ? "" : text; break;
+    default: break;   /* FMI 3.0's other types: zeros (static Values) */
+    }
+}
+
+static int get_typed(Api *api, Instance i, int type, const unsigned *vr, size_t n, void *values)
+{
+#if RULES_FMI == 2
+    switch (type) {
+    case T_REAL: return api->get_real(i, vr, n, values);
+    case T_INTEGER: return api->get_integer(i, vr, n, values);
+    case T_BOOLEAN: return api->get_boolean(i, vr, n, values);
+    default: return api->get_string(i, vr, n, values);
+    }
+#else
+    switch (type) {
+    case T_REAL: return api->get_real(i, vr, n, values, n);
+    case T_INTEGER: return api->get_integer(i, vr, n, values, n);
+    case T_BOOLEAN: return api->get_boolean(i, vr, n, values, n);
+    case T_STRING: return api->get_string(i, vr, n, values, n);
+    case T_FLOAT32: return api->get_float32(i, vr, n, values, n);
+    case T_INT8: return api->get_int8(i, vr, n, values, n);
+    case T_UINT8: return api->get_uint8(i, vr, n, values, n);
+    case T_INT16: return api->get_int16(i, vr, n, values, n);
+    case T_UINT16: return api->get_uint16(i, vr, n, values, n);
+    case T_UINT32: return api->get_uint32(i, vr, n, values, n);
+    case T_INT64: return api->get_int64(i, vr, n, values, n);
+    case T_UINT64: return api->get_uint64(i, vr, n, values, n);
+    default: { static size_t sizes[256]; return api->get_binary(i, vr, n, sizes, values, n); }
+    }
+#endif
+}
+
+static int set_typed(Api *api, Instance i, int type, const unsigned *vr, size_t n, const void *values)
+{
+#if RULES_FMI == 2
+    switch (type) {
+    case T_REAL: return api->set_real(i, vr, n, values);
+    case T_INTEGER: return api->set_integer(i, vr, n, values);
+    case T_BOOLEAN: return api->set_boolean(i, vr, n, values);
+    default: return api->set_string(i, vr, n, values);
+    }
+#else
+    switch (type) {
+    case T_REAL: return api->set_real(i, vr, n, values, n);
+    case T_INTEGER: return api->set_integer(i, vr, n, values, n);
+    case T_BOOLEAN: return api->set_boolean(i, vr, n, values, n);
+    case T_STRING: return api->set_string(i, vr, n, values, n);
+    case T_FLOAT32: return api->set_float32(i, vr, n, values, n);
+    case T_INT8: return api->set_int8(i, vr, n, values, n);
+    case T_UINT8: return api->set_uint8(i, vr, n, values, n);
+    case T_INT16: return api->set_int16(i, vr, n, values, n);
+    case T_UINT16: return api->set_uint16(i, vr, n, values, n);
+    case T_UINT32: return api->set_uint32(i, vr, n, values, n);
+    case T_INT64: return api->set_int64(i, vr, n, values, n);
+    case T_UINT64: return api->set_uint64(i, vr, n, values, n);
+    default: { static const size_t sizes[256]; return api->set_binary(i, vr, n, sizes, values, n); }
+    }
+#endif
+}
+
+/* The first variable of a type with a causality ('o', 'i', 'l', 'c', or 'p' with fixed/tunable: 'f', 't';
+   's': settable before initialization, an input or a parameter; 'a': any, an output first), or NULL. */
+static const Variable *variable_of(int type, char kind)
+{
+    const char order[] = {'o', 'p', 'i', 'l', 'c'};
+    if (kind == 'a') {
+        for (size_t k = 0; k < sizeof order; ++k)
+            if (variable_of(type, order[k])) return variable_of(type, order[k]);
+        return NULL;
+    }
+    if (kind == 's') return variable_of(type, 'i') ? variable_of(type, 'i') : variable_of(type, 'p');
+    if (type >= N_TYPES) return NULL;
+    for (int k = 0; k < n_variables[type]; ++k) {
+        const Variable *v = &variables[type][k];
+        int parameter_kind = kind == 'f' || kind == 't';
+        if ((kind == 'f' && v->fixed) || (kind == 't' && v->tunable) || (!parameter_kind && v->causality == kind))
+            return v;
+    }
+    return NULL;
+}
+
+/* Gets every variable of a type (the independent variable and locals aside: only what any state allows). */
+static int get_all(Instance i, int type)
+{
+    static Values values;
+    unsigned vr[256];
+    size_t n = 0;
+    for (int k = 0; type < N_TYPES && k < n_variables[type]; ++k)
+        if (strchr("opi", variables[type][k].causality)) vr[n++] = variables[type][k].vr;
+    return get_typed(&fmu, i, type, vr, n, values_of(&values, type));
+}
+
+#define NOT_CHECKED (-100)
+enum {
+    GET_UNKNOWN, SET_UNKNOWN, GET_NULL, SET_NULL, SET_OUTPUT, SET_LOCAL, SET_CALCULATED, SET_FIXED, SET_TUNABLE,
+    SET_INPUT, SET_DISCRETE_IN_CT, GET_BEFORE_INIT, GET_IN_INIT, GET_AFTER_INIT, GET_IN_EVENT, GET_AFTER_TERMINATE,
+    GET_AFTER_ERROR, N_TYPED
+};
+typedef struct {
+    const char *id;
+    int cs, me;       /* applies to co-simulation / Model Exchange */
+    int real;         /* also checked with the Real type (0: a rule above checks it) */
+    char needs;       /* the variable it needs (variable_of), 0: none */
+} TypedRule;
+static const TypedRule typed_rules[N_TYPED] = {
+    {"get_unknown_value_reference", 1, 1, 0, 0},
+    {"set_unknown_value_reference", 1, 1, 0, 0},
+    {"get_null_array", 1, 1, 0, 'a'},
+    {"set_null_array", 1, 1, 1, 's'},
+    {"set_output", 1, 1, 0, 'o'},
+    {"set_local", 1, 1, 1, 'l'},
+    {"set_calculated_parameter", 1, 1, 1, 'c'},
+    {"set_fixed_parameter_after_initialization", 1, 1, 0, 'f'},
+    {"set_tunable_parameter_after_initialization", 1, 1, 0, 't'},
+    {"set_input_after_initialization", 1, 1, 1, 'i'},
+    {"set_discrete_input_in_continuous_time_mode", 0, 1, 0, 'i'},
+    {"get_before_initialization", 1, 1, 1, 'a'},
+    {"get_in_initialization_mode", 1, 1, 1, 'a'},
+    {"get_after_initialization", 1, 1, 1, 'a'},
+    {"get_in_event_mode", 0, 1, 1, 'a'},
+    {"get_after_terminate", 1, 1, 1, 'a'},
+    {"get_after_error", 1, 1, 1, 'a'},
+};
+
+/* The illegal (or, for the allowed ones, legal) call of typed rule `rule` with type `type`, on instance i as
+   fmiInstantiate or fmiReset left it; its status. */
+static int typed_call(int rule, int type, Instance i)
+{
+    static Values values;
+    unsigned unknown = 999999;
+    const Variable *v = typed_rules[rule].needs ? variable_of(type, typed_rules[rule].needs) : NULL;
+    void *array = values_of(&values, type);
+    double real = 1.0;
+    if (v) put_start(&values, type, 0, v->start);
+    else put_start(&values, type, 0, "-");
+    switch (rule) {
+    case GET_UNKNOWN: initialize(&fmu, i); return get_typed(&fmu, i, type, &unknown, 1, array);
+    case SET_UNKNOWN:
+        /* Model Exchange: the floating-point types in continuous-time mode, the others in event mode (each
+           where its setter is allowed: what refuses the call is the value reference) */
+        initialize(&fmu, i);
+        if (me && !is_float(type)) fmu.enter_event(i);
+        return set_typed(&fmu, i, type, &unknown, 1, array);
+    case GET_NULL: initialize(&fmu, i); return get_typed(&fmu, i, type, &v->vr, 1, NULL);
+    case SET_NULL: return set_typed(&fmu, i, type, &v->vr, 1, NULL);
+    case SET_OUTPUT: case SET_LOCAL: case SET_CALCULATED: case SET_FIXED: case SET_TUNABLE: case SET_INPUT:
+        /* co-simulation: in step mode; Model Exchange: in event mode (where every type can be set: what refuses
+           the call is the variable's causality or variability, not the state) */
+        initialize(&fmu, i);
+        if (me) fmu.enter_event(i);
+        return set_typed(&fmu, i, type, &v->vr, 1, array);
+    case SET_DISCRETE_IN_CT:
+        /* only continuous-time inputs change in continuous-time mode (FMI 2.0: no fmi2SetInteger/Boolean/String) */
+        initialize(&fmu, i);
+        return set_typed(&fmu, i, type, &v->vr, 1, array);
+    case GET_BEFORE_INIT: return get_all(i, type);
+    case GET_IN_INIT: enter_init(&fmu, i); return get_all(i, type);
+    case GET_AFTER_INIT: initialize(&fmu, i); if (!me) do_step(&fmu, i, 0.0, STEP); return get_all(i, type);
+    case GET_IN_EVENT: initialize(&fmu, i); fmu.enter_event(i); return get_all(i, type);
+    case GET_AFTER_TERMINATE:
+        initialize(&fmu, i);
+        if (!me) do_step(&fmu, i, 0.0, STEP);
+        fmu.terminate(i);
+        return get_all(i, type);
+    default: /* GET_AFTER_ERROR: after a refused call (an unknown value reference) */
+        initialize(&fmu, i);
+        set_reals(&fmu, i, &unknown, 1, &real);
+        return get_all(i, type);
+    }
+}
+
+/* Every typed rule with every type in one child and one instance (fmiReset before each, which FMI allows in
+   every state; the reuse check after each): a line per rule and type, "RULE <rule>.<type> ...". */
+static int run_typed(int start)
+{
+    Instance i = instantiate(&fmu, "typed");
+    int first = 1;
+    if (!i) { printf("RULE typed_rules status=instantiate-failed\n"); return 0; }
+    for (int k = start; k < N_TYPED * N_CHECKED_TYPES; ++k) {
+        int rule = k / N_CHECKED_TYPES, type = k % N_CHECKED_TYPES;
+        if ((me && !typed_rules[rule].me) || (!me && !typed_rules[rule].cs)) continue;
+        {
+            char message[4096];
+            const char *r = "-";
+            int s;
+            if (type == T_REAL && !typed_rules[rule].real) continue;
+            if (typed_rules[rule].needs && !variable_of(type, typed_rules[rule].needs)) continue;
+            printf("BEGIN %d %s.%s\n", k, typed_rules[rule].id, type_names[type]);
+            fflush(stdout);
+            if (!first && (fmu.reset == NULL || fmu.reset(i) > 1)) {
+                printf("RULE %s.%s status=-3 reuse=- log=fmiReset failed before the rule\n", typed_rules[rule].id,
+                       type_names[type]);
+                continue;
+            }
+            first = 0;
+            last_message[0] = '\0';
+            s = typed_call(rule, type, i);
+            snprintf(message, sizeof message, "%s", last_message);
+            clean_line(message);
+            r = reuse(i);
+            printf("RULE %s.%s status=%d reuse=%s log=%s\n", typed_rules[rule].id, type_names[type], s, r, message);
+            fflush(stdout);
+        }
+    }
+    fmu.free_instance(i);
+    return 0;
+}
+
 /* NULL instance: each function in its own child; Error (or nothing, for the void ones). */
 static int null_instance_call(int which)
 {
@@ -657,11 +971,11 @@ static void clean_line(char *text)
 /* A child still running after this many seconds hangs ($FMI_RULES_TIMEOUT, default 10). */
 static unsigned hang_seconds = 10;
 
-/* Runs body in a child; prints the child's line, or its crash or hang. */
-static void in_child(const char *id, int (*body)(int), int argument)
+/* Runs body(argument) in a child (its stdout into out, at most size - 1 bytes); returns its wait status. */
+static int spawn(int (*body)(int), int argument, char *out, size_t size)
 {
     int pipe_ends[2], status;
-    char line[6000];
+    size_t length = 0;
     ssize_t n;
     pid_t pid;
     fflush(stdout);
@@ -674,16 +988,55 @@ static void in_child(const char *id, int (*body)(int), int argument)
         _exit(body(argument));
     }
     close(pipe_ends[1]);
-    n = read(pipe_ends[0], line, sizeof line - 1);
+    while (length < size - 1 && (n = read(pipe_ends[0], out + length, size - 1 - length)) > 0) length += (size_t)n;
     close(pipe_ends[0]);
-    line[n > 0 ? n : 0] = '\0';
+    out[length] = '\0';
     waitpid(pid, &status, 0);
+    return status;
+}
+
+/* Runs body in a child; prints the child's line, or its crash or hang. */
+static void in_child(const char *id, int (*body)(int), int argument)
+{
+    char line[6000];
+    int status = spawn(body, argument, line, sizeof line);
     if (WIFSIGNALED(status)) {
         printf("RULE %s %s=%d\n", id, WTERMSIG(status) == SIGALRM ? "hang" : "crash", WTERMSIG(status));
     } else if (WEXITSTATUS(status) != 0) {
         printf("RULE %s exit=%d %s\n", id, WEXITSTATUS(status), line);
     } else {
         fputs(line, stdout);
+    }
+}
+
+/* The typed rules, all in one child (run_typed); a rule that crashes or hangs it is reported as that rule's
+   result ("BEGIN <k> <id>" lines say which rule runs) and a new child goes on with the next. */
+static void typed_rules_in_children(void)
+{
+    static char out[200000];
+    int start = 0;
+    while (start < N_TYPED * N_CHECKED_TYPES) {
+        int status = spawn(run_typed, start, out, sizeof out), current = -1, finished = 1;
+        char current_id[200] = "typed_rules";
+        for (char *line = strtok(out, "\n"); line; line = strtok(NULL, "\n")) {
+            int k, offset = 0;
+            if (sscanf(line, "BEGIN %d %n", &k, &offset) == 1) {
+                current = k;
+                finished = 0;
+                snprintf(current_id, sizeof current_id, "%s", line + offset);
+                continue;
+            }
+            finished = 1;
+            puts(line);
+        }
+        if (WIFEXITED(status) && WEXITSTATUS(status) == 0) break;
+        if (WIFSIGNALED(status))
+            printf("RULE %s %s=%d\n", finished ? "typed_rules" : current_id,
+                   WTERMSIG(status) == SIGALRM ? "hang" : "crash", WTERMSIG(status));
+        else
+            printf("RULE %s exit=%d\n", finished ? "typed_rules" : current_id, WEXITSTATUS(status));
+        if (current < 0 || finished) break;
+        start = current + 1;
     }
 }
 
@@ -768,6 +1121,7 @@ int main(int argc, char **argv)
             continue;
         in_child(rules[k].id, run_rule, k);
     }
+    typed_rules_in_children();
     for (int k = 0; k < (int)(sizeof null_names / sizeof *null_names); ++k) {
         char id[100];
         snprintf(id, sizeof id, "null_instance_%s", null_names[k]);
