@@ -39,6 +39,7 @@ from typing import Any, ClassVar, Dict, List, Mapping, NamedTuple, Optional, Seq
 
 from ..core import Experiment, Input, Output, Parameter, State
 from ..core.errors import FtcFmuError
+from ..core.integrators import substep_count
 from ..core.kernels import KernelBlock
 from ..core.ops import FLOAT_OPS
 from .arm_fuzzy_basis import DEFAULT_CENTERS, fuzzy_basis_sts, sum_left_to_right
@@ -399,7 +400,7 @@ class FtFuzzyDscController(KernelBlock):
             return tuple(self._law(ops, gains, x, y_d, y_d_dot, stored, theta, phi, r, True).used)
 
         filters = ops.cond(self._filters_pending, started_filters, lambda: stored)
-        n_sub = ops.max(self.n_substeps, ops.ceil(5.0 * h / self.tau - 1e-9))
+        n_sub = ops.max(self.n_substeps, substep_count(ops, 5.0 * h / self.tau, self.name, h))
         dt = h / n_sub
         half = 0.5 * dt
         sixth = dt / 6.0

@@ -51,6 +51,22 @@ def rk4_step(f: RightHandSide, t: float, x: np.ndarray, h: float, substeps: int 
     return x
 
 
+#: The most RK4 sub-steps a block takes in one communication step: a million are about a second
+#: of computing. A step that needs more is far too long for the block's sub-step (h = 1e20 s would
+#: compute for days; near the largest double the count is no integer at all) and is refused.
+MAX_SUBSTEPS = 1_000_000
+
+
+def substep_count(ops: Any, needed: Any, owner: str, h: Any) -> Any:
+    """``max(1, ceil(needed - 1e-9))``: the sub-steps of a communication step ``h`` (s) that needs
+    ``needed`` sub-steps of the block's largest one (``h / max_substep``), refused with a
+    ``KernelRequirementError`` naming ``owner`` if ``needed`` exceeds :data:`MAX_SUBSTEPS` or is
+    not a number (the FMU's doStep returns Error with that message, in both backends)."""
+    ops.require(needed <= MAX_SUBSTEPS, owner + ": a communication step of h = {:.9g} s needs {:.9g} RK4 "
+                f"sub-steps; at most {MAX_SUBSTEPS} are taken in one step: take shorter steps", h, needed)
+    return ops.max(1, ops.ceil(needed - 1e-9))
+
+
 #: Right-hand side ``f(t, x) -> dx/dt`` on sequences of scalars (floats, or traced kernel values).
 ScalarRightHandSide = Callable[[Any, Sequence[Any]], Sequence[Any]]
 

@@ -18,9 +18,9 @@ from typing import Any, Tuple
 
 from ..core import Experiment, Input, Output, Parameter, State
 from ..core.errors import FtcFmuError
-from ..core.integrators import rk4_ops
+from ..core.integrators import rk4_ops, substep_count
 from ..core.kernels import ContinuousState, KernelBlock
-from ..core.ops import FLOAT_OPS
+from ..core.ops import FLOAT_OPS, KernelRequirementError
 
 
 class ArmDivergedError(FtcFmuError, ArithmeticError):
@@ -115,7 +115,7 @@ class OneLinkArm(KernelBlock):
         return self.derivatives(ops, x[0], x[1], x[2], self.u_f)
 
     def kernel_substeps(self, ops: Any, h: Any) -> Any:
-        return ops.max(1, ops.ceil(h / self.h_internal - 1e-9))
+        return substep_count(ops, h / self.h_internal, self.name, h)
 
     def integrate(self, ops: Any, h: float) -> Tuple[float, float, float]:
         """The state at ``t + h``: classical RK4 in ``ceil(h / h_internal)`` equal sub-steps, ``u_f`` held."""
@@ -144,6 +144,8 @@ class OneLinkArm(KernelBlock):
     def advance(self, t: float, h: float) -> None:
         try:
             self.compiled_advance(t, h)  # the kernel's generated Python (1.6x faster than interpreting it)
+        except KernelRequirementError:
+            raise  # a refusal of the kernel's own (a step needing too many sub-steps): as the native FMU
         except ValueError:
             # math.sin(inf) raises where C's sin returns NaN (before any state is written); the NaN
             # reaches the state through q'' and the update of q, so the native FMU refuses the step

@@ -17,7 +17,7 @@ import math
 from typing import Any, Tuple
 
 from ..core import Experiment, Input, Output, Parameter, State
-from ..core.integrators import rk4_ops
+from ..core.integrators import rk4_ops, substep_count
 from ..core.kernels import ContinuousState, KernelBlock
 
 #: Integer codes of the sign convention of the input gain g(x).
@@ -109,7 +109,7 @@ class MimoPendulumPlant(KernelBlock):
         return self.derivative(ops, x[0], x[1], self.u, self.d)
 
     def kernel_substeps(self, ops, h):
-        return ops.max(1, ops.ceil(h / self.max_substep - 1e-9))
+        return substep_count(ops, h / self.max_substep, self.name, h)
 
     def kernel_advance(self, ops, t: float, h: float) -> None:
         n_sub = self.kernel_substeps(ops, h)

@@ -18,7 +18,7 @@ import math
 from typing import Any, List, Tuple
 
 from ..core import Experiment, Input, Output, Parameter, State
-from ..core.integrators import rk4_ops
+from ..core.integrators import rk4_ops, substep_count
 from ..core.kernels import ContinuousState, KernelBlock
 
 #: omega_r_mode codes: Omega_r from the mixer inversion, or Omega_r = 0.
@@ -222,7 +222,7 @@ class MimoQuadrotorAttitudePlant(KernelBlock):
         self.omega_r_last = self._omega_r(ops, self.u_phi, self.u_theta, self.u_psi)
 
     def kernel_substeps(self, ops, h):
-        return ops.max(1, ops.ceil(h / self.max_substep - 1e-9))
+        return substep_count(ops, h / self.max_substep, self.name, h)
 
     def kernel_advance(self, ops, t: float, h: float) -> None:
         n_sub = self.kernel_substeps(ops, h)
