@@ -9,14 +9,25 @@ With ``--backend both`` the native FMU of each block is timed in the same run.
 ``git archive`` under another package name, in this process) and prints the ratio
 new / baseline: the check that writing a block's math as kernels did not slow it down.
 
-``--baseline-fmus`` (with ``--baseline``) also builds that revision's Python FMUs with its own
-builder (then pythonfmu's) and times their doStep beside today's Python FMUs (ratio py/old).
+``--baseline-fmus`` (with ``--baseline``) also builds that revision's FMUs with its own
+builder and times their doStep beside today's: its Python FMUs (then pythonfmu's; ratio py/old)
+with ``--backend python`` or ``both``, its native FMUs (ratio nat/old: today's runtime and math
+functions against that revision's) with ``--backend native`` or ``both``. An FMU the revision did
+not have is timed without a baseline. The old native FMUs are timed in this process, by the same
+code as today's (they load no Python); the old Python FMUs in a child process (see
+:class:`OldFmuTimer`). After the table: the median, min and max of each ratio over the FMUs, and
+the slowest FMU by it.
 
 Timings are CPU time of the timing process by default (``--clock wall``: wall time), the median
-of ``--repeats`` interleaved timings.
+of ``--repeats`` interleaved timings (each variant once per round, the order reversed every other
+round). A native doStep is ~100 times cheaper than a Python one: ``--native-steps`` times it over
+more steps (default ``--steps``).
 
-Usage: python benchmarks/model_cost.py [--steps N] [--backend python|native|both] [--repeats N]
-                                       [--baseline REV [--baseline-fmus]] [--blocks-only]
+A check of the harness: ``--baseline HEAD --baseline-fmus`` times today's code against itself
+(every ratio should be about 1.00).
+
+Usage: python benchmarks/model_cost.py [--steps N] [--native-steps N] [--backend python|native|both]
+                                       [--repeats N] [--baseline REV [--baseline-fmus]] [--blocks-only]
                                        [--clock cpu|wall] [NAME ...]
 """
 
@@ -49,12 +60,18 @@ ROOT = Path(__file__).resolve().parents[1]
 CLOCK = time.process_time
 
 
-def fmu_cost(name: str, steps: int, backend: str = "python", path: Optional[Path] = None) -> tuple:
+def fmu_cost(name: str, steps: int, backend: str = "python", path: Optional[Path] = None,
+             inputs: Optional[Dict[str, Any]] = None, step: Optional[float] = None) -> tuple:
+    """(us per doStep, step s) of a fresh instance of the FMU ``name`` (at ``path``, default: today's
+    build of ``backend``) initialized with its defaults, its inputs of these names set to ``inputs``
+    first (scalars only), stepped ``steps`` times by ``step`` (default: its default step)."""
     description = FmuDescription(path or ensure_built([name], backend=backend)[0])
     component = Component(name, description)
+    own_inputs = set(description.names("input"))
+    values = {k: v for k, v in (inputs or {}).items() if k in own_inputs and isinstance(v, (bool, int, float))}
     try:
-        component.initialize(0.0, 1e9, {})
-        h = description.default_step or 1e-3
+        component.initialize(0.0, 1e9, values)
+        h = step or description.default_step or 1e-3
         do_step, handle = component.raw_do_step, component.handle
         start = CLOCK()
         for k in range(steps):
@@ -221,28 +238,70 @@ def load_baseline(revision: str) -> str:
     return name
 
 
-def build_baseline_fmus(revision: str, names, out: Path) -> Dict[str, Path]:
-    """Python FMUs of ``names`` built by the project as it was at git ``revision`` (its own
-    builder, in a subprocess), for timing them beside today's FMUs."""
-    if importlib.util.find_spec("pythonfmu") is None:
+def revision_fmus(revision: str) -> set:
+    """The FMU names (slave scripts ``fmus/<name>.py``) the project had at git ``revision``."""
+    listing = subprocess.run(["git", "ls-tree", "--name-only", f"{revision}:fmus"], cwd=ROOT, capture_output=True,
+                             text=True, check=True).stdout
+    return {Path(line).stem for line in listing.split() if line.endswith(".py") and not line.startswith("_")}
+
+
+#: The child that builds a revision's FMUs with that revision's builders. Its native FMUs get this
+#: platform's binary only: the timing needs no win64 DLL, so the cross compiler is hidden from it
+#: (``MINGW_COMPILER``, in the module that looks for it: the native builder before the ``backends/``
+#: layout, ``fmu/toolchain`` after).
+_OLD_BUILD = r"""
+import importlib, sys
+from pathlib import Path
+names, python_out, native_out = {names!r}, {python_out!r}, {native_out!r}
+if python_out:
+    try:
+        from ftc_fmu.backends.python.build import build_fmu
+    except ImportError:  # a revision before the backends/ layout
+        from ftc_fmu.fmi.build import build_fmu
+    for name in names:
+        build_fmu(name, Path(python_out))
+if native_out:
+    try:
+        from ftc_fmu.backends.native.build import build_native_fmu
+    except ImportError:  # a revision before the backends/ layout
+        from ftc_fmu.native.build import build_native_fmu
+    for module in ("ftc_fmu.native.build", "ftc_fmu.fmu.toolchain", "ftc_fmu.backends.native.build"):
+        try:
+            module = importlib.import_module(module)
+        except ImportError:
+            continue
+        if hasattr(module, "MINGW_COMPILER"):
+            module.MINGW_COMPILER = "ftc-fmu-timing-needs-no-cross-compiler"
+    for name in names:
+        build_native_fmu(name, Path(native_out))
+"""
+
+
+def build_baseline_fmus(revision: str, names, out: Path, python: bool = True,
+                        native: bool = False) -> Dict[str, Dict[str, Path]]:
+    """FMUs of ``names`` built by the project as it was at git ``revision`` (its own builders, in a
+    subprocess), for timing them beside today's FMUs: ``{"python": {name: path}, "native": {...}}``
+    (Python FMUs if ``python``, native ones if ``native``; names the revision did not have are left out)."""
+    if python and importlib.util.find_spec("pythonfmu") is None:
         raise SystemExit(f"--baseline-fmus builds the Python FMUs of {revision} with that revision's builder, which "
                          f"needs pythonfmu (not a dependency of today's ftc-fmu): pip install pythonfmu")
+    names = [name for name in names if name in revision_fmus(revision)]
     archive = subprocess.run(["git", "archive", "--format=tar", revision, "ftc_fmu", "fmus"], cwd=ROOT,
                              capture_output=True, check=True).stdout
     source = out / "source"
     with tarfile.open(fileobj=BytesIO(archive)) as tar:
         tar.extractall(source)
-    code = ("import sys\nfrom pathlib import Path\n"
-            "try:\n    from ftc_fmu.backends.python.build import build_fmu\n"
-            "except ImportError:  # a revision before the backends/ layout\n    from ftc_fmu.fmi.build import build_fmu\n"
-            f"[build_fmu(n, Path({str(out)!r})) for n in {list(names)!r}]")
+    folders = {"python": out / "python" if python else None, "native": out / "native" if native else None}
+    code = _OLD_BUILD.format(names=list(names), python_out=str(folders["python"] or ""),
+                             native_out=str(folders["native"] or ""))
     environment = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     environment["PYTHONPATH"] = str(source)
     completed = subprocess.run([sys.executable, "-c", code], cwd=source, env=environment, capture_output=True,
                                text=True)
     if completed.returncode != 0:
         raise SystemExit(f"building the baseline FMUs of {revision} failed:\n{completed.stderr[-2000:]}")
-    return {name: out / f"{name}.fmu" for name in names}
+    return {backend: {name: folder / f"{name}.fmu" for name in names} if folder else {}
+            for backend, folder in folders.items()}
 
 
 def baseline_block_class(package: str, fmu_name: str) -> Optional[type]:
@@ -251,7 +310,10 @@ def baseline_block_class(package: str, fmu_name: str) -> Optional[type]:
     blocks = [(m, c) for m, c in imports if not m.startswith("fmi")]
     if not blocks:
         return None
-    module = importlib.import_module(f"{package}.{blocks[0][0]}")
+    try:
+        module = importlib.import_module(f"{package}.{blocks[0][0]}")
+    except ModuleNotFoundError:  # a block the revision did not have
+        return None
     return getattr(module, blocks[0][1], None)
 
 
@@ -262,46 +324,72 @@ def median_block_cost(block_class: type, steps: int, h: float, repeats: int) -> 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=2000)
+    parser.add_argument("--native-steps", type=int, help="steps of each native FMU timing (default: --steps)")
     parser.add_argument("--backend", choices=("python", "native", "both"), default="python")
     parser.add_argument("--baseline", help="git revision whose blocks are timed alongside (ratio new/baseline)")
     parser.add_argument("--blocks-only", action="store_true", help="time the blocks only, not the FMUs")
     parser.add_argument("--repeats", type=int, default=5, help="timings per variant (median), interleaved")
     parser.add_argument("--baseline-fmus", action="store_true",
-                        help="also build the Python FMUs of --baseline (with that revision's builder) and time them")
+                        help="also build the FMUs of --baseline (with that revision's builders: Python FMUs with "
+                             "--backend python or both, native ones with native or both) and time them")
     parser.add_argument("--clock", choices=("cpu", "wall"), default="cpu",
                         help="time by this process's CPU time (default) or by the wall clock")
     parser.add_argument("names", nargs="*")
     args = parser.parse_args()
     global CLOCK
     CLOCK = time.process_time if args.clock == "cpu" else time.perf_counter
+    args.native_steps = args.native_steps or args.steps
     names = args.names or list(available_scripts())
     baseline = load_baseline(args.baseline) if args.baseline else None
-    baseline_fmus: Dict[str, Path] = {}
-    if args.baseline and args.baseline_fmus:
+    python = not args.blocks_only and args.backend in ("python", "both")
+    native = not args.blocks_only and args.backend in ("native", "both")
+    baseline_fmus: Dict[str, Dict[str, Path]] = {"python": {}, "native": {}}
+    if args.baseline and args.baseline_fmus and (python or native):
         old_fmus = Path(tempfile.mkdtemp(prefix="ftc_fmu_old_fmus_"))
         atexit.register(shutil.rmtree, old_fmus, True)
-        baseline_fmus = build_baseline_fmus(args.baseline, names, old_fmus)
+        baseline_fmus = build_baseline_fmus(args.baseline, names, old_fmus, python, native)
     columns = [f"{'FMU':30s}", f"{'step s':>8s}"]
-    if not args.blocks_only:
-        if args.backend in ("python", "both"):
-            columns.append(f"{'python us':>10s}")
-        if args.backend in ("native", "both"):
-            columns.append(f"{'native us':>10s}")
-        if baseline_fmus:
+    if python:
+        columns.append(f"{'python us':>10s}")
+        if baseline_fmus["python"]:
             columns += [f"{'old FMU us':>10s}", f"{'py/old':>7s}"]
+    if native:
+        columns.append(f"{'native us':>10s}")
+        if baseline_fmus["native"]:
+            columns += [f"{'old nat us':>10s}", f"{'nat/old':>7s}"]
     columns.append(f"{'block us':>9s}")
     if baseline:
         columns += [f"{'baseline us':>11s}", f"{'new/base':>8s}"]
     print(" ".join(columns))
-    timer = OldFmuTimer() if baseline_fmus else None
+    timer = OldFmuTimer() if baseline_fmus["python"] else None
+    ratios: Dict[str, Dict[str, float]] = {"py/old": {}, "nat/old": {}, "new/base": {}}
     try:
         for name in names:
-            print(" ".join(cost_row(name, args, baseline, baseline_fmus, timer)), flush=True)
+            row, row_ratios = cost_row(name, args, baseline, baseline_fmus, timer)
+            print(" ".join(row), flush=True)
+            for key, ratio in row_ratios.items():
+                ratios[key][name] = ratio
         for note in dict.fromkeys(NOTES):
             print(f"NaN: {note}")
     finally:
         if timer is not None:
             timer.close()
+    what = {"py/old": "Python FMU today / at the baseline", "nat/old": "native FMU today / at the baseline",
+            "new/base": "block today / at the baseline"}
+    for key, by_name in ratios.items():
+        print(ratio_summary(f"{key} ({what[key]})", by_name))
+
+
+def ratio_summary(label: str, by_name: Dict[str, float]) -> str:
+    """One line: median, min and max of the ratios ``by_name`` over the FMUs, and the slowest FMU."""
+    finite = {name: r for name, r in by_name.items() if r == r}
+    if not finite:
+        return f"{label}: no FMU timed" if not by_name else f"{label}: every ratio NaN"
+    slowest = max(finite, key=finite.get)
+    fastest = min(finite, key=finite.get)
+    skipped = f"; NaN for {len(by_name) - len(finite)}" if len(finite) < len(by_name) else ""
+    return (f"{label}: median {statistics.median(finite.values()):.3f} over {len(finite)} FMUs, "
+            f"min {finite[fastest]:.3f} ({fastest}), max {finite[slowest]:.3f} ({slowest}){skipped}")
 
 
 def _median(costs) -> float:
@@ -312,45 +400,63 @@ def _median(costs) -> float:
     return statistics.median(costs)
 
 
-def cost_row(name: str, args, baseline: Optional[str], baseline_fmus: Dict[str, Path],
-             timer: Optional[OldFmuTimer]) -> list:
-    """The printed cells of FMU ``name``: every variant timed ``args.repeats`` times, interleaved
-    (one of each after the other), so that a change of the machine's load hits all alike."""
+def cost_row(name: str, args, baseline: Optional[str], baseline_fmus: Dict[str, Dict[str, Path]],
+             timer: Optional[OldFmuTimer]) -> tuple:
+    """(the printed cells of FMU ``name``, its ratios by column name): every variant timed
+    ``args.repeats`` times, interleaved (one of each after the other, the order reversed every
+    other round), so that a change of the machine's load hits all alike."""
     block_class = load_slave_class(name).block_class
     h = block_class.default_experiment.step_size
     row = [f"{name:30s}", f"{h:8.2g}"]
-    python_path = native_path = None
-    if not args.blocks_only:
-        if args.backend in ("python", "both"):
-            python_path = ensure_built([name], backend="python")[0]
-        if args.backend in ("native", "both") and has_kernels(name):
-            native_path = ensure_built([name], backend="native")[0]
-    old_path = baseline_fmus.get(name) if not args.blocks_only else None
+    python = not args.blocks_only and args.backend in ("python", "both")
+    native = not args.blocks_only and args.backend in ("native", "both") and has_kernels(name)
+    python_path = ensure_built([name], backend="python")[0] if python else None
+    native_path = ensure_built([name], backend="native")[0] if native else None
+    old_path = baseline_fmus["python"].get(name) if python else None
+    old_native_path = baseline_fmus["native"].get(name) if native else None
     old_class = baseline_block_class(baseline, name) if baseline else None
     inputs = start_inputs(block_class)
-    costs: Dict[str, list] = {"python": [], "native": [], "old": [], "block": [], "base": []}
-    for _ in range(args.repeats):
-        if python_path is not None:
-            costs["python"].append(fmu_cost(name, args.steps, path=python_path)[0])
-        if native_path is not None:
-            costs["native"].append(fmu_cost(name, args.steps, path=native_path)[0])
-        if old_path is not None:
-            costs["old"].append(timer.cost(old_path, args.steps, inputs))
-        costs["block"].append(block_cost(block_class, args.steps, h, inputs))
-        if old_class is not None:
-            costs["base"].append(block_cost(old_class, args.steps, h, inputs))
-    python, native, old, new, base = (_median(costs[k]) for k in ("python", "native", "old", "block", "base"))
-    if not args.blocks_only:
-        if args.backend in ("python", "both"):
-            row.append(f"{python:10.1f}")
-        if args.backend in ("native", "both"):
-            row.append(f"{native:10.2f}")
-        if baseline_fmus:
-            row += [f"{old:10.1f}", f"{python / old:7.2f}"]
-    row.append(f"{new:9.2f}")
+    timings = {
+        "python": python_path and (lambda: fmu_cost(name, args.steps, path=python_path)[0]),
+        "native": native_path and (lambda: fmu_cost(name, args.native_steps, path=native_path, inputs=inputs,
+                                                    step=h)[0]),
+        "old native": old_native_path and (lambda: fmu_cost(name, args.native_steps, path=old_native_path,
+                                                            inputs=inputs, step=h)[0]),
+        "old": old_path and (lambda: timer.cost(old_path, args.steps, inputs)),
+        "block": lambda: block_cost(block_class, args.steps, h, inputs),
+        "base": old_class and (lambda: block_cost(old_class, args.steps, h, inputs)),
+    }
+    timings = {key: timing for key, timing in timings.items() if timing}
+    costs: Dict[str, list] = {key: [] for key in timings}
+    for round_ in range(args.repeats):
+        for key in (list(timings) if round_ % 2 == 0 else reversed(list(timings))):
+            costs[key].append(timings[key]())
+    cost = {key: _median(costs.get(key, ())) for key in ("python", "native", "old native", "old", "block", "base")}
+    ratios: Dict[str, float] = {}
+    if python:
+        row.append(f"{cost['python']:10.1f}")
+        if baseline_fmus["python"]:
+            if old_path:
+                ratios["py/old"] = cost["python"] / cost["old"]
+                row += [f"{cost['old']:10.1f}", f"{ratios['py/old']:7.2f}"]
+            else:  # an FMU the baseline did not have
+                row += [f"{'-':>10s}", f"{'-':>7s}"]
+    if args.backend in ("native", "both") and not args.blocks_only:  # NaN for a block without kernels
+        row.append(f"{cost['native']:10.3f}")
+        if baseline_fmus["native"]:
+            if old_native_path:
+                ratios["nat/old"] = cost["native"] / cost["old native"]
+                row += [f"{cost['old native']:10.3f}", f"{ratios['nat/old']:7.3f}"]
+            else:
+                row += [f"{'-':>10s}", f"{'-':>7s}"]
+    row.append(f"{cost['block']:9.2f}")
     if baseline:
-        row += [f"{base:11.2f}", f"{new / base:8.2f}"]
-    return row
+        if old_class is not None:
+            ratios["new/base"] = cost["block"] / cost["base"]
+            row += [f"{cost['base']:11.2f}", f"{ratios['new/base']:8.2f}"]
+        else:
+            row += [f"{'-':>11s}", f"{'-':>8s}"]
+    return row, ratios
 
 
 if __name__ == "__main__":
