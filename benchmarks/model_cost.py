@@ -82,8 +82,9 @@ def fmu_cost(name: str, steps: int, backend: str = "python", path: Optional[Path
         component.close()
 
 
-#: The process that times the baseline revision's Python FMUs. Those are pythonfmu FMUs whose
-#: slave scripts import ``ftc_fmu`` from the code they bundle: in this process that name is
+#: The process that times the baseline revision's Python FMUs. Those of an older revision are
+#: pythonfmu FMUs whose slave scripts import ``ftc_fmu`` from the code they bundle (from 1e30280
+#: on, our own binary imports it as ``_ftc_fmu_<hash>.ftc_fmu``): in this process that name is
 #: today's package (already imported), whose slave classes pythonfmu's loader does not find
 #: ("module 'x' has no attribute ''", fmi2Instantiate fails) -- and had it found them, the old
 #: FMU would have run today's code. So they run in a child that never imports today's ftc_fmu
@@ -141,8 +142,12 @@ for line in sys.stdin:
             cost = (clock() - start) / steps * 1e6
         fmu.terminate()
         fmu.freeInstance()
-        module = sys.modules.get("ftc_fmu")
-        answer = {"us": cost, "h": h, "ftc_fmu": getattr(module, "__file__", None)}
+        # the ftc_fmu the slave ran: plain (pythonfmu's FMUs) or inside the FMU's private package
+        # (our own binary's loader: _ftc_fmu_<16 hex digits>.ftc_fmu), the one of this FMU's folder
+        ran = [getattr(m, "__file__", None) or "" for n, m in list(sys.modules.items())
+               if n == "ftc_fmu" or (n.startswith("_ftc_fmu_") and n.endswith(".ftc_fmu"))]
+        ran = [f for f in ran if f.startswith(str(extracted[path]))] or ran
+        answer = {"us": cost, "h": h, "ftc_fmu": ran[0] if ran else None}
     except Exception as exc:
         answer = {"error": f"{type(exc).__name__}: {exc}; log: {[m for _, m in log[-3:]]}"}
     print(json.dumps(answer), flush=True)
