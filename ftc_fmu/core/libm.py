@@ -162,12 +162,17 @@ def _load_extension() -> Optional[types.ModuleType]:
         return None
 
 
-def _functions(extension: Optional[types.ModuleType]) -> types.SimpleNamespace:
+def _functions(extension: Optional[types.ModuleType]) -> types.ModuleType:
+    """The namespace :data:`FUNCTIONS`: a module object, not a ``SimpleNamespace``, because CPython
+    specializes attribute loads from a module (``_m.sin`` in a generated kernel: about 50 ns per
+    call less, ``benchmarks/model_cost.py``)."""
     source = extension if extension is not None else math
     functions = {name: getattr(source, name) for name in COMPUTED}
     functions.update({name: getattr(math, name) for name in EXACT})
     functions["standard_normal"] = extension.standard_normal if extension is not None else _numpy_standard_normal
-    return types.SimpleNamespace(pi=math.pi, e=math.e, inf=math.inf, nan=math.nan, **functions)
+    namespace = types.ModuleType(f"{__name__}.FUNCTIONS", "The math functions of the Python path (ftc_fmu.core.libm).")
+    namespace.__dict__.update(pi=math.pi, e=math.e, inf=math.inf, nan=math.nan, **functions)
+    return namespace
 
 
 def _numpy_standard_normal(generator) -> float:
