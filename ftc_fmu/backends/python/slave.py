@@ -49,6 +49,7 @@ _CATEGORIES = {OK: "logAll", WARNING: "logStatusWarning", DISCARD: "logStatusDis
 #: A communication point is the FMU's time if it differs by at most this times max(1 s, |time|)
 #: (the native runtime's FTC_TIME_TOLERANCE: a master's t0 + k h against the FMU's sum of steps).
 TIME_TOLERANCE = 1e-9
+_INFINITY = math.inf
 
 
 _SLAVE_CLASSES: Dict[tuple, type] = {}
@@ -268,17 +269,21 @@ class BlockSlave(FmuDeclaration):
 
     def do_step(self, current_time: float, step_size: float) -> int:
         """One step from ``current_time`` (s, the FMU's time) of ``step_size`` (s, finite, > 0)."""
-        if not (step_size > 0.0) or not math.isfinite(step_size):
-            self.log(f"fmi2DoStep: communicationStepSize = {step_size!r} s is not allowed: expected a finite "
-                     f"step > 0 s", ERROR)
-            return ERROR
-        time = self.block.time
-        if not (abs(current_time - time) <= TIME_TOLERANCE * max(1.0, abs(time))):
-            self.log(f"fmi2DoStep: currentCommunicationPoint = {current_time!r} s is not the FMU's time: "
-                     f"expected {time!r} s", ERROR)
+        block = self.block
+        time = block.time
+        # |current_time - time| <= TIME_TOLERANCE * max(1, |time|), and 0 < step_size < inf (False
+        # for NaN), written without calls: this runs every step (benchmarks/model_cost.py)
+        bound = TIME_TOLERANCE * (time if time > 1.0 else (-time if time < -1.0 else 1.0))
+        if not (0.0 < step_size < _INFINITY and -bound <= current_time - time <= bound):
+            if not (0.0 < step_size < _INFINITY):
+                self.log(f"fmi2DoStep: communicationStepSize = {step_size!r} s is not allowed: expected a finite "
+                         f"step > 0 s", ERROR)
+            else:
+                self.log(f"fmi2DoStep: currentCommunicationPoint = {current_time!r} s is not the FMU's time: "
+                         f"expected {time!r} s", ERROR)
             return ERROR
         try:
-            self.block.step(current_time, step_size)
+            block.step(current_time, step_size)
         except Exception as exc:
             self.log(f"{self._where()} failed in doStep at t = {current_time:.9g} s with h = {step_size:.9g} s: "
                      f"{type(exc).__name__}: {exc}", ERROR)
