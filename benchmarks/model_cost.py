@@ -291,7 +291,11 @@ def build_baseline_fmus(revision: str, names, out: Path, python: bool = True,
         raise SystemExit(f"--baseline-fmus builds the Python FMUs of {revision} with that revision's builder, which "
                          f"needs pythonfmu (not a dependency of today's ftc-fmu): pip install pythonfmu")
     names = [name for name in names if name in revision_fmus(revision)]
-    archive = subprocess.run(["git", "archive", "--format=tar", revision, "ftc_fmu", "fmus"], cwd=ROOT,
+    # pyproject.toml too: from the packaging layout on, ftc_fmu finds fmus/ beside it only in a
+    # folder that has one (ftc_fmu.locations.is_checkout)
+    paths = ["ftc_fmu", "fmus"] + ["pyproject.toml"] * (subprocess.run(
+        ["git", "cat-file", "-e", f"{revision}:pyproject.toml"], cwd=ROOT, capture_output=True).returncode == 0)
+    archive = subprocess.run(["git", "archive", "--format=tar", revision, *paths], cwd=ROOT,
                              capture_output=True, check=True).stdout
     source = out / "source"
     with tarfile.open(fileobj=BytesIO(archive)) as tar:
