@@ -24,7 +24,8 @@ round). A native doStep is ~100 times cheaper than a Python one: ``--native-step
 more steps (default ``--steps``).
 
 A check of the harness: ``--baseline HEAD --baseline-fmus`` times today's code against itself
-(every ratio should be about 1.00).
+(every ratio should be about 1.00; on a loaded 2-core machine the
+native and block ratios came out within 0.93 to 1.14, medians 1.00).
 
 Usage: python benchmarks/model_cost.py [--steps N] [--native-steps N] [--backend python|native|both]
                                        [--repeats N] [--baseline REV [--baseline-fmus]] [--blocks-only]
@@ -426,7 +427,10 @@ def cost_row(name: str, args, baseline: Optional[str], baseline_fmus: Dict[str, 
     old_class = baseline_block_class(baseline, name) if baseline else None
     inputs = start_inputs(block_class)
     timings = {
-        "python": python_path and (lambda: fmu_cost(name, args.steps, path=python_path)[0]),
+        # beside a baseline's Python FMUs, today's are timed by the same child (the same harness:
+        # timed in this process instead, today's came out ~5 % faster against themselves)
+        "python": python_path and ((lambda: timer.cost(python_path, args.steps, inputs)) if timer is not None
+                                   else (lambda: fmu_cost(name, args.steps, path=python_path)[0])),
         "native": native_path and (lambda: fmu_cost(name, args.native_steps, path=native_path, inputs=inputs,
                                                     step=h)[0]),
         "old native": old_native_path and (lambda: fmu_cost(name, args.native_steps, path=old_native_path,
