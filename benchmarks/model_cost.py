@@ -10,12 +10,13 @@ With ``--backend both`` the native FMU of each block is timed in the same run.
 new / baseline: the check that writing a block's math as kernels did not slow it down.
 
 ``--baseline-fmus`` (with ``--baseline``) also builds that revision's FMUs with its own
-builder and times their doStep beside today's: its Python FMUs (then pythonfmu's; ratio py/old)
+builder and times their doStep beside today's: its Python FMUs (ratio py/old; a revision before
+our own FMI binary built pythonfmu FMUs, and its builder needs pythonfmu installed)
 with ``--backend python`` or ``both``, its native FMUs (ratio nat/old: today's runtime and math
 functions against that revision's) with ``--backend native`` or ``both``. An FMU the revision did
 not have is timed without a baseline. The old native FMUs are timed in this process, by the same
-code as today's (they load no Python); the old Python FMUs in a child process (see
-:class:`OldFmuTimer`). After the table: the median, min and max of each ratio over the FMUs, and
+code as today's (they load no Python); the old Python FMUs, and today's beside them, in a child
+process (see :class:`OldFmuTimer`). After the table: the median, min and max of each ratio over the FMUs, and
 the slowest FMU by it.
 
 Timings are CPU time of the timing process by default (``--clock wall``: wall time), the median
@@ -288,9 +289,6 @@ def build_baseline_fmus(revision: str, names, out: Path, python: bool = True,
     """FMUs of ``names`` built by the project as it was at git ``revision`` (its own builders, in a
     subprocess), for timing them beside today's FMUs: ``{"python": {name: path}, "native": {...}}``
     (Python FMUs if ``python``, native ones if ``native``; names the revision did not have are left out)."""
-    if python and importlib.util.find_spec("pythonfmu") is None:
-        raise SystemExit(f"--baseline-fmus builds the Python FMUs of {revision} with that revision's builder, which "
-                         f"needs pythonfmu (not a dependency of today's ftc-fmu): pip install pythonfmu")
     names = [name for name in names if name in revision_fmus(revision)]
     # pyproject.toml too: from the packaging layout on, ftc_fmu finds fmus/ beside it only in a
     # folder that has one (ftc_fmu.locations.is_checkout)
@@ -309,6 +307,9 @@ def build_baseline_fmus(revision: str, names, out: Path, python: bool = True,
     completed = subprocess.run([sys.executable, "-c", code], cwd=source, env=environment, capture_output=True,
                                text=True)
     if completed.returncode != 0:
+        if "No module named 'pythonfmu'" in completed.stderr:  # revisions before our own FMI binary (1e30280 has it)
+            raise SystemExit(f"--baseline-fmus builds the Python FMUs of {revision} with that revision's builder, "
+                             f"which needs pythonfmu (not a dependency of today's ftc-fmu): pip install pythonfmu")
         raise SystemExit(f"building the baseline FMUs of {revision} failed:\n{completed.stderr[-2000:]}")
     return {backend: {name: folder / f"{name}.fmu" for name in names} if folder else {}
             for backend, folder in folders.items()}
