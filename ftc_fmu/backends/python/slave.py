@@ -270,18 +270,19 @@ class BlockSlave(FmuDeclaration):
     def do_step(self, current_time: float, step_size: float) -> int:
         """One step from ``current_time`` (s, the FMU's time) of ``step_size`` (s, finite, > 0)."""
         block = self.block
-        time = block.time
-        # |current_time - time| <= TIME_TOLERANCE * max(1, |time|), and 0 < step_size < inf (False
-        # for NaN), written without calls: this runs every step (benchmarks/model_cost.py)
-        bound = TIME_TOLERANCE * (time if time > 1.0 else (-time if time < -1.0 else 1.0))
-        if not (0.0 < step_size < _INFINITY and -bound <= current_time - time <= bound):
+        # 0 < step_size < inf (False for NaN) and |current_time - time| <= TIME_TOLERANCE: written
+        # without calls, this runs every step (benchmarks/model_cost.py); the full rule
+        # (TIME_TOLERANCE * max(1 s, |time|)) only where that fails
+        if not (0.0 < step_size < _INFINITY and -TIME_TOLERANCE <= current_time - block.time <= TIME_TOLERANCE):
+            time = block.time
             if not (0.0 < step_size < _INFINITY):
                 self.log(f"fmi2DoStep: communicationStepSize = {step_size!r} s is not allowed: expected a finite "
                          f"step > 0 s", ERROR)
-            else:
+                return ERROR
+            if not (abs(current_time - time) <= TIME_TOLERANCE * max(1.0, abs(time))):
                 self.log(f"fmi2DoStep: currentCommunicationPoint = {current_time!r} s is not the FMU's time: "
                          f"expected {time!r} s", ERROR)
-            return ERROR
+                return ERROR
         try:
             block.step(current_time, step_size)
         except Exception as exc:
