@@ -25,8 +25,9 @@ round). A native doStep is ~100 times cheaper than a Python one: ``--native-step
 more steps (default ``--steps``).
 
 A check of the harness: ``--baseline HEAD --baseline-fmus`` times today's code against itself
-(every ratio should be about 1.00; on a loaded 2-core machine the
-native and block ratios came out within 0.93 to 1.14, medians 1.00).
+(every ratio should be about 1.00: on a loaded 2-core machine the medians
+over the FMUs came out 1.00, single FMUs mostly within 0.95 to 1.10 but a few as far as 0.57 or
+1.14: repeat a run before trusting one FMU's ratio).
 
 Usage: python benchmarks/model_cost.py [--steps N] [--native-steps N] [--backend python|native|both]
                                        [--repeats N] [--baseline REV [--baseline-fmus]] [--blocks-only]
