@@ -80,8 +80,10 @@ def test_every_fmu_with_trigger_inputs_validates_with_both_backends():
     assert completed.returncode == 0, completed.stdout + completed.stderr
     lines = completed.stdout.strip().splitlines()
     assert len(lines) == 2 * len(names)  # a Python and a native FMU of each
-    assert all(re.match(r"OK +\w+\.fmu: 0 problems, simulated 10000 steps", line) for line in lines), lines
-    assert sorted(line.split()[1] for line in lines) == sorted(2 * [f"{n}.fmu:" for n in names])
+    assert all(re.match(r"OK +(native/)?\w+\.fmu: 0 problems, simulated 10000 steps", line) for line in lines), lines
+    # each line says which of the two it is (the native one by its folder)
+    assert sorted(line.split()[1] for line in lines) == sorted([f"{n}.fmu:" for n in names] +
+                                                               [f"native/{n}.fmu:" for n in names])
 
 
 def test_link_fmus_validate_in_fmi_3():
