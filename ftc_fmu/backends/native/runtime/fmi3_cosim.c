@@ -344,16 +344,15 @@ fmi3Status fmi3SetString(fmi3Instance instance, const fmi3ValueReference valueRe
     FTC_RETURN(ftc_set(inst, ftc_function, valueReferences, nValueReferences, FTC_STRING, values, NULL));
 }
 
-/* The types this FMU has no variables of: any value reference is refused (in the states the function is
-   allowed in: fmi3SetFloat32 as fmi3SetFloat64, in continuous-time mode too; the other setters as the
-   discrete ones). */
-static fmi3Status ftc_fmi3_no_such_type(fmi3Instance instance, const char *function, const char *type,
-                                        const fmi3ValueReference valueReferences[], size_t nValueReferences)
+/* The types this FMU has no variables of: any value reference is refused, in the states `modes` the
+   function is allowed in (the getters' FTC_MODES_GET; fmi3SetFloat32 is allowed where fmi3SetFloat64
+   is, in continuous-time mode too; the other setters where the discrete ones are). */
+static fmi3Status ftc_fmi3_no_such_type(fmi3Instance instance, const char *function, unsigned int modes,
+                                        const char *type, const fmi3ValueReference valueReferences[],
+                                        size_t nValueReferences)
 {
     char what[300];
     ftc_instance *inst = (ftc_instance *)instance;
-    unsigned int modes = strncmp(function, "fmi3Get", 7) == 0 ? FTC_MODES_GET
-                         : strcmp(function, "fmi3SetFloat32") == 0 ? FTC_MODES_SET_FLOAT : FTC_MODES_SET_DISCRETE;
     if (inst == NULL) return fmi3Error;
     if (!ftc_allowed(inst, function, modes)) return fmi3Error;
     if (nValueReferences == 0) return fmi3OK;
@@ -365,54 +364,58 @@ static fmi3Status ftc_fmi3_no_such_type(fmi3Instance instance, const char *funct
     return (fmi3Status)ftc_end(inst, FTC_ERROR);
 }
 
-#define FTC_NO_SUCH_TYPE(TYPE)                                                                                   \
-    fmi3Status fmi3Get##TYPE(fmi3Instance instance, const fmi3ValueReference valueReferences[],                 \
+#define FTC_NO_SUCH_TYPE(TYPE, SET_MODES)                                                                      \
+    fmi3Status fmi3Get##TYPE(fmi3Instance instance, const fmi3ValueReference valueReferences[],                \
                              size_t nValueReferences, fmi3##TYPE values[], size_t nValues)                     \
     {                                                                                                          \
         (void)values; (void)nValues;                                                                           \
-        return ftc_fmi3_no_such_type(instance, "fmi3Get" #TYPE, #TYPE, valueReferences, nValueReferences);     \
+        return ftc_fmi3_no_such_type(instance, "fmi3Get" #TYPE, FTC_MODES_GET, #TYPE, valueReferences,         \
+                                      nValueReferences);                                                       \
     }                                                                                                          \
-    fmi3Status fmi3Set##TYPE(fmi3Instance instance, const fmi3ValueReference valueReferences[],                 \
+    fmi3Status fmi3Set##TYPE(fmi3Instance instance, const fmi3ValueReference valueReferences[],                \
                              size_t nValueReferences, const fmi3##TYPE values[], size_t nValues)               \
     {                                                                                                          \
         (void)values; (void)nValues;                                                                           \
-        return ftc_fmi3_no_such_type(instance, "fmi3Set" #TYPE, #TYPE, valueReferences, nValueReferences);     \
+        return ftc_fmi3_no_such_type(instance, "fmi3Set" #TYPE, SET_MODES, #TYPE, valueReferences,             \
+                                      nValueReferences);                                                       \
     }
-FTC_NO_SUCH_TYPE(Float32)
-FTC_NO_SUCH_TYPE(Int8)
-FTC_NO_SUCH_TYPE(UInt8)
-FTC_NO_SUCH_TYPE(Int16)
-FTC_NO_SUCH_TYPE(UInt16)
-FTC_NO_SUCH_TYPE(UInt32)
-FTC_NO_SUCH_TYPE(Int64)
-FTC_NO_SUCH_TYPE(UInt64)
+FTC_NO_SUCH_TYPE(Float32, FTC_MODES_SET_FLOAT)
+FTC_NO_SUCH_TYPE(Int8, FTC_MODES_SET_DISCRETE)
+FTC_NO_SUCH_TYPE(UInt8, FTC_MODES_SET_DISCRETE)
+FTC_NO_SUCH_TYPE(Int16, FTC_MODES_SET_DISCRETE)
+FTC_NO_SUCH_TYPE(UInt16, FTC_MODES_SET_DISCRETE)
+FTC_NO_SUCH_TYPE(UInt32, FTC_MODES_SET_DISCRETE)
+FTC_NO_SUCH_TYPE(Int64, FTC_MODES_SET_DISCRETE)
+FTC_NO_SUCH_TYPE(UInt64, FTC_MODES_SET_DISCRETE)
 
 fmi3Status fmi3GetBinary(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                          size_t valueSizes[], fmi3Binary values[], size_t nValues)
 {
     (void)valueSizes; (void)values; (void)nValues;
-    return ftc_fmi3_no_such_type(instance, "fmi3GetBinary", "Binary", valueReferences, nValueReferences);
+    return ftc_fmi3_no_such_type(instance, "fmi3GetBinary", FTC_MODES_GET, "Binary", valueReferences, nValueReferences);
 }
 
 fmi3Status fmi3SetBinary(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                          const size_t valueSizes[], const fmi3Binary values[], size_t nValues)
 {
     (void)valueSizes; (void)values; (void)nValues;
-    return ftc_fmi3_no_such_type(instance, "fmi3SetBinary", "Binary", valueReferences, nValueReferences);
+    return ftc_fmi3_no_such_type(instance, "fmi3SetBinary", FTC_MODES_SET_DISCRETE, "Binary", valueReferences,
+                                  nValueReferences);
 }
 
 fmi3Status fmi3GetClock(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                         fmi3Clock values[])
 {
     (void)values;
-    return ftc_fmi3_no_such_type(instance, "fmi3GetClock", "Clock", valueReferences, nValueReferences);
+    return ftc_fmi3_no_such_type(instance, "fmi3GetClock", FTC_MODES_GET, "Clock", valueReferences, nValueReferences);
 }
 
 fmi3Status fmi3SetClock(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                         const fmi3Clock values[])
 {
     (void)values;
-    return ftc_fmi3_no_such_type(instance, "fmi3SetClock", "Clock", valueReferences, nValueReferences);
+    return ftc_fmi3_no_such_type(instance, "fmi3SetClock", FTC_MODES_SET_DISCRETE, "Clock", valueReferences,
+                                  nValueReferences);
 }
 
 /* ---- variable dependencies: in modelDescription.xml only ---------------------------------- */
