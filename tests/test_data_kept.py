@@ -290,7 +290,9 @@ cp -r {disk}/out {copy}
 
 # ------------------------------------------------------------------------------------------ item 4
 def test_a_second_run_into_the_same_folder_fails_at_once_naming_the_folder_and_the_pid(tmp_path, native_lag):
-    scenario = slow_scenario(tmp_path, native_lag, busy=1e-3, stop=3.0)
+    # the first run must outlive the two others: 15 s of steps (with 1 ms per step, 3 s, a loaded
+    # CI machine once started the third run after the first had ended and released the folder)
+    scenario = slow_scenario(tmp_path, native_lag, busy=5e-3, stop=3.0)
     out = tmp_path / "out"
     first = subprocess.Popen([*CLI, "run", str(scenario), "--out", str(out), "--no-plots"],
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
